@@ -1,0 +1,127 @@
+"""Pedestrians walking at constant velocity, ignoring the robot and each other (paper §V).
+
+Tables II–III: ``ṁx = -0.5 m/s`` for everybody, ``ṁy ~ N(0, σ)`` drawn per pedestrian, initial
+positions uniform over a 10 × 8 m area ahead of the robot. We read N(0, 0.5) as a standard
+deviation of 0.5 m/s and take the area as x ∈ [2, 12] m, y ∈ [-4, 4] m (the robot starts at
+the origin walking along +x); both are settings.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from steprot.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class CrowdSpec:
+    """How a crowd is drawn.
+
+    Attributes:
+        size: Number of pedestrians ``M``.
+        velocity_x: Common x velocity ``ṁx`` [m/s].
+        velocity_y_std: Standard deviation of the y velocities [m/s].
+        area_x: Range of initial x positions [m].
+        area_y: Range of initial y positions [m].
+        radius: Pedestrian body radius, for drawing and the MuJoCo cylinders [m].
+        height: Pedestrian height, for the MuJoCo cylinders [m].
+    """
+
+    size: int = 20
+    velocity_x: float = -0.5
+    velocity_y_std: float = 0.5
+    area_x: tuple[float, float] = (2.0, 12.0)
+    area_y: tuple[float, float] = (-4.0, 4.0)
+    radius: float = 0.25
+    height: float = 1.7
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.size, int) or isinstance(self.size, bool) or self.size < 0:
+            raise ConfigError(
+                f"CrowdSpec.size = {self.size!r} is invalid: the crowd size must be an integer "
+                f">= 0",
+                field="size",
+                value=self.size,
+            )
+        for name in ("area_x", "area_y"):
+            lo, hi = getattr(self, name)
+            if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+                raise ConfigError(
+                    f"CrowdSpec.{name} = {(lo, hi)!r} is invalid: it must be a finite range "
+                    f"(low, high) with low < high",
+                    field=name,
+                    value=(lo, hi),
+                )
+        for name in ("velocity_y_std", "radius", "height"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ConfigError(
+                    f"CrowdSpec.{name} = {value!r} is invalid: it must be finite and >= 0",
+                    field=name,
+                    value=value,
+                )
+        if not math.isfinite(self.velocity_x):
+            raise ConfigError(
+                f"CrowdSpec.velocity_x = {self.velocity_x!r} must be finite",
+                field="velocity_x",
+                value=self.velocity_x,
+            )
+
+
+@dataclass(frozen=True)
+class Crowd:
+    """A crowd: initial positions and constant velocities.
+
+    Attributes:
+        initial: (K, 2) positions at t = 0 [m].
+        velocities: (K, 2) velocities [m/s].
+    """
+
+    initial: np.ndarray
+    velocities: np.ndarray
+
+    @property
+    def size(self) -> int:
+        """Number of pedestrians."""
+        return int(self.initial.shape[0])
+
+    def positions(self, time_s: float) -> np.ndarray:
+        """(K, 2) positions at a time [m]."""
+        return self.initial + time_s * self.velocities
+
+    def in_view(self, time_s: float, centre: np.ndarray, radius: float) -> np.ndarray:
+        """(K,) mask of pedestrians within ``radius`` of ``centre`` at a time."""
+        d = self.positions(time_s) - np.asarray(centre, dtype=float)
+        return np.einsum("ij,ij->i", d, d) <= radius * radius
+
+
+def generate(spec: CrowdSpec, rng: np.random.Generator) -> Crowd:
+    """Draw a crowd.
+
+    Args:
+        spec: Distribution.
+        rng: Random generator (the only source of randomness).
+
+    Returns:
+        The :class:`Crowd`.
+    """
+    m = spec.size
+    x = rng.uniform(spec.area_x[0], spec.area_x[1], size=m)
+    y = rng.uniform(spec.area_y[0], spec.area_y[1], size=m)
+    vy = rng.normal(0.0, spec.velocity_y_std, size=m)
+    return Crowd(
+        initial=np.column_stack([x, y]),
+        velocities=np.column_stack([np.full(m, spec.velocity_x), vy]),
+    )
+
+
+def stored_crowds(spec: CrowdSpec, seed: int, count: int = 25) -> list[Crowd]:
+    """The ``count`` crowds of a campaign, reproducible from one seed.
+
+    Crowd ``i`` is drawn from its own stream ``SeedSequence((seed, i))``: the same crowd
+    whatever ``count``, worker or order.
+    """
+    return [generate(spec, np.random.default_rng([seed, i])) for i in range(count)]

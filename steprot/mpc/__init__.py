@@ -1,0 +1,1 @@
+"""The walking MPC with adaptive step rotation (paper §II–IV)."""

@@ -1,0 +1,303 @@
+"""The walking MPC: a Newton loop of QPs with rotation intervals updated by eq. (19)."""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections import deque
+
+import numpy as np
+import numpy.typing as npt
+
+from steprot.geometry.constraints import (
+    Side,
+    com_box_margin,
+    leg_crossing_margin,
+    rectangle_margin,
+)
+from steprot.mpc.plan import Footstep, IterateReport, Plan, QPStatus, Violations
+from steprot.mpc.layout import Iterate, Support
+from steprot.mpc.qp import QPBuilder
+from steprot.mpc.schedule import step_start_sample
+from steprot.mpc.settings import MPCSettings
+from steprot.mpc.solvers import solve
+
+log = logging.getLogger(__name__)
+
+
+class WalkingMPC:
+    """Walking MPC choosing CoM jerks, footstep positions and yaws (paper §IV).
+
+    The controller keeps the previous solution as the warm start (the first Newton iterate)
+    of the next call, shifted by one sample, and by one footstep after a step switch.
+
+    Args:
+        settings: MPC settings (method ``safe`` or ``sqp``, Δθ, I, solver, …).
+    """
+
+    def __init__(self, settings: MPCSettings | None = None):
+        self.settings = settings or MPCSettings()
+        self.builder = QPBuilder(self.settings)
+        self.layout = self.builder.layout
+        st = self.settings
+        self._sample_times = st.sampling_time * np.arange(1, st.horizon + 1)
+        # Last solution: (phase it was computed at, solution, failed calls since then).
+        self._previous: tuple[int, Iterate, int] | None = None
+        # CoM at the last 2 S calls, oldest first, for the heading of the alignment term.
+        self._past_com: deque[np.ndarray] = deque(maxlen=2 * self.settings.samples_per_step)
+
+    def reset(self) -> None:
+        """Forget the warm start."""
+        self._previous = None
+        self._past_com.clear()
+
+    # ------------------------------------------------------------------ warm start
+    def _warm_start(
+        self, phase: int, support: Support, reference_velocity: np.ndarray
+    ) -> tuple[Iterate, bool]:
+        """First Newton iterate: the last solution shifted to now, else a cold guess.
+
+        Calls are one sample apart; after infeasible calls the last solution is shifted by
+        as many samples as have passed (the robot was executing it meanwhile).
+        """
+        st = self.settings
+        prev = self._previous
+        if prev is not None:
+            phase0, old, calls = prev
+            age = calls + 1  # samples since that solution
+            elapsed = phase0 + age
+            switches = elapsed // st.samples_per_step
+            if elapsed % st.samples_per_step == phase and switches <= st.free_steps - 1 and (
+                age < st.horizon
+            ):
+                jerk = np.vstack([old.jerk[age:], np.repeat(old.jerk[-1:], age, axis=0)])
+                steps, yaws = old.steps, old.yaws
+                for _ in range(switches):  # free step 1 became the support
+                    last = steps[-1] + (steps[-1] - steps[-2]) if len(steps) > 1 else steps[-1]
+                    steps = np.vstack([steps[1:], last[None, :]])
+                    yaws = np.concatenate([yaws[1:], yaws[-1:]])
+                return Iterate(jerk=jerk, steps=steps.copy(), yaws=yaws.copy()), True
+        # Cold start: zero jerk, feet alternating at the minimal separation, advanced at the
+        # reference velocity, all with the support foot's yaw.
+        j = np.arange(1, st.free_steps + 1)
+        lateral = np.array([-np.sin(support.yaw), np.cos(support.yaw)])  # towards the left
+        half_sep = 0.5 * st.robot.separation
+        centre = support.position - support.side * half_sep * lateral
+        sides = support.side * (-1.0) ** j  # side of each free step
+        steps = (
+            centre
+            + np.outer(sides * half_sep, lateral)
+            + np.outer(j * st.step_duration, reference_velocity)
+        )
+        return Iterate(
+            jerk=np.zeros((st.horizon, 2)), steps=steps, yaws=np.full(st.free_steps, support.yaw)
+        ), False
+
+    # ------------------------------------------------------------------ pedestrians
+    def _pedestrians_in_view(
+        self, com: np.ndarray, positions: np.ndarray, velocities: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Pedestrians within the field of view, predicted at constant velocity.
+
+        Args:
+            com: (2,) current CoM [m].
+            positions: (K, 2) current pedestrian positions [m].
+            velocities: (K, 2) their velocities [m/s].
+
+        Returns:
+            ``(predicted, velocities)``: (K_fov, N, 2) positions at samples 1..N [m] and the
+            (K_fov, 2) velocities of those in view.
+        """
+        if positions.shape[0] == 0:
+            return np.zeros((0, self.settings.horizon, 2)), velocities
+        d = positions - com
+        inside = d[:, 0] ** 2 + d[:, 1] ** 2 <= self.settings.fov_radius**2
+        pos, vel = positions[inside], velocities[inside]
+        t = self._sample_times
+        return pos[:, None, :] + t[None, :, None] * vel[:, None, :], vel
+
+    @staticmethod
+    def _normals(predicted: np.ndarray, guess: np.ndarray) -> np.ndarray:
+        """Unit normals of the half-planes (13), from each predicted pedestrian to the CoM
+        trajectory the constraints are linearised around; (K, N, 2)."""
+        diff = guess[None, :, :] - predicted
+        norm = np.sqrt(diff[..., 0] ** 2 + diff[..., 1] ** 2)[..., None]
+        # Exactly on a pedestrian's predicted path: keep behind it (the crowd comes along -x).
+        return np.where(norm > 1e-9, diff / np.maximum(norm, 1e-12), np.array([-1.0, 0.0]))
+
+    # ------------------------------------------------------------------ step
+    def step(
+        self,
+        state: npt.ArrayLike,
+        support: Footstep,
+        phase: int,
+        reference_velocity: npt.ArrayLike,
+        *,
+        pedestrian_positions: npt.ArrayLike | None = None,
+        pedestrian_velocities: npt.ArrayLike | None = None,
+        time_s: float = 0.0,
+    ) -> Plan:
+        """Run the I Newton iterations of one MPC step.
+
+        An infeasible or failed QP ends the loop; the plan then holds the last iterate that
+        had a solution (``feasible`` is False when none had). It is never raised.
+
+        Args:
+            state: (2, 3) CoM state (per axis position, velocity, acceleration).
+            support: Current support foot (footstep 0, fixed).
+            phase: Samples elapsed since the support foot was entered, ``0..S-1``.
+            reference_velocity: (2,) CoM reference velocity ``ċ_ref`` [m/s].
+            pedestrian_positions: (K, 2) pedestrians now [m]; only those within the field of
+                view count.
+            pedestrian_velocities: (K, 2) their constant velocities [m/s].
+            time_s: Time of ``state`` [s], recorded in the plan.
+
+        Returns:
+            The :class:`Plan`.
+        """
+        st = self.settings
+        x0 = np.asarray(state, dtype=float).reshape(2, 3)
+        vref = np.asarray(reference_velocity, dtype=float).reshape(2)
+        sup = Support(np.asarray(support.position, dtype=float), float(support.yaw),
+                      int(support.side))
+        peds = np.zeros((0, 2)) if pedestrian_positions is None else np.asarray(
+            pedestrian_positions, dtype=float).reshape(-1, 2)
+        vels = np.zeros_like(peds) if pedestrian_velocities is None else np.asarray(
+            pedestrian_velocities, dtype=float).reshape(-1, 2)
+        iterate, warm = self._warm_start(phase, sup, vref)
+        if not warm:
+            self._past_com.clear()
+        past = self._past_com
+        past_com = past[0] if len(past) == past.maxlen else None
+        past.append(x0[:, 0].copy())
+        half = 0.5 * st.dtheta
+        reports: list[IterateReport] = []
+        solution: Iterate | None = None
+        intervals = self._intervals(sup.yaw, iterate.yaws)
+        t0 = time.perf_counter()
+        predicted, velocities = self._pedestrians_in_view(x0[:, 0], peds, vels)
+        prep = time.perf_counter() - t0  # shared by the iterations' build times
+        for _ in range(st.iterations):
+            t0 = time.perf_counter()
+            intervals = self._intervals(sup.yaw, iterate.yaws)
+            if predicted.shape[0]:
+                if warm or solution is not None:
+                    guess = self.builder.com(x0, iterate)
+                else:  # first call: extrapolate the CoM at the reference velocity (DESIGN §5)
+                    guess = x0[:, 0] + self._sample_times[:, None] * vref
+                normals = self._normals(predicted, guess)
+            else:
+                normals = predicted
+            heading = self.builder.heading_velocity(x0, past_com, vref)
+            qp = self.builder.build(
+                phase, x0, sup, vref, intervals, iterate, predicted, normals, heading
+            )
+            t1 = time.perf_counter()
+            result = solve(qp, st.solver, warm_start=iterate.vector(), screening=st.screening)
+            build_time = t1 - t0 + prep / st.iterations
+            if result.status is not QPStatus.OPTIMAL or result.x is None:
+                log.debug("MPC at t=%.2f: QP %s (%s)", time_s, result.status.value,
+                          result.message)
+                reports.append(IterateReport(result.status, build_time, result.solve_time,
+                                             qp.n_constraints, None))
+                break
+            iterate = Iterate.from_vector(result.x, self.layout)
+            solution = iterate
+            reports.append(IterateReport(QPStatus.OPTIMAL, build_time, result.solve_time,
+                                         qp.n_constraints,
+                                         self.violations(x0, sup, iterate, phase)))
+            plan_intervals = intervals
+        if solution is not None:
+            self._previous = (phase, solution, 0)
+            plan_iterate = solution
+        else:
+            if self._previous is not None:
+                p0, old, age = self._previous
+                self._previous = (p0, old, age + 1)
+            plan_iterate = iterate
+            plan_intervals = intervals
+        return self._plan(time_s, phase, x0, sup, plan_iterate, plan_intervals, reports,
+                          solution is not None)
+
+    def _intervals(self, support_yaw: float, yaws: np.ndarray) -> np.ndarray:
+        """Rotation intervals (19): θ_j in θ*_{j-1} ± Δθ/2, θ*_0 the support yaw; (J, 2)."""
+        half = 0.5 * self.settings.dtheta
+        centres = np.concatenate([[support_yaw], yaws[:-1]])
+        return np.stack([centres - half, centres + half], axis=1)
+
+    # ------------------------------------------------------------------ checks
+    def violations(
+        self, state: np.ndarray, support: Support, iterate: Iterate, phase: int
+    ) -> Violations:
+        """Largest violation of the original nonlinear constraints (2), (6), (10), (15) [m].
+
+        Evaluated with the iterate's actual yaws, not the intervals.
+        """
+        st = self.settings
+        r = st.robot
+        traj = self.builder.trajectory(state, iterate)
+        positions = np.vstack([support.position, iterate.steps])  # (J + 1, 2)
+        yaws = np.concatenate([[support.yaw], iterate.yaws])
+        sides = support.side * (-1.0) ** np.arange(st.free_steps + 1)
+        k = self.builder.step_of_sample(phase)
+        cop = rectangle_margin(traj.cop, positions[k], yaws[k], r.foot_length, r.foot_width)
+        com = com_box_margin(traj.com, positions[k], yaws[k], sides[k], r.stride_length,
+                             r.stride_width)
+        cross = leg_crossing_margin(positions[1:], positions[:-1], yaws[:-1], sides[:-1],
+                                    r.separation)
+        cap = rectangle_margin(traj.capture, positions[-1], yaws[-1], r.foot_length,
+                               r.foot_width)
+        return Violations(
+            cop=float(max(0.0, -cop.min())),
+            com=float(max(0.0, -com.min())),
+            crossing=float(max(0.0, -cross.min())),
+            capture=float(max(0.0, -float(cap))),
+        )
+
+    def _plan(
+        self,
+        time_s: float,
+        phase: int,
+        state: np.ndarray,
+        support: Support,
+        iterate: Iterate,
+        intervals: np.ndarray,
+        reports: list[IterateReport],
+        feasible: bool,
+    ) -> Plan:
+        st = self.settings
+        p = self.builder.pred
+        jerk = iterate.jerk
+        states = np.empty((st.horizon + 1, 2, 3))
+        states[0] = state
+        for row, (s_map, j_map) in enumerate(
+            ((p.pos_state, p.pos_jerk), (p.vel_state, p.vel_jerk), (p.acc_state, p.acc_jerk))
+        ):
+            states[1:, :, row] = (state @ s_map.T).T + j_map @ jerk
+        k = st.robot.com_height / st.robot.gravity
+        cop = states[:, :, 0] - k * states[:, :, 2]
+        side0 = Side(support.side)
+        feet = [Footstep(support.position.copy(), support.yaw, side0,
+                         (support.yaw, support.yaw), step_start_sample(phase, st.samples_per_step,
+                                                                       0))]
+        for j in range(st.free_steps):
+            feet.append(Footstep(
+                iterate.steps[j].copy(), float(iterate.yaws[j]),
+                side0 if j % 2 else side0.other,
+                (float(intervals[j, 0]), float(intervals[j, 1])),
+                step_start_sample(phase, st.samples_per_step, j + 1),
+            ))
+        return Plan(
+            time=time_s,
+            phase=phase,
+            states=states,
+            cop=cop,
+            jerk=jerk.copy(),
+            footsteps=tuple(feet),
+            sample_step=self.builder.step_of_sample(phase).copy(),
+            iterates=tuple(reports),
+            feasible=feasible,
+        )
+
+
+__all__ = ["WalkingMPC"]

@@ -1,0 +1,244 @@
+"""Building the QP of one Newton iteration of the walking OCP, eqs. (17)–(20).
+
+The QP is ``min ½ zᵀ H z + gᵀ z  s.t.  G z <= h`` over the decision vector of
+:class:`~steprot.mpc.layout.Layout` (42 entries for N = 18, J = 2). What depends only on the
+step phase and the support side is computed once (:class:`PhaseObjective`,
+:class:`RectTemplate`); a build fills in the state, the iterate and the pedestrians.
+Building is separate from solving so that tests can inspect the matrices; ``QP.rows`` names
+the row range of every constraint family.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from steprot.mpc.layout import Iterate, Layout, Support
+from steprot.mpc.model import prediction
+from steprot.mpc.objective import PhaseObjective
+from steprot.mpc.rows import (
+    RectTemplate,
+    angles,
+    fill_crossing_rows,
+    fill_pedestrian_rows,
+    fill_rect_rows,
+    n_crossing_rows,
+)
+from steprot.mpc.settings import MPCSettings
+
+__all__ = ["QP", "Iterate", "IterateTrajectory", "Layout", "QPBuilder", "Support"]
+
+
+@dataclass(frozen=True)
+class QP:
+    """A convex QP ``min ½ zᵀ H z + gᵀ z  s.t.  G z <= h``.
+
+    Attributes:
+        H: Hessian, (n, n), positive definite.
+        g: Linear term, (n,).
+        G: Inequality matrix, (m, n).
+        h: Inequality bounds, (m,).
+        rows: Row ranges of the constraint families ``"cop"``, ``"com"``, ``"capture"``
+            (each as four blocks +x, +y, -x, -y of its pairs, see ``pair_rows``),
+            ``"crossing"``, ``"pedestrians"`` and ``"yaw_interval"``.
+        hessian_factor: Upper-triangular ``R⁻¹`` with ``H = Rᵀ R``.
+    """
+
+    H: np.ndarray
+    g: np.ndarray
+    G: np.ndarray
+    h: np.ndarray
+    rows: dict[str, np.ndarray]
+    hessian_factor: np.ndarray
+
+    @property
+    def n_variables(self) -> int:
+        """Number of decision variables."""
+        return int(self.g.shape[0])
+
+    @property
+    def n_constraints(self) -> int:
+        """Number of inequality rows."""
+        return int(self.h.shape[0])
+
+    def objective(self, z: np.ndarray) -> float:
+        """Value ``½ zᵀ H z + gᵀ z``."""
+        return float(0.5 * z @ self.H @ z + self.g @ z)
+
+
+@dataclass(frozen=True)
+class IterateTrajectory:
+    """What an iterate's jerks do from the initial state, at samples 1..N.
+
+    Attributes:
+        com: (N, 2) CoM [m].
+        com_velocity: (N, 2) [m/s].
+        com_acceleration: (N, 2) [m/s^2].
+        cop: (N, 2) CoP [m].
+        capture: (2,) capture point at sample N [m].
+    """
+
+    com: np.ndarray
+    com_velocity: np.ndarray
+    com_acceleration: np.ndarray
+    cop: np.ndarray
+    capture: np.ndarray
+
+
+class QPBuilder:
+    """Builds the QP of a Newton iteration, for the safe method or the SQP.
+
+    Args:
+        settings: MPC settings.
+    """
+
+    def __init__(self, settings: MPCSettings):
+        self.settings = settings
+        r = settings.robot
+        self.pred = prediction(settings.sampling_time, settings.horizon, r.com_height, r.gravity)
+        self.layout = Layout(settings.horizon, settings.free_steps)
+        s = settings.samples_per_step
+        self.objectives = [PhaseObjective(settings, self.pred, self.layout, k) for k in range(s)]
+        # One template per (phase, support side): the CoM box's inner side alternates.
+        self.templates = {
+            (k, side): RectTemplate(settings, self.pred, k, side)
+            for k in range(s)
+            for side in (1, -1)
+        }
+        self._rows_cache: dict[tuple[int, int, int], dict[str, np.ndarray]] = {}
+
+    def step_of_sample(self, phase: int) -> np.ndarray:
+        """(N,) footstep index under each sample at a phase."""
+        return self.objectives[phase].step
+
+    def build(
+        self,
+        phase: int,
+        state: np.ndarray,
+        support: Support,
+        reference_velocity: np.ndarray,
+        intervals: np.ndarray,
+        iterate: Iterate,
+        pedestrians: np.ndarray,
+        normals: np.ndarray,
+        heading_velocity: np.ndarray,
+    ) -> QP:
+        """Build the QP of one Newton iteration.
+
+        Safe method (18): the CoP (8), CoM (11), capture-point (16) and leg-crossing (4)
+        constraints of every free step at both ends of its rotation interval, with the
+        reduced sizes (7), (9), (12) and the distance (5); none involves the yaw variables.
+        SQP (20): the original (6), (10), (15) and (2) at the iterate's yaw, linearised in the
+        yaw. Both: exact constraints on the fixed support foot, the pedestrian half-planes
+        (13) and the yaw intervals (19).
+
+        Args:
+            phase: Samples elapsed in the current support phase.
+            state: (2, 3) initial CoM state.
+            support: Fixed support foot.
+            reference_velocity: (2,) [m/s].
+            intervals: (J, 2) rotation interval ``(θ_lo, θ_hi)`` of each free step [rad].
+            iterate: Linearisation point.
+            pedestrians: (K, N, 2) predicted pedestrians in the field of view [m].
+            normals: (K, N, 2) unit half-plane normals, pointing away from the pedestrians.
+            heading_velocity: (2,) velocity the feet are aligned with [m/s].
+
+        Returns:
+            The :class:`QP`.
+        """
+        st = self.settings
+        lay = self.layout
+        j = st.free_steps
+        sqp_point = iterate if st.method == "sqp" else None
+        H, g, factor = self.objectives[phase].build(
+            state, support.position, reference_velocity, iterate.yaws, heading_velocity
+        )
+        template = self.templates[(phase, support.side)]
+        n_rect = 4 * template.n_pairs
+        n_cross = n_crossing_rows(j, template.n_ends)
+        n_ped = pedestrians.shape[0] * st.horizon
+        total = n_rect + n_cross + n_ped + 2 * j
+        G = np.zeros((total, lay.size))
+        h = np.empty(total)
+        angle = angles(st, support, intervals, iterate)
+        fill_rect_rows(template, lay, G, h, angle, state, support, sqp_point)
+        r0 = n_rect
+        fill_crossing_rows(st, lay, G[r0 : r0 + n_cross], h[r0 : r0 + n_cross], angle,
+                           template.n_ends, support, sqp_point)
+        r1 = r0 + n_cross
+        if n_ped:
+            fill_pedestrian_rows(self.pred, lay, G[r1 : r1 + n_ped], h[r1 : r1 + n_ped], state,
+                                 pedestrians, normals, st.safety_distance)
+        r2 = r1 + n_ped
+        cols = lay.yaw.start + np.arange(j)
+        G[r2 + np.arange(j), cols] = 1.0
+        G[r2 + j + np.arange(j), cols] = -1.0
+        h[r2 : r2 + j] = intervals[:, 1]
+        h[r2 + j :] = -intervals[:, 0]
+        key = (phase, support.side, n_ped)
+        rows = self._rows_cache.get(key)
+        if rows is None:
+            rows = self._rows_cache[key] = self._rows(template, n_rect, n_cross, n_ped, j)
+        return QP(H=H, g=g, G=G, h=h, rows=rows, hessian_factor=factor)
+
+    @staticmethod
+    def _rows(
+        template: RectTemplate, n_rect: int, n_cross: int, n_ped: int, j: int
+    ) -> dict[str, np.ndarray]:
+        p = template.n_pairs
+        rows = {}
+        for name, pairs in template.family_rows.items():
+            idx = np.arange(pairs.start, pairs.stop)
+            rows[name] = np.concatenate([idx + k * p for k in range(4)])
+        start = n_rect
+        for name, count in (("crossing", n_cross), ("pedestrians", n_ped),
+                            ("yaw_interval", 2 * j)):
+            rows[name] = np.arange(start, start + count)
+            start += count
+        return rows
+
+    def heading_velocity(
+        self, state: np.ndarray, past_com: np.ndarray | None, reference_velocity: np.ndarray
+    ) -> np.ndarray:
+        """Velocity the feet are aligned with: the last gait cycle's mean and the reference.
+
+        ``v̄ = (1 - β) (c_now - c_past) / (2 S τ) + β ċ_ref`` with ``β =``
+        :attr:`Weights.heading_reference` and ``c_past`` the CoM ``2 S`` samples ago. Over a
+        full cycle the lateral sway of the gait cancels whatever its phase. Choices measured
+        to fail on a straight walk (DESIGN.md §2 warns of them): the instantaneous velocity
+        of (17) makes the yaw follow the sway (±5°); windows reaching into the plan lean
+        towards the last foot, where the plan always stops (yaw rocking -14°/+1°); the past
+        cycle alone is neutrally stable, so the start's lateral transient left a steady 1°
+        heading. The reference share restores the heading. Until the controller has seen a
+        cycle, the reference stands in.
+
+        Args:
+            state: (2, 3) current state.
+            past_com: (2,) CoM ``2 S`` samples ago [m], or ``None``.
+            reference_velocity: (2,) [m/s].
+
+        Returns:
+            (2,) velocity [m/s].
+        """
+        ref = np.asarray(reference_velocity, dtype=float)
+        if past_com is None:
+            return ref
+        cycle = 2 * self.settings.samples_per_step * self.settings.sampling_time
+        beta = self.settings.weights.heading_reference
+        return (1.0 - beta) * (state[:, 0] - past_com) / cycle + beta * ref
+
+    def com(self, state: np.ndarray, iterate: Iterate) -> np.ndarray:
+        """(N, 2) CoM of an iterate at samples 1..N [m]."""
+        return self.pred.pos_state @ state.T + self.pred.pos_jerk @ iterate.jerk
+
+    def trajectory(self, state: np.ndarray, iterate: Iterate) -> IterateTrajectory:
+        """CoM, velocity, acceleration, CoP (samples 1..N) and terminal capture point."""
+        p = self.pred
+        jerk = iterate.jerk  # (N, 2)
+        com = p.pos_state @ state.T + p.pos_jerk @ jerk
+        vel = p.vel_state @ state.T + p.vel_jerk @ jerk
+        acc = p.acc_state @ state.T + p.acc_jerk @ jerk
+        cop = p.cop_state @ state.T + p.cop_jerk @ jerk
+        capture = state @ p.capture_state + p.capture_jerk @ jerk
+        return IterateTrajectory(com, vel, acc, cop, capture)

@@ -1,0 +1,252 @@
+"""Typed settings of the walking MPC: robot geometry, horizon, method and weights.
+
+Defaults are the paper's Table I (robot) and Table II (Δθ = 30°, I = 1).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from typing import Literal
+
+from steprot.errors import ConfigError
+from steprot.geometry.constraints import adapted_distance, check_interval, reduced_sizes
+
+Method = Literal["safe", "sqp"]
+METHODS: tuple[str, ...] = ("safe", "sqp")
+
+
+def _require_positive(obj: object, *names: str) -> None:
+    for name in names:
+        value = getattr(obj, name)
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+            raise ConfigError(
+                f"{type(obj).__name__}.{name} = {value!r} is invalid: it must be a finite "
+                f"number > 0",
+                field=name,
+                value=value,
+            )
+
+
+@dataclass(frozen=True)
+class RobotParams:
+    """Reduced-model description of a biped (paper Table I).
+
+    Attributes:
+        name: Label of the profile.
+        com_height: CoM height ``h`` above the soles [m].
+        gravity: Norm of gravity ``g`` [m/s^2].
+        foot_length: Foot (sole) length ``l`` [m].
+        foot_width: Foot (sole) width ``w`` [m].
+        stride_length: CoM box length ``L`` [m], eq. (10).
+        stride_width: CoM box width ``W`` [m], eq. (10).
+        foot_separation: Minimal lateral distance between consecutive feet centres at
+            ``Δθ = 0`` [m]; ``None`` means ``w`` as in eq. (2).
+    """
+
+    name: str = "paper"
+    com_height: float = 0.80
+    gravity: float = 9.81
+    foot_length: float = 0.25
+    foot_width: float = 0.125
+    stride_length: float = 0.30
+    stride_width: float = 0.30
+    foot_separation: float | None = None
+
+    def __post_init__(self) -> None:
+        _require_positive(
+            self, "com_height", "gravity", "foot_length", "foot_width", "stride_length",
+            "stride_width",
+        )
+        if self.foot_width >= self.foot_length:
+            raise ConfigError(
+                f"RobotParams.foot_width = {self.foot_width} must be smaller than foot_length "
+                f"= {self.foot_length} (eq. 3 needs w < l)",
+                field="foot_width",
+                value=self.foot_width,
+            )
+        if self.foot_separation is not None:
+            _require_positive(self, "foot_separation")
+            if self.foot_separation < self.foot_width:
+                raise ConfigError(
+                    f"RobotParams.foot_separation = {self.foot_separation} is below the foot "
+                    f"width {self.foot_width}: the feet would overlap; use >= foot_width or None",
+                    field="foot_separation",
+                    value=self.foot_separation,
+                )
+            if self.foot_separation > self.stride_width:
+                raise ConfigError(
+                    f"RobotParams.foot_separation = {self.foot_separation} exceeds stride_width "
+                    f"= {self.stride_width}: no CoM position could reach both feet",
+                    field="foot_separation",
+                    value=self.foot_separation,
+                )
+
+    @property
+    def separation(self) -> float:
+        """Minimal lateral distance between feet centres at ``Δθ = 0`` [m]."""
+        return self.foot_width if self.foot_separation is None else self.foot_separation
+
+    @property
+    def omega(self) -> float:
+        """Natural frequency ``sqrt(g/h)`` of the linear inverted pendulum [1/s]."""
+        return math.sqrt(self.gravity / self.com_height)
+
+
+TALOS = RobotParams(
+    name="talos",
+    com_height=0.80,
+    foot_length=0.221,
+    foot_width=0.134,
+    foot_separation=0.20,
+)
+"""Talos profile: the real sole (0.221 x 0.134 m), h = 0.80 m (knees bent with margin; the
+half-sitting CoM is 0.877 m above the soles) and 0.20 m between feet centres, which a probe
+found clears yaw changes up to 15° a step (see DESIGN.md §4)."""
+
+ROBOTS: dict[str, RobotParams] = {"paper": RobotParams(), "talos": TALOS}
+
+
+@dataclass(frozen=True)
+class Weights:
+    """Diagonal weights ``Q`` of the objective (17).
+
+    Attributes:
+        velocity: CoM velocity tracking ``ċ - ċ_ref`` [1/(m/s)^2].
+        cop: CoP to foot centre ``p - s_j`` [1/m^2].
+        jerk: CoM jerk ``c⃛`` [1/(m/s^3)^2].
+        alignment: Foot yaw aligned with the planned CoM velocity,
+            ``|ċ| sin(ψ - θ_j)`` linearised in ``θ_j`` [1/(m/s)^2].
+        terminal: Terminal capture offset ``p_N - ξ_N`` [1/m^2].
+        yaw_regularisation: ``(θ_j - θ_j*)^2`` around the previous iterate [1/rad^2];
+            keeps the Hessian positive definite when the robot stands still.
+        heading_reference: Share ``β`` of the reference velocity in the heading the feet
+            are aligned with, the rest being the CoM's mean velocity over the last gait
+            cycle (see :meth:`steprot.mpc.qp.QPBuilder.heading_velocity`), in ``[0, 1]``.
+    """
+
+    velocity: float = 1.0
+    cop: float = 10.0
+    jerk: float = 1e-3
+    alignment: float = 10.0
+    terminal: float = 1.0
+    yaw_regularisation: float = 1e-3
+    heading_reference: float = 0.5
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.heading_reference <= 1.0:
+            raise ConfigError(
+                f"Weights.heading_reference = {self.heading_reference!r} is out of range: it "
+                f"is a share in [0, 1]",
+                field="heading_reference",
+                value=self.heading_reference,
+            )
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise ConfigError(
+                    f"Weights.{f.name} = {value!r} is invalid: weights must be finite and >= 0",
+                    field=f.name,
+                    value=value,
+                )
+        _require_positive(self, "jerk", "yaw_regularisation")
+
+
+@dataclass(frozen=True)
+class MPCSettings:
+    """Settings of the walking MPC (paper §IV).
+
+    Attributes:
+        robot: Reduced-model robot description.
+        sampling_time: ``τ`` [s].
+        horizon: Number of samples ``N``.
+        samples_per_step: Samples per step (8 → 0.8 s steps, single support).
+        free_steps: Number ``J`` of future footsteps that are decision variables.
+        method: ``"safe"`` (safe linear constraints) or ``"sqp"`` (linearised originals, eq. 20).
+        dtheta: Length of the rotation interval ``Δθ`` [rad].
+        iterations: Newton iterations ``I`` per MPC step.
+        solver: QP solver name (see :func:`steprot.mpc.solvers.available_solvers`).
+        safety_distance: Distance ``D`` kept from every pedestrian [m], eq. (13).
+        fov_radius: Radius ``R`` of the field of view [m].
+        weights: Objective weights.
+        screening: Rows whose slack at the warm start exceeds this [m] are left out of the
+            first solve and added back if the solution violates them (the result is the
+            full QP's optimum, see :func:`steprot.mpc.solvers.solve`); ``None`` solves every
+            row every time.
+    """
+
+    robot: RobotParams = field(default_factory=RobotParams)
+    sampling_time: float = 0.1
+    horizon: int = 18
+    samples_per_step: int = 8
+    free_steps: int = 2
+    method: str = "safe"
+    dtheta: float = math.radians(30.0)
+    iterations: int = 1
+    solver: str = "quadprog"
+    safety_distance: float = 1.0
+    fov_radius: float = 4.0
+    weights: Weights = field(default_factory=Weights)
+    screening: float | None = 0.1
+
+    def __post_init__(self) -> None:
+        _require_positive(self, "sampling_time", "safety_distance", "fov_radius")
+        if self.screening is not None:
+            _require_positive(self, "screening")
+        for name in ("horizon", "samples_per_step", "free_steps", "iterations"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+                raise ConfigError(
+                    f"MPCSettings.{name} = {value!r} is invalid: it must be an integer >= 1",
+                    field=name,
+                    value=value,
+                )
+        # The horizon must reach every free step: the J-th step starts at the latest
+        # (J - 1) * samples_per_step + 1 samples ahead (right after a step switch).
+        needed = (self.free_steps - 1) * self.samples_per_step + 1
+        if self.horizon < needed:
+            raise ConfigError(
+                f"MPCSettings.horizon = {self.horizon} is too short for free_steps = "
+                f"{self.free_steps} with samples_per_step = {self.samples_per_step}: the last "
+                f"free step would never be under a sample; use horizon >= {needed}",
+                field="horizon",
+                value=self.horizon,
+            )
+        if self.method not in METHODS:
+            raise ConfigError(
+                f"MPCSettings.method = {self.method!r} is unknown; valid methods: "
+                f"{', '.join(METHODS)}",
+                field="method",
+                value=self.method,
+            )
+        check_interval(self.dtheta, self.robot.foot_length, self.robot.foot_width)
+        # Imported here: the solver registry imports optional backends.
+        from steprot.mpc.solvers import check_solver
+
+        check_solver(self.solver)
+
+    @property
+    def n_variables(self) -> int:
+        """Size of the decision vector: jerks x, y over N and (x, y, θ) of J steps."""
+        return 2 * self.horizon + 3 * self.free_steps
+
+    @property
+    def step_duration(self) -> float:
+        """Duration of one step [s]."""
+        return self.samples_per_step * self.sampling_time
+
+    @property
+    def adapted_distance(self) -> float:
+        """Minimal distance ``d`` between consecutive feet centres, eq. (5) [m]."""
+        r = self.robot
+        return adapted_distance(self.dtheta, r.foot_length, r.foot_width, separation=r.separation)
+
+    @property
+    def reduced_foot(self) -> tuple[float, float]:
+        """Reduced foot ``(l̂, ŵ)`` safe for any yaw in the interval, eqs. (7), (9) [m]."""
+        return reduced_sizes(self.dtheta, self.robot.foot_length, self.robot.foot_width)
+
+    @property
+    def reduced_stride_width(self) -> float:
+        """Reduced CoM box width ``Ŵ``, eq. (12) [m]."""
+        return reduced_sizes(self.dtheta, self.robot.stride_length, self.robot.stride_width)[1]

@@ -1,0 +1,160 @@
+"""QP solvers behind one interface, with failures mapped to a status.
+
+Every solver installed for :mod:`qpsolvers` can be used by name. ``quadprog`` is called
+directly rather than through qpsolvers: it then receives the Hessian's inverse Cholesky
+factor, which the MPC precomputes per step phase, and the conversion layer is skipped (the
+same library and algorithm, about half the time on this QP).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from steprot.errors import ConfigError, SolverError
+from steprot.mpc.plan import QPStatus
+from steprot.mpc.qp import QP
+
+log = logging.getLogger(__name__)
+
+
+def available_solvers() -> tuple[str, ...]:
+    """Names of the QP solvers installed (those qpsolvers finds)."""
+    import qpsolvers
+
+    return tuple(sorted(qpsolvers.available_solvers))
+
+
+def check_solver(name: str) -> None:
+    """Reject a solver that is not installed.
+
+    Raises:
+        ConfigError: ``name`` is not an installed solver; the message lists those that are.
+    """
+    installed = available_solvers()
+    if name not in installed:
+        raise ConfigError(
+            f"solver {name!r} is not installed; installed QP solvers: {', '.join(installed)} "
+            f"(others can be added with pip, e.g. `pip install qpsolvers[open_source_solvers]`)",
+            field="solver",
+            value=name,
+        )
+
+
+@dataclass(frozen=True)
+class QPResult:
+    """Outcome of a QP solve.
+
+    Attributes:
+        status: Optimal, infeasible or failed.
+        x: Solution, or ``None``.
+        solve_time: Wall time inside the solver call [s].
+        message: Solver's message when it did not succeed.
+    """
+
+    status: QPStatus
+    x: np.ndarray | None
+    solve_time: float
+    message: str = ""
+
+
+def solve(
+    qp: QP,
+    solver: str,
+    *,
+    warm_start: np.ndarray | None = None,
+    screening: float | None = None,
+) -> QPResult:
+    """Solve a QP with the named solver; never raises for an infeasible problem.
+
+    With ``screening`` and a ``warm_start``, the solver first sees only the rows whose slack
+    at the warm start is below ``screening`` (the others are far from active in a receding
+    horizon); the solution is then checked against every row, violated rows are added and
+    the reduced QP solved again, until no row is violated. The result is the full QP's
+    optimum (unique, H being positive definite): a relaxation's optimum that satisfies all
+    rows is optimal for all rows, and an infeasible subset means an infeasible whole.
+
+    Args:
+        qp: The problem.
+        solver: Solver name (see :func:`available_solvers`).
+        warm_start: A point to measure the slacks at, e.g. the previous solution shifted.
+        screening: Slack threshold [m, or rad for the yaw rows]; ``None`` solves all rows.
+
+    Returns:
+        The :class:`QPResult`; ``solve_time`` covers screening, every solve and the checks.
+
+    Raises:
+        SolverError: The solver is not available.
+    """
+    if screening is None or warm_start is None:
+        return _solve_rows(qp.hessian_factor, qp.H, qp.g, qp.G, qp.h, solver)
+    t0 = time.perf_counter()
+    slack = qp.h - qp.G @ warm_start
+    keep = slack < screening
+    for _ in range(_SCREENING_ROUNDS):
+        res = _solve_rows(qp.hessian_factor, qp.H, qp.g, qp.G[keep], qp.h[keep], solver)
+        if res.status is QPStatus.INFEASIBLE:
+            return QPResult(res.status, None, time.perf_counter() - t0, res.message)
+        if res.status is not QPStatus.OPTIMAL or res.x is None:
+            break
+        violated = qp.G @ res.x - qp.h > _FEASIBILITY_TOL
+        if not violated.any():
+            return QPResult(QPStatus.OPTIMAL, res.x, time.perf_counter() - t0)
+        keep |= violated
+    res = _solve_rows(qp.hessian_factor, qp.H, qp.g, qp.G, qp.h, solver)
+    return QPResult(res.status, res.x, time.perf_counter() - t0, res.message)
+
+
+_SCREENING_ROUNDS = 4
+_FEASIBILITY_TOL = 1e-7  # [m]; interior-point backends stop within 1e-6
+
+
+def _solve_rows(
+    factor: np.ndarray, H: np.ndarray, g: np.ndarray, G: np.ndarray, h: np.ndarray, solver: str
+) -> QPResult:
+    if solver == "quadprog":
+        return _solve_quadprog(factor, g, G, h)
+    return _solve_qpsolvers(H, g, G, h, solver)
+
+
+def _solve_quadprog(factor: np.ndarray, g: np.ndarray, G: np.ndarray, h: np.ndarray) -> QPResult:
+    import quadprog
+
+    t0 = time.perf_counter()
+    try:
+        # quadprog: min ½xᵀGx - aᵀx s.t. Cᵀx >= b; factorized=True passes R⁻¹ for G.
+        x = quadprog.solve_qp(factor, -g, -G.T, -h, 0, True)[0]
+    except ValueError as e:
+        dt = time.perf_counter() - t0
+        msg = str(e)
+        status = QPStatus.INFEASIBLE if "inconsistent" in msg else QPStatus.FAILED
+        return QPResult(status, None, dt, msg)
+    return QPResult(QPStatus.OPTIMAL, x, time.perf_counter() - t0)
+
+
+def _solve_qpsolvers(
+    H: np.ndarray, g: np.ndarray, G: np.ndarray, h: np.ndarray, solver: str
+) -> QPResult:
+    import qpsolvers
+
+    problem = qpsolvers.Problem(H, g, G, h)
+    t0 = time.perf_counter()
+    try:
+        solution = qpsolvers.solve_problem(problem, solver=solver)
+    except qpsolvers.SolverNotFound as e:
+        raise SolverError(f"QP solver {solver!r} is not available: {e}") from e
+    except Exception as e:  # noqa: BLE001 - a backend's own failure is an outcome, not a crash
+        dt = time.perf_counter() - t0
+        log.debug("solver %s raised %r", solver, e)
+        return QPResult(QPStatus.FAILED, None, dt, repr(e))
+    dt = time.perf_counter() - t0
+    if solution.found and solution.x is not None and np.all(np.isfinite(solution.x)):
+        # Interior-point solvers stop at a tolerance: accept small violations only.
+        viol = float(np.max(G @ solution.x - h, initial=0.0))
+        if viol <= 1e-6:
+            return QPResult(QPStatus.OPTIMAL, np.asarray(solution.x), dt)
+        return QPResult(QPStatus.FAILED, None, dt, f"solution violates a row by {viol:.2e}")
+    return QPResult(QPStatus.INFEASIBLE, None, dt, f"{solver} found no solution")

@@ -1,0 +1,1 @@
+"""MuJoCo simulation of the Talos humanoid: robot model loading and world composition."""

@@ -1,0 +1,306 @@
+"""Closed-loop simulation of the reduced model: the MPC every τ, its first jerk executed exactly.
+
+This is the paper's test bed (§V). Each tick the MPC is solved from the true state; the first
+jerk of the plan is integrated exactly; at a step boundary the first free footstep of the
+plan that is being executed becomes the support foot. When a QP is infeasible the robot keeps
+executing the last feasible plan (its capturable end stops the robot) until a QP is feasible
+again; once that plan is used up the robot is taken to have come to rest over its capture
+point (the CoM converges there with the CoP held on it) and stands.
+
+Every executed sample is checked against the *true* nonlinear constraints with the yaw the
+robot actually stepped with: CoP in the rotated support foot (6), CoM in its rotated box
+(10), and, at each landing, the leg-crossing half-plane (2). A violation ends the run as a
+non-previewed **failure**; the CoM coming within ``D`` of any pedestrian (in view or not)
+ends it as a **collision**.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+import numpy.typing as npt
+
+from steprot.geometry.constraints import (
+    Side,
+    com_box_margin,
+    leg_crossing_margin,
+    rectangle_margin,
+)
+from steprot.mpc.controller import WalkingMPC
+from steprot.mpc.model import capture_point, cop, integrate
+from steprot.mpc.plan import Footstep, Plan, QPStatus
+from steprot.mpc.settings import MPCSettings
+
+VIOLATION_TOLERANCE = 1e-6
+"""A true constraint violated by more than this [m] is a failure (solver round-off is ~1e-12)."""
+
+
+class Outcome(str, enum.Enum):
+    """How a reduced run ended."""
+
+    COMPLETED = "completed"
+    COLLISION = "collision"
+    FAILURE = "failure"
+
+
+class Crowd(Protocol):
+    """What the simulation needs of a crowd: positions over time and constant velocities."""
+
+    @property
+    def velocities(self) -> np.ndarray:
+        """(K, 2) velocities [m/s]."""
+        ...
+
+    def positions(self, time_s: float) -> np.ndarray:
+        """(K, 2) positions at a time [m]."""
+        ...
+
+
+@dataclass(frozen=True)
+class ExecutedStep:
+    """A footstep the robot stood on.
+
+    Attributes:
+        position: (2,) foot centre [m].
+        yaw: [rad].
+        side: Which foot.
+        start_time: When it became the support [s].
+    """
+
+    position: np.ndarray
+    yaw: float
+    side: Side
+    start_time: float
+
+
+@dataclass(frozen=True)
+class ReducedRun:
+    """Result and trajectory of a reduced closed-loop run.
+
+    Attributes:
+        outcome: How it ended.
+        end_time: Time of the last executed sample [s].
+        times: (T + 1,) sample times [s].
+        states: (T + 1, 2, 3) executed CoM states.
+        cop: (T + 1, 2) executed CoP [m].
+        support: (T + 1,) index into ``steps`` of the support foot at each sample.
+        steps: Footsteps stood on, in order.
+        pedestrians: (T + 1, K, 2) pedestrian positions [m].
+        n_qps: QPs solved (every Newton iteration counts).
+        n_infeasible: QPs that had no solution.
+        max_violation: Largest true-constraint violation of the executed motion [m].
+        min_pedestrian_distance: Smallest CoM-to-pedestrian distance [m] (inf without any).
+        iteration_times: Build + solve time of every QP [s].
+        plan_violations: Largest true-constraint violation of each MPC step's plan [m]
+            (NaN when infeasible): what the SQP's linearisation leaves behind.
+        event: Description of the failure or collision, empty when completed.
+    """
+
+    outcome: Outcome
+    end_time: float
+    times: np.ndarray
+    states: np.ndarray
+    cop: np.ndarray
+    support: np.ndarray
+    steps: tuple[ExecutedStep, ...]
+    pedestrians: np.ndarray
+    n_qps: int
+    n_infeasible: int
+    max_violation: float
+    min_pedestrian_distance: float
+    iteration_times: np.ndarray
+    plan_violations: np.ndarray
+    event: str = ""
+
+    @property
+    def com(self) -> np.ndarray:
+        """(T + 1, 2) executed CoM [m]."""
+        return self.states[:, :, 0]
+
+    @property
+    def infeasible_rate(self) -> float:
+        """Infeasible QPs over all QPs."""
+        return self.n_infeasible / self.n_qps if self.n_qps else 0.0
+
+
+Reference = Callable[[float], npt.ArrayLike]
+
+
+@dataclass
+class _Fallback:
+    plan: Plan | None = None
+    offset: int = 0
+    resting: bool = field(default=False)
+
+
+def simulate(
+    mpc: WalkingMPC,
+    *,
+    duration: float = 20.0,
+    reference_velocity: npt.ArrayLike | Reference = (0.5, 0.0),
+    crowd: Crowd | None = None,
+    initial_com: npt.ArrayLike = (0.0, 0.0),
+    initial_support: Footstep | None = None,
+    stop_on_event: bool = True,
+) -> ReducedRun:
+    """Run the MPC in closed loop on the reduced model.
+
+    Args:
+        mpc: The controller (reset before the run).
+        duration: Simulated time [s].
+        reference_velocity: ``ċ_ref`` [m/s], a constant (2,) or a function of time.
+        crowd: Pedestrians, or ``None``.
+        initial_com: CoM position at rest at t = 0 [m].
+        initial_support: Support foot at t = 0; defaults to a right foot with yaw 0 under
+            the CoM (the robot starts at rest, balanced on it).
+        stop_on_event: End the run at the first failure or collision.
+
+    Returns:
+        The :class:`ReducedRun`.
+    """
+    st = mpc.settings
+    r = st.robot
+    tau, s_per = st.sampling_time, st.samples_per_step
+    mpc.reset()
+    ref_fn: Reference
+    if callable(reference_velocity):
+        ref_fn = reference_velocity
+    else:
+        const = np.asarray(reference_velocity, dtype=float)
+
+        def ref_fn(_t: float) -> np.ndarray:
+            return const
+
+    x = np.zeros((2, 3))
+    x[:, 0] = np.asarray(initial_com, dtype=float)
+    support = initial_support or Footstep(x[:, 0].copy(), 0.0, Side.RIGHT, (0.0, 0.0))
+    steps = [ExecutedStep(np.asarray(support.position, float), float(support.yaw),
+                          Side(support.side), 0.0)]
+    phase = 0
+    n_ticks = int(round(duration / tau))
+    k_ped = 0 if crowd is None else crowd.velocities.shape[0]
+    times = [0.0]
+    states = [x.copy()]
+    cops = [cop(x, r.com_height, r.gravity)]
+    support_idx = [0]
+    peds = [np.zeros((k_ped, 2)) if crowd is None else crowd.positions(0.0)]
+    n_qps = n_inf = 0
+    iter_times: list[float] = []
+    plan_viol: list[float] = []
+    max_viol = 0.0
+    min_dist = math.inf
+    outcome, event = Outcome.COMPLETED, ""
+    fallback = _Fallback()
+
+    for k in range(n_ticks):
+        t = k * tau
+        ped_now = peds[-1]
+        plan = mpc.step(
+            x, support, phase, np.asarray(ref_fn(t), dtype=float),
+            pedestrian_positions=ped_now,
+            pedestrian_velocities=None if crowd is None else crowd.velocities,
+            time_s=t,
+        )
+        n_qps += len(plan.iterates)
+        n_inf += sum(rep.status is not QPStatus.OPTIMAL for rep in plan.iterates)
+        iter_times.extend(rep.build_time + rep.solve_time for rep in plan.iterates)
+        plan_viol.append(plan.max_violation if plan.feasible else math.nan)
+        if plan.feasible:
+            fallback = _Fallback(plan, 0)
+        else:
+            fallback.offset += 1
+        # The jerk to execute and the footstep that takes over at a boundary.
+        active = fallback.plan
+        if active is not None and fallback.offset < st.horizon:
+            jerk = active.jerk[fallback.offset]
+            x = integrate(x, jerk, tau)
+            next_foot_index = active.sample_step[fallback.offset]
+            nxt = active.footsteps[next_foot_index] if next_foot_index > 0 else None
+        else:
+            # The fallback plan is used up: at rest over its capture point (see module doc).
+            if not fallback.resting and active is not None:
+                xi = capture_point(active.states[-1], r.com_height, r.gravity)
+                x = np.zeros((2, 3))
+                x[:, 0] = xi
+                fallback.resting = True
+            nxt = None
+        phase += 1
+        landed = False
+        if phase == s_per:
+            phase = 0
+            if nxt is not None:  # (resting, the robot stays on its foot)
+                support = Footstep(nxt.position.copy(), nxt.yaw, nxt.side,
+                                   (nxt.yaw, nxt.yaw), 0)
+                steps.append(ExecutedStep(support.position, support.yaw, support.side,
+                                          (k + 1) * tau))
+                landed = True
+        t1 = (k + 1) * tau
+        p = cop(x, r.com_height, r.gravity)
+        times.append(t1)
+        states.append(x.copy())
+        cops.append(p)
+        support_idx.append(len(steps) - 1)
+        peds.append(np.zeros((k_ped, 2)) if crowd is None else crowd.positions(t1))
+
+        viol, what = _true_violation(st, x, p, steps, landed=landed)
+        max_viol = max(max_viol, viol)
+        if k_ped:
+            dist = float(np.min(np.linalg.norm(peds[-1] - x[:, 0], axis=1)))
+            min_dist = min(min_dist, dist)
+        if outcome is Outcome.COMPLETED:
+            if viol > VIOLATION_TOLERANCE:
+                outcome, event = Outcome.FAILURE, f"t={t1:.1f} s: {what} violated by {viol:.3g} m"
+            elif k_ped and dist < st.safety_distance:
+                outcome, event = (Outcome.COLLISION,
+                                  f"t={t1:.1f} s: CoM {dist:.3f} m from a pedestrian")
+        if outcome is not Outcome.COMPLETED and stop_on_event:
+            break
+
+    return ReducedRun(
+        outcome=outcome,
+        end_time=times[-1],
+        times=np.array(times),
+        states=np.array(states),
+        cop=np.array(cops),
+        support=np.array(support_idx),
+        steps=tuple(steps),
+        pedestrians=np.array(peds),
+        n_qps=n_qps,
+        n_infeasible=n_inf,
+        max_violation=max_viol,
+        min_pedestrian_distance=min_dist,
+        iteration_times=np.array(iter_times),
+        plan_violations=np.array(plan_viol),
+        event=event,
+    )
+
+
+def _true_violation(
+    settings: MPCSettings, x: np.ndarray, p: np.ndarray, steps: list[ExecutedStep], *,
+    landed: bool,
+) -> tuple[float, str]:
+    """Largest violation of (6), (10) and, at a landing, (2), by an executed sample [m]."""
+    r = settings.robot
+    foot = steps[-1]
+    checks = {
+        "CoP in the support foot (6)": -float(
+            rectangle_margin(p, foot.position, foot.yaw, r.foot_length, r.foot_width)
+        ),
+        "CoM in the kinematic box (10)": -float(
+            com_box_margin(x[:, 0], foot.position, foot.yaw, int(foot.side), r.stride_length,
+                           r.stride_width)
+        ),
+    }
+    if landed:
+        prev = steps[-2]
+        checks["leg crossing (2)"] = -float(
+            leg_crossing_margin(foot.position, prev.position, prev.yaw, int(prev.side),
+                                r.separation)
+        )
+    what = max(checks, key=lambda name: checks[name])
+    return max(0.0, checks[what]), what

@@ -1,0 +1,1 @@
+"""Whole-body layer: swing-foot trajectories and Placo inverse kinematics for Talos."""

@@ -1,0 +1,387 @@
+"""Whole-body inverse kinematics of Talos with Placo.
+
+One :class:`WholeBodyIK` wraps a Placo ``HumanoidRobot`` (loaded from the mesh-free
+``robots/talos/talos_placo.urdf``) and a ``KinematicsSolver`` with:
+
+- hard frame tasks on ``left_foot`` and ``right_foot`` (position and yaw, sole flat),
+- a soft CoM task, a soft trunk orientation task (upright, given yaw),
+- a soft posture task towards the stand pose (weight ~1e-5, regularisation),
+- joint position limits and, optionally, joint velocity limits over ``dt``.
+
+Each :meth:`WholeBodyIK.solve` is one QP step from the current state (call it at the control
+rate, 100-250 Hz); it returns joint positions in MuJoCo actuator order.
+
+Floating base: Placo (Pinocchio) stores the base as ``q[:7] = (x, y, z, qx, qy, qz, qw)``;
+the MuJoCo free joint is ``(x, y, z, qw, qx, qy, qz)``. Both are the pose of ``base_link``
+in the world; :meth:`WholeBodyIK.free_joint_qpos` and :meth:`WholeBodyIK.set_free_joint_qpos`
+convert. Joint names are the URDF's on both sides; :class:`JointMap` makes the
+actuator ↔ Placo correspondence explicit.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+import xml.etree.ElementTree as ET
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+import placo
+
+from steprot.errors import ConfigError, FrameNotFound, SolverError, SteprotError
+from steprot.sim import talos
+from steprot.wholebody.swing import pose_matrix, wrap_angle
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class IKSettings:
+    """Weights and limits of the whole-body IK.
+
+    Attributes:
+        com_weight: Weight of the soft CoM task [1/m²].
+        trunk_weight: Weight of the soft trunk orientation task [1/rad²].
+        posture_weight: Weight of the posture regularisation [1/rad²].
+        joint_limits: Enforce joint position limits.
+        velocity_limits: Enforce the URDF joint velocity limits over each step's ``dt``.
+    """
+
+    com_weight: float = 1.0
+    trunk_weight: float = 1.0
+    posture_weight: float = 1e-5
+    joint_limits: bool = True
+    velocity_limits: bool = True
+
+    def __post_init__(self) -> None:
+        for name in ("com_weight", "trunk_weight", "posture_weight"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0.0):
+                raise ConfigError(
+                    f"IKSettings.{name} must be a finite weight >= 0, got {value}",
+                    field=name,
+                    value=value,
+                )
+
+
+@dataclass(frozen=True)
+class IKResidual:
+    """Distance from the current IK state to its targets.
+
+    Attributes:
+        left_position: Left foot position error [m].
+        left_angle: Left foot orientation error (rotation angle) [rad].
+        right_position: Right foot position error [m].
+        right_angle: Right foot orientation error [rad].
+        com_position: CoM position error [m].
+    """
+
+    left_position: float
+    left_angle: float
+    right_position: float
+    right_angle: float
+    com_position: float
+
+    @property
+    def max_foot_position(self) -> float:
+        """Larger of the two foot position errors [m]."""
+        return max(self.left_position, self.right_position)
+
+    @property
+    def max_foot_angle(self) -> float:
+        """Larger of the two foot orientation errors [rad]."""
+        return max(self.left_angle, self.right_angle)
+
+
+class JointMap:
+    """Explicit correspondence between MuJoCo actuators and Placo joints.
+
+    Args:
+        actuated_joint_names: MuJoCo joint driven by each actuator, in actuator order (see
+            :func:`steprot.sim.talos.actuated_joint_names`).
+        placo_joint_names: Joint names of the Placo robot.
+        rename: Optional MuJoCo joint name → Placo joint name overrides; by default the
+            names are the URDF's on both sides.
+
+    Raises:
+        FrameNotFound: A MuJoCo joint has no Placo counterpart (the message lists them).
+    """
+
+    def __init__(
+        self,
+        actuated_joint_names: Sequence[str],
+        placo_joint_names: Sequence[str],
+        *,
+        rename: Mapping[str, str] | None = None,
+    ):
+        rename = dict(rename or {})
+        self.mujoco_names: tuple[str, ...] = tuple(actuated_joint_names)
+        self.placo_names: tuple[str, ...] = tuple(rename.get(n, n) for n in self.mujoco_names)
+        valid = set(placo_joint_names)
+        missing = [p for p in self.placo_names if p not in valid]
+        if missing:
+            raise FrameNotFound(
+                f"joints {missing} are not in the Placo robot; valid names: "
+                f"{sorted(placo_joint_names)}"
+            )
+        unmapped = valid - set(self.placo_names)
+        if unmapped:
+            logger.debug("Placo joints without actuator (held by posture): %s", sorted(unmapped))
+
+    def __len__(self) -> int:
+        return len(self.mujoco_names)
+
+
+def _transform(T: npt.ArrayLike, name: str) -> np.ndarray:
+    array = np.asarray(T, dtype=float)
+    if array.shape != (4, 4) or not np.all(np.isfinite(array)):
+        raise ConfigError(f"{name} must be a finite 4x4 transform, got shape {array.shape}")
+    return array
+
+
+def _flat(T_world_frame: np.ndarray) -> np.ndarray:
+    """Keep the position and yaw of a transform, drop roll and pitch."""
+    yaw = float(np.arctan2(T_world_frame[1, 0], T_world_frame[0, 0]))
+    x, y, z = T_world_frame[:3, 3]
+    return pose_matrix(x, y, z, yaw)
+
+
+def _rotation_angle(R: np.ndarray) -> float:
+    return float(np.arccos(np.clip(0.5 * (np.trace(R) - 1.0), -1.0, 1.0)))
+
+
+def _check_frames(urdf_path: Path) -> None:
+    """Fail early, and clearly, when Placo's HumanoidRobot would miss its frames."""
+    try:
+        links = {link.get("name") for link in ET.parse(urdf_path).getroot().iter("link")}
+    except ET.ParseError as e:
+        raise SteprotError(f"cannot parse the URDF {urdf_path}: {e}") from e
+    needed = [*talos.FOOT_FRAMES.values(), talos.TRUNK_FRAME]
+    if missing := [f for f in needed if f not in links]:
+        raise FrameNotFound(
+            f"frames {missing} missing from {urdf_path}; Placo's HumanoidRobot needs "
+            f"{needed}. Rebuild it with scripts/build_talos.py."
+        )
+
+
+class WholeBodyIK:
+    """Placo whole-body IK: feet (hard), CoM and trunk (soft), posture, limits.
+
+    The robot starts at Placo's neutral configuration (knees straight), which is also the
+    initial posture target: call :meth:`set_state` and :meth:`set_posture` with the MuJoCo
+    ``stand`` keyframe before solving.
+
+    Args:
+        urdf_path: Placo-ready URDF; defaults to ``robots/talos/talos_placo.urdf``.
+        settings: Task weights and limits.
+        actuated_joint_names: MuJoCo joint of each actuator, in actuator order.
+        rename: MuJoCo → Placo joint name overrides, see :class:`JointMap`.
+
+    Raises:
+        SteprotError: The URDF is missing or Placo cannot load it, or it lacks the
+            ``left_foot``/``right_foot``/``trunk`` frames.
+        FrameNotFound: An actuated joint is not in the Placo robot.
+    """
+
+    def __init__(
+        self,
+        urdf_path: Path | None = None,
+        settings: IKSettings | None = None,
+        *,
+        actuated_joint_names: Sequence[str] = talos.JOINT_NAMES,
+        rename: Mapping[str, str] | None = None,
+    ):
+        urdf_path = talos.PLACO_URDF_PATH if urdf_path is None else Path(urdf_path)
+        if not urdf_path.is_file():
+            raise SteprotError(
+                f"Placo URDF {urdf_path} does not exist; regenerate it with "
+                "`python scripts/build_talos.py`."
+            )
+        self.settings = IKSettings() if settings is None else settings
+        _check_frames(urdf_path)
+        try:
+            self.robot = placo.HumanoidRobot(str(urdf_path))
+        except (RuntimeError, ValueError) as e:
+            raise SteprotError(f"Placo cannot load {urdf_path}: {e}") from e
+        self.joint_map = JointMap(actuated_joint_names, self.robot.joint_names(), rename=rename)
+        self.last_solve_time = float("nan")
+        """Wall time of the latest :meth:`solve` [s]."""
+        self._build_solver()
+
+    def _build_solver(self) -> None:
+        s = self.settings
+        solver = placo.KinematicsSolver(self.robot)
+        solver.mask_fbase(False)
+        solver.enable_joint_limits(s.joint_limits)
+        solver.enable_velocity_limits(s.velocity_limits)
+        self.robot.update_kinematics()
+        self._foot_tasks = {}
+        for side, frame in talos.FOOT_FRAMES.items():
+            task = solver.add_frame_task(frame, self.robot.get_T_world_frame(frame))
+            task.configure(frame, "hard", 1.0, 1.0)
+            self._foot_tasks[side] = task
+        self._com_task = solver.add_com_task(self.robot.com_world())
+        self._com_task.configure("com", "soft", s.com_weight)
+        self._trunk_task = solver.add_orientation_task(talos.TRUNK_FRAME, np.eye(3))
+        self._trunk_task.configure("trunk", "soft", s.trunk_weight)
+        self._posture_task = solver.add_joints_task()
+        self._posture_task.configure("posture", "soft", s.posture_weight)
+        self.solver = solver
+        self.set_posture(self.joint_positions())
+
+    # -- state ---------------------------------------------------------------------------------
+
+    def set_joint_positions(self, positions: Mapping[str, float] | npt.ArrayLike) -> None:
+        """Set joint positions, by Placo joint name or as an array in actuator order [rad].
+
+        Raises:
+            FrameNotFound: A joint name is unknown.
+            ConfigError: The array does not have one value per actuator.
+        """
+        if isinstance(positions, Mapping):
+            valid = set(self.robot.joint_names())
+            for name, value in positions.items():
+                if name not in valid:
+                    raise FrameNotFound(
+                        f"no joint {name!r} in the Placo robot; valid names: {sorted(valid)}"
+                    )
+                self.robot.set_joint(name, float(value))
+        else:
+            array = np.asarray(positions, dtype=float).reshape(-1)
+            if array.shape != (len(self.joint_map),):
+                raise ConfigError(
+                    f"expected {len(self.joint_map)} joint positions in actuator order, "
+                    f"got {array.shape[0]}"
+                )
+            for name, value in zip(self.joint_map.placo_names, array, strict=True):
+                self.robot.set_joint(name, float(value))
+        self.robot.update_kinematics()
+
+    def joint_positions(self) -> np.ndarray:
+        """Current joint positions in MuJoCo actuator order [rad], shape (n_actuators,)."""
+        return np.array([self.robot.get_joint(n) for n in self.joint_map.placo_names])
+
+    def joint_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper joint limits in actuator order [rad], two arrays (n_actuators,)."""
+        limits = np.array([self.robot.get_joint_limits(n) for n in self.joint_map.placo_names])
+        return limits[:, 0], limits[:, 1]
+
+    def free_joint_qpos(self) -> np.ndarray:
+        """Base pose as a MuJoCo free joint (x, y, z, qw, qx, qy, qz), shape (7,)."""
+        q = np.asarray(self.robot.state.q)
+        return np.concatenate([q[:3], q[6:7], q[3:6]])
+
+    def set_free_joint_qpos(self, qpos: npt.ArrayLike) -> None:
+        """Set the base pose from a MuJoCo free joint (x, y, z, qw, qx, qy, qz).
+
+        Raises:
+            ConfigError: ``qpos`` does not have 7 values.
+        """
+        qpos_arr = np.asarray(qpos, dtype=float).reshape(-1)
+        if qpos_arr.shape != (7,):
+            raise ConfigError(f"a free joint has 7 coordinates, got {qpos_arr.shape[0]}")
+        q = np.array(self.robot.state.q)
+        q[:3] = qpos_arr[:3]
+        q[3:6] = qpos_arr[4:7]
+        q[6] = qpos_arr[3]
+        q[3:7] /= np.linalg.norm(q[3:7])
+        self.robot.state.q = q
+        self.robot.update_kinematics()
+
+    def set_state(self, free_joint_qpos: npt.ArrayLike, joint_positions: npt.ArrayLike) -> None:
+        """Set the whole configuration from MuJoCo (free joint + actuated joints)."""
+        self.set_free_joint_qpos(free_joint_qpos)
+        self.set_joint_positions(joint_positions)
+
+    def set_posture(self, joint_positions: Mapping[str, float] | npt.ArrayLike) -> None:
+        """Set the posture-regularisation target, by name or in actuator order [rad]."""
+        if isinstance(joint_positions, Mapping):
+            target = {str(k): float(v) for k, v in joint_positions.items()}
+        else:
+            array = np.asarray(joint_positions, dtype=float).reshape(-1)
+            target = dict(zip(self.joint_map.placo_names, map(float, array), strict=True))
+        self._posture_task.set_joints(target)
+
+    def T_world_foot(self, side: str) -> np.ndarray:
+        """Current foot frame (sole centre on the sole plane), shape (4, 4).
+
+        Raises:
+            FrameNotFound: ``side`` is neither ``"left"`` nor ``"right"``.
+        """
+        if side not in talos.FOOT_FRAMES:
+            raise FrameNotFound(f"no foot side {side!r}; valid: {list(talos.FOOT_FRAMES)}")
+        return np.array(self.robot.get_T_world_frame(talos.FOOT_FRAMES[side]))
+
+    def p_world_com(self) -> np.ndarray:
+        """Current centre of mass in the world [m], shape (3,)."""
+        return np.array(self.robot.com_world())
+
+    def errors(
+        self, T_world_left: npt.ArrayLike, T_world_right: npt.ArrayLike, p_world_com: npt.ArrayLike
+    ) -> IKResidual:
+        """Residuals of the current state against foot and CoM targets.
+
+        The foot targets are flattened (roll and pitch dropped) as in :meth:`solve`.
+        """
+        residual = {}
+        for side, T in (("left", T_world_left), ("right", T_world_right)):
+            T_target = _flat(_transform(T, f"T_world_{side}"))
+            T_now = self.T_world_foot(side)
+            residual[f"{side}_position"] = float(np.linalg.norm(T_now[:3, 3] - T_target[:3, 3]))
+            residual[f"{side}_angle"] = _rotation_angle(T_target[:3, :3].T @ T_now[:3, :3])
+        com = np.asarray(p_world_com, dtype=float)
+        residual["com_position"] = float(np.linalg.norm(self.p_world_com() - com))
+        return IKResidual(**residual)
+
+    # -- solve ---------------------------------------------------------------------------------
+
+    def solve(
+        self,
+        T_world_left: npt.ArrayLike,
+        T_world_right: npt.ArrayLike,
+        p_world_com: npt.ArrayLike,
+        yaw_trunk: float,
+        dt: float,
+    ) -> np.ndarray:
+        """One IK step towards the targets, from the current state.
+
+        Args:
+            T_world_left: Left foot target (sole centre), (4, 4); only its position and yaw
+                are used, the sole is kept flat.
+            T_world_right: Right foot target, (4, 4).
+            p_world_com: CoM target [m], (3,).
+            yaw_trunk: Trunk yaw target [rad]; the trunk is kept upright. Use
+                :func:`steprot.wholebody.swing.mean_yaw` of the feet yaws.
+            dt: Time step of this IK step [s] (scales the velocity limits).
+
+        Returns:
+            Joint positions in MuJoCo actuator order [rad], (n_actuators,).
+
+        Raises:
+            ConfigError: Bad target shape or non-positive ``dt``.
+            SolverError: Placo's QP failed (e.g. a hard foot target is out of reach within
+                the velocity limits of one step).
+        """
+        if not dt > 0.0:
+            raise ConfigError(f"dt must be > 0 s, got {dt}", field="dt", value=dt)
+        com = np.asarray(p_world_com, dtype=float).reshape(-1)
+        if com.shape != (3,):
+            raise ConfigError(f"p_world_com must have 3 coordinates, got {com.shape[0]}")
+        for side, T in (("left", T_world_left), ("right", T_world_right)):
+            self._foot_tasks[side].T_world_frame = _flat(_transform(T, f"T_world_{side}"))
+        self._com_task.target_world = com
+        self._trunk_task.R_world_frame = pose_matrix(0.0, 0.0, 0.0, float(wrap_angle(yaw_trunk)))[
+            :3, :3
+        ]
+        self.solver.dt = dt
+        start = time.perf_counter()
+        try:
+            self.solver.solve(True)
+        except RuntimeError as e:
+            raise SolverError(f"Placo IK step failed: {e}") from e
+        self.robot.update_kinematics()
+        self.last_solve_time = time.perf_counter() - start
+        return self.joint_positions()

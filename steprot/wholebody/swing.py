@@ -1,0 +1,252 @@
+"""Swing-foot trajectory between two planar footstep poses (x, y, yaw).
+
+Timing: the horizontal motion and the yaw follow a minimum-jerk profile ``s(t)`` (zero
+velocity and acceleration at lift-off and touch-down), the height follows
+``lift_height * sin²(π t / T)``. The height rises quadratically while ``s`` rises cubically,
+so the foot leaves the floor before it moves sideways. The planar path bows away from the
+stance foot by ``bow`` at mid-swing so that the swing sole's footprint clears the stance sole
+in the plane, not only in 3D (MuJoCo can miss an overlap when the lifted sole passes over the
+other, DESIGN §4). Pure numpy.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from steprot.errors import ConfigError
+
+
+def wrap_angle(angle: npt.ArrayLike) -> np.ndarray:
+    """Wrap angles to [-π, π) [rad]."""
+    return (np.asarray(angle, dtype=float) + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def mean_yaw(yaw_a: float, yaw_b: float) -> float:
+    """Circular mean of two yaws [rad] (the bisector of the shorter arc)."""
+    return float(yaw_a + 0.5 * wrap_angle(yaw_b - yaw_a))
+
+
+def pose_matrix(x: float, y: float, z: float, yaw: float) -> np.ndarray:
+    """Homogeneous transform of a flat pose: translation (x, y, z) [m], rotation yaw [rad].
+
+    Returns:
+        ``T_world_frame``, shape (4, 4).
+    """
+    c, s = np.cos(yaw), np.sin(yaw)
+    T = np.eye(4)
+    T[:2, :2] = [[c, -s], [s, c]]
+    T[:3, 3] = [x, y, z]
+    return T
+
+
+def _min_jerk(phase: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Minimum-jerk profile s(φ) = 10φ³ − 15φ⁴ + 6φ⁵ and ds/dφ, for φ in [0, 1]."""
+    s = phase**3 * (10.0 - 15.0 * phase + 6.0 * phase**2)
+    ds = 30.0 * phase**2 * (1.0 - phase) ** 2
+    return s, ds
+
+
+def _rectangle_corners(pose: np.ndarray, length: float, width: float) -> np.ndarray:
+    """Corners of a centred rectangle at planar pose (x, y, yaw), shape (4, 2)."""
+    half = 0.5 * np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]]) * [length, width]
+    c, s = np.cos(pose[2]), np.sin(pose[2])
+    return half @ np.array([[c, s], [-s, c]]) + pose[:2]
+
+
+def rectangle_gap(
+    pose_a: npt.ArrayLike, pose_b: npt.ArrayLike, *, length: float, width: float
+) -> float:
+    """Separating gap between two equal centred rectangles in the plane [m].
+
+    Args:
+        pose_a: (x, y, yaw) of the first rectangle's centre [m, m, rad].
+        pose_b: (x, y, yaw) of the second one.
+        length: Rectangle size along its x axis [m].
+        width: Rectangle size along its y axis [m].
+
+    Returns:
+        The largest gap along a separating axis (positive when apart, negative by the
+        smallest overlap depth when they intersect). A lower bound of the true distance.
+    """
+    corners = [
+        _rectangle_corners(np.asarray(p, dtype=float), length, width) for p in (pose_a, pose_b)
+    ]
+    gap = -np.inf
+    for pose in (pose_a, pose_b):
+        yaw = float(np.asarray(pose, dtype=float)[2])
+        for axis in (np.array([np.cos(yaw), np.sin(yaw)]), np.array([-np.sin(yaw), np.cos(yaw)])):
+            pa, pb = corners[0] @ axis, corners[1] @ axis
+            gap = max(gap, pb.min() - pa.max(), pa.min() - pb.max())
+    return float(gap)
+
+
+@dataclass(frozen=True)
+class SwingTrajectory:
+    """Swing-foot pose over one step, from lift-off (t = 0) to touch-down (t = duration).
+
+    Attributes:
+        start: Lift-off footstep (x, y, yaw) [m, m, rad], shape (3,).
+        end: Touch-down footstep (x, y, yaw), shape (3,).
+        duration: Swing time [s].
+        lift_height: Maximum sole height above the floor, reached at mid-swing [m].
+        bow: Planar offset of the path at mid-swing, perpendicular to the step [m]; positive
+            to the left of the travel direction. See :func:`outward_bow`.
+    """
+
+    start: np.ndarray
+    end: np.ndarray
+    duration: float
+    lift_height: float = 0.05
+    bow: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("start", "end"):
+            value = np.asarray(getattr(self, name), dtype=float).reshape(-1)
+            if value.shape != (3,) or not np.all(np.isfinite(value)):
+                raise ConfigError(
+                    f"SwingTrajectory.{name} must be a finite (x, y, yaw), got {value}",
+                    field=name,
+                    value=value,
+                )
+            object.__setattr__(self, name, value)
+        if not self.duration > 0.0:
+            raise ConfigError(
+                f"SwingTrajectory.duration must be > 0 s, got {self.duration}",
+                field="duration",
+                value=self.duration,
+            )
+        if not self.lift_height >= 0.0:
+            raise ConfigError(
+                f"SwingTrajectory.lift_height must be >= 0 m, got {self.lift_height}",
+                field="lift_height",
+                value=self.lift_height,
+            )
+
+    @property
+    def delta_yaw(self) -> float:
+        """Signed yaw change along the shorter arc [rad]."""
+        return float(wrap_angle(self.end[2] - self.start[2]))
+
+    @property
+    def lateral(self) -> np.ndarray:
+        """Unit vector of positive ``bow``: left of the travel direction, shape (2,).
+
+        For a pure turn in place (no travel) it is the start foot's left (+y) axis.
+        """
+        travel = self.end[:2] - self.start[:2]
+        norm = np.linalg.norm(travel)
+        if norm < 1e-9:
+            return np.array([-np.sin(self.start[2]), np.cos(self.start[2])])
+        return np.array([-travel[1], travel[0]]) / norm
+
+    def sample(self, t: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        """Swing pose and velocity at times ``t`` (clipped to [0, duration]).
+
+        Args:
+            t: Times since lift-off [s], scalar or shape (K,).
+
+        Returns:
+            ``pose`` (x, y, z, yaw) [m, m, m, rad] and its time derivative [m/s, rad/s],
+            each of shape (K, 4) (or (4,) for a scalar ``t``).
+        """
+        t_arr = np.asarray(t, dtype=float)
+        phase = np.clip(t_arr / self.duration, 0.0, 1.0)  # (K,)
+        s, ds = _min_jerk(phase)
+        # Bow profile sin(πs): broad, so the offset is already there while the foot turns
+        # near the stance foot's heel or toe; ds/dt = 0 keeps the end velocities zero.
+        bump = np.sin(np.pi * s)
+        dbump = np.pi * np.cos(np.pi * s) * ds
+        travel = self.end[:2] - self.start[:2]
+        xy = self.start[:2] + s[..., None] * travel + self.bow * bump[..., None] * self.lateral
+        dxy = ds[..., None] * travel + self.bow * dbump[..., None] * self.lateral
+        z = self.lift_height * np.sin(np.pi * phase) ** 2
+        dz = self.lift_height * np.pi * np.sin(2.0 * np.pi * phase)
+        yaw = self.start[2] + s * self.delta_yaw
+        dyaw = ds * self.delta_yaw
+        inside = (t_arr >= 0.0) & (t_arr <= self.duration)
+        pose = np.concatenate([xy, z[..., None], yaw[..., None]], axis=-1)
+        velocity = np.concatenate([dxy, dz[..., None], dyaw[..., None]], axis=-1)
+        velocity = velocity * (inside[..., None] / self.duration)
+        return pose, velocity
+
+    def T_world_swing(self, t: float) -> np.ndarray:
+        """Swing-foot frame (sole centre on the sole plane) at time ``t`` [s], shape (4, 4)."""
+        pose, _ = self.sample(t)
+        x, y, z, yaw = pose
+        return pose_matrix(x, y, z, yaw)
+
+
+def min_planar_gap(
+    trajectory: SwingTrajectory,
+    stance: npt.ArrayLike,
+    *,
+    length: float,
+    width: float,
+    samples: int = 101,
+) -> float:
+    """Smallest footprint gap between the swing and stance soles along the swing [m].
+
+    Args:
+        trajectory: The swing.
+        stance: Stance footstep (x, y, yaw) [m, m, rad].
+        length: Sole length [m].
+        width: Sole width [m].
+        samples: Number of evenly spaced instants checked.
+
+    Returns:
+        The minimum of :func:`rectangle_gap` over the sampled swing (negative on overlap).
+    """
+    poses, _ = trajectory.sample(np.linspace(0.0, trajectory.duration, samples))
+    return min(rectangle_gap(p[[0, 1, 3]], stance, length=length, width=width) for p in poses)
+
+
+def outward_bow(
+    start: npt.ArrayLike,
+    end: npt.ArrayLike,
+    stance: npt.ArrayLike,
+    *,
+    length: float,
+    width: float,
+    clearance: float = 0.02,
+    max_bow: float = 0.15,
+) -> float:
+    """Smallest bow away from the stance foot giving a planar clearance along the swing.
+
+    The direction is the side of the travel line opposite the stance foot. If the straight
+    path already clears, the bow is 0. The search stops at ``max_bow``; when even that does
+    not reach the clearance (for example when the end poses themselves are too close), it
+    returns ``max_bow`` and the caller should check :func:`min_planar_gap`.
+
+    Args:
+        start: Lift-off footstep (x, y, yaw) [m, m, rad].
+        end: Touch-down footstep (x, y, yaw).
+        stance: Stance footstep (x, y, yaw).
+        length: Sole length [m].
+        width: Sole width [m].
+        clearance: Required footprint gap [m].
+        max_bow: Largest bow tried [m].
+
+    Returns:
+        Signed bow for :class:`SwingTrajectory` [m].
+    """
+    straight = SwingTrajectory(np.asarray(start), np.asarray(end), duration=1.0, lift_height=0.0)
+    stance_arr = np.asarray(stance, dtype=float)
+    side = np.dot(stance_arr[:2] - 0.5 * (straight.start[:2] + straight.end[:2]), straight.lateral)
+    sign = -1.0 if side > 0.0 else 1.0
+
+    def gap(bow: float) -> float:
+        trial = SwingTrajectory(straight.start, straight.end, 1.0, 0.0, sign * bow)
+        return min_planar_gap(trial, stance_arr, length=length, width=width)
+
+    if gap(0.0) >= clearance:
+        return 0.0
+    if gap(max_bow) < clearance:
+        return sign * max_bow
+    lo, hi = 0.0, max_bow
+    for _ in range(30):  # bisection to 1e-10 m
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if gap(mid) >= clearance else (mid, hi)
+    return sign * hi

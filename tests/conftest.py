@@ -1,0 +1,34 @@
+"""Shared pytest fixtures: heavy models are loaded once per session."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from steprot.sim import talos
+from steprot.sim.world import World, build_world
+
+
+@pytest.fixture(scope="session")
+def talos_world_model() -> mujoco.MjModel:
+    """Compiled world (floor + Talos, no pedestrians); never mutate it."""
+    return build_world(0).model
+
+
+@pytest.fixture()
+def talos_world(talos_world_model: mujoco.MjModel) -> World:
+    """A fresh World at the stand keyframe, sharing the session's compiled model."""
+    model = talos_world_model
+    world = World(model, mujoco.MjData(model), np.zeros(0, dtype=int), 1.7)
+    world.reset()
+    return world
+
+
+@pytest.fixture(scope="session")
+def stand_state(talos_world_model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
+    """Free-joint qpos (7,) and actuated joint positions (nu,) of the stand keyframe."""
+    model = talos_world_model
+    key = model.key(talos.STAND_KEYFRAME)
+    qpos_indices = talos.joint_qpos_indices(model, talos.actuated_joint_names(model))
+    return key.qpos[:7].copy(), key.qpos[qpos_indices].copy()

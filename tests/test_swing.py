@@ -1,0 +1,123 @@
+"""Swing-foot trajectory properties."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from steprot.errors import ConfigError
+from steprot.sim.talos import SOLE
+from steprot.wholebody.swing import (
+    SwingTrajectory,
+    mean_yaw,
+    min_planar_gap,
+    outward_bow,
+    pose_matrix,
+    rectangle_gap,
+    wrap_angle,
+)
+
+START = np.array([0.0, 0.085, 0.0])
+END = np.array([0.4, 0.10, np.deg2rad(20.0)])
+
+
+@pytest.fixture()
+def swing() -> SwingTrajectory:
+    return SwingTrajectory(START, END, duration=0.8, lift_height=0.06, bow=0.03)
+
+
+def test_starts_and_ends_at_the_poses_at_rest(swing: SwingTrajectory) -> None:
+    (pose0, vel0), (pose1, vel1) = swing.sample(0.0), swing.sample(swing.duration)
+    np.testing.assert_allclose(pose0, [*START[:2], 0.0, START[2]], atol=1e-12)
+    np.testing.assert_allclose(pose1, [*END[:2], 0.0, END[2]], atol=1e-12)
+    np.testing.assert_allclose(vel0, 0.0, atol=1e-12)
+    np.testing.assert_allclose(vel1, 0.0, atol=1e-12)
+
+
+def test_velocity_matches_finite_differences(swing: SwingTrajectory) -> None:
+    t = np.linspace(0.01, 0.79, 40)
+    h = 1e-6
+    numeric = (swing.sample(t + h)[0] - swing.sample(t - h)[0]) / (2 * h)
+    np.testing.assert_allclose(swing.sample(t)[1], numeric, atol=1e-5)
+
+
+def test_height_peaks_at_lift_height(swing: SwingTrajectory) -> None:
+    poses, _ = swing.sample(np.linspace(0.0, swing.duration, 801))
+    assert poses[:, 2].max() == pytest.approx(0.06, abs=1e-9)
+    assert poses[400, 2] == pytest.approx(0.06)
+    assert poses[:, 2].min() >= 0.0
+
+
+def test_yaw_is_monotone_along_the_shortest_arc() -> None:
+    swing = SwingTrajectory([0, 0, np.deg2rad(170)], [0.3, 0, np.deg2rad(-170)], 0.8)
+    assert swing.delta_yaw == pytest.approx(np.deg2rad(20.0))
+    yaw = swing.sample(np.linspace(0.0, 0.8, 200))[0][:, 3]
+    assert np.all(np.diff(yaw) >= 0.0)
+    assert yaw[-1] - yaw[0] == pytest.approx(np.deg2rad(20.0))
+
+
+def test_bow_is_lateral_and_peaks_mid_swing(swing: SwingTrajectory) -> None:
+    mid, _ = swing.sample(0.4)
+    straight_mid = 0.5 * (START[:2] + END[:2])
+    offset = mid[:2] - straight_mid
+    assert np.linalg.norm(offset) == pytest.approx(0.03)
+    assert np.dot(offset, END[:2] - START[:2]) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_outward_bow_clears_the_stance_sole() -> None:
+    # A right foot swings past a left stance foot yawed by 22.5° (the swing turns 0° -> 45°),
+    # 0.13 m to its side: both end poses clear the stance sole but the straight path does not.
+    yaw = np.deg2rad(22.5)
+    R_stance = np.array([[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]])
+    stance = np.array([0.0, 0.0, yaw])
+    start = np.array([*(R_stance @ [-0.2, -0.13]), 0.0])
+    end = np.array([*(R_stance @ [0.2, -0.13]), 2 * yaw])
+    sole = {"length": SOLE.length, "width": SOLE.width}
+    assert min(rectangle_gap(p, stance, **sole) for p in (start, end)) > 0.02
+    assert min_planar_gap(SwingTrajectory(start, end, 0.8), stance, **sole) < 0.0
+    bow = outward_bow(start, end, stance, clearance=0.02, **sole)
+    assert bow < 0.0  # away from the stance foot, i.e. to the right of the travel
+    bowed = SwingTrajectory(start, end, 0.8, bow=bow)
+    assert min_planar_gap(bowed, stance, **sole) == pytest.approx(0.02, abs=1e-4)
+
+
+def test_outward_bow_saturates_when_the_end_poses_are_too_close() -> None:
+    stance = np.array([0.0, 0.0, 0.0])
+    start, end = [-0.2, -0.14, 0.0], [0.2, -0.14, 0.0]
+    bow = outward_bow(start, end, stance, length=0.221, width=0.134, clearance=0.05, max_bow=0.1)
+    assert bow == -0.1
+
+
+def test_outward_bow_is_zero_when_straight_clears() -> None:
+    stance = np.array([0.0, 0.1, 0.0])
+    bow = outward_bow([-0.2, -0.1, 0.0], [0.2, -0.1, 0.0], stance, length=0.221, width=0.134)
+    assert bow == 0.0
+
+
+def test_rectangle_gap() -> None:
+    assert rectangle_gap([0, 0, 0], [0, 0.2, 0], length=0.2, width=0.1) == pytest.approx(0.1)
+    assert rectangle_gap([0, 0, 0], [0, 0.05, 0], length=0.2, width=0.1) == pytest.approx(-0.05)
+    rotated = rectangle_gap([0, 0, 0], [0, 0.2, np.pi / 2], length=0.2, width=0.1)
+    assert rotated == pytest.approx(0.2 - 0.05 - 0.1)
+
+
+def test_angle_helpers() -> None:
+    assert wrap_angle(3 * np.pi / 2) == pytest.approx(-np.pi / 2)
+    assert mean_yaw(np.deg2rad(170), np.deg2rad(-170)) == pytest.approx(np.pi)
+    T = pose_matrix(1.0, 2.0, 0.1, np.pi / 2)
+    np.testing.assert_allclose(T @ [1, 0, 0, 1], [1.0, 3.0, 0.1, 1.0], atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"duration": 0.0}, r"duration must be > 0 s, got 0.0"),
+        ({"lift_height": -0.01}, r"lift_height must be >= 0 m"),
+        ({"start": [0.0, 0.0]}, r"start must be a finite \(x, y, yaw\)"),
+        ({"end": [0.0, np.nan, 0.0]}, r"end must be a finite \(x, y, yaw\)"),
+    ],
+)
+def test_bad_parameters_raise(kwargs: dict[str, object], match: str) -> None:
+    args: dict[str, object] = {"start": START, "end": END, "duration": 0.8} | kwargs
+    with pytest.raises(ConfigError, match=match):
+        SwingTrajectory(**args)  # type: ignore[arg-type]

@@ -1,0 +1,169 @@
+"""The generated Talos MJCF: structure, sole geometry, collision filter, standing still."""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from steprot.errors import FrameNotFound, SteprotError
+from steprot.sim import talos
+from steprot.sim.world import FLOOR_GEOM, World
+
+
+def test_structure(talos_world_model: mujoco.MjModel) -> None:
+    model = talos_world_model
+    assert model.nu == 32
+    assert tuple(model.actuator(a).name for a in range(model.nu)) == talos.ACTUATOR_NAMES
+    assert talos.actuated_joint_names(model) == talos.JOINT_NAMES
+    assert model.opt.timestep == pytest.approx(0.002)
+    assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    assert model.jnt_type[model.joint(talos.FREE_JOINT).id] == mujoco.mjtJoint.mjJNT_FREE
+    assert model.body(model.jnt_bodyid[model.joint(talos.FREE_JOINT).id]).name == talos.BASE_BODY
+    legs = talos.leg_qpos_indices(model)
+    assert len(set(legs)) == 12 and min(legs) >= 7
+    dofs = talos.joint_dof_indices(model, talos.JOINT_NAMES)
+    np.testing.assert_allclose(model.dof_armature[dofs], 0.1)
+    assert model.body_subtreemass[model.body(talos.BASE_BODY).id] == pytest.approx(90.27, abs=0.01)
+
+
+def test_servos_use_urdf_effort_limits(talos_world_model: mujoco.MjModel) -> None:
+    model = talos_world_model
+    urdf = talos.example_robot_data_dir() / "robots" / "talos_reduced.urdf"
+    effort = {
+        j.get("name"): float(j.find("limit").get("effort"))  # type: ignore[union-attr]
+        for j in ET.parse(urdf).getroot().iter("joint")
+        if j.get("type") == "revolute"
+    }
+    for a, joint in enumerate(talos.JOINT_NAMES):
+        np.testing.assert_allclose(model.actuator_forcerange[a], [-effort[joint], effort[joint]])
+        assert model.actuator_forcelimited[a]
+    legs = talos.actuator_ids(model, [talos.actuator_name(j) for j in talos.LEG_JOINT_NAMES])
+    np.testing.assert_allclose(model.actuator_gainprm[legs, 0], 30000.0)
+    np.testing.assert_allclose(model.actuator_biasprm[legs, 1], -30000.0)
+
+
+def test_sole_geometry(talos_world_model: mujoco.MjModel) -> None:
+    model = talos_world_model
+    assert talos.SOLE.length == pytest.approx(0.221)
+    assert talos.SOLE.width == pytest.approx(0.134)
+    for side, geom_id in talos.sole_geom_ids(model).items():
+        geom = model.geom(geom_id)
+        assert model.body(geom.bodyid[0]).name == talos.ANKLE_BODIES[side]
+        assert geom.type[0] == mujoco.mjtGeom.mjGEOM_BOX
+        np.testing.assert_allclose(geom.pos[0] + geom.size[0], talos.SOLE.x_max)
+        np.testing.assert_allclose(geom.pos[0] - geom.size[0], talos.SOLE.x_min)
+        np.testing.assert_allclose(geom.size[1], talos.SOLE.half_width)
+        np.testing.assert_allclose(geom.pos[2] - geom.size[2], -talos.SOLE.depth)
+        site = model.site(talos.FOOT_FRAMES[side])
+        np.testing.assert_allclose(site.pos, talos.SOLE.p_ankle_center)
+
+
+def test_mesh_paths_are_relative_and_meshes_not_copied() -> None:
+    root = ET.parse(talos.MJCF_PATH).getroot()
+    files = [m.get("file", "") for m in root.iter("mesh")]
+    assert files and not any(Path(f).is_absolute() for f in files)
+    assert all(c.get("meshdir") is None for c in root.iter("compiler"))
+    copied = [p for p in talos.ROBOT_DIR.rglob("*") if p.suffix.lower() in {".stl", ".dae", ".obj"}]
+    assert copied == []
+    urdf = talos.PLACO_URDF_PATH.read_text()
+    assert "<mesh" not in urdf and "package://" not in urdf
+
+
+def _can_collide(model: mujoco.MjModel, g1: int, g2: int) -> bool:
+    return bool(
+        (model.geom_contype[g1] & model.geom_conaffinity[g2])
+        or (model.geom_contype[g2] & model.geom_conaffinity[g1])
+    )
+
+
+def test_only_the_soles_collide_with_each_other(talos_world_model: mujoco.MjModel) -> None:
+    model = talos_world_model
+    floor = model.geom(FLOOR_GEOM).id
+    soles = sorted(talos.sole_geom_ids(model).values())
+    robot = [g for g in range(model.ngeom) if model.geom_bodyid[g] != 0]
+    pairs = {
+        (a, b) for i, a in enumerate(robot) for b in robot[i + 1 :] if _can_collide(model, a, b)
+    }
+    assert pairs == {tuple(soles)}
+    assert all(_can_collide(model, s, floor) for s in soles)
+    visual = [g for g in robot if model.geom_group[g] == 2]
+    assert visual and all(not _can_collide(model, g, floor) for g in visual)
+
+
+def test_stand_keyframe_is_flat_with_com_above_feet(talos_world: World) -> None:
+    data = talos_world.data
+    feet = [data.site(talos.FOOT_FRAMES[s]) for s in talos.SIDES]
+    for foot in feet:
+        assert foot.xpos[2] == pytest.approx(0.0, abs=1e-6)
+        np.testing.assert_allclose(foot.xmat.reshape(3, 3), np.eye(3), atol=1e-6)
+    centre = 0.5 * (feet[0].xpos + feet[1].xpos)
+    p_world_com = data.subtree_com[talos_world.model.body(talos.BASE_BODY).id]
+    np.testing.assert_allclose(p_world_com[:2], centre[:2], atol=1e-5)
+    assert p_world_com[2] == pytest.approx(0.877, abs=0.001)
+
+
+def test_stands_still_for_two_seconds(talos_world: World) -> None:
+    model, data = talos_world.model, talos_world.data
+    floor = model.geom(FLOOR_GEOM).id
+    soles = set(talos.sole_geom_ids(model).values())
+    z_base = data.qpos[2]
+    non_foot_contacts = 0
+    for _ in range(int(2.0 / model.opt.timestep)):
+        mujoco.mj_step(model, data)
+        for contact in data.contact[: data.ncon]:
+            geoms = {contact.geom1, contact.geom2}
+            if floor in geoms and not geoms & soles:
+                non_foot_contacts += 1
+    assert [w.number for w in data.warning] == [0] * len(data.warning)
+    assert non_foot_contacts == 0
+    assert abs(data.qpos[2] - z_base) < 2e-3
+    assert np.abs(data.qvel).max() < 1e-3
+    touching = {g for c in data.contact[: data.ncon] for g in (c.geom1, c.geom2)}
+    assert soles <= touching
+
+
+def test_missing_mjcf_raises(tmp_path: Path) -> None:
+    with pytest.raises(SteprotError, match="build_talos.py"):
+        talos.load_spec(tmp_path / "nope.xml")
+
+
+def test_unparsable_mjcf_raises(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.xml"
+    bad.write_text("<mujoco><worldbody><body></mujoco>")
+    with pytest.raises(SteprotError, match="cannot parse"):
+        talos.load_spec(bad)
+
+
+def test_missing_example_robot_data_raises(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(talos, "TALOS_DATA_SUBDIR", Path("no/such/talos_data"))
+    with pytest.raises(SteprotError, match="pip install 'example-robot-data"):
+        talos.example_robot_data_dir()
+
+
+def test_unknown_names_raise_with_valid_names(talos_world_model: mujoco.MjModel) -> None:
+    model = talos_world_model
+    with pytest.raises(FrameNotFound, match=r"no joint named 'knee'.*leg_left_4_joint"):
+        talos.joint_qpos_indices(model, ["knee"])
+    with pytest.raises(FrameNotFound, match=r"no actuator named 'leg_left_4_joint'.*leg_left_4"):
+        talos.actuator_ids(model, ["leg_left_4_joint"])
+
+
+def test_missing_keyframe_and_soles_raise() -> None:
+    model = mujoco.MjModel.from_xml_string("<mujoco><worldbody/></mujoco>")
+    with pytest.raises(FrameNotFound, match="no keyframe named 'stand'"):
+        talos.stand_keyframe(model)
+    with pytest.raises(FrameNotFound, match="no geom named 'left_sole'"):
+        talos.sole_geom_ids(model)
+
+
+def test_non_joint_actuator_raises() -> None:
+    model = mujoco.MjModel.from_xml_string(
+        "<mujoco><worldbody><body><joint/><geom size='0.1'/><site name='s'/></body></worldbody>"
+        "<actuator><motor site='s' gear='1 0 0 0 0 0'/></actuator></mujoco>"
+    )
+    with pytest.raises(SteprotError, match="does not drive a joint"):
+        talos.actuated_joint_names(model)
