@@ -30,8 +30,9 @@ def build_parser() -> argparse.ArgumentParser:
         "IROS 2018).",
     )
     parser.add_argument("--version", action="version", version=f"steprot {__version__}")
-    parser.add_argument("-v", "--verbose", action="count", default=0,
-                        help="more log output (-v info, -vv debug)")
+    parser.add_argument(
+        "-v", "--verbose", action="count", default=0, help="more log output (-v info, -vv debug)"
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for name, (module_name, help_text) in COMMANDS.items():

@@ -15,9 +15,9 @@ from steprot.geometry.constraints import (
     leg_crossing_margin,
     rectangle_margin,
 )
-from steprot.mpc.plan import Footstep, IterateReport, Plan, QPStatus, Violations
 from steprot.mpc.layout import Iterate, Support
-from steprot.mpc.qp import QPBuilder
+from steprot.mpc.plan import Footstep, IterateReport, Plan, QPStatus, Violations
+from steprot.mpc.qp import QP, QPBuilder
 from steprot.mpc.schedule import step_start_sample
 from steprot.mpc.settings import MPCSettings
 from steprot.mpc.solvers import solve
@@ -41,6 +41,9 @@ class WalkingMPC:
         self.layout = self.builder.layout
         st = self.settings
         self._sample_times = st.sampling_time * np.arange(1, st.horizon + 1)
+        # For inspection and benchmarks: keep the QPs of the last call with their solutions.
+        self.keep_qps = False
+        self.last_qps: list[tuple[QP, np.ndarray | None]] = []
         # Last solution: (phase it was computed at, solution, failed calls since then).
         self._previous: tuple[int, Iterate, int] | None = None
         # CoM at the last 2 S calls, oldest first, for the heading of the alignment term.
@@ -67,8 +70,10 @@ class WalkingMPC:
             age = calls + 1  # samples since that solution
             elapsed = phase0 + age
             switches = elapsed // st.samples_per_step
-            if elapsed % st.samples_per_step == phase and switches <= st.free_steps - 1 and (
-                age < st.horizon
+            if (
+                elapsed % st.samples_per_step == phase
+                and switches <= st.free_steps - 1
+                and (age < st.horizon)
             ):
                 jerk = np.vstack([old.jerk[age:], np.repeat(old.jerk[-1:], age, axis=0)])
                 steps, yaws = old.steps, old.yaws
@@ -118,8 +123,11 @@ class WalkingMPC:
 
     @staticmethod
     def _normals(predicted: np.ndarray, guess: np.ndarray) -> np.ndarray:
-        """Unit normals of the half-planes (13), from each predicted pedestrian to the CoM
-        trajectory the constraints are linearised around; (K, N, 2)."""
+        """Unit normals of the half-planes (13), (K, N, 2).
+
+        Each points from a predicted pedestrian to the CoM trajectory the constraints are
+        linearised around.
+        """
         diff = guess[None, :, :] - predicted
         norm = np.sqrt(diff[..., 0] ** 2 + diff[..., 1] ** 2)[..., None]
         # Exactly on a pedestrian's predicted path: keep behind it (the crowd comes along -x).
@@ -158,21 +166,28 @@ class WalkingMPC:
         st = self.settings
         x0 = np.asarray(state, dtype=float).reshape(2, 3)
         vref = np.asarray(reference_velocity, dtype=float).reshape(2)
-        sup = Support(np.asarray(support.position, dtype=float), float(support.yaw),
-                      int(support.side))
-        peds = np.zeros((0, 2)) if pedestrian_positions is None else np.asarray(
-            pedestrian_positions, dtype=float).reshape(-1, 2)
-        vels = np.zeros_like(peds) if pedestrian_velocities is None else np.asarray(
-            pedestrian_velocities, dtype=float).reshape(-1, 2)
+        sup = Support(
+            np.asarray(support.position, dtype=float), float(support.yaw), int(support.side)
+        )
+        peds = (
+            np.zeros((0, 2))
+            if pedestrian_positions is None
+            else np.asarray(pedestrian_positions, dtype=float).reshape(-1, 2)
+        )
+        vels = (
+            np.zeros_like(peds)
+            if pedestrian_velocities is None
+            else np.asarray(pedestrian_velocities, dtype=float).reshape(-1, 2)
+        )
         iterate, warm = self._warm_start(phase, sup, vref)
         if not warm:
             self._past_com.clear()
         past = self._past_com
         past_com = past[0] if len(past) == past.maxlen else None
         past.append(x0[:, 0].copy())
-        half = 0.5 * st.dtheta
         reports: list[IterateReport] = []
         solution: Iterate | None = None
+        self.last_qps = []
         intervals = self._intervals(sup.yaw, iterate.yaws)
         t0 = time.perf_counter()
         predicted, velocities = self._pedestrians_in_view(x0[:, 0], peds, vels)
@@ -195,17 +210,27 @@ class WalkingMPC:
             t1 = time.perf_counter()
             result = solve(qp, st.solver, warm_start=iterate.vector(), screening=st.screening)
             build_time = t1 - t0 + prep / st.iterations
+            if self.keep_qps:
+                self.last_qps.append((qp, result.x))
             if result.status is not QPStatus.OPTIMAL or result.x is None:
-                log.debug("MPC at t=%.2f: QP %s (%s)", time_s, result.status.value,
-                          result.message)
-                reports.append(IterateReport(result.status, build_time, result.solve_time,
-                                             qp.n_constraints, None))
+                log.debug("MPC at t=%.2f: QP %s (%s)", time_s, result.status.value, result.message)
+                reports.append(
+                    IterateReport(
+                        result.status, build_time, result.solve_time, qp.n_constraints, None
+                    )
+                )
                 break
             iterate = Iterate.from_vector(result.x, self.layout)
             solution = iterate
-            reports.append(IterateReport(QPStatus.OPTIMAL, build_time, result.solve_time,
-                                         qp.n_constraints,
-                                         self.violations(x0, sup, iterate, phase)))
+            reports.append(
+                IterateReport(
+                    QPStatus.OPTIMAL,
+                    build_time,
+                    result.solve_time,
+                    qp.n_constraints,
+                    self.violations(x0, sup, iterate, phase),
+                )
+            )
             plan_intervals = intervals
         if solution is not None:
             self._previous = (phase, solution, 0)
@@ -216,8 +241,9 @@ class WalkingMPC:
                 self._previous = (p0, old, age + 1)
             plan_iterate = iterate
             plan_intervals = intervals
-        return self._plan(time_s, phase, x0, sup, plan_iterate, plan_intervals, reports,
-                          solution is not None)
+        return self._plan(
+            time_s, phase, x0, sup, plan_iterate, plan_intervals, reports, solution is not None
+        )
 
     def _intervals(self, support_yaw: float, yaws: np.ndarray) -> np.ndarray:
         """Rotation intervals (19): θ_j in θ*_{j-1} ± Δθ/2, θ*_0 the support yaw; (J, 2)."""
@@ -241,12 +267,13 @@ class WalkingMPC:
         sides = support.side * (-1.0) ** np.arange(st.free_steps + 1)
         k = self.builder.step_of_sample(phase)
         cop = rectangle_margin(traj.cop, positions[k], yaws[k], r.foot_length, r.foot_width)
-        com = com_box_margin(traj.com, positions[k], yaws[k], sides[k], r.stride_length,
-                             r.stride_width)
-        cross = leg_crossing_margin(positions[1:], positions[:-1], yaws[:-1], sides[:-1],
-                                    r.separation)
-        cap = rectangle_margin(traj.capture, positions[-1], yaws[-1], r.foot_length,
-                               r.foot_width)
+        com = com_box_margin(
+            traj.com, positions[k], yaws[k], sides[k], r.stride_length, r.stride_width
+        )
+        cross = leg_crossing_margin(
+            positions[1:], positions[:-1], yaws[:-1], sides[:-1], r.separation
+        )
+        cap = rectangle_margin(traj.capture, positions[-1], yaws[-1], r.foot_length, r.foot_width)
         return Violations(
             cop=float(max(0.0, -cop.min())),
             com=float(max(0.0, -com.min())),
@@ -277,16 +304,25 @@ class WalkingMPC:
         k = st.robot.com_height / st.robot.gravity
         cop = states[:, :, 0] - k * states[:, :, 2]
         side0 = Side(support.side)
-        feet = [Footstep(support.position.copy(), support.yaw, side0,
-                         (support.yaw, support.yaw), step_start_sample(phase, st.samples_per_step,
-                                                                       0))]
+        feet = [
+            Footstep(
+                support.position.copy(),
+                support.yaw,
+                side0,
+                (support.yaw, support.yaw),
+                step_start_sample(phase, st.samples_per_step, 0),
+            )
+        ]
         for j in range(st.free_steps):
-            feet.append(Footstep(
-                iterate.steps[j].copy(), float(iterate.yaws[j]),
-                side0 if j % 2 else side0.other,
-                (float(intervals[j, 0]), float(intervals[j, 1])),
-                step_start_sample(phase, st.samples_per_step, j + 1),
-            ))
+            feet.append(
+                Footstep(
+                    iterate.steps[j].copy(),
+                    float(iterate.yaws[j]),
+                    side0 if j % 2 else side0.other,
+                    (float(intervals[j, 0]), float(intervals[j, 1])),
+                    step_start_sample(phase, st.samples_per_step, j + 1),
+                )
+            )
         return Plan(
             time=time_s,
             phase=phase,

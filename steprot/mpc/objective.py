@@ -41,8 +41,8 @@ class PhaseObjective:
         vel = np.hstack([pred.vel_jerk, np.zeros((n, j))])
         cop = np.hstack([pred.cop_jerk, -select])
         term = np.concatenate([pred.cop_jerk[-1] - pred.capture_jerk, np.zeros(j)])
-        hess_axis = w.velocity * vel.T @ vel + w.cop * cop.T @ cop + w.terminal * np.outer(
-            term, term
+        hess_axis = (
+            w.velocity * vel.T @ vel + w.cop * cop.T @ cop + w.terminal * np.outer(term, term)
         )
         hess_axis[:n, :n] += w.jerk * np.eye(n)
         factor_axis = np.linalg.inv(np.linalg.cholesky(hess_axis).T)
@@ -60,6 +60,7 @@ class PhaseObjective:
         )
         self.grad_support = -w.cop * cop.T @ (~on_free).astype(float)
         self.grad_reference = -w.velocity * vel.T @ np.ones(n)
+        self._grad_inputs = np.column_stack([self.grad_support, self.grad_reference])
         self._layout = layout
         self._alignment = w.alignment * settings.samples_per_step
         self._regularisation = w.yaw_regularisation
@@ -93,11 +94,8 @@ class PhaseObjective:
         """
         lay = self._layout
         g = np.empty(lay.size)
-        g_axes = (  # (N + J, 2): one column per axis
-            self.grad_state @ state.T
-            + np.outer(self.grad_support, support_position)
-            + np.outer(self.grad_reference, reference_velocity)
-        )
+        inputs = np.array([support_position, reference_velocity])  # (2, 2): rows s_0, ċ_ref
+        g_axes = self.grad_state @ state.T + self._grad_inputs @ inputs  # (N + J, 2)
         g[: 2 * lay.axis_size] = g_axes.T.ravel()
         # r(θ) ≈ r* + a (θ - θ*), a = -(cos θ* v̄x + sin θ* v̄y).
         c, s = np.cos(yaws), np.sin(yaws)

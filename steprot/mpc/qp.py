@@ -3,7 +3,7 @@
 The QP is ``min ½ zᵀ H z + gᵀ z  s.t.  G z <= h`` over the decision vector of
 :class:`~steprot.mpc.layout.Layout` (42 entries for N = 18, J = 2). What depends only on the
 step phase and the support side is computed once (:class:`PhaseObjective`,
-:class:`RectTemplate`); a build fills in the state, the iterate and the pedestrians.
+:class:`RowTemplate`); a build fills in the state, the iterate and the pedestrians.
 Building is separate from solving so that tests can inspect the matrices; ``QP.rows`` names
 the row range of every constraint family.
 """
@@ -17,14 +17,7 @@ import numpy as np
 from steprot.mpc.layout import Iterate, Layout, Support
 from steprot.mpc.model import prediction
 from steprot.mpc.objective import PhaseObjective
-from steprot.mpc.rows import (
-    RectTemplate,
-    angles,
-    fill_crossing_rows,
-    fill_pedestrian_rows,
-    fill_rect_rows,
-    n_crossing_rows,
-)
+from steprot.mpc.rows import RowTemplate, angles, fill_footstep_rows, fill_pedestrian_rows
 from steprot.mpc.settings import MPCSettings
 
 __all__ = ["QP", "Iterate", "IterateTrajectory", "Layout", "QPBuilder", "Support"]
@@ -39,8 +32,7 @@ class QP:
         g: Linear term, (n,).
         G: Inequality matrix, (m, n).
         h: Inequality bounds, (m,).
-        rows: Row ranges of the constraint families ``"cop"``, ``"com"``, ``"capture"``
-            (each as four blocks +x, +y, -x, -y of its pairs, see ``pair_rows``),
+        rows: Row indices of the constraint families ``"cop"``, ``"com"``, ``"capture"``,
             ``"crossing"``, ``"pedestrians"`` and ``"yaw_interval"``.
         hessian_factor: Upper-triangular ``R⁻¹`` with ``H = Rᵀ R``.
     """
@@ -102,11 +94,15 @@ class QPBuilder:
         self.objectives = [PhaseObjective(settings, self.pred, self.layout, k) for k in range(s)]
         # One template per (phase, support side): the CoM box's inner side alternates.
         self.templates = {
-            (k, side): RectTemplate(settings, self.pred, k, side)
+            (k, side): RowTemplate(settings, self.pred, k, side)
             for k in range(s)
             for side in (1, -1)
         }
         self._rows_cache: dict[tuple[int, int, int], dict[str, np.ndarray]] = {}
+        j = settings.free_steps
+        self._yaw_rows = np.arange(2 * j)
+        self._yaw_cols = self.layout.yaw.start + np.tile(np.arange(j), 2)
+        self._yaw_signs = np.repeat([1.0, -1.0], j)
 
     def step_of_sample(self, phase: int) -> np.ndarray:
         """(N,) footstep index under each sample at a phase."""
@@ -155,45 +151,39 @@ class QPBuilder:
             state, support.position, reference_velocity, iterate.yaws, heading_velocity
         )
         template = self.templates[(phase, support.side)]
-        n_rect = 4 * template.n_pairs
-        n_cross = n_crossing_rows(j, template.n_ends)
+        n_foot = template.n_rows
         n_ped = pedestrians.shape[0] * st.horizon
-        total = n_rect + n_cross + n_ped + 2 * j
+        total = n_foot + n_ped + 2 * j
         G = np.zeros((total, lay.size))
         h = np.empty(total)
         angle = angles(st, support, intervals, iterate)
-        fill_rect_rows(template, lay, G, h, angle, state, support, sqp_point)
-        r0 = n_rect
-        fill_crossing_rows(st, lay, G[r0 : r0 + n_cross], h[r0 : r0 + n_cross], angle,
-                           template.n_ends, support, sqp_point)
-        r1 = r0 + n_cross
+        fill_footstep_rows(template, lay, G, h, angle, state, support, sqp_point)
         if n_ped:
-            fill_pedestrian_rows(self.pred, lay, G[r1 : r1 + n_ped], h[r1 : r1 + n_ped], state,
-                                 pedestrians, normals, st.safety_distance)
-        r2 = r1 + n_ped
-        cols = lay.yaw.start + np.arange(j)
-        G[r2 + np.arange(j), cols] = 1.0
-        G[r2 + j + np.arange(j), cols] = -1.0
+            fill_pedestrian_rows(
+                self.pred,
+                lay,
+                G[n_foot : n_foot + n_ped],
+                h[n_foot : n_foot + n_ped],
+                state,
+                pedestrians,
+                normals,
+                st.safety_distance,
+            )
+        r2 = n_foot + n_ped
+        G[r2 + self._yaw_rows, self._yaw_cols] = self._yaw_signs
         h[r2 : r2 + j] = intervals[:, 1]
         h[r2 + j :] = -intervals[:, 0]
         key = (phase, support.side, n_ped)
         rows = self._rows_cache.get(key)
         if rows is None:
-            rows = self._rows_cache[key] = self._rows(template, n_rect, n_cross, n_ped, j)
+            rows = self._rows_cache[key] = self._rows(template, n_ped, j)
         return QP(H=H, g=g, G=G, h=h, rows=rows, hessian_factor=factor)
 
     @staticmethod
-    def _rows(
-        template: RectTemplate, n_rect: int, n_cross: int, n_ped: int, j: int
-    ) -> dict[str, np.ndarray]:
-        p = template.n_pairs
-        rows = {}
-        for name, pairs in template.family_rows.items():
-            idx = np.arange(pairs.start, pairs.stop)
-            rows[name] = np.concatenate([idx + k * p for k in range(4)])
-        start = n_rect
-        for name, count in (("crossing", n_cross), ("pedestrians", n_ped),
-                            ("yaw_interval", 2 * j)):
+    def _rows(template: RowTemplate, n_ped: int, j: int) -> dict[str, np.ndarray]:
+        rows = dict(template.family_rows)
+        start = template.n_rows
+        for name, count in (("pedestrians", n_ped), ("yaw_interval", 2 * j)):
             rows[name] = np.arange(start, start + count)
             start += count
         return rows

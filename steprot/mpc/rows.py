@@ -1,17 +1,23 @@
 """Inequality rows of the walking QP: safe linear constraints, or the SQP's linearisations.
 
-The CoP (6)/(8), CoM (10)/(11) and capture-point (15)/(16) constraints all bound a point
-``q`` relative to a footstep ``s_j`` in a frame rotated by an angle ``a``::
+Every footstep constraint of the paper bounds a point ``q`` relative to a footstep ``s_j``
+along a direction ``d(a + o) = (cos(a + o), sin(a + o))`` set by an angle ``a`` (a yaw) and
+a fixed offset ``o``::
 
-    x_lo <= u(a)ᵀ (q - s_j) <= x_hi,   y_lo <= v(a)ᵀ (q - s_j) <= y_hi,
+    d(a + o)ᵀ (q - s_j) <= b
 
-with ``u = (cos a, sin a)``, ``v = (-sin a, cos a)``. Which points, steps and bounds occur
-depends only on the step phase and the support side, so it is laid out once in a
-:class:`RectTemplate`; a build fills in the angles and the state. The safe method imposes
-every free step's rows at both ends of its rotation interval with the reduced sizes and no
-yaw column. The SQP imposes the original sizes at the iterate's yaw ``θ*`` and linearises in
-the yaw: ``u(θ)ᵀ r ≈ u(θ*)ᵀ r + (v(θ*)ᵀ r*) (θ - θ*)`` and
-``v(θ)ᵀ r ≈ v(θ*)ᵀ r - (u(θ*)ᵀ r*) (θ - θ*)``, ``r* = q* - s*_j`` at the iterate.
+- CoP (6)/(8) and capture point (15)/(16), ``q`` the CoP or ``ξ_N``: offsets 0, π/2, π,
+  3π/2 give the four sides of the (reduced) foot;
+- CoM box (10)/(11), ``q`` the CoM: the same with the box's bounds;
+- leg crossing (2)/(4), ``q = s_{j+1}``: the offset ±π/2 that points to the side foot j+1
+  goes, with ``b = -d``.
+
+Which points, steps, offsets and bounds occur depends only on the step phase and the support
+side, so it is laid out once in a :class:`RowTemplate`; a build fills in the angles and the
+state. The safe method imposes the rows of every free step at both ends of its rotation
+interval, with the reduced sizes and the distance ``d`` of (5), and no yaw column. The SQP
+imposes the original sizes at the iterate's yaw ``θ*`` and linearises in the yaw:
+``d(θ + o)ᵀ r ≈ d(θ* + o)ᵀ r + (d(θ* + o + π/2)ᵀ r*) (θ - θ*)``, ``r* = q* - s*_j``.
 The fixed support foot's yaw is known, so its rows are exact in both methods.
 """
 
@@ -24,30 +30,28 @@ from steprot.mpc.model import Prediction
 from steprot.mpc.schedule import step_of_sample
 from steprot.mpc.settings import MPCSettings
 
-FAMILIES = ("cop", "com", "capture")
+_SIDES = np.arange(4) * (np.pi / 2)  # +x, +y, -x, -y of a rectangle
 
 
-class RectTemplate:
-    """The (point, footstep, angle) pairs of the rotated-rectangle rows for one phase.
+class RowTemplate:
+    """The footstep rows of one (phase, support side), laid out once.
 
-    Each pair gives four rows: ``+x``, ``+y``, ``-x``, ``-y`` (in that block order).
+    Row ``r`` reads ``d(angle[slot_r] + offset_r)ᵀ (q_r - s_r) <= bound_r`` with
+    ``q_r - s_r = axis_map_r · [jerks, steps] (per axis) + state_rows_r · x0 - fixed_r s_0``.
 
     Attributes:
-        jerk_rows: (P, N) map from an axis' jerks to the point of each pair.
-        state_rows: (P, 3) map from an axis' initial state to the point.
-        step: (P,) footstep index of each pair (0 = fixed support).
-        slot: (P,) index of the pair's angle in the build's angle vector.
-        x_hi, y_lo, y_hi: (P,) bounds (``x_lo = -x_hi``).
-        family_rows: Pair range of each family.
+        axis_map: (R, N + J) map from one axis' variables to that axis' component of q - s.
+        state_rows: (R, 3) map from the axis' initial state.
+        fixed: (R,) 1.0 where the reference footstep is the fixed support (s_0 subtracted).
+        slot: (R,) index of the row's angle in the build's angle vector.
+        offset: (R,) direction offset [rad].
+        bound: (R,) right-hand side for the method (safe or SQP sizes).
+        yaw_step: (R,) free footstep (1..J) whose yaw is the row's angle, 0 for the support.
+        family_rows: Row indices of each family ("cop", "com", "capture", "crossing").
+        n_ends: Angles per free footstep (2 for the safe method with Δθ > 0, else 1).
     """
 
-    def __init__(
-        self,
-        settings: MPCSettings,
-        pred: Prediction,
-        phase: int,
-        support_side: int,
-    ):
+    def __init__(self, settings: MPCSettings, pred: Prediction, phase: int, support_side: int):
         st, r = settings, settings.robot
         n, j = st.horizon, st.free_steps
         safe = st.method == "safe"
@@ -57,70 +61,117 @@ class RectTemplate:
         if safe:
             foot_l, foot_w = st.reduced_foot
             box_w = st.reduced_stride_width
+            dist = st.adapted_distance
         else:
             foot_l, foot_w, box_w = r.foot_length, r.foot_width, r.stride_width
+            dist = r.separation
         # Per footstep: full sizes on the fixed support, safe/original ones on free steps.
         half_l = np.array([r.foot_length] + [foot_l] * j) / 2
         half_w = np.array([r.foot_width] + [foot_w] * j) / 2
         widths = np.array([r.stride_width] + [box_w] * j)
-        inner = -sides > 0  # the CoM's side is +y above a right foot: y' in [0, W]
+        inner = -sides > 0  # the CoM box is y' in [0, W] above a right foot, [-W, 0] a left
         box_lo = np.where(inner, 0.0, -widths)
         box_hi = np.where(inner, widths, 0.0)
+        half_len = np.full(j + 1, r.stride_length / 2)
 
-        ends = np.arange(self.n_ends)
-        jerk_rows, state_rows, steps, slots, x_hi, y_lo, y_hi = [], [], [], [], [], [], []
-        self.family_rows: dict[str, slice] = {}
+        blocks: list[
+            tuple[str, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+        ] = []
+
+        def slots_of(step: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            """Repeat each entry per angle of its footstep; return (steps, slots)."""
+            reps = np.where(step == 0, 1, self.n_ends)
+            stp = np.repeat(step, reps)
+            e = np.concatenate([np.arange(k) for k in reps])
+            return stp, np.where(stp == 0, 0, 1 + (stp - 1) * self.n_ends + e)
+
+        def rect(
+            name: str,
+            jerk: np.ndarray,
+            state: np.ndarray,
+            step: np.ndarray,
+            hx: np.ndarray,
+            lo: np.ndarray,
+            hi: np.ndarray,
+        ) -> None:
+            # Point rows (jerk, state maps) on footstep `step`, 4 sides per angle.
+            idx = np.repeat(np.arange(len(step)), np.where(step == 0, 1, self.n_ends))
+            stp, slot = slots_of(step)
+            k = len(stp)
+            amap = np.zeros((k, n + j))
+            amap[:, :n] = jerk[idx]
+            free = stp > 0
+            amap[free, n + stp[free] - 1] = -1.0
+            bound = np.stack([hx[stp], hi[stp], hx[stp], -lo[stp]])  # per side
+            blocks.append(
+                (
+                    name,
+                    np.tile(amap, (4, 1)),
+                    np.tile(state[idx], (4, 1)),
+                    np.tile(stp, 4),
+                    np.tile(slot, 4),
+                    np.repeat(_SIDES, k),
+                    bound.ravel(),
+                )
+            )
+
+        rect("cop", pred.cop_jerk, pred.cop_state, on, half_l, -half_w, half_w)
+        rect("com", pred.pos_jerk, pred.pos_state, on, half_len, box_lo, box_hi)
+        rect(
+            "capture",
+            pred.capture_jerk[None, :],
+            pred.capture_state[None, :],
+            np.array([j]),
+            half_l,
+            -half_w,
+            half_w,
+        )
+        # Leg crossing: q = s_{k+1}, reference s_k, for every angle of footstep k < J.
+        stp, slot = slots_of(np.arange(j))
+        amap = np.zeros((len(stp), n + j))
+        amap[np.arange(len(stp)), n + stp] = 1.0  # + s_{k+1}
+        free = stp > 0
+        amap[np.nonzero(free)[0], n + stp[free] - 1] = -1.0  # - s_k
+        blocks.append(
+            (
+                "crossing",
+                amap,
+                np.zeros((len(stp), 3)),
+                stp,
+                slot,
+                np.where(sides[stp] > 0, np.pi / 2, -np.pi / 2),  # towards the next foot's side
+                np.full(len(stp), -dist),
+            )
+        )
+
+        self.family_rows: dict[str, np.ndarray] = {}
         start = 0
-
-        def add(family: str, jm: np.ndarray, sm: np.ndarray, stp: np.ndarray,
-                hx: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
-            nonlocal start
-            stp_e = np.repeat(stp, self.n_ends)
-            e = np.tile(ends, len(stp))
-            slot = np.where(stp_e == 0, 0, 1 + (stp_e - 1) * self.n_ends + e)
-            jerk_rows.append(np.repeat(jm, self.n_ends, axis=0))
-            state_rows.append(np.repeat(sm, self.n_ends, axis=0))
-            steps.append(stp_e)
-            slots.append(slot)
-            x_hi.append(hx[stp_e])
-            y_lo.append(lo[stp_e])
-            y_hi.append(hi[stp_e])
-            self.family_rows[family] = slice(start, start + len(stp_e))
-            start += len(stp_e)
-
-        add("cop", pred.cop_jerk, pred.cop_state, on, half_l, -half_w, half_w)
-        add("com", pred.pos_jerk, pred.pos_state, on, np.full(j + 1, r.stride_length / 2),
-            box_lo, box_hi)
-        add("capture", pred.capture_jerk[None, :], pred.capture_state[None, :],
-            np.array([j]), half_l, -half_w, half_w)
-        self.jerk_rows = np.vstack(jerk_rows)
-        self.state_rows = np.vstack(state_rows)
-        self.step = np.concatenate(steps)
-        self.slot = np.concatenate(slots)
-        self.x_hi = np.concatenate(x_hi)
-        self.y_lo = np.concatenate(y_lo)
-        self.y_hi = np.concatenate(y_hi)
-        self.fixed = self.step == 0
-        self.free = np.nonzero(~self.fixed)[0]
-        self.free_col = self.step[self.free] - 1
-        self.n_pairs = len(self.step)
-        # The four blocks +x, +y, -x, -y of a pair with angle (c, s) = (cos a, sin a) are
-        # +x = cX + sY, +y = -sX + cY, -x = -cX - sY, -y = sX - cY, with X, Y the maps from
-        # z to the x and y components of q - s_j (jerks and, on free steps, -1 at s_j).
-        lay = Layout(n, j)
-        self.jerk_rows4 = np.tile(self.jerk_rows, (4, 1))
-        pairs4 = np.tile(np.arange(self.n_pairs), 4)
-        self.free4 = np.nonzero(np.tile(~self.fixed, 4))[0]
-        col4 = self.step[pairs4[self.free4]] - 1
-        self.step_x4 = lay.step(0).start + col4
-        self.step_y4 = lay.step(1).start + col4
-        self.bound = np.concatenate([self.x_hi, self.y_hi, self.x_hi, -self.y_lo])
+        for name, amap, *_ in blocks:
+            self.family_rows[name] = np.arange(start, start + len(amap))
+            start += len(amap)
+        self.axis_map = np.vstack([b[1] for b in blocks])
+        self.state_rows = np.vstack([b[2] for b in blocks])
+        step_all = np.concatenate([b[3] for b in blocks])
+        self.slot = np.concatenate([b[4] for b in blocks])
+        self.offset = np.concatenate([b[5] for b in blocks])
+        self.bound = np.concatenate([b[6] for b in blocks])
+        # Crossing rows take s_k as reference: fixed when k = 0. Point rows: when on s_0.
+        self.fixed = (step_all == 0).astype(float)
+        self.yaw_step = step_all
+        # State and support enter through one product: [state_rows, -fixed] @ [x0ᵀ; s_0].
+        self.affine = np.column_stack([self.state_rows, -self.fixed])  # (R, 4)
+        self.free_rows = np.nonzero(step_all > 0)[0]
+        self.n_rows = len(self.bound)
 
 
-def angles(settings: MPCSettings, support: Support, intervals: np.ndarray,
-           iterate: Iterate) -> np.ndarray:
-    """Angle vector indexed by :attr:`RectTemplate.slot`: the support yaw, then per free step
-    its interval ends (safe) or the iterate's yaw (SQP) [rad]."""
+def angles(
+    settings: MPCSettings, support: Support, intervals: np.ndarray, iterate: Iterate
+) -> np.ndarray:
+    """Angle vector indexed by :attr:`RowTemplate.slot` [rad].
+
+    The support foot's yaw, then per free step its interval ends (safe) or the iterate's yaw
+    (SQP).
+    """
     if settings.method == "safe":
         free = intervals if settings.dtheta > 0 else intervals[:, :1]
     else:
@@ -128,8 +179,8 @@ def angles(settings: MPCSettings, support: Support, intervals: np.ndarray,
     return np.concatenate([[support.yaw], free.ravel()])
 
 
-def fill_rect_rows(
-    template: RectTemplate,
+def fill_footstep_rows(
+    template: RowTemplate,
     layout: Layout,
     G: np.ndarray,
     h: np.ndarray,
@@ -138,12 +189,12 @@ def fill_rect_rows(
     support: Support,
     iterate: Iterate | None,
 ) -> None:
-    """Write the ``4 P`` rotated-rectangle rows into ``G[:4P]``, ``h[:4P]``.
+    """Write the template's rows into ``G[:R]``, ``h[:R]``.
 
     Args:
-        template: The phase's pairs.
+        template: The phase's rows.
         layout: Decision vector layout.
-        G: Output rows, at least ``4 P`` of them, zero-initialised.
+        G: Output rows, at least ``R`` of them, zero-initialised.
         h: Output bounds.
         angle: Angle vector (see :func:`angles`).
         state: (2, 3) initial state.
@@ -151,79 +202,30 @@ def fill_rect_rows(
         iterate: Linearisation point for the SQP, ``None`` for the safe method.
     """
     t = template
-    p = t.n_pairs
-    c = np.cos(angle)[t.slot]
-    s = np.sin(angle)[t.slot]
-    # Point relative to the fixed part of its footstep: state part minus s_0 if fixed.
-    ox = t.state_rows @ state[0]
-    oy = t.state_rows @ state[1]
-    ox[t.fixed] -= support.position[0]
-    oy[t.fixed] -= support.position[1]
-    # Coefficients of the X and Y maps in each block (see RectTemplate).
-    cx = np.concatenate([c, -s, -c, s])
-    cy = np.concatenate([s, c, -s, -c])
-    rect = G[: 4 * p]
-    np.multiply(cx[:, None], t.jerk_rows4, out=rect[:, layout.jerk(0)])
-    np.multiply(cy[:, None], t.jerk_rows4, out=rect[:, layout.jerk(1)])
-    rect[t.free4, t.step_x4] = -cx[t.free4]
-    rect[t.free4, t.step_y4] = -cy[t.free4]
-    ax = c * ox + s * oy  # u·(fixed part)
-    by = -s * ox + c * oy  # v·(fixed part)
-    h[: 4 * p] = t.bound + np.concatenate([-ax, -by, ax, by])
-    fr, col = t.free, t.free_col
-    if iterate is not None and fr.size:
-        # Local coordinates of r* = q* - s*_j at the iterate's yaw.
-        rx = t.jerk_rows[fr] @ iterate.jerk[:, 0] + ox[fr] - iterate.steps[col, 0]
-        ry = t.jerk_rows[fr] @ iterate.jerk[:, 1] + oy[fr] - iterate.steps[col, 1]
-        x_star = c[fr] * rx + s[fr] * ry
-        y_star = -s[fr] * rx + c[fr] * ry
-        yaw_col = layout.yaw.start + col
-        th = iterate.yaws[col]
-        for block, coef in enumerate((y_star, -x_star, -y_star, x_star)):
-            G[block * p + fr, yaw_col] = coef
-            h[block * p + fr] += coef * th
-
-
-def fill_crossing_rows(
-    settings: MPCSettings,
-    layout: Layout,
-    G: np.ndarray,
-    h: np.ndarray,
-    angle: np.ndarray,
-    n_ends: int,
-    support: Support,
-    iterate: Iterate | None,
-) -> int:
-    """Leg-crossing rows (2)/(4): ``side_j v(a)ᵀ (s_{j+1} - s_j) <= -dist`` for each angle ``a``
-    of footstep j (the safe distance ``d`` of (5), or ``w`` in the SQP). Returns the count."""
-    dist = settings.adapted_distance if iterate is None else settings.robot.separation
-    row = 0
-    for j in range(settings.free_steps):
-        slots = [0] if j == 0 else [1 + (j - 1) * n_ends + e for e in range(n_ends)]
-        side = support.side * (-1.0) ** j
-        for slot in slots:
-            a = angle[slot]
-            vx, vy = -np.sin(a) * side, np.cos(a) * side
-            G[row, layout.step(0).start + j] = vx
-            G[row, layout.step(1).start + j] = vy
-            h[row] = -dist
-            if j == 0:
-                h[row] += vx * support.position[0] + vy * support.position[1]
-            else:
-                G[row, layout.step(0).start + j - 1] = -vx
-                G[row, layout.step(1).start + j - 1] = -vy
-                if iterate is not None:
-                    rel = iterate.steps[j] - iterate.steps[j - 1]
-                    coef = -side * (np.cos(a) * rel[0] + np.sin(a) * rel[1])
-                    G[row, layout.yaw.start + j - 1] = coef
-                    h[row] += coef * iterate.yaws[j - 1]
-            row += 1
-    return row
-
-
-def n_crossing_rows(free_steps: int, n_ends: int) -> int:
-    """Number of leg-crossing rows."""
-    return 1 + (free_steps - 1) * n_ends
+    m = layout.axis_size
+    a = angle[t.slot] + t.offset
+    cx = np.cos(a)
+    cy = np.sin(a)
+    rows = G[: t.n_rows]
+    np.multiply(cx[:, None], t.axis_map, out=rows[:, :m])
+    np.multiply(cy[:, None], t.axis_map, out=rows[:, m : 2 * m])
+    fixed_part = t.affine @ np.vstack([state.T, support.position])  # (R, 2)
+    h[: t.n_rows] = t.bound - (cx * fixed_part[:, 0] + cy * fixed_part[:, 1])
+    if iterate is not None and t.free_rows.size:
+        fr = t.free_rows
+        # r* = q* - s*_j at the iterate; the yaw derivative of d(θ + o)ᵀ r* is
+        # d(θ + o + π/2)ᵀ r* = -sin(.) r*_x + cos(.) r*_y.
+        z_axes = np.column_stack(
+            [
+                np.concatenate([iterate.jerk[:, 0], iterate.steps[:, 0]]),
+                np.concatenate([iterate.jerk[:, 1], iterate.steps[:, 1]]),
+            ]
+        )  # (N + J, 2)
+        r_star = t.axis_map[fr] @ z_axes + fixed_part[fr]
+        coef = -cy[fr] * r_star[:, 0] + cx[fr] * r_star[:, 1]
+        k = t.yaw_step[fr] - 1
+        G[fr, layout.yaw.start + k] = coef
+        h[fr] += coef * iterate.yaws[k]
 
 
 def fill_pedestrian_rows(
@@ -251,13 +253,7 @@ def fill_pedestrian_rows(
     k, n = pedestrians.shape[:2]
     nx, ny = normals[..., 0], normals[..., 1]  # (K, N)
     g3 = G.reshape(k, n, -1)
-    g3[:, :, layout.jerk(0)] = -nx[:, :, None] * pred.pos_jerk[None]
-    g3[:, :, layout.jerk(1)] = -ny[:, :, None] * pred.pos_jerk[None]
-    cx = pred.pos_state @ state[0]
-    cy = pred.pos_state @ state[1]
-    h[:] = (
-        -distance
-        - (nx * pedestrians[..., 0] + ny * pedestrians[..., 1])
-        + nx * cx
-        + ny * cy
-    ).ravel()
+    np.multiply(-nx[:, :, None], pred.pos_jerk[None], out=g3[:, :, layout.jerk(0)])
+    np.multiply(-ny[:, :, None], pred.pos_jerk[None], out=g3[:, :, layout.jerk(1)])
+    com0 = pred.pos_state @ state.T  # (N, 2): CoM with zero jerk
+    h[:] = (np.sum(normals * (com0[None] - pedestrians), axis=2) - distance).ravel()

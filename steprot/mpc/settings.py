@@ -55,7 +55,12 @@ class RobotParams:
 
     def __post_init__(self) -> None:
         _require_positive(
-            self, "com_height", "gravity", "foot_length", "foot_width", "stride_length",
+            self,
+            "com_height",
+            "gravity",
+            "foot_length",
+            "foot_width",
+            "stride_length",
             "stride_width",
         )
         if self.foot_width >= self.foot_length:
@@ -91,20 +96,6 @@ class RobotParams:
     def omega(self) -> float:
         """Natural frequency ``sqrt(g/h)`` of the linear inverted pendulum [1/s]."""
         return math.sqrt(self.gravity / self.com_height)
-
-
-TALOS = RobotParams(
-    name="talos",
-    com_height=0.80,
-    foot_length=0.221,
-    foot_width=0.134,
-    foot_separation=0.20,
-)
-"""Talos profile: the real sole (0.221 x 0.134 m), h = 0.80 m (knees bent with margin; the
-half-sitting CoM is 0.877 m above the soles) and 0.20 m between feet centres, which a probe
-found clears yaw changes up to 15° a step (see DESIGN.md §4)."""
-
-ROBOTS: dict[str, RobotParams] = {"paper": RobotParams(), "talos": TALOS}
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,199 @@
+"""The walking MPC: closed-loop gait, turning, the SQP's violations, the QP's structure."""
+
+import math
+
+import numpy as np
+import pytest
+
+from steprot.geometry.constraints import Side
+from steprot.mpc.controller import WalkingMPC
+from steprot.mpc.plan import Footstep, QPStatus
+from steprot.mpc.settings import MPCSettings
+from steprot.mpc.solvers import solve
+from steprot.sim.reduced import Outcome, simulate
+
+TOL = 1e-9  # [m] what counts as satisfying a constraint (solver round-off is ~1e-12)
+
+
+def _turning_reference(t: float) -> np.ndarray:
+    return np.array([0.5, 0.0]) if t < 3.0 else np.array([0.0, 0.5])
+
+
+@pytest.mark.parametrize("dtheta_deg", [0.0, 30.0])
+def test_straight_walk_settles_at_the_speed_the_com_box_allows(dtheta_deg):
+    """10 s, no pedestrians, ċ_ref = (0.5, 0): a steady forward gait below the reference.
+
+    On a foot the CoM is sampled S = 8 times over (S - 1) τ = 0.7 s and must stay within
+    ±L/2 = ±0.15 m along it (10): it travels at most L = 0.3 m in 0.7 s, so the steady speed
+    is about L / ((S - 1) τ) = 0.43 m/s at most, below the 0.5 m/s reference.
+    """
+    st = MPCSettings(method="safe", dtheta=math.radians(dtheta_deg))
+    run = simulate(WalkingMPC(st), duration=10.0, reference_velocity=(0.5, 0.0))
+    assert run.outcome is Outcome.COMPLETED
+    assert run.max_violation <= TOL  # CoP in the real foot, CoM in the real box, always
+    assert run.n_infeasible == 0
+    yaws = np.array([s.yaw for s in run.steps])
+    assert np.abs(np.degrees(yaws)).max() < 1.0
+    # Within each stance the CoM moves at most L along the foot: exact, from (10).
+    r = st.robot
+    for k, step in enumerate(run.steps[:-1]):
+        on = run.support == k
+        along = run.com[on] @ np.array([math.cos(step.yaw), math.sin(step.yaw)])
+        assert along.max() - along.min() <= r.stride_length + TOL
+    # Steady: the last four strides agree within 5 mm, and the speed is near the bound.
+    x = np.array([s.position[0] for s in run.steps])
+    strides = np.diff(x)[-4:]
+    assert strides.max() - strides.min() < 5e-3
+    speed = (x[-1] - x[-5]) / (4 * st.step_duration)
+    bound = r.stride_length / ((st.samples_per_step - 1) * st.sampling_time)
+    assert 0.8 * bound < speed <= bound < 0.5
+    # Walking straight: the feet stay within a lane.
+    y = np.array([s.position[1] for s in run.steps[-6:]])
+    assert np.ptp(y[0::2]) < 0.02 and np.ptp(y[1::2]) < 0.02
+
+
+def test_turn_of_the_reference_turns_the_feet():
+    """ċ_ref turns by 90° after 3 s: the safe method turns the feet by ≤ Δθ/2 a step and
+    every executed sample satisfies the nonlinear constraints; with Δθ = 0 no foot turns."""
+    dtheta = math.radians(30.0)
+    run = simulate(
+        WalkingMPC(MPCSettings(method="safe", dtheta=dtheta)),
+        duration=12.0,
+        reference_velocity=_turning_reference,
+    )
+    assert run.outcome is Outcome.COMPLETED and run.max_violation <= TOL
+    yaws = np.array([s.yaw for s in run.steps])
+    assert np.abs(np.diff(yaws)).max() <= dtheta / 2 + TOL
+    assert abs(math.degrees(yaws[-1]) - 90.0) < 5.0  # facing the new direction
+    assert np.all(np.diff(yaws) >= -math.radians(1.0))  # turning one way
+    fixed = simulate(
+        WalkingMPC(MPCSettings(method="safe", dtheta=0.0)),
+        duration=12.0,
+        reference_velocity=_turning_reference,
+    )
+    assert fixed.outcome is Outcome.COMPLETED
+    assert all(s.yaw == 0.0 for s in fixed.steps)
+    # It still goes the new way, sideways.
+    assert fixed.com[-1, 1] - fixed.com[len(fixed.com) // 2, 1] > 0.5  # sideways, slowly
+
+
+def test_sqp_with_one_iteration_violates_and_reports_it():
+    """The SQP's plan after I = 1 violates the true constraints in the turn, and says so;
+    the safe method's plans never do; more iterations shrink the SQP's violation."""
+    worst = {}
+    for method, iterations in (("sqp", 1), ("sqp", 5), ("safe", 1)):
+        st = MPCSettings(method=method, dtheta=math.radians(40.0), iterations=iterations)
+        run = simulate(
+            WalkingMPC(st), duration=8.0, reference_velocity=_turning_reference, stop_on_event=False
+        )
+        worst[(method, iterations)] = np.nanmax(run.plan_violations)
+    assert worst[("sqp", 1)] > 1e-2  # centimetres outside a foot or box
+    assert worst[("sqp", 5)] < worst[("sqp", 1)] / 10
+    assert worst[("safe", 1)] <= TOL
+
+
+def _random_instance(rng, mpc):
+    """A support foot, phase, state and crowd around a robot walking at ~0.4 m/s."""
+    side = Side(rng.choice([1, -1]))
+    yaw = rng.uniform(-0.3, 0.3)
+    support = Footstep(np.array([0.0, 0.0]), yaw, side, (yaw, yaw))
+    lateral = -side * np.array([-math.sin(yaw), math.cos(yaw)])
+    state = np.zeros((2, 3))
+    state[:, 0] = lateral * rng.uniform(0.02, 0.12) + rng.uniform(-0.05, 0.05, 2)
+    state[:, 1] = np.array([0.35, 0.0]) + rng.normal(0, 0.05, 2)
+    peds = np.column_stack([rng.uniform(1.5, 4.0, 6), rng.uniform(-3, 3, 6)])
+    vels = np.column_stack([np.full(6, -0.5), rng.normal(0, 0.5, 6)])
+    return state, support, int(rng.integers(0, 8)), peds, vels
+
+
+@pytest.mark.parametrize("iterations", [1, 3])
+def test_every_safe_iterate_satisfies_the_nonlinear_constraints(iterations):
+    """The paper's central claim, on random states and crowds: each Newton iterate of the safe
+    method satisfies (2), (6), (10) and (15) with its actual yaws."""
+    rng = np.random.default_rng(7)
+    mpc = WalkingMPC(MPCSettings(method="safe", dtheta=math.radians(45), iterations=iterations))
+    solved = 0
+    for _ in range(40):
+        state, support, phase, peds, vels = _random_instance(rng, mpc)
+        mpc.reset()
+        plan = mpc.step(
+            state, support, phase, (0.5, 0.0), pedestrian_positions=peds, pedestrian_velocities=vels
+        )
+        for rep in plan.iterates:
+            if rep.status is QPStatus.OPTIMAL:
+                solved += 1
+                assert rep.violations is not None and rep.max_violation <= TOL
+    assert solved >= 20
+
+
+def test_safe_footstep_rows_do_not_depend_on_the_yaw():
+    """Safe QP: no footstep row has a yaw column; SQP: the linearised rows do."""
+    rng = np.random.default_rng(3)
+    for method, expect in (("safe", False), ("sqp", True)):
+        mpc = WalkingMPC(MPCSettings(method=method))
+        mpc.keep_qps = True
+        state, support, phase, peds, vels = _random_instance(rng, mpc)
+        mpc.step(
+            state, support, phase, (0.5, 0.0), pedestrian_positions=peds, pedestrian_velocities=vels
+        )
+        qp, _ = mpc.last_qps[0]
+        yaw_cols = qp.G[:, mpc.layout.yaw]
+        footstep = np.concatenate([qp.rows[k] for k in ("cop", "com", "capture", "crossing")])
+        assert bool(np.any(yaw_cols[footstep] != 0)) is expect
+        assert qp.n_variables == 42
+        assert np.all(np.linalg.eigvalsh(qp.H) > 0)
+        np.testing.assert_allclose(
+            qp.hessian_factor.T @ qp.H @ qp.hessian_factor, np.eye(42), atol=1e-8
+        )
+
+
+@pytest.mark.parametrize("solver", ["piqp", "daqp"])
+def test_other_solvers_agree_with_quadprog(solver):
+    rng = np.random.default_rng(11)
+    mpc = WalkingMPC(MPCSettings())
+    mpc.keep_qps = True
+    compared = 0
+    for _ in range(10):
+        state, support, phase, peds, vels = _random_instance(rng, mpc)
+        mpc.reset()
+        mpc.step(
+            state, support, phase, (0.5, 0.0), pedestrian_positions=peds, pedestrian_velocities=vels
+        )
+        qp, x = mpc.last_qps[0]
+        other = solve(qp, solver)
+        if x is None:
+            assert other.status is not QPStatus.OPTIMAL
+            continue
+        assert other.status is QPStatus.OPTIMAL
+        np.testing.assert_allclose(other.x, x, atol=1e-4)
+        compared += 1
+    assert compared >= 5
+
+
+def test_screening_gives_the_full_solution_and_infeasible_is_a_status():
+    rng = np.random.default_rng(5)
+    mpc = WalkingMPC(MPCSettings())
+    mpc.keep_qps = True
+    full = None
+    while full is None or full.x is None:  # a feasible instance
+        state, support, phase, peds, vels = _random_instance(rng, mpc)
+        mpc.reset()
+        mpc.step(
+            state, support, phase, (0.5, 0.0), pedestrian_positions=peds, pedestrian_velocities=vels
+        )
+        qp, x = mpc.last_qps[0]
+        full = solve(qp, "quadprog")
+    # A warm start far from the optimum: screening must recover the same point.
+    screened = solve(qp, "quadprog", warm_start=np.zeros(42), screening=0.01)
+    np.testing.assert_allclose(screened.x, full.x, atol=1e-9)
+    # A pedestrian standing on the robot for the whole horizon: no feasible plan.
+    plan = mpc.step(
+        state,
+        support,
+        (phase + 1) % 8,
+        (0.5, 0.0),
+        pedestrian_positions=state[:, 0][None, :],
+        pedestrian_velocities=np.zeros((1, 2)),
+    )
+    assert not plan.feasible
+    assert plan.iterates[-1].status is QPStatus.INFEASIBLE
