@@ -197,3 +197,33 @@ def test_screening_gives_the_full_solution_and_infeasible_is_a_status():
     )
     assert not plan.feasible
     assert plan.iterates[-1].status is QPStatus.INFEASIBLE
+
+
+def test_fast_violation_check_matches_the_geometry_oracle():
+    """The MPC's row-based true-constraint check equals the point-by-point geometry check,
+    on SQP iterates that do violate the constraints."""
+    rng = np.random.default_rng(2)
+    mpc = WalkingMPC(MPCSettings(method="sqp", dtheta=math.radians(45)))
+    seen_violation = False
+    for _ in range(30):
+        state, support, phase, peds, vels = _random_instance(rng, mpc)
+        mpc.reset()
+        plan = mpc.step(
+            state, support, phase, (0.1, 0.4), pedestrian_positions=peds, pedestrian_velocities=vels
+        )
+        if not plan.feasible:
+            continue
+        from steprot.mpc.layout import Iterate, Support
+
+        sup = Support(support.position, support.yaw, int(support.side))
+        it = Iterate(
+            plan.jerk,
+            np.array([f.position for f in plan.footsteps[1:]]),
+            np.array([f.yaw for f in plan.footsteps[1:]]),
+        )
+        fast = mpc.violations(state, sup, it, phase)
+        ref = mpc.reference_violations(state, sup, it, phase)
+        for name in ("cop", "com", "crossing", "capture"):
+            assert getattr(fast, name) == pytest.approx(getattr(ref, name), abs=1e-12)
+        seen_violation |= ref.max > 1e-3
+    assert seen_violation

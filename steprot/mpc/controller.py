@@ -248,8 +248,8 @@ class WalkingMPC:
     def _intervals(self, support_yaw: float, yaws: np.ndarray) -> np.ndarray:
         """Rotation intervals (19): θ_j in θ*_{j-1} ± Δθ/2, θ*_0 the support yaw; (J, 2)."""
         half = 0.5 * self.settings.dtheta
-        centres = np.concatenate([[support_yaw], yaws[:-1]])
-        return np.stack([centres - half, centres + half], axis=1)
+        centres = [support_yaw, *yaws[:-1].tolist()]
+        return np.array([[c - half, c + half] for c in centres])
 
     # ------------------------------------------------------------------ checks
     def violations(
@@ -257,8 +257,18 @@ class WalkingMPC:
     ) -> Violations:
         """Largest violation of the original nonlinear constraints (2), (6), (10), (15) [m].
 
-        Evaluated with the iterate's actual yaws, not the intervals.
+        Evaluated with the iterate's actual yaws, not the intervals: the SQP's rows
+        linearised at the iterate itself are exact there, so this is one vectorised build
+        (:meth:`QPBuilder.true_margins`). :meth:`reference_violations` computes the same from
+        the geometry functions, independently.
         """
+        margins = self.builder.true_margins(phase, state, support, iterate)
+        return Violations(**{k: float(max(0.0, -v.min())) for k, v in margins.items()})
+
+    def reference_violations(
+        self, state: np.ndarray, support: Support, iterate: Iterate, phase: int
+    ) -> Violations:
+        """:meth:`violations` computed point by point with :mod:`steprot.geometry` [m]."""
         st = self.settings
         r = st.robot
         traj = self.builder.trajectory(state, iterate)

@@ -8,6 +8,8 @@ linearised alignment term and a small regularisation) changes from build to buil
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from steprot.mpc.layout import Layout
@@ -97,13 +99,16 @@ class PhaseObjective:
         inputs = np.array([support_position, reference_velocity])  # (2, 2): rows s_0, ċ_ref
         g_axes = self.grad_state @ state.T + self._grad_inputs @ inputs  # (N + J, 2)
         g[: 2 * lay.axis_size] = g_axes.T.ravel()
-        # r(θ) ≈ r* + a (θ - θ*), a = -(cos θ* v̄x + sin θ* v̄y).
-        c, s = np.cos(yaws), np.sin(yaws)
-        vx, vy = heading_velocity
-        r0 = c * vy - s * vx
-        a = -(c * vx + s * vy)
-        hess_yaw = self._regularisation + self._alignment * a * a
-        g[lay.yaw] = -self._regularisation * yaws + self._alignment * a * (r0 - a * yaws)
+        # r(θ) ≈ r* + a (θ - θ*), a = -(cos θ* v̄x + sin θ* v̄y); J scalars, plain floats.
+        vx, vy = float(heading_velocity[0]), float(heading_velocity[1])
+        reg, align = self._regularisation, self._alignment
+        hess_yaw = np.empty(lay.free_steps)
+        for k, th in enumerate(yaws.tolist()):
+            c, s = math.cos(th), math.sin(th)
+            r0 = c * vy - s * vx
+            a = -(c * vx + s * vy)
+            hess_yaw[k] = reg + align * a * a
+            g[lay.yaw.start + k] = -reg * th + align * a * (r0 - a * th)
         H = self.hessian.copy()
         factor = self.factor.copy()
         H[self._yaw_diag] = hess_yaw

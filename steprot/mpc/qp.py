@@ -10,7 +10,7 @@ the row range of every constraint family.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -99,6 +99,12 @@ class QPBuilder:
             for side in (1, -1)
         }
         self._rows_cache: dict[tuple[int, int, int], dict[str, np.ndarray]] = {}
+        # The original constraints at the iterate's own yaw: the SQP's rows, exact there.
+        true = replace(settings, method="sqp")
+        self._true_settings = true
+        self._true_templates = {
+            key: RowTemplate(true, self.pred, key[0], key[1]) for key in self.templates
+        }
         j = settings.free_steps
         self._yaw_rows = np.arange(2 * j)
         self._yaw_cols = self.layout.yaw.start + np.tile(np.arange(j), 2)
@@ -217,6 +223,23 @@ class QPBuilder:
         cycle = 2 * self.settings.samples_per_step * self.settings.sampling_time
         beta = self.settings.weights.heading_reference
         return (1.0 - beta) * (state[:, 0] - past_com) / cycle + beta * ref
+
+    def true_margins(
+        self, phase: int, state: np.ndarray, support: Support, iterate: Iterate
+    ) -> dict[str, np.ndarray]:
+        """Margins of the original constraints (2), (6), (10), (15) at an iterate [m].
+
+        Returns:
+            Per family (``"cop"``, ``"com"``, ``"crossing"``, ``"capture"``) the margins
+            ``b - d(θ + o)ᵀ (q - s)`` of its rows, non-negative where satisfied.
+        """
+        t = self._true_templates[(phase, support.side)]
+        G = np.zeros((t.n_rows, self.layout.size))
+        h = np.empty(t.n_rows)
+        angle = np.concatenate([[support.yaw], iterate.yaws])
+        fill_footstep_rows(t, self.layout, G, h, angle, state, support, iterate)
+        margin = h - G @ iterate.vector()
+        return {name: margin[rows] for name, rows in t.family_rows.items()}
 
     def com(self, state: np.ndarray, iterate: Iterate) -> np.ndarray:
         """(N, 2) CoM of an iterate at samples 1..N [m]."""
