@@ -72,7 +72,7 @@ def test_turn_of_the_reference_turns_the_feet():
         reference_velocity=_turning_reference,
     )
     assert fixed.outcome is Outcome.COMPLETED
-    assert all(s.yaw == 0.0 for s in fixed.steps)
+    assert max(abs(s.yaw) for s in fixed.steps) < 1e-12  # Δθ = 0: the interval is a point
     # It still goes the new way, sideways.
     assert fixed.com[-1, 1] - fixed.com[len(fixed.com) // 2, 1] > 0.5  # sideways, slowly
 
@@ -137,7 +137,7 @@ def test_safe_footstep_rows_do_not_depend_on_the_yaw():
             state, support, phase, (0.5, 0.0), pedestrian_positions=peds, pedestrian_velocities=vels
         )
         qp, _ = mpc.last_qps[0]
-        yaw_cols = qp.G[:, mpc.layout.yaw]
+        yaw_cols = qp.A[:, mpc.layout.yaw]
         footstep = np.concatenate([qp.rows[k] for k in ("cop", "com", "capture", "crossing")])
         assert bool(np.any(yaw_cols[footstep] != 0)) is expect
         assert qp.n_variables == 42

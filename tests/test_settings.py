@@ -93,6 +93,7 @@ def test_bench_cli_json_contract():
             "bench",
             "--json",
             "--solvers",
+            "qpmad",
             "quadprog",
             "piqp",
             "--sequences",
@@ -108,9 +109,9 @@ def test_bench_cli_json_contract():
     )
     result = json.loads(out.stdout)
     assert result["n_variables"] == 42
-    assert result["default_solver"] == "quadprog"
+    assert result["default_solver"] == "qpmad"
     assert result["n_constraints_median"] > 0
-    for name in ("quadprog", "piqp"):
+    for name in ("qpmad", "quadprog", "piqp"):
         entry = result["solvers"][name]
         for key in (
             "build_ms_median",
@@ -120,7 +121,11 @@ def test_bench_cli_json_contract():
             "failures",
         ):
             assert entry[key] >= 0
-        assert entry["max_deviation"] < 1e-4
+    # The active-set solvers reach the reference's vertex; piqp (interior point) stops at its
+    # tolerance: its agreement is tested in test_mpc.
+    for name in ("qpmad", "quadprog"):
+        assert result["solvers"][name]["max_deviation"] < 1e-8
+        assert result["solvers"][name]["failures"] == 0
 
 
 def test_bench_cli_rejects_unknown_solver():

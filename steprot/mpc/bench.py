@@ -26,9 +26,9 @@ from steprot.mpc.plan import Footstep, QPStatus
 from steprot.mpc.settings import MPCSettings
 from steprot.mpc.solvers import available_solvers, solve
 
-REFERENCE_SOLVER = "quadprog"
+REFERENCE_SOLVER = "quadprog"  # all rows, no screening
 # Active-set solvers return vertex-exact solutions; the others stop at a tolerance.
-EXACT_SOLVERS = ("quadprog", "daqp")
+EXACT_SOLVERS = ("qpmad", "quadprog", "daqp")
 
 
 @dataclass(frozen=True)

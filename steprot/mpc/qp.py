@@ -1,16 +1,22 @@
 """Building the QP of one Newton iteration of the walking OCP, eqs. (17)–(20).
 
-The QP is ``min ½ zᵀ H z + gᵀ z  s.t.  G z <= h`` over the decision vector of
-:class:`~steprot.mpc.layout.Layout` (42 entries for N = 18, J = 2). What depends only on the
-step phase and the support side is computed once (:class:`PhaseObjective`,
-:class:`RowTemplate`); a build fills in the state, the iterate and the pedestrians.
-Building is separate from solving so that tests can inspect the matrices; ``QP.rows`` names
-the row range of every constraint family.
+The QP is::
+
+    min ½ zᵀ H z + gᵀ z   s.t.   lower <= A z <= upper,   lb <= z <= ub
+
+over the decision vector of :class:`~steprot.mpc.layout.Layout` (42 entries for N = 18,
+J = 2); the yaw intervals (19) are the bounds ``lb, ub``. What depends only on the step phase
+and the support side is computed once (:class:`PhaseObjective`, :class:`RowTemplate`); a
+build fills in the state, the iterate and the pedestrians. Building is separate from solving
+so that tests can inspect the matrices; ``QP.rows`` names the rows of every constraint
+family. ``QP.G, QP.h`` give the same constraints one-sided, ``G z <= h``, for solvers that
+want that form.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from functools import cached_property
 
 import numpy as np
 
@@ -25,38 +31,81 @@ __all__ = ["QP", "Iterate", "IterateTrajectory", "Layout", "QPBuilder", "Support
 
 @dataclass(frozen=True)
 class QP:
-    """A convex QP ``min ½ zᵀ H z + gᵀ z  s.t.  G z <= h``.
+    """A convex QP with two-sided rows and simple bounds.
 
     Attributes:
         H: Hessian, (n, n), positive definite.
         g: Linear term, (n,).
-        G: Inequality matrix, (m, n).
-        h: Inequality bounds, (m,).
-        rows: Row indices of the constraint families ``"cop"``, ``"com"``, ``"capture"``,
-            ``"crossing"``, ``"pedestrians"`` and ``"yaw_interval"``.
+        A: Constraint rows, (m, n).
+        lower: Lower bounds of the rows, (m,), ``-inf`` where one-sided.
+        upper: Upper bounds of the rows, (m,).
+        lb: Lower bounds of the variables, (n,), ``-inf`` where free.
+        ub: Upper bounds of the variables, (n,), ``+inf`` where free.
+        rows: Row indices (into ``A``) of the families ``"cop"``, ``"com"``, ``"capture"``,
+            ``"crossing"`` and ``"pedestrians"``; the yaw intervals are the bounds.
         hessian_factor: Upper-triangular ``R⁻¹`` with ``H = Rᵀ R``.
+        n_constraints: Number of one-sided inequalities (finite bounds), the paper's count.
     """
 
     H: np.ndarray
     g: np.ndarray
-    G: np.ndarray
-    h: np.ndarray
+    A: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    lb: np.ndarray
+    ub: np.ndarray
     rows: dict[str, np.ndarray]
     hessian_factor: np.ndarray
+    n_constraints: int
 
     @property
     def n_variables(self) -> int:
         """Number of decision variables."""
         return int(self.g.shape[0])
 
+    @cached_property
+    def one_sided(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(G, h)`` with every finite bound as a row of ``G z <= h``."""
+        return one_sided(self.A, self.lower, self.upper, self.lb, self.ub)
+
     @property
-    def n_constraints(self) -> int:
-        """Number of inequality rows."""
-        return int(self.h.shape[0])
+    def G(self) -> np.ndarray:
+        """One-sided constraint matrix (see :attr:`one_sided`)."""
+        return self.one_sided[0]
+
+    @property
+    def h(self) -> np.ndarray:
+        """One-sided bounds (see :attr:`one_sided`)."""
+        return self.one_sided[1]
 
     def objective(self, z: np.ndarray) -> float:
         """Value ``½ zᵀ H z + gᵀ z``."""
         return float(0.5 * z @ self.H @ z + self.g @ z)
+
+    def violation(self, z: np.ndarray) -> float:
+        """Largest violation of any row or bound by ``z`` (0 if feasible)."""
+        az = self.A @ z
+        return float(
+            max(
+                0.0,
+                np.max(az - self.upper, initial=0.0),
+                np.max(self.lower - az, initial=0.0),
+                np.max(z - self.ub),
+                np.max(self.lb - z),
+            )
+        )
+
+
+def one_sided(
+    A: np.ndarray, lower: np.ndarray, upper: np.ndarray, lb: np.ndarray, ub: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Stack two-sided rows and bounds into ``G z <= h`` (finite sides only)."""
+    up, lo = np.isfinite(upper), np.isfinite(lower)
+    eye = np.eye(A.shape[1])
+    bu, bl = np.isfinite(ub), np.isfinite(lb)
+    G = np.vstack([A[up], -A[lo], eye[bu], -eye[bl]])
+    h = np.concatenate([upper[up], -lower[lo], ub[bu], -lb[bl]])
+    return G, h
 
 
 @dataclass(frozen=True)
@@ -105,10 +154,8 @@ class QPBuilder:
         self._true_templates = {
             key: RowTemplate(true, self.pred, key[0], key[1]) for key in self.templates
         }
-        j = settings.free_steps
-        self._yaw_rows = np.arange(2 * j)
-        self._yaw_cols = self.layout.yaw.start + np.tile(np.arange(j), 2)
-        self._yaw_signs = np.repeat([1.0, -1.0], j)
+        self._lb = np.full(self.layout.size, -np.inf)
+        self._ub = np.full(self.layout.size, np.inf)
 
     def step_of_sample(self, phase: int) -> np.ndarray:
         """(N,) footstep index under each sample at a phase."""
@@ -159,39 +206,49 @@ class QPBuilder:
         template = self.templates[(phase, support.side)]
         n_foot = template.n_rows
         n_ped = pedestrians.shape[0] * st.horizon
-        total = n_foot + n_ped + 2 * j
-        G = np.zeros((total, lay.size))
-        h = np.empty(total)
+        total = n_foot + n_ped
+        A = np.zeros((total, lay.size))
+        lower = np.empty(total)
+        upper = np.empty(total)
         angle = angles(st, support, intervals, iterate)
-        fill_footstep_rows(template, lay, G, h, angle, state, support, sqp_point)
+        fill_footstep_rows(template, lay, A, lower, upper, angle, state, support, sqp_point)
         if n_ped:
             fill_pedestrian_rows(
                 self.pred,
                 lay,
-                G[n_foot : n_foot + n_ped],
-                h[n_foot : n_foot + n_ped],
+                A[n_foot:],
+                upper[n_foot:],
                 state,
                 pedestrians,
                 normals,
                 st.safety_distance,
             )
-        r2 = n_foot + n_ped
-        G[r2 + self._yaw_rows, self._yaw_cols] = self._yaw_signs
-        h[r2 : r2 + j] = intervals[:, 1]
-        h[r2 + j :] = -intervals[:, 0]
+            lower[n_foot:] = -np.inf
+        lb = self._lb.copy()
+        ub = self._ub.copy()
+        lb[lay.yaw] = intervals[:, 0]
+        ub[lay.yaw] = intervals[:, 1]
         key = (phase, support.side, n_ped)
         rows = self._rows_cache.get(key)
         if rows is None:
             rows = self._rows_cache[key] = self._rows(template, n_ped, j)
-        return QP(H=H, g=g, G=G, h=h, rows=rows, hessian_factor=factor)
+        return QP(
+            H=H,
+            g=g,
+            A=A,
+            lower=lower,
+            upper=upper,
+            lb=lb,
+            ub=ub,
+            rows=rows,
+            hessian_factor=factor,
+            n_constraints=template.n_one_sided + n_ped + 2 * j,
+        )
 
     @staticmethod
     def _rows(template: RowTemplate, n_ped: int, j: int) -> dict[str, np.ndarray]:
         rows = dict(template.family_rows)
-        start = template.n_rows
-        for name, count in (("pedestrians", n_ped), ("yaw_interval", 2 * j)):
-            rows[name] = np.arange(start, start + count)
-            start += count
+        rows["pedestrians"] = np.arange(template.n_rows, template.n_rows + n_ped)
         return rows
 
     def heading_velocity(
@@ -234,11 +291,13 @@ class QPBuilder:
             ``b - d(θ + o)ᵀ (q - s)`` of its rows, non-negative where satisfied.
         """
         t = self._true_templates[(phase, support.side)]
-        G = np.zeros((t.n_rows, self.layout.size))
-        h = np.empty(t.n_rows)
+        A = np.zeros((t.n_rows, self.layout.size))
+        lower = np.empty(t.n_rows)
+        upper = np.empty(t.n_rows)
         angle = np.concatenate([[support.yaw], iterate.yaws])
-        fill_footstep_rows(t, self.layout, G, h, angle, state, support, iterate)
-        margin = h - G @ iterate.vector()
+        fill_footstep_rows(t, self.layout, A, lower, upper, angle, state, support, iterate)
+        az = A @ iterate.vector()
+        margin = np.minimum(upper - az, az - lower)
         return {name: margin[rows] for name, rows in t.family_rows.items()}
 
     def com(self, state: np.ndarray, iterate: Iterate) -> np.ndarray:

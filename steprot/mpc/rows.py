@@ -2,15 +2,15 @@
 
 Every footstep constraint of the paper bounds a point ``q`` relative to a footstep ``s_j``
 along a direction ``d(a + o) = (cos(a + o), sin(a + o))`` set by an angle ``a`` (a yaw) and
-a fixed offset ``o``::
+a fixed offset ``o``, as a two-sided row::
 
-    d(a + o)ᵀ (q - s_j) <= b
+    b_lo <= d(a + o)ᵀ (q - s_j) <= b_hi
 
-- CoP (6)/(8) and capture point (15)/(16), ``q`` the CoP or ``ξ_N``: offsets 0, π/2, π,
-  3π/2 give the four sides of the (reduced) foot;
+- CoP (6)/(8) and capture point (15)/(16), ``q`` the CoP or ``ξ_N``: offsets 0 and π/2 give
+  the foot's length and width bounds;
 - CoM box (10)/(11), ``q`` the CoM: the same with the box's bounds;
 - leg crossing (2)/(4), ``q = s_{j+1}``: the offset ±π/2 that points to the side foot j+1
-  goes, with ``b = -d``.
+  goes, with ``b_hi = -d`` (one-sided).
 
 Which points, steps, offsets and bounds occur depends only on the step phase and the support
 side, so it is laid out once in a :class:`RowTemplate`; a build fills in the angles and the
@@ -30,13 +30,13 @@ from steprot.mpc.model import Prediction
 from steprot.mpc.schedule import step_of_sample
 from steprot.mpc.settings import MPCSettings
 
-_SIDES = np.arange(4) * (np.pi / 2)  # +x, +y, -x, -y of a rectangle
+_AXES = np.array([0.0, np.pi / 2])  # a rectangle's length and width directions
 
 
 class RowTemplate:
     """The footstep rows of one (phase, support side), laid out once.
 
-    Row ``r`` reads ``d(angle[slot_r] + offset_r)ᵀ (q_r - s_r) <= bound_r`` with
+    Row ``r`` reads ``lower_r <= d(angle[slot_r] + offset_r)ᵀ (q_r - s_r) <= upper_r`` with
     ``q_r - s_r = axis_map_r · [jerks, steps] (per axis) + state_rows_r · x0 - fixed_r s_0``.
 
     Attributes:
@@ -45,7 +45,7 @@ class RowTemplate:
         fixed: (R,) 1.0 where the reference footstep is the fixed support (s_0 subtracted).
         slot: (R,) index of the row's angle in the build's angle vector.
         offset: (R,) direction offset [rad].
-        bound: (R,) right-hand side for the method (safe or SQP sizes).
+        lower, upper: (R,) bounds for the method (safe or SQP sizes); -inf where one-sided.
         yaw_step: (R,) free footstep (1..J) whose yaw is the row's angle, 0 for the support.
         family_rows: Row indices of each family ("cop", "com", "capture", "crossing").
         n_ends: Angles per free footstep (2 for the safe method with Δθ > 0, else 1).
@@ -74,8 +74,18 @@ class RowTemplate:
         box_hi = np.where(inner, widths, 0.0)
         half_len = np.full(j + 1, r.stride_length / 2)
 
+        # (family, axis map, state rows, footstep, angle slot, offset, lower, upper)
         blocks: list[
-            tuple[str, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+            tuple[
+                str,
+                np.ndarray,
+                np.ndarray,
+                np.ndarray,
+                np.ndarray,
+                np.ndarray,
+                np.ndarray,
+                np.ndarray,
+            ]
         ] = []
 
         def slots_of(step: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -94,7 +104,7 @@ class RowTemplate:
             lo: np.ndarray,
             hi: np.ndarray,
         ) -> None:
-            # Point rows (jerk, state maps) on footstep `step`, 4 sides per angle.
+            # Point rows (jerk, state maps) on footstep `step`: length and width per angle.
             idx = np.repeat(np.arange(len(step)), np.where(step == 0, 1, self.n_ends))
             stp, slot = slots_of(step)
             k = len(stp)
@@ -102,16 +112,16 @@ class RowTemplate:
             amap[:, :n] = jerk[idx]
             free = stp > 0
             amap[free, n + stp[free] - 1] = -1.0
-            bound = np.stack([hx[stp], hi[stp], hx[stp], -lo[stp]])  # per side
             blocks.append(
                 (
                     name,
-                    np.tile(amap, (4, 1)),
-                    np.tile(state[idx], (4, 1)),
-                    np.tile(stp, 4),
-                    np.tile(slot, 4),
-                    np.repeat(_SIDES, k),
-                    bound.ravel(),
+                    np.tile(amap, (2, 1)),
+                    np.tile(state[idx], (2, 1)),
+                    np.tile(stp, 2),
+                    np.tile(slot, 2),
+                    np.repeat(_AXES, k),
+                    np.concatenate([-hx[stp], lo[stp]]),
+                    np.concatenate([hx[stp], hi[stp]]),
                 )
             )
 
@@ -140,6 +150,7 @@ class RowTemplate:
                 stp,
                 slot,
                 np.where(sides[stp] > 0, np.pi / 2, -np.pi / 2),  # towards the next foot's side
+                np.full(len(stp), -np.inf),
                 np.full(len(stp), -dist),
             )
         )
@@ -154,14 +165,17 @@ class RowTemplate:
         step_all = np.concatenate([b[3] for b in blocks])
         self.slot = np.concatenate([b[4] for b in blocks])
         self.offset = np.concatenate([b[5] for b in blocks])
-        self.bound = np.concatenate([b[6] for b in blocks])
+        self.lower = np.concatenate([b[6] for b in blocks])
+        self.upper = np.concatenate([b[7] for b in blocks])
         # Crossing rows take s_k as reference: fixed when k = 0. Point rows: when on s_0.
         self.fixed = (step_all == 0).astype(float)
         self.yaw_step = step_all
         # State and support enter through one product: [state_rows, -fixed] @ [x0ᵀ; s_0].
         self.affine = np.column_stack([self.state_rows, -self.fixed])  # (R, 4)
         self.free_rows = np.nonzero(step_all > 0)[0]
-        self.n_rows = len(self.bound)
+        self.n_rows = len(self.upper)
+        # One-sided rows a solver without two-sided rows needs (finite sides).
+        self.n_one_sided = int(np.isfinite(self.lower).sum() + np.isfinite(self.upper).sum())
 
 
 def angles(
@@ -182,20 +196,22 @@ def angles(
 def fill_footstep_rows(
     template: RowTemplate,
     layout: Layout,
-    G: np.ndarray,
-    h: np.ndarray,
+    A: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
     angle: np.ndarray,
     state: np.ndarray,
     support: Support,
     iterate: Iterate | None,
 ) -> None:
-    """Write the template's rows into ``G[:R]``, ``h[:R]``.
+    """Write the template's rows into ``A[:R]``, ``lower[:R]``, ``upper[:R]``.
 
     Args:
         template: The phase's rows.
         layout: Decision vector layout.
-        G: Output rows, at least ``R`` of them, zero-initialised.
-        h: Output bounds.
+        A: Output rows, at least ``R`` of them, zero-initialised.
+        lower: Output lower bounds.
+        upper: Output upper bounds.
         angle: Angle vector (see :func:`angles`).
         state: (2, 3) initial state.
         support: Fixed support foot.
@@ -206,11 +222,11 @@ def fill_footstep_rows(
     a = angle[t.slot] + t.offset
     cx = np.cos(a)
     cy = np.sin(a)
-    rows = G[: t.n_rows]
+    rows = A[: t.n_rows]
     np.multiply(cx[:, None], t.axis_map, out=rows[:, :m])
     np.multiply(cy[:, None], t.axis_map, out=rows[:, m : 2 * m])
     fixed_part = t.affine @ np.vstack([state.T, support.position])  # (R, 2)
-    h[: t.n_rows] = t.bound - (cx * fixed_part[:, 0] + cy * fixed_part[:, 1])
+    shift = cx * fixed_part[:, 0] + cy * fixed_part[:, 1]
     if iterate is not None and t.free_rows.size:
         fr = t.free_rows
         # r* = q* - s*_j at the iterate; the yaw derivative of d(θ + o)ᵀ r* is
@@ -224,8 +240,10 @@ def fill_footstep_rows(
         r_star = t.axis_map[fr] @ z_axes + fixed_part[fr]
         coef = -cy[fr] * r_star[:, 0] + cx[fr] * r_star[:, 1]
         k = t.yaw_step[fr] - 1
-        G[fr, layout.yaw.start + k] = coef
-        h[fr] += coef * iterate.yaws[k]
+        A[fr, layout.yaw.start + k] = coef
+        shift[fr] -= coef * iterate.yaws[k]
+    lower[: t.n_rows] = t.lower - shift
+    upper[: t.n_rows] = t.upper - shift
 
 
 def fill_pedestrian_rows(
@@ -239,6 +257,8 @@ def fill_pedestrian_rows(
     distance: float,
 ) -> None:
     """Half-planes ``nᵀ (c_i - m_i) >= D`` from (13), one per pedestrian and sample.
+
+    Written as ``G z <= h`` (upper bounds; their lower bounds are -inf).
 
     Args:
         pred: Prediction matrices.

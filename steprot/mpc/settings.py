@@ -174,7 +174,7 @@ class MPCSettings:
     method: str = "safe"
     dtheta: float = math.radians(30.0)
     iterations: int = 1
-    solver: str = "quadprog"
+    solver: str = "qpmad"
     safety_distance: float = 1.0
     fov_radius: float = 4.0
     weights: Weights = field(default_factory=Weights)

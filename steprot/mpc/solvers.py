@@ -1,9 +1,12 @@
 """QP solvers behind one interface, with failures mapped to a status.
 
-Every solver installed for :mod:`qpsolvers` can be used by name. ``quadprog`` is called
-directly rather than through qpsolvers: it then receives the Hessian's inverse Cholesky
-factor, which the MPC precomputes per step phase, and the conversion layer is skipped (the
-same library and algorithm, about half the time on this QP).
+Every solver installed for :mod:`qpsolvers` can be used by name (``qpsolvers`` receives the
+rows one-sided and the yaw intervals as bounds). Two exact dual active-set solvers are called
+directly instead, because they accept the Hessian's inverse Cholesky factor, which the MPC
+precomputes per step phase, and skip the conversion layer:
+
+- ``qpmad`` (through ``pyqpmad``, the default): two-sided rows and simple bounds natively;
+- ``quadprog``: the rows one-sided, bounds as rows.
 """
 
 from __future__ import annotations
@@ -16,16 +19,26 @@ import numpy as np
 
 from steprot.errors import ConfigError, SolverError
 from steprot.mpc.plan import QPStatus
-from steprot.mpc.qp import QP
+from steprot.mpc.qp import QP, one_sided
 
 log = logging.getLogger(__name__)
 
+DIRECT = ("qpmad", "quadprog")
+"""Solvers called directly; both are exact (vertex) active-set methods."""
+
 
 def available_solvers() -> tuple[str, ...]:
-    """Names of the QP solvers installed (those qpsolvers finds)."""
+    """Names of the QP solvers installed: the direct ones and those qpsolvers finds."""
     import qpsolvers
 
-    return tuple(sorted(qpsolvers.available_solvers))
+    names = set(qpsolvers.available_solvers) - {"pyqpmad"}
+    try:
+        import pyqpmad  # noqa: F401
+
+        names.add("qpmad")
+    except ImportError:  # pragma: no cover - pyqpmad is a dependency
+        pass
+    return tuple(sorted(names))
 
 
 def check_solver(name: str) -> None:
@@ -51,7 +64,7 @@ class QPResult:
     Attributes:
         status: Optimal, infeasible or failed.
         x: Solution, or ``None``.
-        solve_time: Wall time inside the solver call [s].
+        solve_time: Wall time of the solve, screening included [s].
         message: Solver's message when it did not succeed.
     """
 
@@ -59,6 +72,10 @@ class QPResult:
     x: np.ndarray | None
     solve_time: float
     message: str = ""
+
+
+_SCREENING_ROUNDS = 4
+_FEASIBILITY_TOL = 1e-7  # [m]; interior-point backends stop within 1e-6
 
 
 def solve(
@@ -81,43 +98,73 @@ def solve(
         qp: The problem.
         solver: Solver name (see :func:`available_solvers`).
         warm_start: A point to measure the slacks at, e.g. the previous solution shifted.
-        screening: Slack threshold [m, or rad for the yaw rows]; ``None`` solves all rows.
+        screening: Slack threshold [m]; ``None`` solves all rows.
 
     Returns:
-        The :class:`QPResult`; ``solve_time`` covers screening, every solve and the checks.
+        The :class:`QPResult`.
 
     Raises:
         SolverError: The solver is not available.
     """
-    if screening is None or warm_start is None:
-        return _solve_rows(qp.hessian_factor, qp.H, qp.g, qp.G, qp.h, solver)
     t0 = time.perf_counter()
-    slack = qp.h - qp.G @ warm_start
-    keep = slack < screening
+    if screening is None or warm_start is None:
+        res = _solve_rows(qp, qp.A, qp.lower, qp.upper, solver)
+        return QPResult(res.status, res.x, time.perf_counter() - t0, res.message)
+    az = qp.A @ warm_start
+    keep = np.minimum(qp.upper - az, az - qp.lower) < screening
     for _ in range(_SCREENING_ROUNDS):
-        res = _solve_rows(qp.hessian_factor, qp.H, qp.g, qp.G[keep], qp.h[keep], solver)
+        res = _solve_rows(qp, qp.A[keep], qp.lower[keep], qp.upper[keep], solver)
         if res.status is QPStatus.INFEASIBLE:
             return QPResult(res.status, None, time.perf_counter() - t0, res.message)
         if res.status is not QPStatus.OPTIMAL or res.x is None:
             break
-        violated = qp.G @ res.x - qp.h > _FEASIBILITY_TOL
+        az = qp.A @ res.x
+        violated = (az - qp.upper > _FEASIBILITY_TOL) | (qp.lower - az > _FEASIBILITY_TOL)
         if not violated.any():
             return QPResult(QPStatus.OPTIMAL, res.x, time.perf_counter() - t0)
         keep |= violated
-    res = _solve_rows(qp.hessian_factor, qp.H, qp.g, qp.G, qp.h, solver)
+    res = _solve_rows(qp, qp.A, qp.lower, qp.upper, solver)
     return QPResult(res.status, res.x, time.perf_counter() - t0, res.message)
 
 
-_SCREENING_ROUNDS = 4
-_FEASIBILITY_TOL = 1e-7  # [m]; interior-point backends stop within 1e-6
-
-
 def _solve_rows(
-    factor: np.ndarray, H: np.ndarray, g: np.ndarray, G: np.ndarray, h: np.ndarray, solver: str
+    qp: QP, A: np.ndarray, lower: np.ndarray, upper: np.ndarray, solver: str
 ) -> QPResult:
+    """Solve with the rows ``lower <= A z <= upper`` (a subset of the QP's) and its bounds."""
+    if solver == "qpmad":
+        return _solve_qpmad(qp, A, lower, upper)
+    G, h = one_sided(A, lower, upper, qp.lb, qp.ub)
     if solver == "quadprog":
-        return _solve_quadprog(factor, g, G, h)
-    return _solve_qpsolvers(H, g, G, h, solver)
+        return _solve_quadprog(qp.hessian_factor, qp.g, G, h)
+    return _solve_qpsolvers(qp.H, qp.g, G, h, solver)
+
+
+_QPMAD: dict[str, object] = {}  # one solver object and its parameters per process
+
+
+def _solve_qpmad(qp: QP, A: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> QPResult:
+    import pyqpmad
+
+    if not _QPMAD:
+        params = pyqpmad.SolverParameters()
+        params.hessian_type = pyqpmad.HESSIAN_INVERTED_CHOLESKY_FACTOR
+        _QPMAD.update(solver=pyqpmad.Solver(), params=params)
+    solver, params = _QPMAD["solver"], _QPMAD["params"]
+    x = np.zeros(qp.n_variables)
+    factor = np.array(qp.hessian_factor, order="F")  # qpmad overwrites it
+    t0 = time.perf_counter()
+    try:
+        status = solver.solve(  # type: ignore[attr-defined]
+            x, factor, qp.g, qp.lb, qp.ub, np.asfortranarray(A), lower, upper, params
+        )
+    except RuntimeError as e:
+        msg = str(e)
+        kind = QPStatus.INFEASIBLE if "nfeasible" in msg else QPStatus.FAILED
+        return QPResult(kind, None, time.perf_counter() - t0, msg)
+    dt = time.perf_counter() - t0
+    if status != pyqpmad.OK:
+        return QPResult(QPStatus.FAILED, None, dt, f"qpmad returned {status}")
+    return QPResult(QPStatus.OPTIMAL, x, dt)
 
 
 def _solve_quadprog(factor: np.ndarray, g: np.ndarray, G: np.ndarray, h: np.ndarray) -> QPResult:
@@ -157,4 +204,5 @@ def _solve_qpsolvers(
         if viol <= 1e-6:
             return QPResult(QPStatus.OPTIMAL, np.asarray(solution.x), dt)
         return QPResult(QPStatus.FAILED, None, dt, f"solution violates a row by {viol:.2e}")
+    # qpsolvers reports no reason: an infeasible problem and a failure look alike.
     return QPResult(QPStatus.INFEASIBLE, None, dt, f"{solver} found no solution")
