@@ -227,3 +227,65 @@ def test_fast_violation_check_matches_the_geometry_oracle():
             assert getattr(fast, name) == pytest.approx(getattr(ref, name), abs=1e-12)
         seen_violation |= ref.max > 1e-3
     assert seen_violation
+
+
+def test_step_box_and_step_lock():
+    """The step box bounds every executed step in the previous foot's frame (safe at any yaw
+    of the interval), and a locked first step does not move in the last samples of a swing."""
+    from steprot.mpc.settings import RobotParams
+
+    robot = RobotParams(
+        foot_length=0.221,
+        foot_width=0.134,
+        foot_separation=0.2,
+        step_forward=0.25,
+        step_backward=0.05,
+        step_width=0.28,
+    )
+    st = MPCSettings(robot=robot, dtheta=math.radians(30), step_lock=2)
+    mpc = WalkingMPC(st)
+    run = simulate(mpc, duration=12.0, reference_velocity=_turning_reference)
+    assert run.outcome is Outcome.COMPLETED and run.max_violation <= TOL
+    for a, b in zip(run.steps[:-1], run.steps[1:], strict=True):
+        c, s = math.cos(a.yaw), math.sin(a.yaw)
+        d = b.position - a.position
+        along, lateral = c * d[0] + s * d[1], abs(-s * d[0] + c * d[1])
+        assert -0.05 - TOL <= along <= 0.25 + TOL
+        assert 0.2 - TOL <= lateral <= 0.28 + TOL
+    # Unbounded, the same walk takes longer steps: the box is active.
+    free = simulate(
+        WalkingMPC(
+            MPCSettings(
+                robot=RobotParams(foot_length=0.221, foot_width=0.134, foot_separation=0.2),
+                dtheta=math.radians(30),
+            )
+        ),
+        duration=12.0,
+        reference_velocity=_turning_reference,
+    )
+    pos = np.array([s.position for s in free.steps])
+    strides = np.linalg.norm(np.diff(pos, axis=0), axis=1)
+    assert max(strides) > math.hypot(0.25, 0.28) + 0.01
+    # Lock: from phase S - 2 on, the first free step is where the previous call put it,
+    # however the reference turns; before that it follows the reference.
+    mpc = WalkingMPC(MPCSettings(step_lock=2))
+    from steprot.mpc.model import integrate
+    from steprot.mpc.plan import Footstep
+
+    foot = Footstep(np.zeros(2), 0.0, Side.RIGHT, (0.0, 0.0))
+    x = np.zeros((2, 3))
+    plans = []
+    for phase in range(8):
+        heading = 0.3 * phase  # [rad] the reference keeps turning
+        plans.append(
+            mpc.step(x, foot, phase, 0.4 * np.array([math.cos(heading), math.sin(heading)]))
+        )
+        x = integrate(x, plans[-1].jerk[0], 0.1)
+    moved = [
+        np.linalg.norm(plans[k].footsteps[1].position - plans[k - 1].footsteps[1].position)
+        for k in range(1, 8)
+    ]
+    assert min(moved[:5]) > 1e-3  # phases 1..5 replan the step
+    assert max(moved[5:]) <= 3e-9  # phases 6, 7 keep it
+    for k in (6, 7):
+        assert abs(plans[k].footsteps[1].yaw - plans[5].footsteps[1].yaw) <= 3e-9

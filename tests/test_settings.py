@@ -24,6 +24,7 @@ from steprot.mpc.solvers import available_solvers
         ({"method": "newton"}, r"method = 'newton' is unknown; valid methods: safe, sqp"),
         ({"safety_distance": 0.0}, r"safety_distance = 0\.0"),
         ({"screening": -1.0}, r"screening = -1\.0"),
+        ({"step_lock": 8}, r"step_lock = 8 is invalid: it must be an integer in 0\.\.7"),
     ],
 )
 def test_mpc_settings_errors(kwargs, pattern):
@@ -55,6 +56,8 @@ def test_unknown_solver_lists_the_installed_ones():
         ({"foot_width": 0.3}, r"foot_width = 0\.3 must be smaller than foot_length"),
         ({"foot_separation": 0.1}, r"foot_separation = 0\.1 is below the foot width"),
         ({"foot_separation": 0.5}, r"foot_separation = 0\.5 exceeds stride_width"),
+        ({"step_width": 0.1}, r"step_width = 0\.1 is below the minimal separation 0\.125"),
+        ({"step_forward": -0.2}, r"step_forward = -0\.2 is invalid"),
     ],
 )
 def test_robot_params_errors(kwargs, pattern):

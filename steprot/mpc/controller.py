@@ -189,6 +189,10 @@ class WalkingMPC:
         solution: Iterate | None = None
         self.last_qps = []
         intervals = self._intervals(sup.yaw, iterate.yaws)
+        # Step lock: close to touchdown the first free step keeps its last planned pose.
+        locked = None
+        if warm and st.samples_per_step - phase <= st.step_lock:
+            locked = (*iterate.steps[0].tolist(), float(iterate.yaws[0]))
         t0 = time.perf_counter()
         predicted, velocities = self._pedestrians_in_view(x0[:, 0], peds, vels)
         prep = time.perf_counter() - t0  # shared by the iterations' build times
@@ -205,7 +209,16 @@ class WalkingMPC:
                 normals = predicted
             heading = self.builder.heading_velocity(x0, past_com, vref)
             qp = self.builder.build(
-                phase, x0, sup, vref, intervals, iterate, predicted, normals, heading
+                phase,
+                x0,
+                sup,
+                vref,
+                intervals,
+                iterate,
+                predicted,
+                normals,
+                heading,
+                locked=locked,
             )
             t1 = time.perf_counter()
             result = solve(qp, st.solver, warm_start=iterate.vector(), screening=st.screening)

@@ -53,17 +53,19 @@ class Violations:
         com: CoM outside the rotated kinematic box, eq. (10).
         crossing: Leg-crossing half-plane, eq. (2).
         capture: Terminal capture point outside the rotated last foot, eq. (15).
+        step: Step box (the robot's step limits, when set).
     """
 
     cop: float
     com: float
     crossing: float
     capture: float
+    step: float = 0.0
 
     @property
     def max(self) -> float:
-        """The largest of the four."""
-        return max(self.cop, self.com, self.crossing, self.capture)
+        """The largest of them."""
+        return max(self.cop, self.com, self.crossing, self.capture, self.step)
 
 
 @dataclass(frozen=True)

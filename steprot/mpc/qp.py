@@ -26,6 +26,8 @@ from steprot.mpc.objective import PhaseObjective
 from steprot.mpc.rows import RowTemplate, angles, fill_footstep_rows, fill_pedestrian_rows
 from steprot.mpc.settings import MPCSettings
 
+_LOCK_BAND = 1e-9  # [m, rad] half-width of a locked variable's bounds (not a degenerate lb = ub)
+
 __all__ = ["QP", "Iterate", "IterateTrajectory", "Layout", "QPBuilder", "Support"]
 
 
@@ -172,6 +174,8 @@ class QPBuilder:
         pedestrians: np.ndarray,
         normals: np.ndarray,
         heading_velocity: np.ndarray,
+        *,
+        locked: tuple[float, float, float] | None = None,
     ) -> QP:
         """Build the QP of one Newton iteration.
 
@@ -192,6 +196,8 @@ class QPBuilder:
             pedestrians: (K, N, 2) predicted pedestrians in the field of view [m].
             normals: (K, N, 2) unit half-plane normals, pointing away from the pedestrians.
             heading_velocity: (2,) velocity the feet are aligned with [m/s].
+            locked: ``(x, y, θ)`` the first free step is held at (``MPCSettings.step_lock``),
+                as bounds of width 2e-9; ``None`` leaves it free.
 
         Returns:
             The :class:`QP`.
@@ -228,6 +234,11 @@ class QPBuilder:
         ub = self._ub.copy()
         lb[lay.yaw] = intervals[:, 0]
         ub[lay.yaw] = intervals[:, 1]
+        if locked is not None:
+            cols = (lay.step(0).start, lay.step(1).start, lay.yaw.start)
+            for col, value in zip(cols, locked, strict=True):
+                lb[col] = max(lb[col], value - _LOCK_BAND)
+                ub[col] = min(ub[col], value + _LOCK_BAND)
         key = (phase, support.side, n_ped)
         rows = self._rows_cache.get(key)
         if rows is None:

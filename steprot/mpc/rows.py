@@ -9,8 +9,11 @@ a fixed offset ``o``, as a two-sided row::
 - CoP (6)/(8) and capture point (15)/(16), ``q`` the CoP or ``ξ_N``: offsets 0 and π/2 give
   the foot's length and width bounds;
 - CoM box (10)/(11), ``q`` the CoM: the same with the box's bounds;
-- leg crossing (2)/(4), ``q = s_{j+1}``: the offset ±π/2 that points to the side foot j+1
-  goes, with ``b_hi = -d`` (one-sided).
+- leg crossing (2)/(4), ``q = s_{j+1}``: the offset ±π/2 that points away from the side foot
+  j+1 goes, with ``b_hi = -d`` (and ``b_lo = -step_width`` when the robot limits it);
+- the optional step box, ``q = s_{j+1}`` along foot j: ``[-step_backward, step_forward]``.
+  These are upper bounds of a cosine in the yaw: safe at both interval ends once shrunk by
+  ``cos(Δθ/2)``, as (7) and (12) do (the nearer end is within Δθ/2 of the maximum).
 
 Which points, steps, offsets and bounds occur depends only on the step phase and the support
 side, so it is laid out once in a :class:`RowTemplate`; a build fills in the angles and the
@@ -22,6 +25,8 @@ The fixed support foot's yaw is known, so its rows are exact in both methods.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -142,6 +147,9 @@ class RowTemplate:
         amap[np.arange(len(stp)), n + stp] = 1.0  # + s_{k+1}
         free = stp > 0
         amap[np.nonzero(free)[0], n + stp[free] - 1] = -1.0  # - s_k
+        # Upper bounds of a cosine in the yaw of a free step shrink by cos(Δθ/2) (safe).
+        shrink = np.where(stp > 0, math.cos(st.dtheta / 2) if safe else 1.0, 1.0)
+        far = np.inf if r.step_width is None else r.step_width
         blocks.append(
             (
                 "crossing",
@@ -149,11 +157,27 @@ class RowTemplate:
                 np.zeros((len(stp), 3)),
                 stp,
                 slot,
-                np.where(sides[stp] > 0, np.pi / 2, -np.pi / 2),  # towards the next foot's side
-                np.full(len(stp), -np.inf),
+                # The row's direction points away from the next foot's side: d(.)ᵀΔs <= -d.
+                np.where(sides[stp] > 0, np.pi / 2, -np.pi / 2),
+                -far * shrink,
                 np.full(len(stp), -dist),
             )
         )
+        if r.step_forward is not None or r.step_backward is not None:
+            fwd = np.inf if r.step_forward is None else r.step_forward
+            back = np.inf if r.step_backward is None else r.step_backward
+            blocks.append(
+                (
+                    "step",
+                    amap,
+                    np.zeros((len(stp), 3)),
+                    stp,
+                    slot,
+                    np.zeros(len(stp)),
+                    -back * shrink,
+                    fwd * shrink,
+                )
+            )
 
         self.family_rows: dict[str, np.ndarray] = {}
         start = 0

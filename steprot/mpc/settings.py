@@ -42,6 +42,12 @@ class RobotParams:
         stride_width: CoM box width ``W`` [m], eq. (10).
         foot_separation: Minimal lateral distance between consecutive feet centres at
             ``Δθ = 0`` [m]; ``None`` means ``w`` as in eq. (2).
+        step_forward: Largest forward offset of a foot from the previous one, along the
+            previous foot [m]; ``None``: no limit (the paper has none: the CoM box bounds
+            steps only indirectly).
+        step_backward: Largest backward offset, likewise [m].
+        step_width: Largest lateral distance between consecutive feet centres [m]; the
+            paper's CoM box allows up to about 2 W.
     """
 
     name: str = "paper"
@@ -52,6 +58,9 @@ class RobotParams:
     stride_length: float = 0.30
     stride_width: float = 0.30
     foot_separation: float | None = None
+    step_forward: float | None = None
+    step_backward: float | None = None
+    step_width: float | None = None
 
     def __post_init__(self) -> None:
         _require_positive(
@@ -86,6 +95,22 @@ class RobotParams:
                     field="foot_separation",
                     value=self.foot_separation,
                 )
+
+        for name in ("step_forward", "step_backward", "step_width"):
+            if getattr(self, name) is not None:
+                _require_positive(self, name)
+        if self.step_width is not None and self.step_width < self.separation:
+            raise ConfigError(
+                f"RobotParams.step_width = {self.step_width} is below the minimal separation "
+                f"{self.separation}: no lateral distance satisfies both; raise step_width",
+                field="step_width",
+                value=self.step_width,
+            )
+
+    @property
+    def step_box(self) -> bool:
+        """Whether any step-box limit is set."""
+        return any(v is not None for v in (self.step_forward, self.step_backward, self.step_width))
 
     @property
     def separation(self) -> float:
@@ -160,6 +185,9 @@ class MPCSettings:
         safety_distance: Distance ``D`` kept from every pedestrian [m], eq. (13).
         fov_radius: Radius ``R`` of the field of view [m].
         weights: Objective weights.
+        step_lock: Samples before a touchdown during which the first free step (position
+            and yaw) keeps the value of the previous solution, so that a swing foot can
+            land where it was sent; 0 (the paper) lets it move until the last sample.
         screening: Rows whose slack at the warm start exceeds this [m] are left out of the
             first solve and added back if the solution violates them (the result is the
             full QP's optimum, see :func:`steprot.mpc.solvers.solve`); ``None`` solves every
@@ -179,11 +207,19 @@ class MPCSettings:
     fov_radius: float = 4.0
     weights: Weights = field(default_factory=Weights)
     screening: float | None = 0.1
+    step_lock: int = 0
 
     def __post_init__(self) -> None:
         _require_positive(self, "sampling_time", "safety_distance", "fov_radius")
         if self.screening is not None:
             _require_positive(self, "screening")
+        if not (isinstance(self.step_lock, int) and 0 <= self.step_lock < self.samples_per_step):
+            raise ConfigError(
+                f"MPCSettings.step_lock = {self.step_lock!r} is invalid: it must be an integer "
+                f"in 0..{self.samples_per_step - 1} (samples before a touchdown)",
+                field="step_lock",
+                value=self.step_lock,
+            )
         for name in ("horizon", "samples_per_step", "free_steps", "iterations"):
             value = getattr(self, name)
             if not isinstance(value, int) or isinstance(value, bool) or value < 1:
