@@ -32,3 +32,11 @@ def stand_state(talos_world_model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarr
     key = model.key(talos.STAND_KEYFRAME)
     qpos_indices = talos.joint_qpos_indices(model, talos.actuated_joint_names(model))
     return key.qpos[:7].copy(), key.qpos[qpos_indices].copy()
+
+
+@pytest.fixture(scope="session")
+def walk_runner():  # type: ignore[no-untyped-def]
+    """A whole-body WalkRunner shared by the walk tests (worlds compiled once)."""
+    from steprot.wholebody.session import WalkRunner
+
+    return WalkRunner()

@@ -3,7 +3,11 @@
 Tables II–III: ``ṁx = -0.5 m/s`` for everybody, ``ṁy ~ N(0, σ)`` drawn per pedestrian, initial
 positions uniform over a 10 × 8 m area ahead of the robot. We read N(0, 0.5) as a standard
 deviation of 0.5 m/s and take the area as x ∈ [2, 12] m, y ∈ [-4, 4] m (the robot starts at
-the origin walking along +x); both are settings.
+the origin walking along +x, so nobody starts within the safety distance D = 1 m and the whole
+crowd is met within the 20 s of a run); both are settings. The field of view R and the
+prediction over the horizon are applied by the MPC (pedestrians beyond R are ignored, those
+within are predicted at constant velocity, which is exact for this crowd): see
+:meth:`Crowd.predict`.
 """
 
 from __future__ import annotations
@@ -12,6 +16,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 from steprot.errors import ConfigError
 
@@ -83,6 +88,16 @@ class Crowd:
     initial: np.ndarray
     velocities: np.ndarray
 
+    def __post_init__(self) -> None:
+        shape = np.shape(self.initial)
+        if len(shape) != 2 or shape[1] != 2 or np.shape(self.velocities) != shape:
+            raise ConfigError(
+                f"Crowd needs initial positions and velocities of the same shape (K, 2); got "
+                f"{shape} and {np.shape(self.velocities)}",
+                field="initial",
+                value=shape,
+            )
+
     @property
     def size(self) -> int:
         """Number of pedestrians."""
@@ -92,14 +107,43 @@ class Crowd:
         """(K, 2) positions at a time [m]."""
         return self.initial + time_s * self.velocities
 
-    def in_view(self, time_s: float, centre: np.ndarray, radius: float) -> np.ndarray:
-        """(K,) mask of pedestrians within ``radius`` of ``centre`` at a time."""
+    def in_view(self, time_s: float, centre: npt.ArrayLike, radius: float) -> np.ndarray:
+        """(K,) mask of pedestrians within the field of view at a time.
+
+        Args:
+            time_s: Time [s].
+            centre: (2,) centre of the field of view, the robot's CoM [m].
+            radius: Field-of-view radius ``R`` [m].
+        """
         d = self.positions(time_s) - np.asarray(centre, dtype=float)
         return np.einsum("ij,ij->i", d, d) <= radius * radius
+
+    def predict(self, time_s: float, offsets: npt.ArrayLike, *,
+                mask: npt.ArrayLike | None = None) -> np.ndarray:
+        """Constant-velocity prediction over a horizon, as the MPC sees it.
+
+        Args:
+            time_s: Time of the observation [s].
+            offsets: (N,) look-ahead times, e.g. ``τ · (1..N)`` [s].
+            mask: (K,) boolean selection (e.g. :meth:`in_view`); all pedestrians if omitted.
+
+        Returns:
+            (K', N, 2) predicted positions [m]. The crowd walks at constant velocity, so the
+            prediction is exact.
+        """
+        pos, vel = self.positions(time_s), self.velocities
+        if mask is not None:
+            sel = np.asarray(mask, dtype=bool)
+            pos, vel = pos[sel], vel[sel]
+        dt = np.asarray(offsets, dtype=float)
+        return pos[:, None, :] + dt[None, :, None] * vel[:, None, :]
 
 
 def generate(spec: CrowdSpec, rng: np.random.Generator) -> Crowd:
     """Draw a crowd.
+
+    Positions first (x then y), then the y velocities: the draw order is part of the
+    reproducibility contract of :func:`crowd_for`.
 
     Args:
         spec: Distribution.
@@ -118,10 +162,34 @@ def generate(spec: CrowdSpec, rng: np.random.Generator) -> Crowd:
     )
 
 
-def stored_crowds(spec: CrowdSpec, seed: int, count: int = 25) -> list[Crowd]:
-    """The ``count`` crowds of a campaign, reproducible from one seed.
+def crowd_for(spec: CrowdSpec, seed: int, crowd_id: int) -> Crowd:
+    """Stored crowd ``crowd_id`` of a campaign seeded with ``seed``.
 
-    Crowd ``i`` is drawn from its own stream ``SeedSequence((seed, i))``: the same crowd
-    whatever ``count``, worker or order.
+    Drawn from its own stream ``numpy.random.default_rng([seed, crowd_id])`` (a
+    ``SeedSequence`` of the pair): the same crowd whatever the number of crowds, the worker
+    or the order in which runs execute.
+
+    Args:
+        spec: Distribution.
+        seed: Campaign seed (>= 0).
+        crowd_id: Index of the crowd (>= 0).
+
+    Returns:
+        The :class:`Crowd`.
+
+    Raises:
+        ConfigError: A negative seed or crowd id.
     """
-    return [generate(spec, np.random.default_rng([seed, i])) for i in range(count)]
+    for name, value in (("seed", seed), ("crowd_id", crowd_id)):
+        if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 0:
+            raise ConfigError(
+                f"{name} = {value!r} is invalid: it must be an integer >= 0",
+                field=name,
+                value=value,
+            )
+    return generate(spec, np.random.default_rng([int(seed), int(crowd_id)]))
+
+
+def stored_crowds(spec: CrowdSpec, seed: int, count: int = 25) -> list[Crowd]:
+    """The ``count`` crowds of a campaign, reproducible from one seed (see :func:`crowd_for`)."""
+    return [crowd_for(spec, seed, i) for i in range(count)]

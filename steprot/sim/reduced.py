@@ -9,9 +9,18 @@ point (the CoM converges there with the CoP held on it) and stands.
 
 Every executed sample is checked against the *true* nonlinear constraints with the yaw the
 robot actually stepped with: CoP in the rotated support foot (6), CoM in its rotated box
-(10), and, at each landing, the leg-crossing half-plane (2). A violation ends the run as a
-non-previewed **failure**; the CoM coming within ``D`` of any pedestrian (in view or not)
-ends it as a **collision**.
+(10), and, at each landing, the leg-crossing half-plane (2). A violation by more than
+``violation_tolerance`` ends the run as a non-previewed **failure**; the CoM coming closer
+than ``D - violation_tolerance`` to any pedestrian (in view or not) ends it as a
+**collision**. The tolerance keeps solver round-off (~1e-12 m: a pedestrian half-plane
+that is active puts the CoM at ``D - 1e-16``) from counting as an event.
+
+At rest over the capture point the robot stands still on its last foot: the kinematic box
+(10) bounds the CoM of a *walking* robot relative to its support foot and is not imposed
+past the horizon by the paper's terminal constraint (16), so the capture point may lie up
+to ``ŵ/2`` on the outer side of the foot centre where (10) wants ``[0, W]``. A resting
+sample is therefore checked against the terminal constraint (15) -- capture point, hence
+CoP and CoM, in the real rotated foot -- instead of (6) and (10).
 """
 
 from __future__ import annotations
@@ -37,7 +46,8 @@ from steprot.mpc.plan import Footstep, Plan, QPStatus
 from steprot.mpc.settings import MPCSettings
 
 VIOLATION_TOLERANCE = 1e-6
-"""A true constraint violated by more than this [m] is a failure (solver round-off is ~1e-12)."""
+"""Default tolerance [m]: a true constraint violated by more than this is a failure, a CoM
+closer than ``D`` minus this to a pedestrian is a collision (solver round-off is ~1e-12)."""
 
 
 class Outcome(str, enum.Enum):
@@ -99,6 +109,8 @@ class ReducedRun:
         plan_violations: Largest true-constraint violation of each MPC step's plan [m]
             (NaN when infeasible): what the SQP's linearisation leaves behind.
         event: Description of the failure or collision, empty when completed.
+        fallback_at_end: Whether the robot was executing a fallback plan (the last QPs were
+            infeasible) or resting at the last sample: a collision then was previewed.
     """
 
     outcome: Outcome
@@ -116,6 +128,7 @@ class ReducedRun:
     iteration_times: np.ndarray
     plan_violations: np.ndarray
     event: str = ""
+    fallback_at_end: bool = False
 
     @property
     def com(self) -> np.ndarray:
@@ -147,6 +160,7 @@ def simulate(
     initial_com: npt.ArrayLike = (0.0, 0.0),
     initial_support: Footstep | None = None,
     stop_on_event: bool = True,
+    violation_tolerance: float = VIOLATION_TOLERANCE,
 ) -> ReducedRun:
     """Run the MPC in closed loop on the reduced model.
 
@@ -159,6 +173,8 @@ def simulate(
         initial_support: Support foot at t = 0; defaults to a right foot with yaw 0 under
             the CoM (the robot starts at rest, balanced on it).
         stop_on_event: End the run at the first failure or collision.
+        violation_tolerance: Violation of a true constraint, or intrusion into a
+            pedestrian's safety distance, tolerated as round-off [m].
 
     Returns:
         The :class:`ReducedRun`.
@@ -184,11 +200,19 @@ def simulate(
     phase = 0
     n_ticks = int(round(duration / tau))
     k_ped = 0 if crowd is None else crowd.velocities.shape[0]
+    # Every sample's pedestrian positions at once (T + 1, K, 2): no allocation per tick.
+    sample_times = np.round(tau * np.arange(n_ticks + 1), 9)
+    if crowd is None:
+        ped_track = np.zeros((n_ticks + 1, 0, 2))
+        ped_velocities = None
+    else:
+        ped_velocities = np.asarray(crowd.velocities, dtype=float)
+        ped_track = np.asarray(crowd.positions(0.0), dtype=float)[None] + (
+            sample_times[:, None, None] * ped_velocities[None])
     times = [0.0]
     states = [x.copy()]
     cops = [cop(x, r.com_height, r.gravity)]
     support_idx = [0]
-    peds = [np.zeros((k_ped, 2)) if crowd is None else crowd.positions(0.0)]
     n_qps = n_inf = 0
     iter_times: list[float] = []
     plan_viol: list[float] = []
@@ -198,12 +222,12 @@ def simulate(
     fallback = _Fallback()
 
     for k in range(n_ticks):
-        t = k * tau
-        ped_now = peds[-1]
+        # Rounded so that times are exact decimals in every table (no 3.9000000000000004).
+        t = round(k * tau, 9)
         plan = mpc.step(
             x, support, phase, np.asarray(ref_fn(t), dtype=float),
-            pedestrian_positions=ped_now,
-            pedestrian_velocities=None if crowd is None else crowd.velocities,
+            pedestrian_positions=ped_track[k],
+            pedestrian_velocities=ped_velocities,
             time_s=t,
         )
         n_qps += len(plan.iterates)
@@ -219,8 +243,11 @@ def simulate(
         if active is not None and fallback.offset < st.horizon:
             jerk = active.jerk[fallback.offset]
             x = integrate(x, jerk, tau)
+            # A new foot lands only where the plan's footstep index increases: past its last
+            # free step a plan holds that foot to the end of the horizon (no new landing).
             next_foot_index = active.sample_step[fallback.offset]
-            nxt = active.footsteps[next_foot_index] if next_foot_index > 0 else None
+            prev_index = active.sample_step[fallback.offset - 1] if fallback.offset else 0
+            nxt = active.footsteps[next_foot_index] if next_foot_index > prev_index else None
         else:
             # The fallback plan is used up: at rest over its capture point (see module doc).
             if not fallback.resting and active is not None:
@@ -239,23 +266,24 @@ def simulate(
                 steps.append(ExecutedStep(support.position, support.yaw, support.side,
                                           (k + 1) * tau))
                 landed = True
-        t1 = (k + 1) * tau
+        t1 = round((k + 1) * tau, 9)
         p = cop(x, r.com_height, r.gravity)
         times.append(t1)
         states.append(x.copy())
         cops.append(p)
         support_idx.append(len(steps) - 1)
-        peds.append(np.zeros((k_ped, 2)) if crowd is None else crowd.positions(t1))
 
-        viol, what = _true_violation(st, x, p, steps, landed=landed)
+        viol, what = _true_violation(st, x, p, steps, landed=landed,
+                                     resting=fallback.resting)
         max_viol = max(max_viol, viol)
         if k_ped:
-            dist = float(np.min(np.linalg.norm(peds[-1] - x[:, 0], axis=1)))
+            d = ped_track[k + 1] - x[:, 0]
+            dist = math.sqrt(float(np.min(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])))
             min_dist = min(min_dist, dist)
         if outcome is Outcome.COMPLETED:
-            if viol > VIOLATION_TOLERANCE:
+            if viol > violation_tolerance:
                 outcome, event = Outcome.FAILURE, f"t={t1:.1f} s: {what} violated by {viol:.3g} m"
-            elif k_ped and dist < st.safety_distance:
+            elif k_ped and dist < st.safety_distance - violation_tolerance:
                 outcome, event = (Outcome.COLLISION,
                                   f"t={t1:.1f} s: CoM {dist:.3f} m from a pedestrian")
         if outcome is not Outcome.COMPLETED and stop_on_event:
@@ -269,7 +297,7 @@ def simulate(
         cop=np.array(cops),
         support=np.array(support_idx),
         steps=tuple(steps),
-        pedestrians=np.array(peds),
+        pedestrians=ped_track[: len(times)].copy(),
         n_qps=n_qps,
         n_infeasible=n_inf,
         max_violation=max_viol,
@@ -277,16 +305,23 @@ def simulate(
         iteration_times=np.array(iter_times),
         plan_violations=np.array(plan_viol),
         event=event,
+        fallback_at_end=fallback.plan is not None and (fallback.offset > 0 or fallback.resting),
     )
 
 
 def _true_violation(
     settings: MPCSettings, x: np.ndarray, p: np.ndarray, steps: list[ExecutedStep], *,
-    landed: bool,
+    landed: bool, resting: bool = False,
 ) -> tuple[float, str]:
-    """Largest violation of (6), (10) and, at a landing, (2), by an executed sample [m]."""
+    """Largest violation of (6), (10) and, at a landing, (2), by an executed sample [m].
+
+    A resting sample (CoM at rest on its capture point) is checked against (15) instead.
+    """
     r = settings.robot
     foot = steps[-1]
+    if resting:
+        margin = rectangle_margin(x[:, 0], foot.position, foot.yaw, r.foot_length, r.foot_width)
+        return max(0.0, -float(margin)), "capture point in the last foot (15)"
     checks = {
         "CoP in the support foot (6)": -float(
             rectangle_margin(p, foot.position, foot.yaw, r.foot_length, r.foot_width)

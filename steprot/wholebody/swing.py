@@ -49,7 +49,7 @@ def _min_jerk(phase: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return s, ds
 
 
-def _rectangle_corners(pose: np.ndarray, length: float, width: float) -> np.ndarray:
+def rectangle_corners(pose: np.ndarray, length: float, width: float) -> np.ndarray:
     """Corners of a centred rectangle at planar pose (x, y, yaw), shape (4, 2)."""
     half = 0.5 * np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]]) * [length, width]
     c, s = np.cos(pose[2]), np.sin(pose[2])
@@ -72,7 +72,7 @@ def rectangle_gap(
         smallest overlap depth when they intersect). A lower bound of the true distance.
     """
     corners = [
-        _rectangle_corners(np.asarray(p, dtype=float), length, width) for p in (pose_a, pose_b)
+        rectangle_corners(np.asarray(p, dtype=float), length, width) for p in (pose_a, pose_b)
     ]
     gap = -np.inf
     for pose in (pose_a, pose_b):
@@ -212,6 +212,7 @@ def outward_bow(
     width: float,
     clearance: float = 0.02,
     max_bow: float = 0.15,
+    samples: int = 101,
 ) -> float:
     """Smallest bow away from the stance foot giving a planar clearance along the swing.
 
@@ -228,6 +229,7 @@ def outward_bow(
         width: Sole width [m].
         clearance: Required footprint gap [m].
         max_bow: Largest bow tried [m].
+        samples: Instants of the swing checked (see :func:`min_planar_gap`).
 
     Returns:
         Signed bow for :class:`SwingTrajectory` [m].
@@ -239,7 +241,7 @@ def outward_bow(
 
     def gap(bow: float) -> float:
         trial = SwingTrajectory(straight.start, straight.end, 1.0, 0.0, sign * bow)
-        return min_planar_gap(trial, stance_arr, length=length, width=width)
+        return min_planar_gap(trial, stance_arr, length=length, width=width, samples=samples)
 
     if gap(0.0) >= clearance:
         return 0.0

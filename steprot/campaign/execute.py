@@ -1,0 +1,128 @@
+"""Executing one campaign run: the function every worker (process, Dask or in-process) calls.
+
+``execute_run`` is a pure function of its :class:`RunTask`: the crowd comes from
+``rng([seed, crowd_id])``, the controller is reset before the run, and nothing is read from
+or written to disk, so a local pool, a Dask cluster and a plain loop give identical records.
+Trajectories are returned to the caller, which alone writes files.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from steprot.campaign.records import RunKey, RunRecord
+from steprot.campaign.trajectory import Trajectory, trajectory_of
+from steprot.crowd import crowd_for
+from steprot.mpc.controller import WalkingMPC
+from steprot.mpc.settings import MPCSettings
+from steprot.scenario import Scenario
+from steprot.sim.reduced import ReducedRun, simulate
+
+
+@dataclass(frozen=True)
+class RunTask:
+    """Everything a worker needs for one run.
+
+    Attributes:
+        scenario: The campaign's scenario.
+        key: Which run.
+        keep_trajectory: Return the executed trajectory too (``--save-runs``).
+    """
+
+    scenario: Scenario
+    key: RunKey
+    keep_trajectory: bool = False
+
+
+@dataclass(frozen=True)
+class RunOutput:
+    """What a worker sends back.
+
+    Attributes:
+        record: The per-run table row.
+        trajectory: The executed trajectory, when asked for.
+    """
+
+    record: RunRecord
+    trajectory: Trajectory | None
+
+
+# Building a WalkingMPC costs milliseconds (prediction matrices, templates): keep one per
+# settings in each worker thread. Thread-local because an in-process Dask cluster runs
+# several workers as threads of one process, and a controller holds its warm start.
+_controllers = threading.local()
+
+
+def controller_for(settings: MPCSettings) -> WalkingMPC:
+    """This thread's controller for some settings (built on first use)."""
+    cache: dict[MPCSettings, WalkingMPC] = _controllers.__dict__.setdefault("cache", {})
+    mpc = cache.get(settings)
+    if mpc is None:
+        mpc = cache[settings] = WalkingMPC(settings)
+    return mpc
+
+
+def simulate_run(scenario: Scenario, key: RunKey) -> ReducedRun:
+    """The closed-loop reduced simulation of one run.
+
+    Args:
+        scenario: Scenario (robot, MPC, crowd distribution, seed, duration).
+        key: Grid point and crowd.
+
+    Returns:
+        The :class:`~steprot.sim.reduced.ReducedRun`.
+    """
+    settings = scenario.settings_for(key.method, key.dtheta_deg, key.iterations)
+    crowd = crowd_for(scenario.crowd, scenario.seed, key.crowd_id)
+    return simulate(
+        controller_for(settings),
+        duration=scenario.duration,
+        reference_velocity=scenario.reference_velocity,
+        crowd=crowd,
+        violation_tolerance=scenario.violation_tolerance,
+    )
+
+
+def execute_run(task: RunTask) -> RunOutput:
+    """Run one simulation and summarise it.
+
+    Args:
+        task: The run.
+
+    Returns:
+        Its :class:`RunOutput`.
+    """
+    t0 = time.perf_counter()
+    run = simulate_run(task.scenario, task.key)
+    wall = time.perf_counter() - t0
+    times_ms = 1e3 * run.iteration_times
+    plan_viol = run.plan_violations[np.isfinite(run.plan_violations)]  # NaN: infeasible
+    record = RunRecord(
+        key=task.key,
+        seed=task.scenario.seed,
+        outcome=run.outcome.value,
+        end_time_s=float(run.end_time),
+        n_qps=int(run.n_qps),
+        n_infeasible=int(run.n_infeasible),
+        max_violation_m=float(run.max_violation),
+        max_plan_violation_m=float(np.max(plan_viol)) if plan_viol.size else 0.0,
+        n_violating_plans=int(np.sum(plan_viol > task.scenario.violation_tolerance)),
+        min_pedestrian_distance_m=float(run.min_pedestrian_distance),
+        n_steps=len(run.steps),
+        fallback_at_end=bool(run.fallback_at_end),
+        event=run.event,
+        median_iteration_ms=float(np.median(times_ms)) if times_ms.size else 0.0,
+        max_iteration_ms=float(times_ms.max()) if times_ms.size else 0.0,
+        run_wall_s=wall,
+    )
+    trajectory = None
+    if task.keep_trajectory:
+        settings = task.scenario.settings_for(task.key.method, task.key.dtheta_deg,
+                                              task.key.iterations)
+        crowd = crowd_for(task.scenario.crowd, task.scenario.seed, task.key.crowd_id)
+        trajectory = trajectory_of(run, settings, crowd.velocities)
+    return RunOutput(record, trajectory)

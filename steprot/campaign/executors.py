@@ -1,0 +1,99 @@
+"""Where runs execute: in this process, a local process pool, or a Dask cluster.
+
+Every backend calls the same pure :func:`~steprot.campaign.execute.execute_run` and yields
+outputs as they complete; the caller stores them and sorts the tables, so the backend and the
+worker count never change a result. Dask (the ``[cluster]`` extra) is imported only when asked
+for; remote workers need steprot installed at the same version.
+"""
+
+from __future__ import annotations
+
+import logging
+import multiprocessing
+import pickle
+from collections.abc import Iterator, Sequence
+from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from typing import Any
+
+from steprot.campaign.execute import RunOutput, RunTask, execute_run
+from steprot.errors import ConfigError
+
+log = logging.getLogger(__name__)
+
+
+def run_local(tasks: Sequence[RunTask], workers: int) -> Iterator[RunOutput]:
+    """Execute tasks on this machine.
+
+    Args:
+        tasks: The runs, submitted in this order.
+        workers: Processes; 1 runs them in this process, one after the other.
+
+    Yields:
+        Each task's output, in completion order.
+    """
+    if workers <= 1 or len(tasks) <= 1:
+        for task in tasks:
+            yield execute_run(task)
+        return
+    # Fail here, not in the pool's feeder thread (where a pickling error can hang the pool).
+    pickle.dumps(tasks[0])
+    # spawn: fresh interpreters, no inherited threads or locks from the parent.
+    context = multiprocessing.get_context("spawn")
+    pool = ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=context)
+    try:
+        futures: list[Future[RunOutput]] = [pool.submit(execute_run, t) for t in tasks]
+        for future in as_completed(futures):
+            yield future.result()
+    finally:  # on interruption, drop what has not started and wait for the rest
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def run_dask(tasks: Sequence[RunTask], scheduler: Any, workers: int) -> Iterator[RunOutput]:
+    """Execute tasks on a Dask distributed cluster.
+
+    Args:
+        tasks: The runs, submitted in this order.
+        scheduler: ``"local"`` to start a LocalCluster of ``workers`` single-threaded
+            processes, an address such as ``"tcp://host:8786"``, or a ``distributed.Client``.
+        workers: Workers of the LocalCluster (ignored otherwise).
+
+    Yields:
+        Each task's output, in completion order.
+
+    Raises:
+        ConfigError: Dask is not installed or the scheduler cannot be reached.
+    """
+    try:
+        from distributed import Client, LocalCluster
+        from distributed import as_completed as dask_completed
+    except ImportError as e:
+        raise ConfigError(
+            "--scheduler needs Dask distributed, the [cluster] extra: pip install "
+            "'steprot[cluster]'", field="scheduler", value=str(scheduler)) from e
+    cluster = None
+    own_client = not isinstance(scheduler, Client)
+    try:
+        if isinstance(scheduler, Client):
+            client = scheduler
+        elif scheduler == "local":
+            cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1,
+                                   processes=True, dashboard_address=None)
+            client = Client(cluster)
+        else:
+            client = Client(str(scheduler), timeout="20s")
+    except (OSError, TimeoutError) as e:
+        if cluster is not None:
+            cluster.close()
+        raise ConfigError(f"cannot reach the Dask scheduler {scheduler!r}: {e}",
+                          field="scheduler", value=str(scheduler)) from e
+    log.info("running %d tasks on %s", len(tasks), client)
+    futures = [client.submit(execute_run, t, pure=False) for t in tasks]
+    try:
+        for future in dask_completed(futures):
+            yield future.result()
+    finally:
+        client.cancel(futures)
+        if own_client:
+            client.close()
+        if cluster is not None:
+            cluster.close()

@@ -1,0 +1,126 @@
+"""The paper's figures: Fig. 4 (footsteps in a crowd) and Fig. 5 (rates vs Δθ).
+
+Matplotlib runs headless (Agg) and figures come back as PNG bytes, written atomically by the
+caller.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from collections.abc import Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.patches import Polygon  # noqa: E402
+
+from steprot.campaign.summary import GroupSummary  # noqa: E402
+from steprot.geometry.constraints import Side  # noqa: E402
+from steprot.mpc.settings import MPCSettings  # noqa: E402
+from steprot.sim.reduced import ReducedRun  # noqa: E402
+
+
+def _png(fig: Figure, dpi: int) -> bytes:
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=dpi)
+    plt.close(fig)
+    return buffer.getvalue()
+
+
+def fig5(groups: Sequence[GroupSummary], *, title: str = "", dpi: int = 110) -> bytes:
+    """Fig. 5: infeasible iterations, collision and failure rates vs Δθ, a line per (method, I).
+
+    Args:
+        groups: Summary rows.
+        title: Figure title.
+        dpi: Resolution.
+
+    Returns:
+        PNG bytes. Error bars are the 95 % Wilson intervals.
+    """
+    panels = (
+        ("infeasible_iteration", "infeasible iterations"),
+        ("collision", "collision rate"),
+        ("failure", "failure rate (non-previewed)"),
+    )
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.8), constrained_layout=True)
+    lines = sorted({(g.method, g.iterations) for g in groups})
+    styles = {"safe": "-", "sqp": "--"}
+    markers = {"safe": "o", "sqp": "s"}
+    for ax, (name, label) in zip(axes, panels):
+        for method, iterations in lines:
+            rows = sorted((g for g in groups if (g.method, g.iterations) == (method, iterations)),
+                          key=lambda g: g.dtheta_deg)
+            x = np.array([g.dtheta_deg for g in rows])
+            y = np.array([getattr(g, f"{name}_rate") for g in rows])
+            lo = np.array([getattr(g, f"{name}_ci_low") for g in rows])
+            hi = np.array([getattr(g, f"{name}_ci_high") for g in rows])
+            shift = (iterations - 3) * 0.6 + (0.25 if method == "sqp" else -0.25)
+            ax.errorbar(x + shift, 100 * y, yerr=100 * np.vstack([y - lo, hi - y]),
+                        linestyle=styles.get(method, "-"), marker=markers.get(method, "o"),
+                        markersize=4, capsize=2, linewidth=1.2,
+                        label=f"{method}, I = {iterations}")
+        ax.set_xlabel("Δθ [deg]")
+        ax.set_ylabel(f"{label} [%]")
+        ax.set_xticks(sorted({g.dtheta_deg for g in groups}))
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    if title:
+        fig.suptitle(title)
+    return _png(fig, dpi)
+
+
+def _rectangle(centre: np.ndarray, yaw: float, length: float, width: float) -> np.ndarray:
+    c, s = math.cos(yaw), math.sin(yaw)
+    corners = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]]) * 0.5 * np.array([length, width])
+    return centre + corners @ np.array([[c, s], [-s, c]])
+
+
+def fig4(run: ReducedRun, settings: MPCSettings, *, title: str = "", pedestrian_radius: float
+         = 0.25, dpi: int = 110) -> bytes:
+    """Fig. 4: every footstep as a rotated rectangle, the CoM path and the pedestrians' paths.
+
+    Args:
+        run: The executed run.
+        settings: Its MPC settings (foot size).
+        title: Figure title.
+        pedestrian_radius: Drawn radius of a pedestrian at its final position [m].
+        dpi: Resolution.
+
+    Returns:
+        PNG bytes.
+    """
+    r = settings.robot
+    fig, ax = plt.subplots(figsize=(11, 5.2), constrained_layout=True)
+    peds = run.pedestrians  # (T + 1, K, 2)
+    for k in range(peds.shape[1]):
+        ax.plot(peds[:, k, 0], peds[:, k, 1], color="0.6", linewidth=0.8, zorder=1)
+        ax.plot(*peds[0, k], marker="x", color="0.6", markersize=4, zorder=1)
+        ax.add_patch(plt.Circle(tuple(peds[-1, k]), pedestrian_radius, color="0.45", zorder=2))
+    colours = {Side.LEFT: "tab:blue", Side.RIGHT: "tab:red"}
+    for step in run.steps:
+        poly = _rectangle(step.position, step.yaw, r.foot_length, r.foot_width)
+        ax.add_patch(Polygon(poly, closed=True, facecolor=colours[step.side], alpha=0.35,
+                             edgecolor=colours[step.side], linewidth=0.8, zorder=3))
+    ax.plot(run.com[:, 0], run.com[:, 1], color="k", linewidth=1.2, label="CoM", zorder=4)
+    ax.plot([], [], color="0.6", label="pedestrians (x: start)")
+    ax.add_patch(Polygon(np.zeros((3, 2)), facecolor="tab:blue", alpha=0.35, label="left foot"))
+    ax.add_patch(Polygon(np.zeros((3, 2)), facecolor="tab:red", alpha=0.35, label="right foot"))
+    ax.set_aspect("equal")
+    xs = np.concatenate([run.com[:, 0], [s.position[0] for s in run.steps]])
+    # The crowd's area (x up to 12 m, |y| <= 4 m) and the robot's path; paths leaving it
+    # sideways are clipped.
+    ax.set_xlim(min(-0.5, xs.min() - 1.0), max(xs.max() + 1.5, 12.5))
+    ys = np.concatenate([run.com[:, 1], [s.position[1] for s in run.steps]])
+    ax.set_ylim(min(-4.5, ys.min() - 1.0), max(4.5, ys.max() + 1.0))
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper right", fontsize=8)
+    if title:
+        ax.set_title(title)
+    return _png(fig, dpi)

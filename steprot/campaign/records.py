@@ -1,0 +1,141 @@
+"""What one campaign run is (its key) and what it left (its record).
+
+A run is identified by ``(method, Δθ, I, crowd id)``; its crowd is drawn from
+``rng([seed, crowd id])`` only, so a record depends on nothing but the scenario and its key,
+never on the worker, the scheduler or the order of execution. Records split into the
+*results* (deterministic: byte-identical across machines, workers and schedulers) and the
+*timings* (measurements of the machine that ran them).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass, fields
+from typing import Any
+
+from steprot.errors import ConfigError
+
+KEY_COLUMNS: tuple[str, ...] = ("method", "dtheta_deg", "iterations", "crowd_id")
+RESULT_COLUMNS: tuple[str, ...] = (
+    *KEY_COLUMNS, "seed", "outcome", "end_time_s", "n_qps", "n_infeasible",
+    "max_violation_m", "max_plan_violation_m", "n_violating_plans",
+    "min_pedestrian_distance_m", "n_steps", "fallback_at_end", "event",
+)
+TIMING_COLUMNS: tuple[str, ...] = (
+    *KEY_COLUMNS, "median_iteration_ms", "max_iteration_ms", "run_wall_s",
+)
+
+
+@dataclass(frozen=True, order=True)
+class RunKey:
+    """One point of the campaign: a grid point on one stored crowd.
+
+    The dataclass order (method, Δθ, I, crowd) is the canonical row order of every table.
+
+    Attributes:
+        method: ``"safe"`` or ``"sqp"``.
+        dtheta_deg: Rotation interval Δθ [deg].
+        iterations: Newton iterations I.
+        crowd_id: Index of the stored crowd.
+    """
+
+    method: str
+    dtheta_deg: float
+    iterations: int
+    crowd_id: int
+
+    @property
+    def name(self) -> str:
+        """File-name-safe identifier, e.g. ``sqp-dtheta15-I3-crowd07``."""
+        return (f"{self.method}-dtheta{self.dtheta_deg:g}-I{self.iterations}"
+                f"-crowd{self.crowd_id:02d}")
+
+
+@dataclass(frozen=True)
+class RunRecord:
+    """The outcome of a run: the per-run table row.
+
+    Attributes:
+        key: Which run.
+        seed: Campaign seed (the crowd is ``rng([seed, crowd_id])``).
+        outcome: ``completed``, ``collision`` or ``failure``.
+        end_time_s: Time of the last executed sample [s].
+        n_qps: QPs solved (every Newton iteration).
+        n_infeasible: Infeasible QPs.
+        max_violation_m: Largest true nonlinear-constraint violation executed [m].
+        max_plan_violation_m: Largest true-constraint violation of any MPC plan over its
+            whole horizon [m]: what the linearisation leaves behind, executed or not.
+        n_violating_plans: MPC steps whose plan violates a true constraint by more than the
+            scenario's tolerance.
+        min_pedestrian_distance_m: Smallest CoM-to-pedestrian distance [m] (inf: no crowd).
+        n_steps: Footsteps stood on, the initial one included.
+        fallback_at_end: Executing a fallback plan (or resting) at the end: a collision then
+            was previewed.
+        event: What ended the run early, empty when completed.
+        median_iteration_ms: Median build + solve time of one QP [ms] (a measurement).
+        max_iteration_ms: Largest one [ms] (a measurement).
+        run_wall_s: Wall time of the whole run [s] (a measurement).
+    """
+
+    key: RunKey
+    seed: int
+    outcome: str
+    end_time_s: float
+    n_qps: int
+    n_infeasible: int
+    max_violation_m: float
+    max_plan_violation_m: float
+    n_violating_plans: int
+    min_pedestrian_distance_m: float
+    n_steps: int
+    fallback_at_end: bool
+    event: str
+    median_iteration_ms: float
+    max_iteration_ms: float
+    run_wall_s: float
+
+    def row(self) -> dict[str, Any]:
+        """Every column by name, the key's flattened in."""
+        d = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "key"}
+        return {**asdict(self.key), **d}
+
+    def to_json(self) -> str:
+        """One-line JSON (floats round-trip exactly; ``inf`` as the string ``"inf"``)."""
+        row = self.row()
+        return json.dumps({k: _encode(v) for k, v in row.items()}, sort_keys=True)
+
+    @classmethod
+    def from_json(cls, text: str) -> RunRecord:
+        """Inverse of :meth:`to_json`.
+
+        Raises:
+            ConfigError: Not a record (missing or extra fields).
+        """
+        try:
+            row = {k: _decode(v) for k, v in json.loads(text).items()}
+            key = RunKey(**{k: row.pop(k) for k in KEY_COLUMNS})
+            return cls(key=key, **row)
+        except (ValueError, TypeError, KeyError) as e:
+            raise ConfigError(f"not a run record: {e}", field="record", value=text[:80]) from e
+
+
+def _encode(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return repr(value)  # "inf" / "nan": JSON has no infinities
+    return value
+
+
+def _decode(value: Any) -> Any:
+    if value in ("inf", "-inf", "nan"):
+        return float(value)
+    return value
+
+
+def format_value(value: Any) -> str:
+    """A CSV cell: shortest round-trip repr for floats, ``true``/``false`` for booleans."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)

@@ -1,0 +1,191 @@
+"""The campaign's output directory: atomic files, one record per finished run, resume.
+
+Layout of ``OUT/``::
+
+    manifest.json          resolved scenario, seed, steprot version, git revision (at creation)
+    runs/<run>.json        one record per finished run (the unit of resume)
+    trajectories/<run>.npz saved runs (``--save-runs``), see steprot.campaign.trajectory
+    runs.csv               per-run results      } deterministic: byte-identical for the same
+    summary.csv            per (method, Δθ, I)  } scenario and seed, whatever the workers
+    timings.csv            per-run iteration times and wall time (measurements)
+    fig5.png, fig4.png     figures
+
+Every file is written to a hidden temporary file in the same directory, flushed, fsynced and
+renamed over its target (``os.replace`` is atomic on POSIX), so an interrupted campaign leaves
+complete files or none; leftover temporaries are removed when the directory is opened again.
+A run's trajectory is written before its record: a record means the run is complete.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import platform
+import subprocess
+import tempfile
+from collections.abc import Iterable
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from steprot import __version__
+from steprot.campaign.execute import RunOutput
+from steprot.campaign.records import RunKey, RunRecord, format_value
+from steprot.errors import ConfigError
+from steprot.scenario import REPO_ROOT, Scenario
+
+log = logging.getLogger(__name__)
+
+MANIFEST_FORMAT = "steprot-campaign/1"
+_TMP_PREFIX = ".tmp-"
+
+
+class CampaignMismatch(ConfigError):
+    """An output directory holds a campaign made with another configuration."""
+
+
+def atomic_write(path: Path, data: bytes | str) -> None:
+    """Write a file so that it is either absent, its old self or completely the new content.
+
+    Args:
+        path: Target file.
+        data: Content (text is UTF-8 encoded).
+    """
+    payload = data.encode() if isinstance(data, str) else data
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f"{_TMP_PREFIX}{path.name}.")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(payload)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    dir_fd = os.open(path.parent, os.O_RDONLY)
+    try:  # make the rename itself durable
+        os.fsync(dir_fd)
+    finally:
+        os.close(dir_fd)
+
+
+def provenance() -> dict[str, Any]:
+    """steprot version, git revision of the source tree (with a dirty flag), Python, numpy."""
+    info: dict[str, Any] = {"steprot_version": __version__, "python": platform.python_version(),
+                            "numpy": np.__version__, "git_revision": "unknown",
+                            "git_dirty": None}
+    try:
+        rev = subprocess.run(["git", "-C", str(REPO_ROOT), "rev-parse", "HEAD"],
+                             capture_output=True, text=True, check=True, timeout=10)
+        status = subprocess.run(["git", "-C", str(REPO_ROOT), "status", "--porcelain",
+                                 "--untracked-files=no"],
+                                capture_output=True, text=True, check=True, timeout=10)
+        info["git_revision"] = rev.stdout.strip()
+        info["git_dirty"] = bool(status.stdout.strip())
+    except (OSError, subprocess.SubprocessError):
+        log.info("no git revision available for %s", REPO_ROOT)
+    return info
+
+
+def _differences(a: Any, b: Any, prefix: str = "") -> list[str]:
+    if isinstance(a, dict) and isinstance(b, dict):
+        out: list[str] = []
+        for k in sorted(set(a) | set(b)):
+            out += _differences(a.get(k), b.get(k), f"{prefix}.{k}" if prefix else k)
+        return out
+    return [] if a == b else [f"{prefix}: {b!r} in the directory, {a!r} now"]
+
+
+class CampaignStore:
+    """The output directory of one campaign.
+
+    Args:
+        out_dir: Directory (created if needed).
+        scenario: The campaign's resolved scenario; an existing directory must hold the same.
+    """
+
+    def __init__(self, out_dir: Path, scenario: Scenario):
+        self.out_dir = Path(out_dir)
+        self.scenario = scenario
+        self.runs_dir = self.out_dir / "runs"
+        self.trajectories_dir = self.out_dir / "trajectories"
+        self.manifest_path = self.out_dir / "manifest.json"
+
+    def open(self) -> dict[RunKey, RunRecord]:
+        """Create or reopen the directory and return the runs already finished.
+
+        Raises:
+            CampaignMismatch: The directory was made with another scenario or seed.
+        """
+        self.runs_dir.mkdir(parents=True, exist_ok=True)
+        self.trajectories_dir.mkdir(exist_ok=True)
+        for folder in (self.out_dir, self.runs_dir, self.trajectories_dir):
+            for stale in folder.glob(f"{_TMP_PREFIX}*"):
+                log.info("removing the leftover temporary file %s", stale)
+                stale.unlink(missing_ok=True)
+        config = json.loads(json.dumps(self.scenario.to_dict()))
+        here = provenance()
+        if self.manifest_path.exists():
+            manifest = json.loads(self.manifest_path.read_text())
+            diffs = _differences(config, manifest.get("config"))
+            if diffs:
+                raise CampaignMismatch(
+                    f"{self.out_dir} holds a campaign made with another configuration ("
+                    f"{'; '.join(diffs[:5])}{'; ...' if len(diffs) > 5 else ''}); resume only "
+                    f"with the same scenario, --seed and --crowds, or choose a new --out",
+                    field="out", value=str(self.out_dir))
+            if manifest.get("git_revision") != here["git_revision"]:
+                log.warning("resuming %s made at git revision %s with revision %s",
+                            self.out_dir, manifest.get("git_revision"), here["git_revision"])
+        else:
+            manifest = {"format": MANIFEST_FORMAT, "config": config,
+                        "seed": self.scenario.seed, **here,
+                        "created": datetime.now(timezone.utc).isoformat(timespec="seconds")}
+            atomic_write(self.manifest_path, json.dumps(manifest, indent=2) + "\n")
+        return self._finished()
+
+    def _finished(self) -> dict[RunKey, RunRecord]:
+        done: dict[RunKey, RunRecord] = {}
+        for path in sorted(self.runs_dir.glob("*.json")):
+            try:
+                record = RunRecord.from_json(path.read_text())
+            except (ConfigError, OSError) as e:  # never written by us: redo the run
+                log.warning("ignoring %s: %s", path, e)
+                continue
+            done[record.key] = record
+        return done
+
+    def trajectory_path(self, key: RunKey) -> Path:
+        """Where a run's saved trajectory goes."""
+        return self.trajectories_dir / f"{key.name}.npz"
+
+    def save(self, output: RunOutput) -> None:
+        """Store a finished run (its trajectory first, then its record)."""
+        key = output.record.key
+        if output.trajectory is not None:
+            atomic_write(self.trajectory_path(key), output.trajectory.to_bytes())
+        atomic_write(self.runs_dir / f"{key.name}.json", output.record.to_json() + "\n")
+
+    def write(self, name: str, data: bytes | str) -> Path:
+        """Atomically write a result file at the top of the directory."""
+        path = self.out_dir / name
+        atomic_write(path, data)
+        return path
+
+
+def csv_text(columns: Iterable[str], rows: Iterable[dict[str, Any]]) -> str:
+    """A CSV table, cells formatted by :func:`~steprot.campaign.records.format_value`."""
+    cols = list(columns)
+    lines = [",".join(cols)]
+    for row in rows:
+        cells = []
+        for c in cols:
+            text = format_value(row[c])
+            if any(ch in text for ch in ',"\n'):
+                text = '"' + text.replace('"', '""') + '"'
+            cells.append(text)
+        lines.append(",".join(cells))
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,148 @@
+"""What the viewer draws, as plain data: shared by the live view, the replay and the export.
+
+A :class:`SceneGeometry` holds the sizes that do not change during a run (feet, CoM box,
+safety distance, field of view); a :class:`SceneFrame` is one instant (robot, pedestrians,
+footsteps, previews). Neither knows about viser.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from steprot.geometry.constraints import reduced_sizes
+from steprot.mpc.plan import Plan
+from steprot.mpc.settings import MPCSettings
+
+
+@dataclass(frozen=True)
+class FootView:
+    """A footstep as drawn.
+
+    Attributes:
+        x: Sole centre x [m].
+        y: Sole centre y [m].
+        yaw: Yaw [rad].
+        side: +1 left, -1 right.
+        interval: Rotation interval ``(θ_lo, θ_hi)`` [rad], eq. (19); ``None`` when unknown
+            or when the foot is fixed.
+    """
+
+    x: float
+    y: float
+    yaw: float
+    side: int
+    interval: tuple[float, float] | None = None
+
+    @property
+    def rotates(self) -> bool:
+        """Whether the interval has a length worth drawing (> 0.01°)."""
+        return self.interval is not None and self.interval[1] - self.interval[0] > 2e-4
+
+
+@dataclass(frozen=True)
+class SceneGeometry:
+    """Sizes fixed over a run.
+
+    Attributes:
+        foot: Real sole ``(l, w)`` [m].
+        reduced_foot: Reduced sole ``(l̂, ŵ)`` of the safe constraints, eqs. (7), (9) [m].
+        com_box: CoM box ``(L, W)`` of eq. (10), reduced to ``(L̂, Ŵ)`` for the safe method [m].
+        com_height: CoM height ``h`` [m].
+        safety_distance: ``D`` [m].
+        fov_radius: ``R`` [m].
+        pedestrian_radius: Cylinder radius [m].
+        pedestrian_height: Cylinder height [m].
+    """
+
+    foot: tuple[float, float] = (0.25, 0.125)
+    reduced_foot: tuple[float, float] = (0.25, 0.125)
+    com_box: tuple[float, float] = (0.3, 0.3)
+    com_height: float = 0.8
+    safety_distance: float = 1.0
+    fov_radius: float = 4.0
+    pedestrian_radius: float = 0.25
+    pedestrian_height: float = 1.7
+
+    @classmethod
+    def from_settings(cls, settings: MPCSettings, *, pedestrian_radius: float = 0.25,
+                      pedestrian_height: float = 1.7) -> SceneGeometry:
+        """The geometry of an MPC configuration (reduced sizes from its Δθ)."""
+        r = settings.robot
+        box = (r.stride_length, r.stride_width)
+        if settings.method == "safe":
+            box = reduced_sizes(settings.dtheta, *box)
+        return cls(foot=(r.foot_length, r.foot_width), reduced_foot=settings.reduced_foot,
+                   com_box=box, com_height=r.com_height,
+                   safety_distance=settings.safety_distance, fov_radius=settings.fov_radius,
+                   pedestrian_radius=pedestrian_radius, pedestrian_height=pedestrian_height)
+
+
+@dataclass(frozen=True)
+class RobotPose:
+    """Full-robot pose.
+
+    Attributes:
+        qpos: MuJoCo qpos of Talos (free joint x y z qw qx qy qz, then the joints).
+    """
+
+    qpos: np.ndarray
+
+
+@dataclass(frozen=True)
+class SceneFrame:
+    """One instant of a run.
+
+    Attributes:
+        time: Time [s] (negative while settling).
+        com: CoM position [m], shape (3,).
+        robot: Full-robot pose, or ``None`` to draw the robot as its CoM point.
+        pedestrians: Pedestrian positions [m], shape (K, 2).
+        support: The current support foot, or ``None``.
+        planned: The MPC's free footsteps (with their intervals when known).
+        executed: Footsteps the robot stood on so far, oldest first.
+        com_preview: Planned CoM over the horizon [m], shape (N + 1, 2), or ``None``.
+        cop_preview: Planned CoP over the horizon [m], shape (N + 1, 2), or ``None``.
+        com_trail: CoM path walked so far [m], shape (P, 2), or ``None``.
+    """
+
+    time: float
+    com: np.ndarray
+    robot: RobotPose | None = None
+    pedestrians: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    support: FootView | None = None
+    planned: tuple[FootView, ...] = ()
+    executed: tuple[FootView, ...] = ()
+    com_preview: np.ndarray | None = None
+    cop_preview: np.ndarray | None = None
+    com_trail: np.ndarray | None = None
+
+
+def foot_views(plan: Plan) -> tuple[FootView, tuple[FootView, ...]]:
+    """Support foot and free footsteps of a plan, with their rotation intervals.
+
+    Args:
+        plan: An MPC plan.
+
+    Returns:
+        ``(support, planned)``.
+    """
+    views = [FootView(float(f.position[0]), float(f.position[1]), float(f.yaw), int(f.side),
+                      None if f.fixed else (float(f.interval[0]), float(f.interval[1])))
+             for f in plan.footsteps]
+    return views[0], tuple(views[1:])
+
+
+def com_box_centre(foot: FootView, width: float) -> tuple[float, float]:
+    """Centre of the CoM box of eq. (10) in the foot's frame [m].
+
+    The box spans ``[0, W]`` laterally towards the other foot: inward of a right foot is +y.
+    """
+    return 0.0, -foot.side * 0.5 * width
+
+
+def yaw_quaternion(yaw: float) -> np.ndarray:
+    """Quaternion ``(w, x, y, z)`` of a rotation by ``yaw`` [rad] about z, shape (4,)."""
+    return np.array([math.cos(0.5 * yaw), 0.0, 0.0, math.sin(0.5 * yaw)])

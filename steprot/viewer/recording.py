@@ -1,0 +1,174 @@
+"""Saved runs as sequences of :class:`~steprot.viewer.frames.SceneFrame` (no viser here).
+
+Two formats are read:
+
+- a whole-body log of ``steprot walk --log`` (:mod:`steprot.wholebody.log`): Talos' qpos
+  at the IK rate, the MPC's plan (support, two steps, CoM preview) every 0.1 s. The log
+  stores no settings, so sizes are the Talos profile's with the default Δθ, D and R, and
+  the intervals of the planned steps are unknown (their extreme rotations are not drawn);
+- a reduced run of ``steprot experiment --save-runs`` (:mod:`steprot.campaign.trajectory`,
+  ``format = "steprot-run/1"``): the robot is its CoM point, with its footsteps.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from steprot.errors import ConfigError
+from steprot.geometry.constraints import reduced_sizes
+from steprot.viewer.frames import FootView, RobotPose, SceneFrame, SceneGeometry
+
+REDUCED_FORMAT = "steprot-run/1"
+WALK_KEYS = ("t", "qpos", "com", "mpc_t", "mpc_footsteps", "mpc_com", "pedestrians")
+
+
+def _foot(row: np.ndarray) -> FootView:
+    return FootView(float(row[0]), float(row[1]), float(row[2]), int(round(float(row[3]))))
+
+
+@dataclass(frozen=True)
+class Recording:
+    """A saved run, frame by frame.
+
+    Attributes:
+        kind: ``"walk"`` (whole body) or ``"reduced"``.
+        geometry: Sizes to draw with.
+        times: Time of each sample [s], shape (T,).
+        arrays: The file's arrays.
+        source: File it was read from.
+    """
+
+    kind: str
+    geometry: SceneGeometry
+    times: np.ndarray
+    arrays: dict[str, np.ndarray]
+    source: Path | None = None
+
+    @property
+    def full_robot(self) -> bool:
+        """Whether the frames carry Talos' full pose."""
+        return self.kind == "walk"
+
+    @property
+    def duration(self) -> float:
+        """Last sample time minus the first [s]."""
+        return float(self.times[-1] - self.times[0]) if len(self.times) else 0.0
+
+    def index_at(self, time_s: float) -> int:
+        """Index of the last sample at or before a time (clamped to the run)."""
+        i = int(np.searchsorted(self.times, time_s, side="right")) - 1
+        return min(max(i, 0), len(self.times) - 1)
+
+    def frame_at(self, time_s: float) -> SceneFrame:
+        """The frame shown at a time [s]."""
+        return self.frame(self.index_at(time_s))
+
+    def frame(self, i: int) -> SceneFrame:
+        """Frame of sample ``i``."""
+        return _walk_frame(self, i) if self.kind == "walk" else _reduced_frame(self, i)
+
+
+def _walk_frame(rec: Recording, i: int) -> SceneFrame:
+    a, t = rec.arrays, float(rec.times[i])
+    m = min(max(int(np.searchsorted(a["mpc_t"], t, side="right")) - 1, 0), len(a["mpc_t"]) - 1)
+    feet = a["mpc_footsteps"][m]  # (3, 4): support, step 1, step 2
+    peds = a["pedestrians"][m]
+    if m + 1 < len(a["mpc_t"]):  # pedestrians walk straight: interpolate between MPC steps
+        w = (t - a["mpc_t"][m]) / (a["mpc_t"][m + 1] - a["mpc_t"][m])
+        peds = peds + min(max(w, 0.0), 1.0) * (a["pedestrians"][m + 1] - peds)
+    executed = [_foot(a["mpc_footsteps"][0, 0])]
+    done = a["step_t"] <= t + 1e-9
+    executed += [_foot(np.array([*row, side])) for row, side in
+                 zip(a["step_measured"][done], a["step_side"][done], strict=True)]
+    trail = a["mpc_state"][: m + 1, :, 0] if "mpc_state" in a else None
+    return SceneFrame(time=t, com=a["com"][i], robot=RobotPose(a["qpos"][i]),
+                      pedestrians=peds, support=_foot(feet[0]),
+                      planned=tuple(_foot(f) for f in feet[1:]), executed=tuple(executed),
+                      com_preview=a["mpc_com"][m], com_trail=trail)
+
+
+def _reduced_frame(rec: Recording, i: int) -> SceneFrame:
+    a, g = rec.arrays, rec.geometry
+    support = int(a["support"][i])
+    steps = [_foot(row) for row in a["footsteps"]]
+    com = np.array([*a["com"][i], g.com_height])
+    return SceneFrame(time=float(rec.times[i]), com=com, pedestrians=a["pedestrians"][i],
+                      support=steps[support] if steps else None,
+                      executed=tuple(steps[: support + 1]),
+                      cop_preview=a["cop"][max(0, i - 8): i + 1], com_trail=a["com"][: i + 1])
+
+
+def _reduced_geometry(a: dict[str, np.ndarray]) -> SceneGeometry:
+    L, W = (float(v) for v in a["stride_size"])
+    box = (L, W)
+    if str(a["method"]) == "safe":
+        box = reduced_sizes(float(a["dtheta"]), L, W)
+    return SceneGeometry(foot=tuple(float(v) for v in a["foot_size"]),  # type: ignore[arg-type]
+                         reduced_foot=tuple(float(v) for v in a["reduced_foot_size"]),  # type: ignore[arg-type]
+                         com_box=box, com_height=float(a["com_height"]),
+                         safety_distance=float(a["safety_distance"]),
+                         fov_radius=float(a["fov_radius"]))
+
+
+def _walk_geometry() -> SceneGeometry:
+    from steprot.mpc.settings import MPCSettings
+    from steprot.wholebody.profile import talos_robot
+
+    return SceneGeometry.from_settings(MPCSettings(robot=talos_robot()))
+
+
+def load_recording(path: str | Path, *, geometry: SceneGeometry | None = None) -> Recording:
+    """Read a saved run of either format.
+
+    Args:
+        path: A ``.npz`` from ``steprot walk --log`` or ``steprot experiment --save-runs``.
+        geometry: Sizes to draw with instead of the file's (or the defaults, for a walk log).
+
+    Returns:
+        The :class:`Recording`.
+
+    Raises:
+        ConfigError: The file is missing, not an ``.npz``, or neither format.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"run file {path} does not exist; record one with `steprot walk "
+                          "--log RUN.npz` or `steprot experiment --save-runs`",
+                          field="run", value=str(path))
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            arrays: dict[str, Any] = {k: data[k] for k in data.files}
+    except (OSError, ValueError) as e:
+        raise ConfigError(f"cannot read {path} as an .npz file: {e}", field="run",
+                          value=str(path)) from e
+    if "format" in arrays and str(arrays["format"]) == REDUCED_FORMAT:
+        rec = Recording("reduced", geometry or _reduced_geometry(arrays),
+                        np.asarray(arrays["times"], float), arrays, path)
+    elif all(k in arrays for k in WALK_KEYS):
+        if len(arrays["mpc_t"]) == 0:
+            raise ConfigError(f"walk log {path} holds no MPC step", field="run",
+                              value=str(path))
+        rec = Recording("walk", geometry or _walk_geometry(),
+                        np.asarray(arrays["t"], float), arrays, path)
+    else:
+        raise ConfigError(
+            f"{path} is neither a whole-body log (keys {', '.join(WALK_KEYS)}) nor a reduced "
+            f"run (format = {REDUCED_FORMAT!r}); it has keys {', '.join(sorted(arrays))}",
+            field="run", value=str(path))
+    if len(rec.times) == 0:
+        raise ConfigError(f"run file {path} holds no sample", field="run", value=str(path))
+    return rec
+
+
+def frame_times(rec: Recording, fps: float) -> np.ndarray:
+    """Times [s] of a playback at ``fps`` frames per second over the run."""
+    n = max(1, int(math.floor(rec.duration * fps)) + 1)
+    return rec.times[0] + np.arange(n) / fps
+
+
+__all__ = ["Recording", "frame_times", "load_recording"]

@@ -1,0 +1,253 @@
+"""The viser scene of a walk, drawn from :class:`~steprot.viewer.frames.SceneFrame` s.
+
+Node names (stable, tests look them up in the server's scene):
+
+==============================  ==========================================================
+``/robot``                      Talos' meshes (base pose; ViserUrdf joint frames below)
+``/com``                        CoM point (the whole robot in a reduced run)
+``/pedestrians/p<i>``           pedestrian cylinder; ``.../safety``: its safety disc ``D``
+``/fov``                        field of view: circle of radius ``R`` around the CoM
+``/plan/step<j>``               planned footstep j (filled), ``.../lo`` and ``.../hi``:
+                                outlines at the two ends of its rotation interval,
+                                ``.../reduced``: the reduced foot (safe region of the CoP)
+``/plan/support``               support foot, ``.../reduced`` and ``.../com_box`` (CoM box)
+``/plan/com``, ``/plan/cop``    CoM and CoP previews over the horizon
+``/executed/s<k>``              footsteps stood on; ``/trail``: the CoM path
+==============================  ==========================================================
+
+Feet and discs are nodes posed by their parent, so a frame mostly sends poses.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from steprot.viewer.frames import (
+    FootView,
+    SceneFrame,
+    SceneGeometry,
+    com_box_centre,
+    yaw_quaternion,
+)
+
+logger = logging.getLogger(__name__)
+
+PLANNED_RGB = (255, 140, 0)
+SUPPORT_RGB = (40, 90, 220)
+EXECUTED_RGB = (90, 160, 90)
+INTERVAL_RGB = ((200, 30, 30), (30, 30, 200))  # θ_lo, θ_hi
+SAFE_RGB = (0, 170, 170)
+COM_RGB = (220, 20, 60)
+COP_RGB = (120, 40, 160)
+PEDESTRIAN_RGB = (150, 150, 175)
+DISC_RGB = (255, 200, 0)
+Z_FOOT = 0.006  # [m] feet drawn as thin boxes lying on the floor
+Z_LINE = 0.015  # [m] outlines and previews just above them
+
+
+def rectangle_outline(length: float, width: float, *, z: float = 0.0,
+                      centre: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+    """Segments of a rectangle's outline, shape (4, 2, 3) [m]."""
+    hl, hw = 0.5 * length, 0.5 * width
+    c = np.array([[hl, hw], [-hl, hw], [-hl, -hw], [hl, -hw]]) + np.asarray(centre)
+    pts = np.column_stack([c, np.full(4, z)])
+    return np.stack([pts, np.roll(pts, -1, axis=0)], axis=1)
+
+
+def polyline(points: np.ndarray, z: float) -> np.ndarray:
+    """Segments joining consecutive ground points, shape (P - 1, 2, 3) [m]."""
+    p = np.column_stack([np.asarray(points, float).reshape(-1, 2), np.full(len(points), z)])
+    if len(p) < 2:
+        p = np.vstack([p, p]) if len(p) else np.zeros((2, 3))
+    return np.stack([p[:-1], p[1:]], axis=1)
+
+
+def circle(radius: float, *, z: float = 0.0, segments: int = 72) -> np.ndarray:
+    """Segments of a circle around the origin, shape (segments, 2, 3) [m]."""
+    a = np.linspace(0.0, 2.0 * math.pi, segments + 1)
+    p = np.column_stack([radius * np.cos(a), radius * np.sin(a), np.full(a.size, z)])
+    return np.stack([p[:-1], p[1:]], axis=1)
+
+
+@dataclass
+class _FootNodes:
+    """The nodes of one drawn footstep."""
+
+    box: Any
+    reduced: Any
+    ends: tuple[Any, ...] = ()  # outlines at θ_lo, θ_hi
+    com_box: Any = None
+    drawn: FootView | None = None
+
+
+class WalkScene:
+    """Handles of one walk's scene and :meth:`update` from frames.
+
+    Args:
+        server: A running ``viser.ViserServer``.
+        geometry: Fixed sizes.
+        full_robot: Draw Talos' meshes (else the robot is its CoM point).
+    """
+
+    def __init__(self, server: Any, geometry: SceneGeometry, *, full_robot: bool = True):
+        self.server = server
+        self.geometry = geometry
+        scene = server.scene
+        scene.add_grid("/ground", width=20.0, height=20.0, cell_size=0.5, position=(4, 0, 0))
+        self.urdf: Any = None
+        self._qmap: Any = None
+        self.robot = scene.add_frame("/robot", show_axes=False, visible=full_robot)
+        if full_robot:
+            from viser.extras import ViserUrdf
+
+            from steprot.viewer.robot import QposMap, load_talos_urdf
+
+            self.urdf = ViserUrdf(server, load_talos_urdf(), root_node_name="/robot")
+            self._qmap = QposMap(self.urdf.get_actuated_joint_names())
+        self._full_robot = full_robot
+        self._overlay: list[Any] = []  # every node below, removed by reset()
+        self._build_overlays()
+
+    def _add(self, handle: Any) -> Any:
+        self._overlay.append(handle)
+        return handle
+
+    def _build_overlays(self) -> None:
+        scene, g = self.server.scene, self.geometry
+        self.com = self._add(scene.add_icosphere(
+            "/com", radius=0.05 if self._full_robot else 0.08, color=COM_RGB,
+            cast_shadow=False))
+        self.fov = self._add(scene.add_line_segments(
+            "/fov", circle(g.fov_radius, z=Z_LINE), (60, 160, 255), thickness=0.02))
+        self.pedestrians: list[Any] = []
+        self.steps: list[_FootNodes] = []
+        self.executed: list[tuple[Any, FootView | None]] = []
+        self.support = self._foot("/plan/support", SUPPORT_RGB, com_box=True)
+        self.lines = {name: self._add(scene.add_line_segments(
+            name, polyline(np.zeros((0, 2)), Z_LINE), rgb, thickness=width, visible=False))
+            for name, rgb, width in (("/plan/com", COM_RGB, 0.02), ("/plan/cop", COP_RGB, 0.02),
+                                     ("/trail", (60, 60, 60), 0.01))}
+        self._drawn_lines: dict[str, Any] = {}
+
+    def reset(self, geometry: SceneGeometry) -> None:
+        """Forget the drawn run; rebuild the overlays when the sizes change (Δθ, method)."""
+        if geometry == self.geometry:
+            self.update(SceneFrame(time=0.0, com=np.array([0.0, 0.0, geometry.com_height])))
+            return
+        for handle in reversed(self._overlay):
+            handle.remove()
+        self._overlay = []
+        self.geometry = geometry
+        self._build_overlays()
+
+    @property
+    def node_names(self) -> list[str]:
+        """Names of every node in the server's scene (sorted)."""
+        return sorted(self.server.scene._handle_from_node_name)
+
+    # -- node factories --------------------------------------------------------------------
+    def _foot(self, name: str, rgb: tuple[int, int, int], *, com_box: bool = False,
+              interval: bool = False) -> _FootNodes:
+        scene, g = self.server.scene, self.geometry
+        box = self._add(scene.add_box(name, color=rgb, dimensions=(*g.foot, 2 * Z_FOOT),
+                                      opacity=0.85, cast_shadow=False, visible=False))
+        reduced = self._add(scene.add_line_segments(
+            f"{name}/reduced", rectangle_outline(*g.reduced_foot, z=Z_LINE), SAFE_RGB,
+            thickness=0.006))
+        ends = tuple(self._add(scene.add_line_segments(
+            f"{name}/{end}", rectangle_outline(*g.foot, z=Z_LINE), color, thickness=0.006))
+            for end, color in zip(("lo", "hi"), INTERVAL_RGB, strict=True)) if interval else ()
+        box_handle = self._add(scene.add_line_segments(
+            f"{name}/com_box", rectangle_outline(*g.com_box, z=Z_LINE), SAFE_RGB,
+            thickness=0.01)) if com_box else None
+        return _FootNodes(box, reduced, ends, box_handle)
+
+    def _pedestrian(self, i: int) -> Any:
+        scene, g = self.server.scene, self.geometry
+        h = g.pedestrian_height
+        handle = self._add(scene.add_cylinder(
+            f"/pedestrians/p{i}", radius=g.pedestrian_radius, height=h, color=PEDESTRIAN_RGB,
+            cast_shadow=False))
+        self._add(scene.add_cylinder(
+            f"/pedestrians/p{i}/safety", radius=g.safety_distance, height=0.004,
+            color=DISC_RGB, opacity=0.3, position=(0.0, 0.0, 0.002 - 0.5 * h),
+            cast_shadow=False, receive_shadow=False))
+        return handle
+
+    # -- updates ---------------------------------------------------------------------------
+    def _place(self, nodes: _FootNodes, foot: FootView | None) -> None:
+        if foot == nodes.drawn:
+            return
+        nodes.drawn = foot
+        nodes.box.visible = foot is not None
+        if foot is None:
+            return
+        nodes.box.position = (foot.x, foot.y, Z_FOOT)
+        nodes.box.wxyz = yaw_quaternion(foot.yaw)
+        for node, k in zip(nodes.ends, (0, 1), strict=False):
+            node.visible = foot.rotates
+            if foot.interval is not None:
+                node.wxyz = yaw_quaternion(foot.interval[k] - foot.yaw)
+        if nodes.com_box is not None:
+            nodes.com_box.position = (*com_box_centre(foot, self.geometry.com_box[1]), 0.0)
+
+    def update(self, frame: SceneFrame) -> None:
+        """Draw one frame (call from any thread; viser queues the messages)."""
+        server, g = self.server, self.geometry
+        with server.atomic():
+            if frame.robot is not None and self.urdf is not None:
+                position, wxyz = self._qmap.base(frame.robot.qpos)
+                self.robot.position, self.robot.wxyz = position, wxyz
+                self.urdf.update_cfg(self._qmap.configuration(frame.robot.qpos))
+            self.com.position = tuple(float(v) for v in frame.com)
+            self.fov.position = (float(frame.com[0]), float(frame.com[1]), 0.0)
+            k = len(frame.pedestrians)
+            while len(self.pedestrians) < k:
+                self.pedestrians.append(self._pedestrian(len(self.pedestrians)))
+            for i, handle in enumerate(self.pedestrians):
+                handle.visible = i < k
+                if i < k:
+                    x, y = frame.pedestrians[i]
+                    handle.position = (float(x), float(y), 0.5 * g.pedestrian_height)
+            self._place(self.support, frame.support)
+            while len(self.steps) < len(frame.planned):
+                self.steps.append(self._foot(f"/plan/step{len(self.steps)}", PLANNED_RGB,
+                                             interval=True))
+            for j, nodes in enumerate(self.steps):
+                self._place(nodes, frame.planned[j] if j < len(frame.planned) else None)
+            self._update_executed(frame.executed)
+            for name, points in (("/plan/com", frame.com_preview),
+                                 ("/plan/cop", frame.cop_preview), ("/trail", frame.com_trail)):
+                self._update_line(name, points)
+
+    def _update_line(self, name: str, points: np.ndarray | None) -> None:
+        if self._drawn_lines.get(name) is points:  # previews change at the MPC rate only
+            return
+        self._drawn_lines[name] = points
+        handle = self.lines[name]
+        handle.visible = points is not None and len(points) > 1
+        if handle.visible:
+            z = 0.005 if name == "/trail" else Z_LINE + 0.003
+            handle.points = polyline(np.asarray(points), z)
+
+    def _update_executed(self, executed: tuple[FootView, ...]) -> None:
+        scene, g = self.server.scene, self.geometry
+        while len(self.executed) < len(executed):
+            handle = self._add(scene.add_box(
+                f"/executed/s{len(self.executed)}", color=EXECUTED_RGB,
+                dimensions=(*g.foot, Z_FOOT), cast_shadow=False, visible=False))
+            self.executed.append((handle, None))
+        for k, (handle, drawn) in enumerate(self.executed):
+            foot = executed[k] if k < len(executed) else None
+            if foot == drawn:
+                continue
+            handle.visible = foot is not None
+            if foot is not None:
+                handle.position = (foot.x, foot.y, 0.5 * Z_FOOT)
+                handle.wxyz = yaw_quaternion(foot.yaw)
+            self.executed[k] = (handle, foot)

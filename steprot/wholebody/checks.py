@@ -1,0 +1,160 @@
+"""Checks run during every whole-body walk: falls, foot crossing, joint limits, saturation.
+
+A :class:`Monitor` is fed the MuJoCo state after every physics step (contacts) and every IK
+step (planar footprints, joint margins, actuator forces). Nothing here raises on a failed
+check: failures are counted and turned into the outcome of the walk.
+
+Foot crossing is any of (DESIGN §4, issue 4):
+
+- a contact between the two sole boxes (MuJoCo),
+- the sole rectangles overlapping in the ground plane (MuJoCo misses an overlap when the
+  lifted sole passes over the other),
+- a foot on the wrong side of the other, i.e. the left sole centre not to the left of the
+  right foot in the right foot's frame, or vice versa.
+
+Each is counted as events (rising edges), so a crossing that lasts 0.2 s counts once.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from steprot.sim import talos
+from steprot.sim.world import FLOOR_GEOM
+from steprot.wholebody.swing import rectangle_gap
+
+
+def site_pose(data: mujoco.MjData, site_id: int) -> np.ndarray:
+    """Planar pose (x, y, yaw) of a site [m, m, rad], shape (3,)."""
+    xmat = data.site_xmat[site_id]
+    return np.array([data.site_xpos[site_id, 0], data.site_xpos[site_id, 1],
+                     np.arctan2(xmat[3], xmat[0])])
+
+
+def lateral_offset(pose_from: np.ndarray, pose_to: np.ndarray) -> float:
+    """Y of ``pose_to``'s centre in the frame of ``pose_from`` [m]."""
+    c, s = np.cos(pose_from[2]), np.sin(pose_from[2])
+    d = pose_to[:2] - pose_from[:2]
+    return float(-s * d[0] + c * d[1])
+
+
+class _Edge:
+    """Counts rising edges of a boolean signal."""
+
+    def __init__(self) -> None:
+        self.count = 0
+        self._last = False
+
+    def update(self, value: bool) -> None:
+        if value and not self._last:
+            self.count += 1
+        self._last = value
+
+
+class Monitor:
+    """Accumulates the checks of one walk.
+
+    Args:
+        model: The world model (floor, Talos, pedestrians).
+        crossing_gap: Footprints closer than this count as overlapping [m].
+        fall_height: CoM height under which the robot has fallen [m].
+        saturation_margin: Force within this share of the force range counts as saturated.
+    """
+
+    def __init__(self, model: mujoco.MjModel, *, crossing_gap: float = 0.0,
+                 fall_height: float = 0.5, saturation_margin: float = 0.01):
+        self.model = model
+        self.floor = model.geom(FLOOR_GEOM).id
+        soles = talos.sole_geom_ids(model)
+        self.soles = np.array([soles["left"], soles["right"]])
+        self.sites = [model.site(talos.FOOT_FRAMES[s]).id for s in talos.SIDES]
+        self.base = model.body(talos.BASE_BODY).id
+        names = talos.actuated_joint_names(model)
+        self.joint_names = names
+        self.qpos_idx = talos.joint_qpos_indices(model, names)
+        jids = [model.joint(n).id for n in names]
+        self.q_lo, self.q_hi = model.jnt_range[jids, 0], model.jnt_range[jids, 1]
+        self.f_max = np.abs(model.actuator_forcerange[:, 1])
+        self.crossing_gap = crossing_gap
+        self._diagonal = float(np.hypot(talos.SOLE.length, talos.SOLE.width)) + crossing_gap
+        self.fall_height = fall_height
+        self.saturation_margin = saturation_margin
+        self.sole_contact = _Edge()
+        self.overlap = _Edge()
+        self.wrong_side = _Edge()
+        self.crossing = _Edge()
+        self.fell = False
+        self.fall_reason = ""
+        self.min_gap = np.inf
+        self.min_joint_margin = np.full(len(names), np.inf)
+        self.saturated_samples = np.zeros(model.nu, dtype=int)
+        self.samples = 0
+        self._contact_now = False
+
+    # -- every physics step --------------------------------------------------------------------
+    def after_physics(self, data: mujoco.MjData, time_s: float) -> None:
+        """Inspect the contacts of the latest physics step."""
+        n = data.ncon
+        if n:
+            geoms = data.contact.geom[:n]  # (n, 2)
+            g0, g1 = geoms[:, 0], geoms[:, 1]
+            sole0 = (g0 == self.soles[0]) | (g0 == self.soles[1])
+            sole1 = (g1 == self.soles[0]) | (g1 == self.soles[1])
+            bad = ((g0 == self.floor) & ~sole1) | ((g1 == self.floor) & ~sole0)
+            if not self.fell and bad.any():
+                pair = geoms[np.argmax(bad)]
+                other = int(pair[1] if pair[0] == self.floor else pair[0])
+                name = self.model.geom(other).name or f"#{other} of body " + str(
+                    self.model.body(self.model.geom_bodyid[other]).name)
+                self._fall(time_s, f"geom {name!r} touched the floor")
+            self._contact_now = self._contact_now or bool(np.any(sole0 & sole1))
+        if not self.fell and data.subtree_com[self.base, 2] < self.fall_height:
+            self._fall(time_s, f"CoM height {data.subtree_com[self.base, 2]:.2f} m")
+
+    def _fall(self, time_s: float, why: str) -> None:
+        self.fell = True
+        self.fall_reason = f"t={time_s:.2f} s: {why}"
+
+    # -- every IK step -------------------------------------------------------------------------
+    def after_ik(self, data: mujoco.MjData) -> None:
+        """Footprints, wrong side, joint margins and actuator saturation."""
+        left, right = (site_pose(data, s) for s in self.sites)
+        overlap = False
+        if np.hypot(*(left[:2] - right[:2])) < self._diagonal:  # else they cannot touch
+            gap = rectangle_gap(left, right, length=talos.SOLE.length, width=talos.SOLE.width)
+            self.min_gap = min(self.min_gap, gap)
+            overlap = gap < self.crossing_gap
+        wrong = lateral_offset(right, left) <= 0.0 or lateral_offset(left, right) >= 0.0
+        self.sole_contact.update(self._contact_now)
+        self.overlap.update(overlap)
+        self.wrong_side.update(wrong)
+        self.crossing.update(self._contact_now or overlap or wrong)
+        self._contact_now = False
+        q = data.qpos[self.qpos_idx]
+        np.minimum(self.min_joint_margin, np.minimum(q - self.q_lo, self.q_hi - q),
+                   out=self.min_joint_margin)
+        force = np.abs(data.actuator_force)
+        self.saturated_samples += force >= (1.0 - self.saturation_margin) * self.f_max
+        self.samples += 1
+
+    # -- summary -------------------------------------------------------------------------------
+    @property
+    def foot_crossings(self) -> int:
+        """Crossing events (any of the three criteria)."""
+        return self.crossing.count
+
+    def tightest_joint(self) -> tuple[str, float]:
+        """Joint closest to a limit over the walk and its margin [rad]."""
+        i = int(np.argmin(self.min_joint_margin))
+        return self.joint_names[i], float(self.min_joint_margin[i])
+
+    def leg_margins(self) -> dict[str, float]:
+        """Smallest position-limit margin of every leg joint over the walk [rad]."""
+        return {n: float(m) for n, m in zip(self.joint_names, self.min_joint_margin, strict=True)
+                if n in talos.LEG_JOINT_NAMES}
+
+    def saturation(self) -> dict[str, float]:
+        """Share of IK steps each saturating actuator spent at its force limit."""
+        share = self.saturated_samples / max(self.samples, 1)
+        return {self.model.actuator(i).name: float(share[i]) for i in np.flatnonzero(share)}

@@ -1,0 +1,158 @@
+"""``steprot walk`` and ``steprot executability``: Talos walking the MPC in MuJoCo.
+
+``walk`` runs one scenario (default ``scenario_a``) on the full robot and prints a summary
+(``--json``: one JSON object); ``--check`` makes the exit status non-zero when a check fails
+(fall, foot crossing, IK failure, landed step beyond tolerance), for CI gates.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import os
+import sys
+from typing import Any
+
+# The offscreen GL backend is chosen when mujoco is imported: pick one that works headless.
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+SUMMARY_KEYS = (
+    "outcome", "event", "duration", "distance_m", "steps", "max_yaw_change_deg", "fell",
+    "foot_crossings", "foot_contacts", "footprint_overlaps", "wrong_side", "min_foot_gap_m",
+    "pedestrian_collisions", "min_pedestrian_distance_m", "max_step_position_error_m",
+    "max_step_yaw_error_deg", "tightest_joint", "joint_margin_deg", "saturation",
+    "infeasible_qps", "qps", "mpc_iteration_ms", "ik_solve_ms", "realtime_factor", "passed",
+)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``steprot walk``."""
+    parser.add_argument("scenario", nargs="?", default="scenario_a",
+                        help="scenario name in scenes/ or a .toml path (default: scenario_a)")
+    parser.add_argument("--duration", type=float, help="walking time [s] (default: scenario)")
+    parser.add_argument("--seed", type=int, help="crowd seed (default: the scenario's)")
+    parser.add_argument("--crowd", default="0",
+                        help="stored crowd index, 'all' for every stored crowd, 'none' for no "
+                        "pedestrians (default: 0)")
+    parser.add_argument("--speed", type=float, help="reference speed [m/s] (default: scenario)")
+    parser.add_argument("--turn", type=float, default=0.0,
+                        help="heading change of the reference [deg] (default: 0)")
+    parser.add_argument("--turn-rate", type=float, default=15.0,
+                        help="heading change per 0.8 s step while turning [deg] (default: 15)")
+    parser.add_argument("--method", choices=("safe", "sqp"), help="MPC constraints")
+    parser.add_argument("--dtheta", type=float, help="rotation interval Δθ [deg]")
+    parser.add_argument("--iterations", type=int, help="Newton iterations I")
+    parser.add_argument("--robot-profile", default="talos",
+                        help="reduced-model profile of the MPC (default: talos; 'scenario' "
+                        "keeps the scenario's)")
+    parser.add_argument("--video", metavar="OUT.mp4", help="record an offscreen video")
+    parser.add_argument("--snapshot", metavar="OUT.png", help="save the last video frame")
+    parser.add_argument("--log", metavar="RUN.npz", help="save the time series")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--check", action="store_true",
+                        help="exit 1 when a check fails (fall, crossing, landed-step error)")
+    parser.add_argument("--viewer", action="store_true",
+                        help="serve the walk live in the browser (viser) with controls; "
+                        'needs `pip install "steprot[viewer]"`')
+    parser.add_argument("--port", type=int, default=8080,
+                        help="port of the --viewer page on 127.0.0.1 (default: 8080)")
+
+
+def _cases(args: argparse.Namespace) -> list[tuple[str, Any]]:
+    from steprot.scenario import load_scenario
+    from steprot.wholebody.session import case_from_scenario
+
+    scenario = load_scenario(args.scenario)
+    if args.seed is not None:
+        scenario = dataclasses.replace(scenario, seed=args.seed)
+    mpc_changes: dict[str, Any] = {}
+    if args.method:
+        mpc_changes["method"] = args.method
+    if args.dtheta is not None:
+        mpc_changes["dtheta"] = math.radians(args.dtheta)
+    if args.iterations is not None:
+        mpc_changes["iterations"] = args.iterations
+    if mpc_changes:
+        scenario = dataclasses.replace(scenario, mpc=dataclasses.replace(scenario.mpc,
+                                                                         **mpc_changes))
+    profile = None if args.robot_profile == "scenario" else args.robot_profile
+    ids: list[int | None]
+    if args.crowd == "all":
+        ids = list(range(scenario.crowd_count))
+    elif args.crowd == "none":
+        ids = [None]
+    else:
+        ids = [int(args.crowd)]
+    cases = []
+    for i in ids:
+        case = case_from_scenario(scenario, crowd_id=i, robot_profile=profile)
+        changes: dict[str, Any] = {"turn": math.radians(args.turn),
+                                   "turn_rate": math.radians(args.turn_rate) / 0.8}
+        if args.duration is not None:
+            changes["duration"] = args.duration
+        if args.speed is not None:
+            changes["speed"] = args.speed
+        cases.append((f"crowd {i}" if i is not None else "no crowd",
+                      dataclasses.replace(case, **changes)))
+    return cases
+
+
+def _print_summary(label: str, summary: dict[str, Any]) -> None:
+    print(f"== {label}: {summary['outcome']}" + (f" ({summary['event']})"
+                                                  if summary["event"] else ""))
+    for key in SUMMARY_KEYS[2:]:
+        value = summary[key]
+        if isinstance(value, float):
+            value = f"{value:.4g}"
+        elif isinstance(value, list):
+            value = ", ".join(f"{v:.3g}" for v in value)
+        elif isinstance(value, dict):
+            value = ", ".join(f"{k} {v:.1%}" for k, v in value.items()) or "none"
+        print(f"  {key:28s} {value}")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``steprot walk``; returns the exit status."""
+    from steprot.wholebody.log import WalkLog
+    from steprot.wholebody.session import WalkRunner
+    from steprot.wholebody.video import VideoRecorder
+
+    if args.viewer:
+        from steprot.viewer.cli import run_live
+
+        return run_live(args, _cases(args)[0][1])
+    runner = WalkRunner()
+    summaries = []
+    for n, (label, case) in enumerate(_cases(args)):
+        log = WalkLog() if args.log and n == 0 else None
+        video = (VideoRecorder(runner.world(case).model, args.video)
+                 if args.video and n == 0 else None)
+        try:
+            result = runner.run(case, log=log, on_frame=video)
+        finally:
+            if video is not None:
+                if args.snapshot:
+                    video.snapshot(args.snapshot)
+                video.close()
+        if log is not None:
+            log.save(args.log, result)
+        summary = {"case": label, **result.summary()}
+        summaries.append(summary)
+        if not args.json:
+            _print_summary(label, summary)
+    if args.json:
+        out: Any = summaries[0] if len(summaries) == 1 else {
+            "runs": summaries, "passed": sum(bool(s["passed"]) for s in summaries),
+            "total": len(summaries)}
+        print(json.dumps(out, default=float))
+    elif len(summaries) > 1:
+        print(f"passed {sum(bool(s['passed']) for s in summaries)} of {len(summaries)}")
+    return 1 if args.check and not all(bool(s["passed"]) for s in summaries) else 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    parser = argparse.ArgumentParser(prog="steprot walk")
+    add_arguments(parser)
+    sys.exit(run(parser.parse_args()))

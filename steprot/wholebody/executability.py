@@ -1,0 +1,129 @@
+"""``steprot executability``: which rotations Talos executes, per Δθ and case.
+
+For every Δθ and case (straight, turning at the interval's limit Δθ/2 per step, crowd walks)
+the MPC plans with the Talos profile and the full robot walks it. A row reports the largest
+*planned* yaw change per step (what the reduced model allowed), the largest executed one,
+the landed-step errors, the closest foot-to-foot gap, the hip-yaw margin (the asymmetric
+limit −0.35…1.57 rad) and the tightest leg joint, and whether the walk passed. A planned
+step the robot could not take (fall, crossing, landing off the plan) is the finding.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+HIP_YAW = ("leg_left_1_joint", "leg_right_1_joint")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``steprot executability``."""
+    parser.add_argument("scenario", nargs="?", default="scenario_a",
+                        help="scenario giving the crowds and MPC (default: scenario_a)")
+    parser.add_argument("--dtheta", type=float, nargs="+", default=[0.0, 15.0, 30.0, 45.0],
+                        help="Δθ values [deg] (default: 0 15 30 45)")
+    parser.add_argument("--speed", type=float, default=0.3, help="reference speed [m/s]")
+    parser.add_argument("--duration", type=float, default=8.0, help="walk per case [s]")
+    parser.add_argument("--crowds", type=int, default=2, help="crowd cases per Δθ")
+    parser.add_argument("--png", default="executability.png", help="figure path")
+    parser.add_argument("--json", action="store_true", help="print the rows as JSON")
+
+
+def _row(label: str, dtheta_deg: float, result: Any) -> dict[str, Any]:
+    steps = result.steps
+    planned = [abs(math.remainder(s.planned[2] - p.measured[2], math.tau))
+               for p, s in zip(steps[:-1], steps[1:], strict=True)]
+    margins = result.leg_joint_margins
+    hip = min((margins.get(j, math.inf) for j in HIP_YAW), default=math.inf)
+    legs = {k: v for k, v in margins.items() if k not in HIP_YAW}
+    tight = min(legs, key=lambda k: legs[k]) if legs else ""
+    return {
+        "dtheta_deg": dtheta_deg, "case": label, "passed": result.passed,
+        "outcome": result.outcome.value, "steps": len(steps),
+        "planned_yaw_change_deg": math.degrees(max(planned, default=0.0)),
+        "executed_yaw_change_deg": math.degrees(result.max_yaw_change),
+        "step_error_mm": 1e3 * result.max_step_position_error,
+        "step_yaw_error_deg": math.degrees(result.max_step_yaw_error),
+        "foot_crossings": result.foot_crossings, "min_foot_gap_mm": 1e3 * result.min_foot_gap_m,
+        "hip_yaw_margin_deg": math.degrees(hip),
+        "tightest_leg_joint": tight,
+        "leg_margin_deg": math.degrees(legs[tight]) if tight else math.nan,
+        "infeasible_qps": result.infeasible_qps, "event": result.event,
+    }
+
+
+def sweep(args: argparse.Namespace) -> list[dict[str, Any]]:
+    """Run every (Δθ, case) and return the table rows."""
+    from steprot.scenario import load_scenario
+    from steprot.wholebody.session import WalkRunner, case_from_scenario
+
+    scenario = load_scenario(args.scenario)
+    runner = WalkRunner()
+    rows = []
+    for dtheta in args.dtheta:
+        sc = dataclasses.replace(scenario, mpc=dataclasses.replace(
+            scenario.mpc, dtheta=math.radians(dtheta)))
+        base = dataclasses.replace(case_from_scenario(sc, crowd_id=None),
+                                   speed=args.speed, duration=args.duration)
+        cases = [("straight", base)]
+        if dtheta > 0:  # turn at the interval's limit: Δθ/2 per 0.8 s step, 90° in all
+            cases.append(("turn", dataclasses.replace(
+                base, turn=math.radians(90.0), turn_rate=math.radians(dtheta / 2) / 0.8)))
+        for i in range(args.crowds):
+            crowd = case_from_scenario(sc, crowd_id=i).crowd
+            cases.append((f"crowd {i}", dataclasses.replace(base, crowd=crowd)))
+        for label, case in cases:
+            rows.append(_row(label, dtheta, runner.run(case)))
+    return rows
+
+
+def plot(rows: list[dict[str, Any]], path: str | Path) -> Path:
+    """Planned vs executed yaw change per step, pass/fail marked; margins below."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(9, 3.6), dpi=90)
+    for r in rows:
+        style = dict(marker="o" if r["passed"] else "x", color="tab:green" if r["passed"]
+                     else "tab:red")
+        ax.scatter(r["dtheta_deg"], r["planned_yaw_change_deg"], **style)
+        bx.scatter(r["dtheta_deg"], r["min_foot_gap_mm"], **style)
+    dth = sorted({r["dtheta_deg"] for r in rows})
+    ax.plot(dth, [d / 2 for d in dth], "k--", lw=0.8, label="interval limit Δθ/2")
+    ax.set(xlabel="Δθ [deg]", ylabel="largest planned yaw change / step [deg]",
+           title="o passed, x failed")
+    ax.legend(loc="upper left", fontsize=8)
+    bx.set(xlabel="Δθ [deg]", ylabel="closest sole footprint gap [mm]")
+    bx.axhline(0.0, color="k", lw=0.8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return Path(path)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the sweep, print the table, write the PNG."""
+    rows = sweep(args)
+    if args.json:
+        print(json.dumps(rows))
+    else:
+        cols = ("dtheta_deg", "case", "passed", "steps", "planned_yaw_change_deg",
+                "executed_yaw_change_deg", "step_error_mm", "step_yaw_error_deg",
+                "foot_crossings", "min_foot_gap_mm", "hip_yaw_margin_deg",
+                "tightest_leg_joint", "leg_margin_deg", "event")
+        print("| " + " | ".join(cols) + " |")
+        print("|" + "---|" * len(cols))
+        for r in rows:
+            print("| " + " | ".join(f"{r[c]:.1f}" if isinstance(r[c], float) else str(r[c])
+                                    for c in cols) + " |")
+    plot(rows, args.png)
+    return 0

@@ -1,0 +1,102 @@
+"""Time series of a whole-body walk, saved as ``.npz`` (``steprot walk --log``).
+
+Fields (T IK steps, M MPC steps, S landed steps, K pedestrians; sides ordered left, right;
+angles in radians):
+
+==================  =============  ====================================================
+name                shape          content
+==================  =============  ====================================================
+``t``               (T,)           time of each IK step [s] (0 = start of walking)
+``qpos``            (T, nq)        MuJoCo qpos (free joint x y z qw qx qy qz, joints)
+``ctrl``            (T, nu)        servo targets from the IK [rad], actuator order
+``actuator_force``  (T, nu)        actuator torques [N·m]
+``com``             (T, 3)         measured CoM [m]
+``com_ref``         (T, 3)         CoM target given to the IK [m]
+``feet``            (T, 2, 4)      measured sole centres (x, y, z [m], yaw)
+``feet_ref``        (T, 2, 4)      sole targets given to the IK (x, y, z, yaw)
+``mpc_t``           (M,)           MPC step times [s]
+``mpc_state``       (M, 2, 3)      measured CoM state fed to the MPC (per axis c, ċ, c̈)
+``mpc_feasible``    (M,)           whether the QP had a solution
+``mpc_footsteps``   (M, 3, 4)      plan's support, step 1, step 2 (x, y, yaw, side ±1)
+``mpc_com``         (M, N+1, 2)    planned CoM over the horizon [m]
+``pedestrians``     (M, K, 2)      pedestrian positions [m]
+``step_t``          (S,)           step boundary when each foot became the support [s]
+``step_side``       (S,)           +1 left, -1 right
+``step_planned``    (S, 3)         planned sole centre and yaw (x, y, yaw)
+``step_measured``   (S, 3)         measured sole centre and yaw at that boundary
+==================  =============  ====================================================
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from steprot.mpc.plan import Plan
+from steprot.wholebody.result import WalkResult
+
+
+def _pose4(T: np.ndarray) -> np.ndarray:
+    return np.array([T[0, 3], T[1, 3], T[2, 3], np.arctan2(T[1, 0], T[0, 0])])
+
+
+class WalkLog:
+    """Collects the series listed in the module docstring; see :meth:`save`."""
+
+    def __init__(self) -> None:
+        self._ik: dict[str, list[np.ndarray]] = {k: [] for k in (
+            "t", "qpos", "ctrl", "actuator_force", "com", "com_ref", "feet", "feet_ref")}
+        self._mpc: dict[str, list[np.ndarray]] = {k: [] for k in (
+            "mpc_t", "mpc_state", "mpc_feasible", "mpc_footsteps", "mpc_com", "pedestrians")}
+        self._site_ids: list[int] | None = None
+
+    def sample(self, time_s: float, data: mujoco.MjData, p_world_com: np.ndarray,
+               targets: dict[str, np.ndarray], swing: tuple[str, np.ndarray] | None,
+               base: int) -> None:
+        """Record one IK step (called by the walker)."""
+        if self._site_ids is None:
+            self._site_ids = [data.model.site(f"{s}_foot").id for s in ("left", "right")]
+        feet = []
+        for sid in self._site_ids:
+            R = data.site_xmat[sid]
+            feet.append([*data.site_xpos[sid], np.arctan2(R[3], R[0])])
+        ref = []
+        for side in ("left", "right"):
+            if swing is not None and swing[0] == side:
+                ref.append(_pose4(swing[1]))
+            else:
+                p = targets[side]
+                ref.append(np.array([p[0], p[1], 0.0, p[2]]))
+        for key, value in (("t", time_s), ("qpos", data.qpos), ("ctrl", data.ctrl),
+                           ("actuator_force", data.actuator_force),
+                           ("com", data.subtree_com[base]), ("com_ref", p_world_com),
+                           ("feet", feet), ("feet_ref", ref)):
+            self._ik[key].append(np.array(value, dtype=float))
+
+    def tick(self, time_s: float, state: np.ndarray, plan: Plan, pedestrians: np.ndarray) -> None:
+        """Record one MPC step (called by the walker)."""
+        feet = [[*f.position, f.yaw, float(int(f.side))] for f in plan.footsteps]
+        for key, value in (("mpc_t", time_s), ("mpc_state", state),
+                           ("mpc_feasible", plan.feasible), ("mpc_footsteps", feet),
+                           ("mpc_com", plan.com), ("pedestrians", pedestrians)):
+            self._mpc[key].append(np.array(value, dtype=float))
+
+    def arrays(self, result: WalkResult | None = None) -> dict[str, np.ndarray]:
+        """All series as arrays (with the landed steps of ``result`` when given)."""
+        out = {k: np.array(v) for k, v in {**self._ik, **self._mpc}.items()}
+        if "mpc_feasible" in out:
+            out["mpc_feasible"] = out["mpc_feasible"].astype(bool)
+        steps = () if result is None else result.steps
+        out["step_t"] = np.array([s.time for s in steps])
+        out["step_side"] = np.array([int(s.side) for s in steps], dtype=int)
+        out["step_planned"] = np.array([s.planned for s in steps]).reshape(-1, 3)
+        out["step_measured"] = np.array([s.measured for s in steps]).reshape(-1, 3)
+        return out
+
+    def save(self, path: str | Path, result: WalkResult | None = None) -> Path:
+        """Write the series to a compressed ``.npz`` file and return its path."""
+        path = Path(path)
+        np.savez_compressed(path, **self.arrays(result))  # type: ignore[arg-type]
+        return path

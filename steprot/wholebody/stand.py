@@ -1,0 +1,149 @@
+"""Standing still when the MPC has nothing left to execute (infeasible QPs, fallback used up).
+
+The reduced model rests over the fallback plan's capture point, which the terminal
+constraint (15) puts anywhere in the last foot, up to its edge: measured on Talos, a capture
+point at the heel edge tips the robot backwards within ~1 s of standing (scenario A,
+crowds 1 and 3). The whole-body robot has both feet down as soon as the fallback runs out of
+steps, so from that instant it stops on both feet instead, in two stages:
+
+1. **Capture** (``capture_time``): the CoP is held at the capture point ξ clipped into the
+   double-support polygon (both soles, shrunk by a margin); the CoM follows the LIPM
+   exactly, ``c(t) = p + (c₀ − p) cosh ωt + ċ₀/ω sinh ωt``, and converges to ``p`` when
+   ξ was inside (no CoP jump, unlike a quintic to a far point, which needs a CoP outside the
+   feet when the CoM still moves).
+2. **Glide**: a quintic from that state to rest at a *stand point* a little inside the last
+   landed foot (where a walk starts from), slow enough for the CoP to stay under the feet.
+
+Resuming from there is like the first step of a walk: the MPC is given that foot as its
+support at phase 0.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import numpy.typing as npt
+from scipy.spatial import ConvexHull
+
+from steprot.wholebody.swing import rectangle_corners
+
+
+def stand_point(support: npt.ArrayLike, other: npt.ArrayLike, offset: float) -> np.ndarray:
+    """A point ``offset`` from the support sole centre towards the other sole [m], (2,).
+
+    Args:
+        support: (x, y, yaw) of the last landed (support) sole [m, m, rad].
+        other: (x, y, yaw) of the other sole.
+        offset: Distance from the support centre [m] (inside the CoM box of eq. 10).
+    """
+    s, o = np.asarray(support, dtype=float)[:2], np.asarray(other, dtype=float)[:2]
+    d = o - s
+    n = float(np.linalg.norm(d))
+    return s + (offset / n) * d if n > 1e-9 else s.copy()
+
+
+def support_polygon(soles: list[np.ndarray], *, length: float, width: float,
+                    margin: float) -> np.ndarray:
+    """Convex hull of the soles shrunk by ``margin`` on each side, (M, 2) counter-clockwise.
+
+    Args:
+        soles: (x, y, yaw) of each sole on the floor [m, m, rad].
+        length: Sole length [m].
+        width: Sole width [m].
+        margin: Inset of each sole rectangle [m].
+    """
+    pts = np.vstack([rectangle_corners(np.asarray(p, dtype=float), length - 2 * margin,
+                                       width - 2 * margin) for p in soles])
+    return pts[ConvexHull(pts).vertices]
+
+
+def clip_to_polygon(point: npt.ArrayLike, polygon: np.ndarray) -> np.ndarray:
+    """The point itself if inside the convex counter-clockwise ``polygon``, else its nearest
+    point on the boundary [m], (2,)."""
+    p = np.asarray(point, dtype=float)
+    a, b = polygon, np.roll(polygon, -1, axis=0)
+    e = b - a
+    cross = e[:, 0] * (p[1] - a[:, 1]) - e[:, 1] * (p[0] - a[:, 0])
+    if np.all(cross >= 0.0):
+        return p.copy()
+    s = np.clip(np.einsum("ij,ij->i", p - a, e) / np.einsum("ij,ij->i", e, e), 0.0, 1.0)
+    near = a + s[:, None] * e
+    return near[int(np.argmin(np.linalg.norm(near - p, axis=1)))]
+
+
+class StopTrajectory:
+    """Capture on both feet, then glide to rest at a stand point (module docstring).
+
+    Args:
+        start: (2, 3) CoM state when stopping begins.
+        cop: (2,) CoP held during the capture [m] (the clipped capture point).
+        goal: (2,) stand point [m].
+        omega: LIPM natural frequency [1/s].
+        capture_time: Duration of the capture stage [s].
+        glide_time: Duration of the glide [s].
+    """
+
+    def __init__(self, start: npt.ArrayLike, cop: npt.ArrayLike, goal: npt.ArrayLike, *,
+                 omega: float, capture_time: float, glide_time: float):
+        self._x0 = np.asarray(start, dtype=float).reshape(2, 3).copy()
+        self._p = np.asarray(cop, dtype=float).reshape(2).copy()
+        self._omega = omega
+        self.capture_time = capture_time
+        self._glide = StandTrajectory(self._lipm(capture_time), goal, glide_time)
+
+    def _lipm(self, t: float) -> np.ndarray:
+        w, p = self._omega, self._p
+        c0, v0 = self._x0[:, 0], self._x0[:, 1]
+        ch, sh = math.cosh(w * t), math.sinh(w * t)
+        x = np.empty((2, 3))
+        x[:, 0] = p + (c0 - p) * ch + v0 / w * sh
+        x[:, 1] = (c0 - p) * w * sh + v0 * ch
+        x[:, 2] = w * w * (x[:, 0] - p)
+        return x
+
+    def state(self, t: float) -> np.ndarray:
+        """(2, 3) CoM state ``t`` [s] after stopping began."""
+        if t < self.capture_time:
+            return self._lipm(t)
+        return self._glide.state(t - self.capture_time)
+
+
+class StandTrajectory:
+    """Quintic CoM path from a (2, 3) state to rest at a point, then held.
+
+    Args:
+        start: (2, 3) state (per axis position [m], velocity [m/s], acceleration [m/s²]).
+        goal: (2,) rest position [m].
+        duration: Time to reach it [s].
+    """
+
+    def __init__(self, start: npt.ArrayLike, goal: npt.ArrayLike, duration: float):
+        x0 = np.asarray(start, dtype=float).reshape(2, 3)
+        g = np.asarray(goal, dtype=float).reshape(2)
+        T = float(duration)
+        self.duration = T
+        self.goal = g.copy()
+        # Coefficients c0..c5 per axis of p(t) = sum c_i t^i with p, ṗ, p̈ given at 0 and
+        # (goal, 0, 0) at T.
+        p0, v0, a0 = x0[:, 0], x0[:, 1], x0[:, 2]
+        d = g - p0 - v0 * T - 0.5 * a0 * T**2
+        e = -v0 - a0 * T
+        f = -a0
+        c3 = (10.0 * d - 4.0 * e * T + 0.5 * f * T**2) / T**3
+        c4 = (-15.0 * d + 7.0 * e * T - f * T**2) / T**4
+        c5 = (6.0 * d - 3.0 * e * T + 0.5 * f * T**2) / T**5
+        self._c = np.stack([p0, v0, 0.5 * a0, c3, c4, c5])  # (6, 2)
+
+    def state(self, t: float) -> np.ndarray:
+        """(2, 3) state at ``t`` [s] after the start (at rest at the goal after ``duration``)."""
+        x = np.zeros((2, 3))
+        if t >= self.duration:
+            x[:, 0] = self.goal
+            return x
+        c = self._c
+        powers = t ** np.arange(6)  # (6,)
+        x[:, 0] = powers @ c
+        x[:, 1] = (np.arange(1, 6) * powers[:5]) @ c[1:]
+        x[:, 2] = (np.array([2.0, 6.0, 12.0, 20.0]) * powers[:4]) @ c[2:]
+        return x

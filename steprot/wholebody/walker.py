@@ -1,0 +1,436 @@
+"""The whole-body walking loop: MPC at 10 Hz, Placo IK at 100-500 Hz, MuJoCo at 500 Hz.
+
+Feedback (issue 4: open-loop tracking of this gait falls at 0.4 m steps). Every MPC step:
+
+- the MPC is re-initialised from the **measured** CoM state: position and velocity of
+  Talos' subtree CoM from MuJoCo, acceleration from the LIPM relation
+  ``c̈ = (g/h)(c − p)`` with ``p`` the CoP the executed plan predicted for now (the CoP stays
+  continuous and the CoM error goes into the acceleration, as the pendulum says);
+- the support foot given to the MPC is the **measured** pose of the landed sole, taken at the
+  step boundary, so landing errors are planned around instead of accumulating.
+
+Between MPC steps the CoM reference is the plan's jerk integrated exactly from the state the
+plan started at. An optional DCM term (``WalkSettings.dcm_gain``) moves the IK's CoM target
+against the divergent-component error at the IK rate.
+
+Gait timing is the MPC's (0.8 s steps). The swing foot leaves the floor ``double_support/2``
+after a step boundary and lands ``double_support/2`` before the next one, following
+:class:`~steprot.wholebody.swing.SwingTrajectory` from its landed pose to the plan's next
+footstep (updated every MPC step, as the plan moves it). When the MPC is infeasible the
+robot keeps executing the last feasible plan (as :mod:`steprot.sim.reduced`); when that is
+used up it stands on both feet with the CoM at the plan's capture point.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+import numpy.typing as npt
+
+from steprot.errors import SolverError
+from steprot.geometry.constraints import Side
+from steprot.mpc.controller import WalkingMPC
+from steprot.mpc.model import cop, integrate
+from steprot.mpc.plan import Footstep, Plan, QPStatus
+from steprot.mpc.settings import MPCSettings
+from steprot.sim import talos
+from steprot.sim.reduced import Crowd
+from steprot.sim.world import World
+from steprot.wholebody.checks import Monitor, site_pose
+from steprot.wholebody.ik import WholeBodyIK
+from steprot.wholebody.log import WalkLog
+from steprot.wholebody.result import LandedStep, WalkOutcome, WalkResult
+from steprot.wholebody.settings import WalkSettings
+from steprot.wholebody.stand import (
+    StopTrajectory,
+    clip_to_polygon,
+    stand_point,
+    support_polygon,
+)
+from steprot.wholebody.swing import SwingTrajectory, mean_yaw, outward_bow, pose_matrix, wrap_angle
+
+logger = logging.getLogger(__name__)
+
+Reference = Callable[[float], npt.ArrayLike]
+Disturbance = Callable[[mujoco.MjData, float], None]
+FrameCallback = Callable[[mujoco.MjData, float], None]
+SIDE_NAME = {Side.LEFT: "left", Side.RIGHT: "right"}
+
+
+@dataclass
+class _Execution:
+    """The plan being executed and how far into it the robot is (infeasible MPC steps)."""
+
+    plan: Plan | None = None
+    offset: int = 0
+
+
+class Walker:
+    """Walks Talos in a :class:`~steprot.sim.world.World` with the walking MPC.
+
+    Args:
+        world: The MuJoCo world (its data is reset by :meth:`run`).
+        mpc_settings: MPC settings; its robot should be the Talos profile.
+        settings: Whole-body settings.
+        ik: A whole-body IK to reuse (it is re-initialised by :meth:`run`).
+    """
+
+    def __init__(self, world: World, mpc_settings: MPCSettings,
+                 settings: WalkSettings | None = None, *, ik: WholeBodyIK | None = None):
+        self.world = world
+        self.mpc = WalkingMPC(mpc_settings)
+        self.settings = settings or WalkSettings()
+        model = world.model
+        self.joint_names = talos.actuated_joint_names(model)
+        self.qpos_idx = talos.joint_qpos_indices(model, self.joint_names)
+        self.ik = ik or WholeBodyIK(actuated_joint_names=self.joint_names)
+        self.base = model.body(talos.BASE_BODY).id
+        self.sites = {s: model.site(talos.FOOT_FRAMES[s]).id for s in talos.SIDES}
+        # Read-only views of the running walk for observers (the browser viewer's on_frame):
+        # the latest MPC plan and the checks monitor; None before the first MPC step.
+        self.last_plan: Plan | None = None
+        self.monitor: Monitor | None = None
+
+    # -- measurement ---------------------------------------------------------------------------
+    def _com_state(self, p_world_cop: np.ndarray, a_plan: np.ndarray) -> np.ndarray:
+        """Measured (2, 3) CoM state.
+
+        Position from MuJoCo, velocity low-passed (:meth:`_filter_velocity`), acceleration
+        from the LIPM with the executed plan's CoP, or the plan's own acceleration.
+        """
+        r = self.mpc.settings.robot
+        x = np.zeros((2, 3))
+        x[:, 0] = self.world.data.subtree_com[self.base, :2]
+        x[:, 1] = self._velocity
+        if self.settings.acceleration == "lipm":
+            x[:, 2] = (r.gravity / r.com_height) * (x[:, 0] - p_world_cop)
+        else:
+            x[:, 2] = a_plan
+        return x
+
+    def _filter_velocity(self, dt: float, *, tick: bool) -> None:
+        """First-order low-pass of the measured CoM velocity (time constant in settings).
+
+        Without a filter the velocity is only measured at MPC steps (``tick``).
+        """
+        tc = self.settings.velocity_filter
+        if tc == 0.0 and not tick:
+            return
+        mujoco.mj_subtreeVel(self.world.model, self.world.data)
+        v = self.world.data.subtree_linvel[self.base, :2]
+        self._velocity += (dt / (tc + dt)) * (v - self._velocity)
+
+    def _sole(self, side: str) -> np.ndarray:
+        return site_pose(self.world.data, self.sites[side])
+
+    # -- setup ---------------------------------------------------------------------------------
+    def _start(self, settle: float, on_frame: FrameCallback | None) -> dict[str, np.ndarray]:
+        """Stand with the right sole centre at the origin, CoM lowered to h over it.
+
+        The right sole at the origin is the reduced runs' initial support.
+        """
+        model, data = self.world.model, self.world.data
+        self.world.reset()
+        data.qpos[:2] -= data.site_xpos[self.sites["right"], :2]
+        mujoco.mj_forward(model, data)
+        ik = self.ik
+        ik.set_state(data.qpos[:7], data.qpos[self.qpos_idx])
+        ik.set_posture(data.qpos[self.qpos_idx])
+        feet = {s: self._sole(s) for s in talos.SIDES}
+        c0 = data.subtree_com[self.base].copy()
+        # Inside the right foot's CoM box (lateral [0, W], eq. 10) by a margin, so that
+        # the first QP is feasible from the measured state.
+        inward = self.settings.start_offset * (feet["left"][:2] - feet["right"][:2])
+        inward /= np.linalg.norm(feet["left"][:2] - feet["right"][:2])
+        c1 = np.array([*(feet["right"][:2] + inward), self.mpc.settings.robot.com_height])
+        dt = 1.0 / self.settings.ik_rate
+        n = int(round(settle / dt))
+        for m in range(n):
+            phi = min(1.0, (m + 1) / (0.6 * n))  # move over 60 % of the time, then hold
+            s = phi**3 * (10.0 - 15.0 * phi + 6.0 * phi**2)
+            self._ik_step(feet, c0 + s * (c1 - c0), dt)
+            data.ctrl[:] = self._q_target
+            for _ in range(self.settings.physics_per_ik):
+                mujoco.mj_step(model, data)
+            if on_frame is not None:
+                on_frame(data, (m + 1) * dt - settle)
+        return feet
+
+    def _ik_step(self, targets: dict[str, np.ndarray], p_world_com: np.ndarray,
+                 dt: float, swing: tuple[str, np.ndarray] | None = None) -> None:
+        T = {s: pose_matrix(p[0], p[1], 0.0, p[2]) for s, p in targets.items()}
+        if swing is not None:
+            T[swing[0]] = swing[1]
+        yaw_of = {s: math.atan2(T[s][1, 0], T[s][0, 0]) for s in talos.SIDES}
+        q = self.ik.solve(T["left"], T["right"], p_world_com,
+                          mean_yaw(yaw_of["left"], yaw_of["right"]), dt)
+        self._q_target = q
+
+    # -- the loop ------------------------------------------------------------------------------
+    def run(
+        self,
+        duration: float,
+        reference_velocity: npt.ArrayLike | Reference = (0.5, 0.0),
+        crowd: Crowd | None = None,
+        *,
+        settle: float = 2.0,
+        disturbance: Disturbance | None = None,
+        on_frame: FrameCallback | None = None,
+        log: WalkLog | None = None,
+    ) -> WalkResult:
+        """Walk for ``duration`` seconds (after a ``settle`` period standing).
+
+        Args:
+            duration: Walking time [s] (whole MPC steps).
+            reference_velocity: ``ċ_ref`` [m/s], constant (2,) or a function of time [s].
+            crowd: Pedestrians (mocap cylinders; the world needs as many), or ``None``.
+            settle: Time to lower the CoM to h over the right foot before walking [s].
+            disturbance: Called before every physics step with ``(data, t)``, e.g. to push.
+            on_frame: Called after every IK step with ``(data, t)`` (video); t < 0 settling.
+            log: Filled with the time series when given.
+
+        Returns:
+            The :class:`WalkResult`; a fall or an IK failure ends the walk early.
+        """
+        st, ws = self.mpc.settings, self.settings
+        r, tau, S = st.robot, st.sampling_time, st.samples_per_step
+        model, data = self.world.model, self.world.data
+        if callable(reference_velocity):
+            ref_fn: Reference = reference_velocity
+        else:
+            constant = np.asarray(reference_velocity, dtype=float)
+
+            def ref_fn(_t: float) -> np.ndarray:
+                return constant
+
+        k_ped = 0 if crowd is None else crowd.velocities.shape[0]
+        if crowd is not None:
+            self.world.set_pedestrian_xy(crowd.positions(0.0))
+        self.mpc.reset()
+        self.last_plan, self.monitor = None, None
+        wall0 = time.perf_counter()
+        landed = self._start(settle, on_frame)  # frozen landed poses, by side name
+        monitor = Monitor(model, crossing_gap=ws.crossing_gap, fall_height=ws.fall_height,
+                          saturation_margin=ws.saturation_margin)
+        self.monitor = monitor
+        support = Footstep(landed["right"][:2].copy(), float(landed["right"][2]), Side.RIGHT,
+                           (float(landed["right"][2]),) * 2)
+        blend: dict[str, np.ndarray] = {}  # side -> correction still to blend into its target
+        phase, execution = 0, _Execution()
+        stopping = False  # the executed fallback has no step left
+        stand: StopTrajectory | None = None  # stopping on both feet, see stand.py
+        t_stand = 0.0
+        p_cop = data.subtree_com[self.base, :2].copy()
+        a_plan = np.zeros(2)
+        x_nominal: np.ndarray | None = None  # the executed plan's state for now
+        mujoco.mj_subtreeVel(model, data)
+        self._velocity = data.subtree_linvel[self.base, :2].copy()
+        dt, n_ik = 1.0 / ws.ik_rate, int(round(tau * ws.ik_rate))
+        half_ds, swing_time = 0.5 * ws.double_support, st.step_duration - ws.double_support
+        steps: list[LandedStep] = []
+        com_path = [p_cop.copy()]
+        iter_ms: list[float] = []
+        ik_ms: list[float] = []
+        n_qps = n_inf = n_ik_relaxed = 0
+        min_ped = math.inf
+        close: set[int] = set()
+        outcome, event = WalkOutcome.COMPLETED, ""
+        n_ticks = int(round(duration / tau))
+        t = 0.0
+        for k in range(n_ticks):
+            t = k * tau
+            x_meas = self._com_state(p_cop, a_plan)
+            if x_nominal is not None:  # partial state feedback (1: measured, 0: nominal)
+                x_meas = x_nominal + ws.state_feedback * (x_meas - x_nominal)
+            peds = np.zeros((0, 2)) if crowd is None else crowd.positions(t)
+            plan = self.mpc.step(
+                x_meas, support, phase, np.asarray(ref_fn(t), float),
+                pedestrian_positions=peds,
+                pedestrian_velocities=None if crowd is None else crowd.velocities, time_s=t)
+            self.last_plan = plan
+            n_qps += len(plan.iterates)
+            n_inf += sum(it.status is not QPStatus.OPTIMAL for it in plan.iterates)
+            iter_ms += [1e3 * (it.build_time + it.solve_time) for it in plan.iterates]
+            if plan.feasible:
+                execution, stopping, stand = _Execution(plan, 0), False, None
+            else:
+                execution.offset += 1
+            x_start, jerk, nxt = self._command(execution, x_meas, phase)
+            # A fallback out of steps: both feet stay down, the CoM follows the plan to its
+            # end, then glides to rest over the last foot (stand.py).
+            stopping = stopping or nxt is None
+            nxt = None if stopping else nxt
+            if stopping and stand is None:
+                stand, t_stand = self._stop(x_start, landed, support), 0.0
+            if stand is not None:
+                x_start = stand.state(t_stand)
+            x_end = self._reference(x_start, jerk, stand, t_stand, tau)
+            p_cop, a_plan, x_nominal = cop(x_end, r.com_height, r.gravity), x_end[:, 2], x_end
+            swing: SwingTrajectory | None = None
+            swing_side = ""
+            if nxt is not None:
+                swing_side = SIDE_NAME[nxt.side]
+                stance_side = SIDE_NAME[nxt.side.other]
+                end = np.array([*nxt.position, nxt.yaw])
+                start = landed[swing_side]
+                bow = outward_bow(start, end, landed[stance_side], length=talos.SOLE.length,
+                                  width=talos.SOLE.width, clearance=ws.swing_clearance,
+                                  samples=25)
+                swing = SwingTrajectory(start, end, swing_time, ws.lift_height, bow)
+            # The plan's CoM motion is applied as increments to the IK's own CoM: the IK
+            # target never jumps to the measured CoM, which sags behind it under load
+            # (servo compliance), so the sag is not integrated into the reference.
+            c_ik0 = self.ik.p_world_com()[:2] - x_start[:, 0]
+            for m in range(n_ik):
+                tl = (m + 1) * dt
+                x_ref = self._reference(x_start, jerk, stand, t_stand, tl)
+                p_world_com = np.array([*(x_ref[:, 0] + c_ik0), r.com_height])
+                if ws.dcm_gain > 0.0:
+                    p_world_com[:2] -= ws.dcm_gain * self._dcm_error(x_ref)
+                targets = {}
+                for side, pose in landed.items():
+                    if side in blend:  # landing error blended in over the double support
+                        w = min(1.0, tl / tau)
+                        pose = pose - (1.0 - w) * blend[side]
+                    targets[side] = pose
+                T_swing = None
+                if swing is not None:
+                    t_swing = min(max(phase * tau + tl - half_ds, 0.0), swing_time)
+                    T_swing = (swing_side, swing.T_world_swing(t_swing))
+                try:
+                    self._ik_step(targets, p_world_com, dt, T_swing)
+                except SolverError:
+                    try:  # a target moved faster than the joint velocity limits allow
+                        self.ik.solver.enable_velocity_limits(False)
+                        self._ik_step(targets, p_world_com, dt, T_swing)
+                    except SolverError as e:
+                        outcome, event = WalkOutcome.IK_FAILED, f"t={t + tl:.2f} s: {e}"
+                        break
+                    finally:
+                        self.ik.solver.enable_velocity_limits(self.ik.settings.velocity_limits)
+                    n_ik_relaxed += 1
+                ik_ms.append(1e3 * self.ik.last_solve_time)
+                if crowd is not None:
+                    self.world.set_pedestrian_xy(crowd.positions(t + tl))
+                q_from = data.ctrl.copy()
+                for j in range(ws.physics_per_ik):
+                    # Servo targets ramp linearly between IK solutions (first-order hold).
+                    w_hold = (j + 1) / ws.physics_per_ik
+                    data.ctrl[:] = q_from + w_hold * (self._q_target - q_from)
+                    if disturbance is not None:
+                        lag = (ws.physics_per_ik - 1 - j) * model.opt.timestep
+                        disturbance(data, t + tl - lag)
+                    mujoco.mj_step(model, data)
+                    monitor.after_physics(data, t + tl)
+                monitor.after_ik(data)
+                self._filter_velocity(dt, tick=m == n_ik - 1)
+                if log is not None:
+                    log.sample(t + tl, data, p_world_com, targets, T_swing, self.base)
+                if on_frame is not None:
+                    on_frame(data, t + tl)
+                if monitor.fell:
+                    break
+            blend = {}
+            if k_ped:
+                c_now = data.subtree_com[self.base, :2]
+                dist = np.linalg.norm(crowd.positions(t + tau) - c_now, axis=1)  # type: ignore[union-attr]
+                min_ped = min(min_ped, float(dist.min()))
+                close.update(int(i) for i in np.flatnonzero(dist < st.safety_distance))
+            com_path.append(data.subtree_com[self.base, :2].copy())
+            if log is not None:
+                log.tick(t, x_meas, plan, peds)
+            if monitor.fell:
+                outcome, event = WalkOutcome.FELL, monitor.fall_reason
+            if outcome is not WalkOutcome.COMPLETED:
+                break
+            if stopping:  # the MPC resumes from the last foot as from a walk's start
+                phase = 0
+                t_stand += tau if stand is not None else 0.0
+                continue
+            phase += 1
+            if phase == S:
+                phase = 0
+                if nxt is not None:
+                    measured = self._sole(swing_side)
+                    planned = np.array([*nxt.position, nxt.yaw])
+                    change = float(wrap_angle(measured[2] - support.yaw))
+                    steps.append(LandedStep(t + tau, nxt.side, planned, measured, change))
+                    blend[swing_side] = measured - planned
+                    landed[swing_side] = measured
+                    support = Footstep(measured[:2].copy(), float(measured[2]), nxt.side,
+                                       (float(measured[2]),) * 2)
+        wall = time.perf_counter() - wall0
+        walked = t + tau if outcome is WalkOutcome.COMPLETED else t
+        path = np.array(com_path)
+        joint, margin = monitor.tightest_joint()
+        result = WalkResult(
+            outcome=outcome, event=event, duration=walked,
+            distance_m=float(np.linalg.norm(path[-1] - path[0])),
+            path_length_m=float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1))),
+            steps=tuple(steps), fell=monitor.fell, foot_crossings=monitor.foot_crossings,
+            foot_contacts=monitor.sole_contact.count, footprint_overlaps=monitor.overlap.count,
+            wrong_side=monitor.wrong_side.count, min_foot_gap_m=float(monitor.min_gap),
+            pedestrian_collisions=len(close), min_pedestrian_distance_m=min_ped,
+            infeasible_qps=n_inf, qps=n_qps, tightest_joint=joint, joint_margin_rad=margin,
+            saturation=monitor.saturation(), leg_joint_margins=monitor.leg_margins(),
+            mpc_iteration_ms=(float(np.mean(iter_ms)) if iter_ms else math.nan,
+                              float(np.max(iter_ms)) if iter_ms else math.nan),
+            ik_solve_ms=float(np.mean(ik_ms)) if ik_ms else math.nan,
+            realtime_factor=(walked + settle) / wall,
+            step_position_tolerance=ws.step_position_tolerance,
+            step_yaw_tolerance=ws.step_yaw_tolerance,
+        )
+        logger.info("walk %s after %.1f s: %d steps, %.2f m", outcome.value, walked,
+                    len(steps), result.distance_m)
+        return result
+
+    def _command(self, execution: _Execution, x_meas: np.ndarray,
+                 phase: int) -> tuple[np.ndarray, np.ndarray, Footstep | None]:
+        """State to integrate from, jerk for this MPC step and the footstep landing next."""
+        st = self.mpc.settings
+        plan, offset = execution.plan, execution.offset
+        if plan is None or offset >= st.horizon:  # nothing left to execute: stand
+            return (x_meas if plan is None else plan.states[-1]), np.zeros(2), None
+        x_start = x_meas if offset == 0 else plan.states[offset]
+        boundary = offset + st.samples_per_step - phase  # horizon sample of the next switch
+        if boundary > st.horizon:  # the plan ends before the next switch: no more steps
+            return x_start, plan.jerk[offset], None
+        index = int(plan.sample_step[boundary - 1])
+        current = int(plan.sample_step[boundary - 2]) if boundary >= 2 else 0
+        # index == current: the plan holds its last foot to the end of the horizon.
+        nxt = plan.footsteps[index] if index > current else None
+        return x_start, plan.jerk[offset], nxt
+
+    def _stop(self, x_start: np.ndarray, landed: dict[str, np.ndarray],
+              support: Footstep) -> StopTrajectory:
+        """Stop on both feet from ``x_start``: capture, then rest over the last foot."""
+        r, ws = self.mpc.settings.robot, self.settings
+        side, other = SIDE_NAME[support.side], SIDE_NAME[support.side.other]
+        polygon = support_polygon([landed[side], landed[other]], length=talos.SOLE.length,
+                                  width=talos.SOLE.width, margin=ws.stop_margin)
+        xi = x_start[:, 0] + x_start[:, 1] / r.omega
+        goal = stand_point(landed[side], landed[other], ws.start_offset)
+        return StopTrajectory(x_start, clip_to_polygon(xi, polygon), goal, omega=r.omega,
+                              capture_time=ws.capture_time, glide_time=ws.stand_time)
+
+    @staticmethod
+    def _reference(x_start: np.ndarray, jerk: np.ndarray, stand: StopTrajectory | None,
+                   t_stand: float, t: float) -> np.ndarray:
+        """(2, 3) CoM reference ``t`` [s] into this MPC step: the plan's or the stand's."""
+        if stand is not None:
+            return stand.state(t_stand + t)
+        return integrate(x_start, jerk, t)
+
+    def _dcm_error(self, x_ref: np.ndarray) -> np.ndarray:
+        """Measured minus reference divergent component of motion ξ = c + ċ/ω [m], (2,)."""
+        data = self.world.data
+        mujoco.mj_subtreeVel(self.world.model, data)
+        omega = self.mpc.settings.robot.omega
+        xi = data.subtree_com[self.base, :2] + data.subtree_linvel[self.base, :2] / omega
+        return xi - (x_ref[:, 0] + x_ref[:, 1] / omega)

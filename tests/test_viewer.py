@@ -1,0 +1,278 @@
+"""The browser viewer (issue 5): data layer without a browser, then a real Chromium.
+
+The browser tests drive Debian's /usr/bin/chromium with Playwright (never
+``playwright install``); SwiftShader renders WebGL, so the environment map and shadows are
+off (``ViewerSettings.lite``) and renders are small. They skip when Chromium is missing,
+except under CI (``CI`` set), where they fail.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import sys
+import threading
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+import pytest
+
+from steprot.errors import ConfigError
+from steprot.mpc.settings import MPCSettings
+from steprot.scenario import load_scenario
+from steprot.viewer import ViewerUnavailable, require_viewer
+from steprot.viewer.frames import SceneGeometry
+from steprot.viewer.recording import load_recording
+from steprot.viewer.server import ViewerSettings
+from steprot.wholebody.log import WalkLog
+from steprot.wholebody.profile import talos_robot
+from steprot.wholebody.session import WalkCase, WalkRunner, case_from_scenario
+
+CHROMIUM = Path("/usr/bin/chromium")
+FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+         "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-quic"]
+
+
+def wait_for(condition: Callable[[], Any], timeout: float, what: str) -> Any:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        value = condition()
+        if value:
+            return value
+        time.sleep(0.05)
+    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+
+
+def crowd_case(duration: float) -> WalkCase:
+    scenario = load_scenario("scenario_a")
+    case = case_from_scenario(scenario, crowd_id=2)
+    return dataclasses.replace(case, duration=duration, speed=0.3)
+
+
+# -- without a browser ---------------------------------------------------------------------
+def test_missing_viser_says_how_to_install(monkeypatch: pytest.MonkeyPatch,
+                                           capsys: pytest.CaptureFixture[str]) -> None:
+    monkeypatch.setitem(sys.modules, "viser", None)  # import viser -> ImportError
+    with pytest.raises(ViewerUnavailable, match=r'pip install "steprot\[viewer\]"'):
+        require_viewer()
+    from steprot.cli import main
+
+    assert main(["walk", "--viewer", "--duration", "0.8"]) == 2
+    assert 'pip install "steprot[viewer]"' in capsys.readouterr().err
+    assert main(["view", "missing.npz"]) == 2
+
+
+def test_robot_pose_matches_mujoco(talos_world_model: mujoco.MjModel) -> None:
+    from scipy.spatial.transform import Rotation
+
+    from steprot.viewer.robot import QposMap, load_talos_urdf
+
+    model = talos_world_model
+    data = mujoco.MjData(model)
+    rng = np.random.default_rng(3)
+    data.qpos[7:] = rng.uniform(-0.3, 0.3, model.nq - 7)
+    data.qpos[:3] = [0.4, -0.2, 1.0]
+    data.qpos[3:7] = Rotation.from_euler("xyz", [0.1, -0.2, 0.7]).as_quat(scalar_first=True)
+    mujoco.mj_forward(model, data)
+    urdf = load_talos_urdf()
+    qmap = QposMap(urdf.actuated_joint_names)
+    urdf.update_cfg(qmap.configuration(data.qpos))
+    p, wxyz = qmap.base(data.qpos)
+    T_world_base = np.eye(4)
+    T_world_base[:3, :3] = Rotation.from_quat(wxyz, scalar_first=True).as_matrix()
+    T_world_base[:3, 3] = p
+    for body in ("leg_left_6_link", "leg_right_6_link", "arm_left_7_link", "head_2_link"):
+        T = T_world_base @ urdf.get_transform(body, "base_link")
+        np.testing.assert_allclose(T[:3, 3], data.xpos[model.body(body).id], atol=1e-9)
+
+
+@pytest.fixture(scope="module")
+def walk_log(tmp_path_factory: pytest.TempPathFactory, walk_runner: WalkRunner) -> Path:
+    log = WalkLog()
+    result = walk_runner.run(crowd_case(1.6), log=log)
+    return log.save(tmp_path_factory.mktemp("runs") / "walk.npz", result)
+
+
+@pytest.fixture(scope="module")
+def reduced_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    from steprot.campaign.execute import RunTask, execute_run
+    from steprot.campaign.records import RunKey
+
+    scenario = dataclasses.replace(load_scenario("scenario_a"), duration=4.0)
+    out = execute_run(RunTask(scenario, RunKey("safe", 30.0, 1, 0), keep_trajectory=True))
+    assert out.trajectory is not None
+    path = tmp_path_factory.mktemp("runs") / "reduced.npz"
+    path.write_bytes(out.trajectory.to_bytes())
+    return path
+
+
+def test_walk_log_frames(walk_log: Path) -> None:
+    rec = load_recording(walk_log)
+    assert rec.kind == "walk" and rec.full_robot
+    with np.load(walk_log) as a:
+        i = len(a["t"]) // 2
+        frame = rec.frame(i)
+        np.testing.assert_array_equal(frame.robot.qpos, a["qpos"][i])  # type: ignore[union-attr]
+        assert frame.pedestrians.shape == a["pedestrians"].shape[1:]
+        assert len(frame.planned) == 2
+        assert len(rec.frame_at(rec.times[-1]).executed) == 1 + len(a["step_t"])
+
+
+def test_reduced_run_frames(reduced_run: Path) -> None:
+    rec = load_recording(reduced_run)
+    assert rec.kind == "reduced" and not rec.full_robot
+    with np.load(reduced_run) as a:
+        geometry = rec.geometry
+        assert geometry.reduced_foot == tuple(a["reduced_foot_size"])
+        assert geometry.com_box[1] == pytest.approx(float(a["reduced_stride_width"]))
+        last = rec.frame(len(rec.times) - 1)
+        np.testing.assert_allclose(last.com[:2], a["com"][-1])
+        assert last.com[2] == pytest.approx(float(a["com_height"]))
+        assert len(last.executed) == int(a["support"][-1]) + 1
+    counts = [len(rec.frame(i).executed) for i in range(len(rec.times))]
+    assert counts == sorted(counts) and counts[-1] > counts[0]
+
+
+def test_bad_run_files_are_rejected(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match="does not exist"):
+        load_recording(tmp_path / "none.npz")
+    other = tmp_path / "other.npz"
+    np.savez(other, x=np.zeros(3))
+    with pytest.raises(ConfigError, match="neither a whole-body log"):
+        load_recording(other)
+
+
+def test_scene_geometry_uses_reduced_sizes() -> None:
+    settings = MPCSettings(robot=talos_robot(), dtheta=math.radians(30.0))
+    g = SceneGeometry.from_settings(settings)
+    c = math.cos(math.radians(15.0))
+    assert g.reduced_foot == pytest.approx(settings.reduced_foot)
+    assert g.com_box == pytest.approx((settings.robot.stride_length * c,
+                                       settings.reduced_stride_width))
+    sqp = SceneGeometry.from_settings(dataclasses.replace(settings, method="sqp"))
+    assert sqp.com_box == (settings.robot.stride_length, settings.robot.stride_width)
+
+
+# -- in Chromium ---------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def browser(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Any]:
+    """One headless Chromium context for the module."""
+    if not CHROMIUM.exists():
+        if os.environ.get("CI"):
+            pytest.fail(f"{CHROMIUM} is missing under CI: .ci/run must apt-get install chromium")
+        pytest.skip(f"{CHROMIUM} is not installed (apt-get install chromium)")
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        context = p.chromium.launch_persistent_context(
+            str(tmp_path_factory.mktemp("chromium-profile")), executable_path=str(CHROMIUM),
+            headless=True, args=FLAGS, viewport={"width": 640, "height": 480})
+        yield context
+        context.close()
+
+
+def render(client: Any) -> np.ndarray:
+    return np.asarray(client.get_render(height=120, width=160), dtype=float)
+
+
+def test_live_view_in_browser(browser: Any, walk_runner: WalkRunner) -> None:
+    from steprot.viewer.live import LiveViewer
+
+    scenario = load_scenario("scenario_a")
+    viewer = LiveViewer(crowd_case(20.0), crowd_spec=scenario.crowd, seed=scenario.seed,
+                        crowd_id=2, settings=ViewerSettings.lite(port=0), runner=walk_runner)
+    thread = threading.Thread(target=viewer.run, daemon=True)
+    thread.start()
+    page = browser.new_page()
+    try:
+        page.goto(f"http://127.0.0.1:{viewer.port}")
+        client = wait_for(lambda: next(iter(viewer.server.get_clients().values()), None),
+                          30.0, "the page to connect")
+        wait_for(lambda: viewer.sim_time > 0.5, 30.0, "the walk to start")
+        page.get_by_text("Connected").wait_for(timeout=10_000)
+
+        # The scene holds the robot, pedestrians and footsteps (server side) ...
+        names = viewer.scene.node_names
+        assert sum(n.startswith("/robot/") for n in names) > 30  # Talos' links and meshes
+        for node in ("/pedestrians/p0", "/pedestrians/p0/safety", "/fov", "/plan/support",
+                     "/plan/support/com_box", "/plan/step0", "/plan/step0/lo",
+                     "/plan/step0/hi", "/plan/step1/reduced", "/plan/com", "/plan/cop",
+                     "/executed/s0"):
+            assert node in names, node
+        assert viewer.scene.steps[0].ends[0].visible  # the interval's extreme rotations
+
+        # ... and pause round-trips: a click in the browser stops the sim clock.
+        page.get_by_label("Play").click()
+        wait_for(lambda: not viewer.controls.playing, 10.0, "the pause to reach the server")
+        time.sleep(0.3)
+        paused_at = viewer.sim_time
+        time.sleep(1.0)
+        assert viewer.sim_time == paused_at
+        page.get_by_role("button", name="Step").click()
+        wait_for(lambda: viewer.sim_time > paused_at, 10.0, "a single step")
+        time.sleep(0.5)
+        assert viewer.sim_time == pytest.approx(paused_at + 0.1, abs=0.02)
+
+        # The browser really draws them: the robot is there (non-blank pixels), and with the
+        # robot hidden the footsteps seen from above show their colour and disappear when
+        # their nodes are hidden.
+        scene = viewer.scene
+        x, y = (float(v) for v in scene.com.position[:2])
+        client.camera.position = (x - 1.5, y - 1.5, 1.5)
+        client.camera.look_at = (x, y, 0.6)
+        time.sleep(0.5)
+        assert render(client).std() > 10.0
+        scene.robot.visible = False
+        step = scene.steps[0].drawn
+        assert step is not None
+        client.camera.position = (step.x, step.y - 0.05, 1.0)  # from above
+        client.camera.look_at = (step.x, step.y, 0.0)
+        time.sleep(0.5)
+        shown = render(client)
+        for nodes in [*scene.steps, scene.support]:
+            nodes.box.visible = False
+        time.sleep(0.5)
+        hidden = render(client)
+        orange = (shown[..., 0] > 170) & (shown[..., 1] > 60) & (shown[..., 1] < 200) & (
+            shown[..., 2] < 100)
+        assert orange.sum() > 20  # planned footsteps, drawn (255, 140, 0)
+        assert np.abs(shown - hidden).mean() > 1.0
+    finally:
+        page.close()
+        viewer.close()
+        thread.join(10.0)
+    assert not thread.is_alive()
+
+
+def test_exported_html_plays_from_file(browser: Any, walk_log: Path, tmp_path: Path) -> None:
+    from steprot.viewer.export import export_html
+
+    out = export_html(load_recording(walk_log), tmp_path / "walk.html",
+                      settings=ViewerSettings.lite(replay_fps=10.0))
+    assert out.stat().st_size > 100_000
+    page = browser.new_page()
+    try:
+        page.goto(out.as_uri())
+        page.wait_for_selector("canvas", timeout=20_000)
+
+        def playback_time() -> float:
+            values = [float(v) for v in page.eval_on_selector_all(
+                "input[type=hidden]", "els => els.map(e => e.value)")
+                if v.replace(".", "", 1).isdigit()]
+            return values[0] if values else -1.0
+
+        first = wait_for(lambda: playback_time() > 0.0, 30.0, "the playback to start")
+        shot = page.screenshot()
+        wait_for(lambda: playback_time() > first, 20.0, "the playback to advance")
+        from PIL import Image
+        import io
+
+        pixels = np.asarray(Image.open(io.BytesIO(shot)).convert("RGB"), dtype=float)
+        assert pixels.std() > 10.0
+    finally:
+        page.close()
