@@ -132,7 +132,7 @@ def test_saved_runs_can_be_rechecked_with_numpy_alone(small: Scenario, tmp_path:
     assert str(t["format"]) == "steprot-run/1"
     n = len(t["times"])
     assert t["com"].shape == (n, 2) and t["pedestrians"].shape == (n, 16, 2)
-    l, w = t["foot_size"]
+    foot_l, foot_w = t["foot_size"]
     big_l, big_w = t["stride_size"]
     steps = t["footsteps"]
     for k in range(1, n):
@@ -142,10 +142,10 @@ def test_saved_runs_can_be_rechecked_with_numpy_alone(small: Scenario, tmp_path:
         dc = t["com"][k] - (x, y)
         p_local = (c * dp[0] + s * dp[1], -s * dp[0] + c * dp[1])
         c_local = (c * dc[0] + s * dc[1], -s * dc[0] + c * dc[1])
-        assert abs(p_local[0]) <= l / 2 + 1e-9 and abs(p_local[1]) <= w / 2 + 1e-9
+        assert abs(p_local[0]) <= foot_l / 2 + 1e-9 and abs(p_local[1]) <= foot_w / 2 + 1e-9
         assert abs(c_local[0]) <= big_l / 2 + 1e-9
         assert -1e-9 <= -side * c_local[1] <= big_w + 1e-9
-    for (x0, y0, yaw0, side0, _), (x1, y1, *_rest) in zip(steps, steps[1:]):
+    for (x0, y0, yaw0, side0, _), (x1, y1, *_rest) in zip(steps, steps[1:], strict=False):
         lateral = -math.sin(yaw0) * (x1 - x0) + math.cos(yaw0) * (y1 - y0)
         assert -side0 * lateral >= float(t["foot_separation"]) - 1e-9
     dist = np.linalg.norm(t["pedestrians"] - t["com"][:, None, :], axis=2)

@@ -13,7 +13,7 @@ def test_stored_crowds_reproducible_and_independent_of_count():
     spec = CrowdSpec(size=16)
     five = stored_crowds(spec, 2018, 5)
     again = stored_crowds(spec, 2018, 25)
-    for a, b in zip(five, again[:5]):
+    for a, b in zip(five, again[:5], strict=True):
         np.testing.assert_array_equal(a.initial, b.initial)
         np.testing.assert_array_equal(a.velocities, b.velocities)
     np.testing.assert_array_equal(crowd_for(spec, 2018, 3).initial, five[3].initial)

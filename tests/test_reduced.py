@@ -32,7 +32,7 @@ def _recheck(run: ReducedRun, settings: MPCSettings) -> float:
         box = com_box_margin(run.com[k], foot.position, foot.yaw, int(foot.side),
                              r.stride_length, r.stride_width)
         worst = max(worst, -float(cop), -float(box))
-    for prev, nxt in zip(run.steps, run.steps[1:]):
+    for prev, nxt in zip(run.steps, run.steps[1:], strict=False):
         cross = leg_crossing_margin(nxt.position, prev.position, prev.yaw, int(prev.side),
                                     r.separation)
         worst = max(worst, -float(cross))
@@ -47,7 +47,7 @@ def test_walking_without_pedestrians_is_always_feasible(controllers, method):
     assert run.max_violation <= TOL
     assert run.com[-1, 0] > 2.5  # walks forward (~0.36 m/s average from rest)
     sides = [int(s.side) for s in run.steps]
-    assert all(a == -b for a, b in zip(sides, sides[1:]))  # feet alternate
+    assert all(a == -b for a, b in zip(sides, sides[1:], strict=False))  # feet alternate
     np.testing.assert_allclose([s.start_time for s in run.steps], 0.8 * np.arange(len(sides)),
                                atol=1e-9)
 

@@ -9,6 +9,7 @@ except under CI (``CI`` set), where they fail.
 from __future__ import annotations
 
 import dataclasses
+import io
 import math
 import os
 import sys
@@ -21,6 +22,7 @@ from typing import Any
 import mujoco
 import numpy as np
 import pytest
+from PIL import Image
 
 from steprot.errors import ConfigError
 from steprot.mpc.settings import MPCSettings
@@ -267,12 +269,37 @@ def test_exported_html_plays_from_file(browser: Any, walk_log: Path, tmp_path: P
             return values[0] if values else -1.0
 
         first = wait_for(lambda: playback_time() > 0.0, 30.0, "the playback to start")
-        shot = page.screenshot()
+        shot = page.locator("canvas").first.screenshot()
         wait_for(lambda: playback_time() > first, 20.0, "the playback to advance")
-        from PIL import Image
-        import io
-
         pixels = np.asarray(Image.open(io.BytesIO(shot)).convert("RGB"), dtype=float)
         assert pixels.std() > 10.0
     finally:
         page.close()
+
+
+def test_live_controls_rebuild_the_walk(walk_runner: WalkRunner) -> None:
+    from steprot.viewer.live import LiveViewer
+
+    scenario = load_scenario("scenario_a")
+    viewer = LiveViewer(crowd_case(3.0), crowd_spec=scenario.crowd, seed=scenario.seed,
+                        crowd_id=2, settings=ViewerSettings.lite(port=0), runner=walk_runner)
+    viewer.controls.speed_slider.value = 4.0
+    thread = threading.Thread(target=viewer.run, daemon=True)
+    thread.start()
+    try:
+        wait_for(lambda: viewer.sim_time > -1.0, 20.0, "the first walk")
+        first_crowd = viewer.case.crowd.initial.copy()  # type: ignore[union-attr]
+        viewer.controls.method.value = "sqp"
+        wait_for(lambda: viewer.walks == 2 and viewer.case.mpc.method == "sqp", 10.0,
+                 "the sqp walk")
+        viewer.controls.dtheta.value = 10.0
+        wait_for(lambda: viewer.walks == 3, 10.0, "the Δθ = 10° walk")
+        assert viewer.scene.geometry.reduced_foot == pytest.approx(viewer.case.mpc.reduced_foot)
+        viewer.controls.new_seed_clicked()
+        wait_for(lambda: viewer.walks == 4, 10.0, "the new-seed walk")
+        assert int(viewer.controls.seed.value) == scenario.seed + 1
+        assert not np.allclose(viewer.case.crowd.initial, first_crowd)  # type: ignore[union-attr]
+    finally:
+        viewer.close()
+        thread.join(10.0)
+    assert not thread.is_alive()

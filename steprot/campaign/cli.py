@@ -17,6 +17,7 @@ import json
 import logging
 import sys
 from pathlib import Path
+from typing import Any
 
 from steprot.campaign.execute import simulate_run
 from steprot.campaign.figures import fig4
@@ -60,7 +61,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _scenario(args: argparse.Namespace) -> Scenario:
     scenario = load_scenario(args.scenario)
-    changes: dict[str, int] = {}
+    changes: dict[str, Any] = {}
     if args.crowds is not None:
         if args.crowds < 1:
             raise ConfigError(f"--crowds {args.crowds} is invalid: it must be >= 1",

@@ -51,7 +51,7 @@ def fig5(groups: Sequence[GroupSummary], *, title: str = "", dpi: int = 110) -> 
     lines = sorted({(g.method, g.iterations) for g in groups})
     styles = {"safe": "-", "sqp": "--"}
     markers = {"safe": "o", "sqp": "s"}
-    for ax, (name, label) in zip(axes, panels):
+    for ax, (name, label) in zip(axes, panels, strict=True):
         for method, iterations in lines:
             rows = sorted((g for g in groups if (g.method, g.iterations) == (method, iterations)),
                           key=lambda g: g.dtheta_deg)

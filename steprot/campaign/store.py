@@ -73,7 +73,7 @@ def atomic_write(path: Path, data: bytes | str) -> None:
 
 
 def provenance() -> dict[str, Any]:
-    """steprot version, git revision of the source tree (with a dirty flag), Python, numpy."""
+    """Provenance: steprot version, git revision (with a dirty flag), Python and numpy."""
     info: dict[str, Any] = {"steprot_version": __version__, "python": platform.python_version(),
                             "numpy": np.__version__, "git_revision": "unknown",
                             "git_dirty": None}

@@ -295,9 +295,9 @@ def fill_pedestrian_rows(
         distance: ``D`` [m].
     """
     k, n = pedestrians.shape[:2]
-    nx, ny = normals[..., 0], normals[..., 1]  # (K, N)
+    neg = -normals  # (K, N, 2)
     g3 = G.reshape(k, n, -1)
-    np.multiply(-nx[:, :, None], pred.pos_jerk[None], out=g3[:, :, layout.jerk(0)])
-    np.multiply(-ny[:, :, None], pred.pos_jerk[None], out=g3[:, :, layout.jerk(1)])
+    np.multiply(neg[:, :, 0, None], pred.pos_jerk[None], out=g3[:, :, layout.jerk(0)])
+    np.multiply(neg[:, :, 1, None], pred.pos_jerk[None], out=g3[:, :, layout.jerk(1)])
     com0 = pred.pos_state @ state.T  # (N, 2): CoM with zero jerk
-    h[:] = (np.sum(normals * (com0[None] - pedestrians), axis=2) - distance).ravel()
+    h[:] = (np.einsum("kid,kid->ki", normals, com0[None] - pedestrians) - distance).ravel()

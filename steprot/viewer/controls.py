@@ -65,10 +65,11 @@ class Controls:
         for handle in (self.method, self.dtheta, self.iterations, self.seed):
             handle.on_update(lambda _: on_rebuild())
         self.restart.on_click(lambda _: on_rebuild())
-        self.new_seed.on_click(lambda _: self._bump_seed())
+        self.new_seed.on_click(lambda _: self.new_seed_clicked())
 
-    def _bump_seed(self) -> None:
-        self.seed.value = int(self.seed.value) + 1  # its on_update rebuilds
+    def new_seed_clicked(self) -> None:
+        """Next seed, and a new walk (through the seed's ``on_update``)."""
+        self.seed.value = int(self.seed.value) + 1
 
     # -- values the loop reads ---------------------------------------------------------------
     @property

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from steprot.viewer.recording import Recording, frame_times
 from steprot.viewer.scene import WalkScene
-from steprot.viewer.server import ViewerSettings, start_server
+from steprot.viewer.server import ViewerSettings, start_server, stop_server
 
 logger = logging.getLogger(__name__)
 
@@ -44,7 +44,7 @@ def export_html(recording: Recording, path: str | Path, *,
             serializer.insert_sleep(1.0 / settings.replay_fps)
         html = serializer.as_html()
     finally:
-        server.stop()
+        stop_server(server)
     path = Path(path)
     path.write_text(html, encoding="utf-8")
     logger.info("wrote %s: %d frames, %.1f MB", path, len(times), len(html) / 1e6)

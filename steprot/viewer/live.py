@@ -24,7 +24,7 @@ from steprot.errors import SteprotError
 from steprot.viewer.controls import Controls
 from steprot.viewer.frames import FootView, RobotPose, SceneFrame, SceneGeometry, foot_views
 from steprot.viewer.scene import WalkScene
-from steprot.viewer.server import ViewerSettings, start_server
+from steprot.viewer.server import ViewerSettings, start_server, stop_server
 from steprot.wholebody.session import WalkCase, WalkRunner
 from steprot.wholebody.walker import Walker
 
@@ -88,7 +88,7 @@ class LiveViewer:
     def close(self) -> None:
         """Stop the server."""
         self.stop()
-        self.server.stop()
+        stop_server(self.server)
 
     def run(self) -> None:
         """Walk, again and again on restarts, until :meth:`stop`; then return."""

@@ -13,7 +13,7 @@ import time
 
 from steprot.viewer.recording import Recording
 from steprot.viewer.scene import WalkScene
-from steprot.viewer.server import ViewerSettings, start_server
+from steprot.viewer.server import ViewerSettings, start_server, stop_server
 
 logger = logging.getLogger(__name__)
 
@@ -83,5 +83,5 @@ class ReplayViewer:
     def close(self) -> None:
         """Stop the loop and the server."""
         self.stop()
-        self.server.stop()
+        stop_server(self.server)
 

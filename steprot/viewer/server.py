@@ -74,6 +74,12 @@ def start_server(settings: ViewerSettings) -> Any:
     return server
 
 
+def stop_server(server: Any) -> None:
+    """Stop a server started by :func:`start_server` (quietly)."""
+    with contextlib.redirect_stdout(io.StringIO()):
+        server.stop()
+
+
 def url(server: Any) -> str:
     """The page address of a running server."""
     return f"http://{server.get_host()}:{server.get_port()}"

@@ -2,30 +2,71 @@
 
 The reduced-model robot comes from ``robots/talos/profile.toml`` through the scenario
 loader (:func:`steprot.scenario.load_robot_profile`), so the reduced and whole-body layers
-read the same numbers. Whole-body settings come from a scenario's ``[walk]`` table
-(handed over raw by the loader) on top of the :class:`WalkSettings` defaults; unknown keys
-are rejected with their name.
+read the same numbers. On top of it ``robots/talos/wholebody.toml`` gives what the
+whole-body walk needs and the loader cannot read from a profile yet: the effective sole,
+the step box (``[robot]``, RobotParams fields) and the step lock (``[mpc]``, MPCSettings
+fields). Whole-body settings come from a scenario's ``[walk]`` table (handed over raw by
+the loader) on top of the :class:`WalkSettings` defaults; unknown keys are rejected with
+their name.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import tomllib
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
 from steprot.errors import ConfigError
-from steprot.mpc.settings import RobotParams
+from steprot.mpc.settings import MPCSettings, RobotParams
 from steprot.scenario import load_robot_profile
 from steprot.wholebody.settings import WalkSettings
 
 TALOS_PROFILE = "talos"
+WHOLEBODY_FILE = Path(__file__).resolve().parents[2] / "robots" / TALOS_PROFILE / "wholebody.toml"
+"""Whole-body MPC overrides of the Talos profile (``[robot]``, ``[mpc]``)."""
 _DEGREE_KEYS = {"step_yaw_tolerance_deg": "step_yaw_tolerance"}
 """Angles are given in degrees in files and converted here (radians inside)."""
 
 
+def _overrides(path: Path = WHOLEBODY_FILE) -> dict[str, dict[str, Any]]:
+    """The ``[robot]`` and ``[mpc]`` tables of ``wholebody.toml``, keys checked."""
+    if not path.is_file():
+        return {"robot": {}, "mpc": {}}
+    with path.open("rb") as f:
+        data = tomllib.load(f)
+    valid = {"robot": {f.name for f in dataclasses.fields(RobotParams)},
+             "mpc": {f.name for f in dataclasses.fields(MPCSettings)} - {"robot", "weights"}}
+    out: dict[str, dict[str, Any]] = {}
+    tables = sorted(set(data) - set(valid))
+    if tables:
+        raise ConfigError(f"{path}: unknown table [{tables[0]}]; valid: [robot], [mpc]",
+                          field=tables[0])
+    for table, names in valid.items():
+        values = dict(data.get(table, {}))
+        unknown = sorted(set(values) - names)
+        if unknown:
+            raise ConfigError(f"{path}: unknown key {table}.{unknown[0]}; valid keys: "
+                              f"{', '.join(sorted(names))}", field=f"{table}.{unknown[0]}")
+        out[table] = values
+    return out
+
+
 def talos_robot() -> RobotParams:
-    """The reduced-model Talos (``robots/talos/profile.toml``): real sole, h, spacing."""
-    return RobotParams(**load_robot_profile(TALOS_PROFILE))
+    """The reduced-model Talos of the whole-body walk.
+
+    ``robots/talos/profile.toml`` (real sole, h, spacing) with the ``[robot]`` overrides of
+    ``robots/talos/wholebody.toml`` (effective sole, step box).
+    """
+    return RobotParams(**{**load_robot_profile(TALOS_PROFILE), **_overrides()["robot"]})
+
+
+def talos_mpc(base: MPCSettings | None = None) -> MPCSettings:
+    """``base`` (default: the paper's settings) with the Talos robot and ``[mpc]`` overrides."""
+    return dataclasses.replace(base or MPCSettings(), robot=talos_robot(),
+                               **_overrides()["mpc"])
 
 
 def walk_settings(table: Mapping[str, Any] | None = None) -> WalkSettings:

@@ -19,7 +19,7 @@ from steprot.scenario import Scenario
 from steprot.sim.world import World, build_world
 from steprot.wholebody.ik import WholeBodyIK
 from steprot.wholebody.log import WalkLog
-from steprot.wholebody.profile import talos_robot, walk_settings
+from steprot.wholebody.profile import talos_mpc, walk_settings
 from steprot.wholebody.references import Reference, turning_reference
 from steprot.wholebody.result import WalkResult
 from steprot.wholebody.settings import WalkSettings
@@ -72,7 +72,7 @@ def case_from_scenario(scenario: Scenario, *, crowd_id: int | None = 0,
     """
     mpc = scenario.mpc
     if robot_profile == "talos":
-        mpc = dataclasses.replace(mpc, robot=talos_robot())
+        mpc = talos_mpc(mpc)
     elif robot_profile is not None:
         raise ConfigError(f"robot profile {robot_profile!r} is not walkable; valid: talos",
                           field="robot_profile", value=robot_profile)

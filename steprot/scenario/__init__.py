@@ -1,0 +1,73 @@
+"""Scenario files (scenes/*.toml) loaded into typed, validated configs.
+
+A scenario holds every parameter of a crowd experiment (paper §V, Tables I–III)::
+
+    name = "scenario_b"           # label (defaults to the file stem)
+    description = "..."           # optional free text
+    seed = 2018                   # campaign seed: crowd i is drawn from rng([seed, i])
+    duration = 20.0               # simulated time per run [s]
+    reference_velocity = [0.5, 0.0]  # ċ_ref [m/s]
+    violation_tolerance = 1e-6    # true-constraint violation counted as round-off [m]
+
+    [robot]                       # "paper" = Table I; other names: robots/<name>/profile.toml
+    profile = "paper"
+    # any RobotParams field overrides the profile: com_height, gravity, foot_length,
+    # foot_width, stride_length, stride_width, foot_separation [m, m/s^2]
+
+    [mpc]                         # MPCSettings fields; angles in degrees at this edge
+    method = "safe"               # "safe" | "sqp"
+    dtheta_deg = 30.0             # Δθ [deg]
+    iterations = 1                # Newton iterations I
+    sampling_time = 0.1           # τ [s]
+    horizon = 18                  # N
+    samples_per_step = 8
+    free_steps = 2                # J
+    solver = "quadprog"
+    safety_distance = 1.0         # D [m]
+    fov_radius = 4.0              # R [m]
+    screening = 0.1               # [m], or false to solve every row every time
+
+    [mpc.weights]                 # Weights fields (objective (17))
+
+    [crowd]                       # CrowdSpec fields, plus the number of stored crowds
+    size = 16                     # M
+    velocity_x = -0.5             # ṁx [m/s]
+    velocity_y_std = 0.5          # σ of ṁy ~ N(0, σ) [m/s]
+    area_x = [2.0, 12.0]          # initial positions, uniform [m]
+    area_y = [-4.0, 4.0]
+    radius = 0.25                 # drawing / MuJoCo cylinders [m]
+    height = 1.7
+    count = 25                    # stored crowds
+
+    [grid]                        # campaign grid; absent = the single point of [mpc]
+    methods = ["safe", "sqp"]
+    dtheta_deg = [0, 15, 30, 45]
+    iterations = [1, 3, 5]
+
+Every key is optional except none: omitted keys take the paper's defaults. Unknown keys
+and tables are rejected with a :class:`~steprot.errors.ConfigError` naming the key (as
+``table.key``) and listing the valid ones; so are bad values, with the key that held them.
+Tables named in :data:`PASSTHROUGH_TABLES` (``walk``, the whole-body walk) are not
+interpreted here: they are handed over raw in :attr:`Scenario.extras` for the layer that
+uses them to validate.
+"""
+
+from steprot.scenario.config import Grid, Scenario
+from steprot.scenario.loader import (
+    REPO_ROOT,
+    ROBOTS_DIR,
+    SCENES_DIR,
+    available_scenarios,
+    load_robot_profile,
+    load_scenario,
+    resolve_scenario_path,
+    robot_profiles,
+    scenario_from_mapping,
+)
+from steprot.scenario.values import PASSTHROUGH_TABLES
+
+__all__ = [
+    "PASSTHROUGH_TABLES", "REPO_ROOT", "ROBOTS_DIR", "SCENES_DIR", "Grid", "Scenario",
+    "available_scenarios", "load_robot_profile", "load_scenario", "resolve_scenario_path",
+    "robot_profiles", "scenario_from_mapping",
+]

@@ -1,0 +1,163 @@
+"""The typed configuration of a crowd experiment: :class:`Scenario` and its :class:`Grid`."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+from steprot.crowd import CrowdSpec
+from steprot.errors import ConfigError
+from steprot.mpc.settings import METHODS, MPCSettings
+
+
+@dataclass(frozen=True)
+class Grid:
+    """The campaign grid: every (method, Δθ, I) combination, each run on every crowd.
+
+    Attributes:
+        methods: ``"safe"`` and/or ``"sqp"``.
+        dtheta_deg: Rotation interval lengths Δθ [deg] (degrees: these label the tables).
+        iterations: Newton iteration counts I.
+    """
+
+    methods: tuple[str, ...] = ("safe",)
+    dtheta_deg: tuple[float, ...] = (30.0,)
+    iterations: tuple[int, ...] = (1,)
+
+    def __post_init__(self) -> None:
+        for name in ("methods", "dtheta_deg", "iterations"):
+            if not getattr(self, name):
+                raise ConfigError(f"Grid.{name} is empty: give at least one value",
+                                  field=name, value=getattr(self, name))
+        for m in self.methods:
+            if m not in METHODS:
+                raise ConfigError(f"Grid.methods contains unknown method {m!r}; valid "
+                                  f"methods: {', '.join(METHODS)}", field="methods", value=m)
+        for i in self.iterations:
+            if i < 1:
+                raise ConfigError(f"Grid.iterations contains {i}: it must be >= 1",
+                                  field="iterations", value=i)
+        for d in self.dtheta_deg:
+            if not d >= 0:
+                raise ConfigError(f"Grid.dtheta_deg contains {d}: it must be >= 0",
+                                  field="dtheta_deg", value=d)
+
+    def points(self) -> list[tuple[str, float, int]]:
+        """Every ``(method, Δθ [deg], I)``, in grid order."""
+        return [(m, d, i) for m in self.methods for d in self.dtheta_deg
+                for i in self.iterations]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A crowd experiment: robot, MPC, crowd distribution, campaign grid and seed.
+
+    Attributes:
+        name: Label.
+        seed: Campaign seed; crowd ``i`` is ``crowd_for(crowd, seed, i)``.
+        duration: Simulated time per run [s].
+        reference_velocity: ``ċ_ref`` [m/s].
+        mpc: Base MPC settings (robot included); the grid replaces method, Δθ and I.
+        crowd: Crowd distribution.
+        crowd_count: Number of stored crowds.
+        grid: Campaign grid.
+        violation_tolerance: See :func:`steprot.sim.reduced.simulate` [m].
+        robot_profile: Name of the robot profile the robot was built from.
+        description: Free text.
+        extras: Raw tables of :data:`PASSTHROUGH_TABLES` present in the file (plain,
+            picklable dicts: treat them as read-only).
+        source: The file it was read from, if any.
+    """
+
+    name: str
+    seed: int = 0
+    duration: float = 20.0
+    reference_velocity: tuple[float, float] = (0.5, 0.0)
+    mpc: MPCSettings = field(default_factory=MPCSettings)
+    crowd: CrowdSpec = field(default_factory=CrowdSpec)
+    crowd_count: int = 25
+    grid: Grid = field(default_factory=Grid)
+    violation_tolerance: float = 1e-6
+    robot_profile: str = "paper"
+    description: str = ""
+    extras: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    source: Path | None = field(default=None, compare=False)
+
+    def __post_init__(self) -> None:
+        if self.seed < 0:
+            raise ConfigError(f"seed = {self.seed} is invalid: it must be >= 0", field="seed",
+                              value=self.seed)
+        if not self.duration > 0:
+            raise ConfigError(f"duration = {self.duration} is invalid: it must be > 0 s",
+                              field="duration", value=self.duration)
+        if self.crowd_count < 1:
+            raise ConfigError(f"crowd.count = {self.crowd_count} is invalid: it must be >= 1",
+                              field="crowd.count", value=self.crowd_count)
+        if not self.violation_tolerance >= 0:
+            raise ConfigError(f"violation_tolerance = {self.violation_tolerance} is invalid: "
+                              f"it must be >= 0 m", field="violation_tolerance",
+                              value=self.violation_tolerance)
+        for method, dtheta_deg, iterations in self.grid.points():
+            try:
+                self.settings_for(method, dtheta_deg, iterations)
+            except ConfigError as e:
+                raise ConfigError(f"grid point (method={method}, dtheta_deg={dtheta_deg:g}, "
+                                  f"iterations={iterations}): {e}", field="grid.dtheta_deg"
+                                  if e.field == "dtheta" else f"grid.{e.field}",
+                                  value=e.value) from e
+
+    @property
+    def walk(self) -> Mapping[str, Any]:
+        """The raw ``[walk]`` table (empty if absent), validated by the whole-body layer."""
+        return MappingProxyType(dict(self.extras.get("walk", {})))
+
+    def settings_for(self, method: str, dtheta_deg: float, iterations: int) -> MPCSettings:
+        """MPC settings of one grid point."""
+        return dataclasses.replace(self.mpc, method=method, dtheta=math.radians(dtheta_deg),
+                                   iterations=iterations)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The resolved scenario in the file schema (degrees, every field explicit).
+
+        ``scenario_from_mapping(s.to_dict())`` gives back ``s``; the campaign writes it
+        beside its results.
+        """
+        st, r = self.mpc, self.mpc.robot
+        robot = {"profile": self.robot_profile,
+                 **{f.name: getattr(r, f.name) for f in dataclasses.fields(r)
+                    if getattr(r, f.name) is not None}}
+        mpc: dict[str, Any] = {
+            "method": st.method, "dtheta_deg": round(math.degrees(st.dtheta), 9),
+            "iterations": st.iterations, "sampling_time": st.sampling_time,
+            "horizon": st.horizon, "samples_per_step": st.samples_per_step,
+            "free_steps": st.free_steps, "solver": st.solver,
+            "safety_distance": st.safety_distance, "fov_radius": st.fov_radius,
+            "screening": False if st.screening is None else st.screening,
+            "weights": dataclasses.asdict(st.weights),
+        }
+        crowd = {**{f.name: getattr(self.crowd, f.name)
+                    for f in dataclasses.fields(self.crowd)}, "count": self.crowd_count}
+        crowd["area_x"], crowd["area_y"] = list(crowd["area_x"]), list(crowd["area_y"])
+        return {
+            "name": self.name, "description": self.description, "seed": self.seed,
+            "duration": self.duration, "reference_velocity": list(self.reference_velocity),
+            "violation_tolerance": self.violation_tolerance, "robot": robot, "mpc": mpc,
+            "crowd": crowd,
+            "grid": {"methods": list(self.grid.methods),
+                     "dtheta_deg": list(self.grid.dtheta_deg),
+                     "iterations": list(self.grid.iterations)},
+            **{k: _plain(v) for k, v in self.extras.items()},
+        }
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, Mapping):
+        return {k: _plain(v) for k, v in value.items()}
+    return value
+
+
