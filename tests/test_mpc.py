@@ -289,3 +289,24 @@ def test_step_box_and_step_lock():
     assert max(moved[5:]) <= 3e-9  # phases 6, 7 keep it
     for k in (6, 7):
         assert abs(plans[k].footsteps[1].yaw - plans[5].footsteps[1].yaw) <= 3e-9
+
+
+def test_capture_margin_keeps_the_terminal_capture_point_inside():
+    """With a capture margin the plan's ξ_N stays that far inside the last foot's edges."""
+    from steprot.geometry.constraints import rectangle_margin
+    from steprot.mpc.model import capture_point
+    from steprot.mpc.settings import RobotParams
+
+    margins = {}
+    for margin in (0.0, 0.03):
+        st = MPCSettings(robot=RobotParams(capture_margin=margin), dtheta=0.0)
+        mpc = WalkingMPC(st)
+        foot = Footstep(np.zeros(2), 0.0, Side.RIGHT, (0.0, 0.0))
+        plan = mpc.step(np.zeros((2, 3)), foot, 0, (0.5, 0.0))
+        last = plan.footsteps[-1]
+        xi = capture_point(plan.states[-1], st.robot.com_height, st.robot.gravity)
+        margins[margin] = float(
+            rectangle_margin(xi, last.position, last.yaw, st.robot.foot_length, st.robot.foot_width)
+        )
+    assert margins[0.03] >= 0.03 - TOL
+    assert margins[0.0] < 0.03  # without it the plan does use the edge zone

@@ -58,6 +58,7 @@ def test_unknown_solver_lists_the_installed_ones():
         ({"foot_separation": 0.5}, r"foot_separation = 0\.5 exceeds stride_width"),
         ({"step_width": 0.1}, r"step_width = 0\.1 is below the minimal separation 0\.125"),
         ({"step_forward": -0.2}, r"step_forward = -0\.2 is invalid"),
+        ({"capture_margin": 0.07}, r"capture_margin = 0\.07 is out of range: .* \[0, 0\.0625\)"),
     ],
 )
 def test_robot_params_errors(kwargs, pattern):

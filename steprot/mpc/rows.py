@@ -132,14 +132,17 @@ class RowTemplate:
 
         rect("cop", pred.cop_jerk, pred.cop_state, on, half_l, -half_w, half_w)
         rect("com", pred.pos_jerk, pred.pos_state, on, half_len, box_lo, box_hi)
+        # The robot may ask the capture point to stop a margin inside the last foot.
+        cap_l = half_l - r.capture_margin
+        cap_w = half_w - r.capture_margin
         rect(
             "capture",
             pred.capture_jerk[None, :],
             pred.capture_state[None, :],
             np.array([j]),
-            half_l,
-            -half_w,
-            half_w,
+            cap_l,
+            -cap_w,
+            cap_w,
         )
         # Leg crossing: q = s_{k+1}, reference s_k, for every angle of footstep k < J.
         stp, slot = slots_of(np.arange(j))

@@ -48,6 +48,9 @@ class RobotParams:
         step_backward: Largest backward offset, likewise [m].
         step_width: Largest lateral distance between consecutive feet centres [m]; the
             paper's CoM box allows up to about 2 W.
+        capture_margin: Distance the terminal capture point (15)/(16) keeps inside the last
+            foot's edges [m]; 0 in the paper. A full robot stopping with its capture point on
+            the heel edge tips over it.
     """
 
     name: str = "paper"
@@ -61,6 +64,7 @@ class RobotParams:
     step_forward: float | None = None
     step_backward: float | None = None
     step_width: float | None = None
+    capture_margin: float = 0.0
 
     def __post_init__(self) -> None:
         _require_positive(
@@ -96,6 +100,16 @@ class RobotParams:
                     value=self.foot_separation,
                 )
 
+        if not (
+            math.isfinite(self.capture_margin)
+            and 0.0 <= self.capture_margin < 0.5 * self.foot_width
+        ):
+            raise ConfigError(
+                f"RobotParams.capture_margin = {self.capture_margin!r} is out of range: it must "
+                f"be in [0, foot_width / 2) = [0, {0.5 * self.foot_width:g}) m",
+                field="capture_margin",
+                value=self.capture_margin,
+            )
         for name in ("step_forward", "step_backward", "step_width"):
             if getattr(self, name) is not None:
                 _require_positive(self, name)
