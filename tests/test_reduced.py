@@ -78,6 +78,13 @@ def test_head_on_pedestrian_gives_a_previewed_collision_not_a_failure(controller
     assert run.n_infeasible > 0 and run.fallback_at_end
     assert run.max_violation <= TOL
     assert "from a pedestrian" in run.event
+    # Kept running, the robot comes to rest over its capture point: the CoM never jumps, it
+    # moves as its velocity says (trapezoidal rule, exact to O(τ³)).
+    full = simulate(controllers["safe"], duration=10.0, crowd=crowd, stop_on_event=False)
+    vel = full.states[:, :, 1]
+    drift = np.diff(full.com, axis=0) - 0.05 * (vel[1:] + vel[:-1])
+    assert np.abs(drift).max() < 5e-3
+    assert full.max_violation <= TOL
 
 
 def test_sqp_fallback_executes_its_linearisation_errors(controllers):

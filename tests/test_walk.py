@@ -11,13 +11,12 @@ import pytest
 
 from steprot.crowd import crowd_for
 from steprot.errors import ConfigError
-from steprot.mpc.settings import MPCSettings
 from steprot.scenario import load_scenario
 from steprot.sim import talos
 from steprot.sim.world import World
 from steprot.wholebody.checks import Monitor
 from steprot.wholebody.ik import IKSettings, WholeBodyIK
-from steprot.wholebody.profile import talos_robot, walk_settings
+from steprot.wholebody.profile import talos_mpc, walk_settings
 from steprot.wholebody.result import WalkOutcome
 from steprot.wholebody.session import WalkCase, WalkRunner
 from steprot.wholebody.settings import WalkSettings
@@ -25,7 +24,7 @@ from steprot.wholebody.swing import pose_matrix
 
 
 def case(duration: float, speed: float, **changes: object) -> WalkCase:
-    return WalkCase(mpc=MPCSettings(robot=talos_robot()), walk=WalkSettings(),
+    return WalkCase(mpc=talos_mpc(), walk=WalkSettings(),
                     duration=duration, speed=speed, **changes)  # type: ignore[arg-type]
 
 
@@ -54,9 +53,10 @@ def test_turning_walk(walk_runner: WalkRunner) -> None:
     total = math.remainder(result.steps[-1].measured[2], math.tau)
     assert total > math.radians(25.0)
     assert result.max_step_position_error <= 0.02
-    # Measured finding (docs_drafts/wholebody.md): on turns the MPC still rotates step 1 in
-    # the last 0.1 s of the swing, so landed yaw errors reach ~3°, above the 2° target.
-    assert result.max_step_yaw_error <= math.radians(4.0)
+    # The step lock (robots/talos/wholebody.toml) freezes step 1 for the last 0.2 s of the
+    # swing: without it the MPC kept rotating it and landed yaw errors reached 2.4-2.8°.
+    assert result.max_step_yaw_error <= math.radians(2.0)
+    assert result.passed
 
 
 def test_short_crowd_walk(walk_runner: WalkRunner) -> None:
@@ -66,6 +66,7 @@ def test_short_crowd_walk(walk_runner: WalkRunner) -> None:
     assert_clean(result)
     assert result.min_pedestrian_distance_m < math.inf
     assert result.max_step_position_error <= 0.02
+    assert result.max_step_yaw_error <= math.radians(2.0)
 
 
 def test_push_is_reported_as_fall(walk_runner: WalkRunner) -> None:
@@ -125,3 +126,24 @@ def test_walk_case_is_reproducible(walk_runner: WalkRunner) -> None:
     second = walk_runner.run(dataclasses.replace(case(1.6, 0.3)))
     np.testing.assert_allclose([s.measured for s in first.steps],
                                [s.measured for s in second.steps], atol=1e-9)
+
+
+def test_talos_profile_has_step_box_and_lock() -> None:
+    mpc = talos_mpc()
+    assert mpc.step_lock >= 1
+    assert mpc.robot.step_box
+    assert mpc.robot.foot_length < talos.SOLE.length  # effective sole inside the real one
+
+
+def test_stop_trajectory_rests_at_goal() -> None:
+    from steprot.wholebody.stand import StandTrajectory, clip_to_polygon, support_polygon
+
+    start = np.array([[0.1, 0.3, -0.5], [0.0, -0.1, 0.2]])
+    traj = StandTrajectory(start, [0.2, 0.05], 1.0)
+    np.testing.assert_allclose(traj.state(0.0), start, atol=1e-12)
+    np.testing.assert_allclose(traj.state(1.0 - 1e-9)[:, 0], [0.2, 0.05], atol=1e-6)
+    np.testing.assert_allclose(traj.state(1.0 - 1e-9)[:, 1:], 0.0, atol=1e-6)
+    poly = support_polygon([np.array([0.0, 0.1, 0.0]), np.array([0.0, -0.1, 0.0])],
+                           length=0.2, width=0.1, margin=0.02)
+    np.testing.assert_allclose(clip_to_polygon([0.0, 0.0], poly), [0.0, 0.0])
+    np.testing.assert_allclose(clip_to_polygon([0.5, 0.0], poly), [0.08, 0.0], atol=1e-12)

@@ -95,19 +95,29 @@ def fig4(run: ReducedRun, settings: MPCSettings, *, title: str = "", pedestrian_
         PNG bytes.
     """
     r = settings.robot
-    fig, ax = plt.subplots(figsize=(11, 5.2), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(10, 5.6), constrained_layout=True)
     peds = run.pedestrians  # (T + 1, K, 2)
     for k in range(peds.shape[1]):
-        ax.plot(peds[:, k, 0], peds[:, k, 1], color="0.6", linewidth=0.8, zorder=1)
-        ax.plot(*peds[0, k], marker="x", color="0.6", markersize=4, zorder=1)
-        ax.add_patch(plt.Circle(tuple(peds[-1, k]), pedestrian_radius, color="0.45", zorder=2))
+        ax.plot(peds[:, k, 0], peds[:, k, 1], color="0.7", linewidth=0.8, zorder=1)
+        ax.plot(*peds[0, k], marker="x", color="0.5", markersize=4, zorder=1)
+    # Where everybody was every 4 s, in matching colours: who passed whom, and when.
+    every = max(1, int(round(4.0 / (run.times[1] - run.times[0])))) if len(run.times) > 1 else 1
+    marks = np.arange(0, len(run.times), every)
+    colours_t = plt.cm.viridis(np.linspace(0, 1, len(marks)))
+    for i, colour in zip(marks, colours_t, strict=True):
+        for k in range(peds.shape[1]):
+            ax.add_patch(plt.Circle(tuple(peds[i, k]), pedestrian_radius, color=colour,
+                                    alpha=0.4, zorder=2, linewidth=0))
+        ax.plot(*run.com[i], marker="o", color=colour, markeredgecolor="k", markersize=6,
+                zorder=7)
     colours = {Side.LEFT: "tab:blue", Side.RIGHT: "tab:red"}
     for step in run.steps:
         poly = _rectangle(step.position, step.yaw, r.foot_length, r.foot_width)
-        ax.add_patch(Polygon(poly, closed=True, facecolor=colours[step.side], alpha=0.35,
-                             edgecolor=colours[step.side], linewidth=0.8, zorder=3))
-    ax.plot(run.com[:, 0], run.com[:, 1], color="k", linewidth=1.2, label="CoM", zorder=4)
-    ax.plot([], [], color="0.6", label="pedestrians (x: start)")
+        ax.add_patch(Polygon(poly, closed=True, facecolor=colours[step.side], alpha=0.6,
+                             edgecolor=colours[step.side], linewidth=0.8, zorder=5))
+    ax.plot(run.com[:, 0], run.com[:, 1], color="k", linewidth=1.0, label="CoM", zorder=6)
+    ax.plot([], [], color="0.7", label="pedestrians (x: start; discs and CoM dots every 4 s, "
+            "dark to light)")
     ax.add_patch(Polygon(np.zeros((3, 2)), facecolor="tab:blue", alpha=0.35, label="left foot"))
     ax.add_patch(Polygon(np.zeros((3, 2)), facecolor="tab:red", alpha=0.35, label="right foot"))
     ax.set_aspect("equal")
@@ -120,7 +130,7 @@ def fig4(run: ReducedRun, settings: MPCSettings, *, title: str = "", pedestrian_
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.grid(alpha=0.3)
-    ax.legend(loc="upper right", fontsize=8)
+    ax.legend(loc="lower center", bbox_to_anchor=(0.5, 1.06), ncol=4, fontsize=8)
     if title:
         ax.set_title(title)
     return _png(fig, dpi)

@@ -57,6 +57,7 @@ def atomic_write(path: Path, data: bytes | str) -> None:
     payload = data.encode() if isinstance(data, str) else data
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f"{_TMP_PREFIX}{path.name}.")
     try:
+        os.fchmod(fd, 0o644)  # mkstemp makes 0600 files: results are for everyone to read
         with os.fdopen(fd, "wb") as f:
             f.write(payload)
             f.flush()

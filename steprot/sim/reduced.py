@@ -4,8 +4,9 @@ This is the paper's test bed (§V). Each tick the MPC is solved from the true st
 jerk of the plan is integrated exactly; at a step boundary the first free footstep of the
 plan that is being executed becomes the support foot. When a QP is infeasible the robot keeps
 executing the last feasible plan (its capturable end stops the robot) until a QP is feasible
-again; once that plan is used up the robot is taken to have come to rest over its capture
-point (the CoM converges there with the CoP held on it) and stands.
+again; once that plan is used up the robot stands on its last foot with the CoP held on its
+capture point ``ξ``, where the CoM converges exactly as the linear inverted pendulum says:
+``c(t) = ξ + (c₀ - ξ) e^{-ωt}`` (no jump of the CoM).
 
 Every executed sample is checked against the *true* nonlinear constraints with the yaw the
 robot actually stepped with: CoP in the rotated support foot (6), CoM in its rotated box
@@ -15,12 +16,12 @@ than ``D - violation_tolerance`` to any pedestrian (in view or not) ends it as a
 **collision**. The tolerance keeps solver round-off (~1e-12 m: a pedestrian half-plane
 that is active puts the CoM at ``D - 1e-16``) from counting as an event.
 
-At rest over the capture point the robot stands still on its last foot: the kinematic box
-(10) bounds the CoM of a *walking* robot relative to its support foot and is not imposed
-past the horizon by the paper's terminal constraint (16), so the capture point may lie up
-to ``ŵ/2`` on the outer side of the foot centre where (10) wants ``[0, W]``. A resting
-sample is therefore checked against the terminal constraint (15) -- capture point, hence
-CoP and CoM, in the real rotated foot -- instead of (6) and (10).
+Coming to rest over the capture point the robot stands still on its last foot: the
+kinematic box (10) bounds the CoM of a *walking* robot relative to its support foot and is
+not imposed past the horizon by the paper's terminal constraint (16), so the capture point
+may lie up to ``ŵ/2`` on the outer side of the foot centre where (10) wants ``[0, W]``. A
+resting sample is therefore checked against (15) -- the CoP, held on the capture point, in
+the real rotated foot -- instead of (6) and (10).
 """
 
 from __future__ import annotations
@@ -149,6 +150,7 @@ class _Fallback:
     plan: Plan | None = None
     offset: int = 0
     resting: bool = field(default=False)
+    capture: np.ndarray = field(default_factory=lambda: np.zeros(2))
 
 
 def simulate(
@@ -249,12 +251,13 @@ def simulate(
             prev_index = active.sample_step[fallback.offset - 1] if fallback.offset else 0
             nxt = active.footsteps[next_foot_index] if next_foot_index > prev_index else None
         else:
-            # The fallback plan is used up: at rest over its capture point (see module doc).
-            if not fallback.resting and active is not None:
-                xi = capture_point(active.states[-1], r.com_height, r.gravity)
-                x = np.zeros((2, 3))
-                x[:, 0] = xi
-                fallback.resting = True
+            # The fallback plan is used up: coming to rest over its capture point, which
+            # stays put with the CoP held on it (see module doc).
+            if active is not None:
+                if not fallback.resting:
+                    fallback.capture = capture_point(x, r.com_height, r.gravity)
+                    fallback.resting = True
+                x = _come_to_rest(x, fallback.capture, r.omega, tau)
             nxt = None
         phase += 1
         landed = False
@@ -309,18 +312,38 @@ def simulate(
     )
 
 
+def _come_to_rest(x: np.ndarray, capture: np.ndarray, omega: float, tau: float) -> np.ndarray:
+    """State ``τ`` later with the CoP held on the capture point (LIPM, exact).
+
+    Args:
+        x: (2, 3) CoM state whose capture point is ``capture``.
+        capture: (2,) capture point ``ξ`` [m].
+        omega: ``sqrt(g/h)`` [1/s].
+        tau: Time step [s].
+
+    Returns:
+        (2, 3) state with ``c = ξ + (c₀ - ξ) e^{-ωτ}``, ``ċ = ω (ξ - c)``, ``c̈ = ω² (c - ξ)``.
+    """
+    offset = (x[:, 0] - capture) * math.exp(-omega * tau)
+    out = np.empty((2, 3))
+    out[:, 0] = capture + offset
+    out[:, 1] = -omega * offset
+    out[:, 2] = omega * omega * offset
+    return out
+
+
 def _true_violation(
     settings: MPCSettings, x: np.ndarray, p: np.ndarray, steps: list[ExecutedStep], *,
     landed: bool, resting: bool = False,
 ) -> tuple[float, str]:
     """Largest violation of (6), (10) and, at a landing, (2), by an executed sample [m].
 
-    A resting sample (CoM at rest on its capture point) is checked against (15) instead.
+    A resting sample (the CoP held on the capture point) is checked against (15) instead.
     """
     r = settings.robot
     foot = steps[-1]
     if resting:
-        margin = rectangle_margin(x[:, 0], foot.position, foot.yaw, r.foot_length, r.foot_width)
+        margin = rectangle_margin(p, foot.position, foot.yaw, r.foot_length, r.foot_width)
         return max(0.0, -float(margin)), "capture point in the last foot (15)"
     checks = {
         "CoP in the support foot (6)": -float(

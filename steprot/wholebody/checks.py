@@ -91,24 +91,29 @@ class Monitor:
         self.saturated_samples = np.zeros(model.nu, dtype=int)
         self.samples = 0
         self._contact_now = False
+        # Geom kind lookup for the per-physics-step contact scan: 1 sole, 2 floor, 0 other.
+        self._kind = np.zeros(model.ngeom, dtype=np.int8)
+        self._kind[self.soles] = 1
+        self._kind[self.floor] = 2
 
     # -- every physics step --------------------------------------------------------------------
     def after_physics(self, data: mujoco.MjData, time_s: float) -> None:
         """Inspect the contacts of the latest physics step."""
         n = data.ncon
         if n:
-            geoms = data.contact.geom[:n]  # (n, 2)
-            g0, g1 = geoms[:, 0], geoms[:, 1]
-            sole0 = (g0 == self.soles[0]) | (g0 == self.soles[1])
-            sole1 = (g1 == self.soles[0]) | (g1 == self.soles[1])
-            bad = ((g0 == self.floor) & ~sole1) | ((g1 == self.floor) & ~sole0)
+            # This runs at 500 Hz with a handful of contacts: a table lookup per pair is
+            # several times cheaper than vectorised numpy on such small arrays.
+            kinds = self._kind[data.contact.geom[:n]]  # (n, 2)
+            k0, k1 = kinds[:, 0], kinds[:, 1]
+            bad = ((k0 == 2) & (k1 != 1)) | ((k1 == 2) & (k0 != 1))
             if not self.fell and bad.any():
-                pair = geoms[np.argmax(bad)]
+                pair = data.contact.geom[int(np.argmax(bad))]
                 other = int(pair[1] if pair[0] == self.floor else pair[0])
                 name = self.model.geom(other).name or f"#{other} of body " + str(
                     self.model.body(self.model.geom_bodyid[other]).name)
                 self._fall(time_s, f"geom {name!r} touched the floor")
-            self._contact_now = self._contact_now or bool(np.any(sole0 & sole1))
+            if not self._contact_now:
+                self._contact_now = bool(np.any((k0 == 1) & (k1 == 1)))
         if not self.fell and data.subtree_com[self.base, 2] < self.fall_height:
             self._fall(time_s, f"CoM height {data.subtree_com[self.base, 2]:.2f} m")
 

@@ -23,7 +23,8 @@ SUMMARY_KEYS = (
     "foot_crossings", "foot_contacts", "footprint_overlaps", "wrong_side", "min_foot_gap_m",
     "pedestrian_collisions", "min_pedestrian_distance_m", "max_step_position_error_m",
     "max_step_yaw_error_deg", "tightest_joint", "joint_margin_deg", "saturation",
-    "infeasible_qps", "qps", "mpc_iteration_ms", "ik_solve_ms", "realtime_factor", "passed",
+    "infeasible_qps", "qps", "mpc_iteration_ms", "ik_solve_ms", "realtime_factor",
+    "cpu_realtime_factor", "passed",
 )
 
 

@@ -14,10 +14,11 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
+
+import tomllib
 
 from steprot.errors import ConfigError
 from steprot.mpc.settings import MPCSettings, RobotParams

@@ -78,6 +78,8 @@ class WalkResult:
         mpc_iteration_ms: Mean and max MPC iteration time (build + solve) [ms].
         ik_solve_ms: Mean IK solve time [ms].
         realtime_factor: Simulated time over wall time of the whole loop.
+        cpu_realtime_factor: Simulated time over the CPU time of this process
+            (``time.process_time``; what the loop costs on one core, whatever else runs).
         step_position_tolerance: Tolerance the landed steps were judged with [m].
         step_yaw_tolerance: Yaw tolerance [rad].
     """
@@ -105,6 +107,7 @@ class WalkResult:
     mpc_iteration_ms: tuple[float, float] = (math.nan, math.nan)
     ik_solve_ms: float = math.nan
     realtime_factor: float = math.nan
+    cpu_realtime_factor: float = math.nan
     step_position_tolerance: float = 0.02
     step_yaw_tolerance: float = math.radians(2.0)
 

@@ -6,7 +6,6 @@ count and cylinder size (compiling Talos takes ~0.3 s).
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 

@@ -59,8 +59,11 @@ def support_polygon(soles: list[np.ndarray], *, length: float, width: float,
 
 
 def clip_to_polygon(point: npt.ArrayLike, polygon: np.ndarray) -> np.ndarray:
-    """The point itself if inside the convex counter-clockwise ``polygon``, else its nearest
-    point on the boundary [m], (2,)."""
+    """The point if inside the convex counter-clockwise ``polygon``, else the nearest one on it.
+
+    Returns:
+        The clipped point [m], (2,).
+    """
     p = np.asarray(point, dtype=float)
     a, b = polygon, np.roll(polygon, -1, axis=0)
     e = b - a

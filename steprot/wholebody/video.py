@@ -50,10 +50,12 @@ class VideoRecorder:
         self.period = 1.0 / fps
         self.next_time = 0.0
         self.frames = 0
+        # A free camera re-aimed at the base every frame (the tracking camera's look-at
+        # point started at the world origin, below the robot's base).
         self.camera = mujoco.MjvCamera()
-        self.camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
-        self.camera.trackbodyid = model.body(talos.BASE_BODY).id
-        self.camera.distance, self.camera.elevation, self.camera.azimuth = 4.0, -25.0, 120.0
+        self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
+        self.base = model.body(talos.BASE_BODY).id
+        self.camera.distance, self.camera.elevation, self.camera.azimuth = 4.5, -20.0, 135.0
         self.last: np.ndarray | None = None
 
     def __call__(self, data: mujoco.MjData, time_s: float) -> None:
@@ -61,6 +63,8 @@ class VideoRecorder:
         if time_s + 1e-9 < self.next_time:
             return
         self.next_time += self.period
+        self.camera.lookat[:2] = data.xpos[self.base, :2]
+        self.camera.lookat[2] = 0.7
         self.renderer.update_scene(data, self.camera)
         self.last = self.renderer.render()
         self.writer.append_data(self.last)

@@ -214,7 +214,7 @@ class Walker:
             self.world.set_pedestrian_xy(crowd.positions(0.0))
         self.mpc.reset()
         self.last_plan, self.monitor = None, None
-        wall0 = time.perf_counter()
+        wall0, cpu0 = time.perf_counter(), time.process_time()
         landed = self._start(settle, on_frame)  # frozen landed poses, by side name
         monitor = Monitor(model, crossing_gap=ws.crossing_gap, fall_height=ws.fall_height,
                           saturation_margin=ws.saturation_margin)
@@ -316,7 +316,9 @@ class Walker:
                         self.ik.solver.enable_velocity_limits(self.ik.settings.velocity_limits)
                     n_ik_relaxed += 1
                 ik_ms.append(1e3 * self.ik.last_solve_time)
-                if crowd is not None:
+                if crowd is not None and on_frame is not None:
+                    # Pedestrians are visual only (contype 0): moved every IK tick only for
+                    # an observer, else once per MPC step (below).
                     self.world.set_pedestrian_xy(crowd.positions(t + tl))
                 q_from = data.ctrl.copy()
                 for j in range(ws.physics_per_ik):
@@ -337,6 +339,8 @@ class Walker:
                 if monitor.fell:
                     break
             blend = {}
+            if crowd is not None and on_frame is None:
+                self.world.set_pedestrian_xy(crowd.positions(t + tau))
             if k_ped:
                 c_now = data.subtree_com[self.base, :2]
                 dist = np.linalg.norm(crowd.positions(t + tau) - c_now, axis=1)  # type: ignore[union-attr]
@@ -365,7 +369,7 @@ class Walker:
                     landed[swing_side] = measured
                     support = Footstep(measured[:2].copy(), float(measured[2]), nxt.side,
                                        (float(measured[2]),) * 2)
-        wall = time.perf_counter() - wall0
+        wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
         walked = t + tau if outcome is WalkOutcome.COMPLETED else t
         path = np.array(com_path)
         joint, margin = monitor.tightest_joint()
@@ -383,6 +387,7 @@ class Walker:
                               float(np.max(iter_ms)) if iter_ms else math.nan),
             ik_solve_ms=float(np.mean(ik_ms)) if ik_ms else math.nan,
             realtime_factor=(walked + settle) / wall,
+            cpu_realtime_factor=(walked + settle) / cpu,
             step_position_tolerance=ws.step_position_tolerance,
             step_yaw_tolerance=ws.step_yaw_tolerance,
         )
