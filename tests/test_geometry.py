@@ -136,5 +136,8 @@ def test_adapted_distance_closed_form():
 def test_critical_interval_rejected():
     with pytest.raises(ConfigError, match=r"2 asin\(w/l\)"):
         check_interval(CRIT, L_FOOT, W_FOOT)
+    with pytest.raises(ConfigError, match=r"dtheta = 60 deg"):  # 3e-16 below Δθ_c in radians
+        check_interval(math.radians(60.0), L_FOOT, W_FOOT)
+    check_interval(math.radians(59.99), L_FOOT, W_FOOT)
     with pytest.raises(ConfigError, match="dtheta"):
         adapted_distance(-0.1, L_FOOT, W_FOOT)

@@ -129,8 +129,15 @@ def test_screening_can_be_switched_off_and_grid_defaults_to_the_mpc_point():
     assert s.grid.points() == [("sqp", 30.0, 3)]
 
 
-@pytest.mark.xfail(strict=True, reason="steprot.geometry.check_interval: radians(60) is 3e-16 "
-                   "below 2 asin(0.5), so dtheta = dtheta_c exactly passes (reported)")
 def test_dtheta_equal_to_the_critical_interval_rejected():
     with pytest.raises(ConfigError, match="mpc.dtheta_deg"):
         scenario_from_mapping({"mpc": {"dtheta_deg": 60.0}})
+
+
+def test_resolved_config_records_every_mpc_and_robot_setting():
+    s = scenario_from_mapping({"mpc": {"step_lock": 2, "screening": False},
+                               "robot": {"profile": "talos", "step_width": 0.3}})
+    d = s.to_dict()
+    assert d["mpc"]["step_lock"] == 2 and d["mpc"]["screening"] is False
+    assert d["robot"]["step_width"] == 0.3 and d["robot"]["profile"] == "talos"
+    assert scenario_from_mapping(d) == s

@@ -58,6 +58,9 @@ def critical_interval(foot_length: float, foot_width: float) -> float:
     return 2.0 * math.asin(min(foot_width / foot_length, 1.0))
 
 
+_ANGLE_ROUNDOFF = 1e-9  # [rad]
+
+
 def check_interval(dtheta: float, foot_length: float, foot_width: float) -> None:
     """Reject a rotation interval length outside ``[0, critical_interval)``.
 
@@ -65,7 +68,9 @@ def check_interval(dtheta: float, foot_length: float, foot_width: float) -> None
         ConfigError: ``dtheta`` is negative or not below the critical interval, eq. (3).
     """
     crit = critical_interval(foot_length, foot_width)
-    if not 0.0 <= dtheta < crit:
+    # Δθ given in degrees at the edge reaches Δθ_c only to round-off (radians(60) is 3e-16
+    # below 2 asin(1/2)): anything within 1e-9 rad of it counts as equal.
+    if not 0.0 <= dtheta < crit - _ANGLE_ROUNDOFF:
         raise ConfigError(
             f"dtheta = {math.degrees(dtheta):.3g} deg is out of range: the rotation interval "
             f"must satisfy 0 <= dtheta < 2 asin(w/l) = {math.degrees(crit):.4g} deg for a "

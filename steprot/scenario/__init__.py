@@ -22,7 +22,7 @@ A scenario holds every parameter of a crowd experiment (paper §V, Tables I–II
     horizon = 18                  # N
     samples_per_step = 8
     free_steps = 2                # J
-    solver = "quadprog"
+    solver = "qpmad"
     safety_distance = 1.0         # D [m]
     fov_radius = 4.0              # R [m]
     screening = 0.1               # [m], or false to solve every row every time

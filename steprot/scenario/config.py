@@ -131,15 +131,19 @@ class Scenario:
         robot = {"profile": self.robot_profile,
                  **{f.name: getattr(r, f.name) for f in dataclasses.fields(r)
                     if getattr(r, f.name) is not None}}
-        mpc: dict[str, Any] = {
-            "method": st.method, "dtheta_deg": round(math.degrees(st.dtheta), 9),
-            "iterations": st.iterations, "sampling_time": st.sampling_time,
-            "horizon": st.horizon, "samples_per_step": st.samples_per_step,
-            "free_steps": st.free_steps, "solver": st.solver,
-            "safety_distance": st.safety_distance, "fov_radius": st.fov_radius,
-            "screening": False if st.screening is None else st.screening,
-            "weights": dataclasses.asdict(st.weights),
-        }
+        # Every MPCSettings field (so that a new one is recorded, and checked on resume);
+        # TOML has no null: None is omitted, except screening, which writes false.
+        mpc: dict[str, Any] = {"dtheta_deg": round(math.degrees(st.dtheta), 9)}
+        for f in dataclasses.fields(st):
+            value = getattr(st, f.name)
+            if f.name in ("robot", "dtheta"):
+                continue
+            if f.name == "weights":
+                mpc["weights"] = dataclasses.asdict(value)
+            elif f.name == "screening":
+                mpc["screening"] = False if value is None else value
+            elif value is not None:
+                mpc[f.name] = value
         crowd = {**{f.name: getattr(self.crowd, f.name)
                     for f in dataclasses.fields(self.crowd)}, "count": self.crowd_count}
         crowd["area_x"], crowd["area_y"] = list(crowd["area_x"]), list(crowd["area_y"])

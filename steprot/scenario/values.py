@@ -111,13 +111,14 @@ def build_config(path: str, cls: Callable[..., Any], kwargs: dict[str, Any],
 ROBOT_SCHEMA: dict[str, Check] = {
     "name": as_str, "com_height": as_float, "gravity": as_float, "foot_length": as_float,
     "foot_width": as_float, "stride_length": as_float, "stride_width": as_float,
-    "foot_separation": as_float,
+    "foot_separation": as_float, "step_forward": as_float, "step_backward": as_float,
+    "step_width": as_float, "capture_margin": as_float,
 }
 MPC_SCHEMA: dict[str, Check] = {
     "sampling_time": as_float, "horizon": as_int, "samples_per_step": as_int, "free_steps": as_int,
     "method": as_str, "dtheta_deg": as_float, "iterations": as_int, "solver": as_str,
     "safety_distance": as_float, "fov_radius": as_float, "screening": as_screening,
-    "weights": as_table,
+    "step_lock": as_int, "weights": as_table,
 }
 WEIGHTS_SCHEMA: dict[str, Check] = {f.name: as_float for f in dataclasses.fields(Weights)}
 CROWD_SCHEMA: dict[str, Check] = {

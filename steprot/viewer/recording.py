@@ -3,9 +3,10 @@
 Two formats are read:
 
 - a whole-body log of ``steprot walk --log`` (:mod:`steprot.wholebody.log`): Talos' qpos
-  at the IK rate, the MPC's plan (support, two steps, CoM preview) every 0.1 s. The log
-  stores no settings, so sizes are the Talos profile's with the default Δθ, D and R, and
-  the intervals of the planned steps are unknown (their extreme rotations are not drawn);
+  at the IK rate, the MPC's plan (support, two steps, CoM preview) every 0.1 s. Sizes, Δθ,
+  D, R and the intervals of the planned steps are read from the log; older logs without
+  them are drawn with the Talos profile's sizes and the default Δθ, D and R, and without
+  the planned steps' extreme rotations;
 - a reduced run of ``steprot experiment --save-runs`` (:mod:`steprot.campaign.trajectory`,
   ``format = "steprot-run/1"``): the robot is its CoM point, with its footsteps.
 """
@@ -27,8 +28,10 @@ REDUCED_FORMAT = "steprot-run/1"
 WALK_KEYS = ("t", "qpos", "com", "mpc_t", "mpc_footsteps", "mpc_com", "pedestrians")
 
 
-def _foot(row: np.ndarray) -> FootView:
-    return FootView(float(row[0]), float(row[1]), float(row[2]), int(round(float(row[3]))))
+def _foot(row: np.ndarray, interval: np.ndarray | None = None) -> FootView:
+    span = None if interval is None else (float(interval[0]), float(interval[1]))
+    return FootView(float(row[0]), float(row[1]), float(row[2]), int(round(float(row[3]))),
+                    span)
 
 
 @dataclass(frozen=True)
@@ -77,6 +80,7 @@ def _walk_frame(rec: Recording, i: int) -> SceneFrame:
     a, t = rec.arrays, float(rec.times[i])
     m = min(max(int(np.searchsorted(a["mpc_t"], t, side="right")) - 1, 0), len(a["mpc_t"]) - 1)
     feet = a["mpc_footsteps"][m]  # (3, 4): support, step 1, step 2
+    spans = a["mpc_intervals"][m] if "mpc_intervals" in a else [None] * len(feet)  # (3, 2)
     peds = a["pedestrians"][m]
     if m + 1 < len(a["mpc_t"]):  # pedestrians walk straight: interpolate between MPC steps
         w = (t - a["mpc_t"][m]) / (a["mpc_t"][m + 1] - a["mpc_t"][m])
@@ -88,7 +92,8 @@ def _walk_frame(rec: Recording, i: int) -> SceneFrame:
     trail = a["mpc_state"][: m + 1, :, 0] if "mpc_state" in a else None
     return SceneFrame(time=t, com=a["com"][i], robot=RobotPose(a["qpos"][i]),
                       pedestrians=peds, support=_foot(feet[0]),
-                      planned=tuple(_foot(f) for f in feet[1:]), executed=tuple(executed),
+                      planned=tuple(_foot(f, s) for f, s in zip(feet[1:], spans[1:], strict=True)),
+                      executed=tuple(executed),
                       com_preview=a["mpc_com"][m], com_trail=trail)
 
 
@@ -115,7 +120,9 @@ def _reduced_geometry(a: dict[str, np.ndarray]) -> SceneGeometry:
                          fov_radius=float(a["fov_radius"]))
 
 
-def _walk_geometry() -> SceneGeometry:
+def _walk_geometry(a: dict[str, np.ndarray]) -> SceneGeometry:
+    if "foot_size" in a:  # logs that carry their settings (steprot.wholebody.log)
+        return _reduced_geometry(a)
     from steprot.mpc.settings import MPCSettings
     from steprot.wholebody.profile import talos_robot
 
@@ -153,7 +160,7 @@ def load_recording(path: str | Path, *, geometry: SceneGeometry | None = None) -
         if len(arrays["mpc_t"]) == 0:
             raise ConfigError(f"walk log {path} holds no MPC step", field="run",
                               value=str(path))
-        rec = Recording("walk", geometry or _walk_geometry(),
+        rec = Recording("walk", geometry or _walk_geometry(arrays),
                         np.asarray(arrays["t"], float), arrays, path)
     else:
         raise ConfigError(

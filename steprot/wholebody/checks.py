@@ -17,6 +17,8 @@ Each is counted as events (rising edges), so a crossing that lasts 0.2 s counts 
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 
@@ -30,6 +32,11 @@ def site_pose(data: mujoco.MjData, site_id: int) -> np.ndarray:
     xmat = data.site_xmat[site_id]
     return np.array([data.site_xpos[site_id, 0], data.site_xpos[site_id, 1],
                      np.arctan2(xmat[3], xmat[0])])
+
+
+def _unit(c: float, s: float) -> tuple[float, float]:
+    n = math.hypot(c, s)
+    return c / n, s / n
 
 
 def lateral_offset(pose_from: np.ndarray, pose_to: np.ndarray) -> float:
@@ -76,6 +83,7 @@ class Monitor:
         jids = [model.joint(n).id for n in names]
         self.q_lo, self.q_hi = model.jnt_range[jids, 0], model.jnt_range[jids, 1]
         self.f_max = np.abs(model.actuator_forcerange[:, 1])
+        self._f_saturated = (1.0 - saturation_margin) * self.f_max
         self.crossing_gap = crossing_gap
         self._diagonal = float(np.hypot(talos.SOLE.length, talos.SOLE.width)) + crossing_gap
         self.fall_height = fall_height
@@ -91,31 +99,36 @@ class Monitor:
         self.saturated_samples = np.zeros(model.nu, dtype=int)
         self.samples = 0
         self._contact_now = False
-        # Geom kind lookup for the per-physics-step contact scan: 1 sole, 2 floor, 0 other.
-        self._kind = np.zeros(model.ngeom, dtype=np.int8)
-        self._kind[self.soles] = 1
-        self._kind[self.floor] = 2
+        # Contact pairs that are no event (a sole on the floor), and the sole-sole pairs,
+        # both orders: the per-physics-step scan is a set lookup per contact.
+        floor, left, right = self.floor, int(soles["left"]), int(soles["right"])
+        self._sole_floor = {(floor, left), (left, floor), (floor, right), (right, floor)}
+        self._sole_sole = {(left, right), (right, left)}
 
     # -- every physics step --------------------------------------------------------------------
     def after_physics(self, data: mujoco.MjData, time_s: float) -> None:
         """Inspect the contacts of the latest physics step."""
-        n = data.ncon
-        if n:
-            # This runs at 500 Hz with a handful of contacts: a table lookup per pair is
-            # several times cheaper than vectorised numpy on such small arrays.
-            kinds = self._kind[data.contact.geom[:n]]  # (n, 2)
-            k0, k1 = kinds[:, 0], kinds[:, 1]
-            bad = ((k0 == 2) & (k1 != 1)) | ((k1 == 2) & (k0 != 1))
-            if not self.fell and bad.any():
-                pair = data.contact.geom[int(np.argmax(bad))]
-                other = int(pair[1] if pair[0] == self.floor else pair[0])
-                name = self.model.geom(other).name or f"#{other} of body " + str(
-                    self.model.body(self.model.geom_bodyid[other]).name)
-                self._fall(time_s, f"geom {name!r} touched the floor")
-            if not self._contact_now:
-                self._contact_now = bool(np.any((k0 == 1) & (k1 == 1)))
-        if not self.fell and data.subtree_com[self.base, 2] < self.fall_height:
-            self._fall(time_s, f"CoM height {data.subtree_com[self.base, 2]:.2f} m")
+        if data.ncon:
+            # A handful of contacts at 500 Hz: Python set lookups on the pair list are
+            # cheaper than numpy on such small arrays.
+            for pair in data.contact.geom.tolist():
+                key = (pair[0], pair[1])
+                if key in self._sole_floor:
+                    continue
+                if key in self._sole_sole:
+                    self._contact_now = True
+                elif self.floor in key and not self.fell:
+                    self._floor_contact(key, time_s)
+        com_z = data.subtree_com[self.base, 2]
+        if com_z < self.fall_height and not self.fell:
+            self._fall(time_s, f"CoM height {com_z:.2f} m")
+
+    def _floor_contact(self, pair: tuple[int, int], time_s: float) -> None:
+        """A geom other than a sole touches the floor: a fall."""
+        other = pair[1] if pair[0] == self.floor else pair[0]
+        name = self.model.geom(other).name or f"#{other} of body " + str(
+            self.model.body(self.model.geom_bodyid[other]).name)
+        self._fall(time_s, f"geom {name!r} touched the floor")
 
     def _fall(self, time_s: float, why: str) -> None:
         self.fell = True
@@ -124,13 +137,22 @@ class Monitor:
     # -- every IK step -------------------------------------------------------------------------
     def after_ik(self, data: mujoco.MjData) -> None:
         """Footprints, wrong side, joint margins and actuator saturation."""
-        left, right = (site_pose(data, s) for s in self.sites)
+        xpos, xmat = data.site_xpos, data.site_xmat
+        (lx, ly), (rx, ry) = xpos[self.sites[0], :2].tolist(), xpos[self.sites[1], :2].tolist()
+        ml, mr = xmat[self.sites[0]].tolist(), xmat[self.sites[1]].tolist()
+        # Sole x axes in the plane (cos yaw, sin yaw), from the site rotation's first column.
+        lc, ls = _unit(ml[0], ml[3])
+        rc, rs = _unit(mr[0], mr[3])
+        dx, dy = lx - rx, ly - ry
         overlap = False
-        if np.hypot(*(left[:2] - right[:2])) < self._diagonal:  # else they cannot touch
-            gap = rectangle_gap(left, right, length=talos.SOLE.length, width=talos.SOLE.width)
+        if math.hypot(dx, dy) < self._diagonal:  # else they cannot touch
+            gap = rectangle_gap((lx, ly, math.atan2(ls, lc)), (rx, ry, math.atan2(rs, rc)),
+                                length=talos.SOLE.length, width=talos.SOLE.width)
             self.min_gap = min(self.min_gap, gap)
             overlap = gap < self.crossing_gap
-        wrong = lateral_offset(right, left) <= 0.0 or lateral_offset(left, right) >= 0.0
+        # Left centre to the left of the right foot, right centre to the right of the left
+        # one, each in the other foot's frame (lateral_offset).
+        wrong = (-rs * dx + rc * dy) <= 0.0 or (ls * dx - lc * dy) >= 0.0
         self.sole_contact.update(self._contact_now)
         self.overlap.update(overlap)
         self.wrong_side.update(wrong)
@@ -139,8 +161,7 @@ class Monitor:
         q = data.qpos[self.qpos_idx]
         np.minimum(self.min_joint_margin, np.minimum(q - self.q_lo, self.q_hi - q),
                    out=self.min_joint_margin)
-        force = np.abs(data.actuator_force)
-        self.saturated_samples += force >= (1.0 - self.saturation_margin) * self.f_max
+        self.saturated_samples += np.abs(data.actuator_force) >= self._f_saturated
         self.samples += 1
 
     # -- summary -------------------------------------------------------------------------------

@@ -207,6 +207,10 @@ class WholeBodyIK:
         except (RuntimeError, ValueError) as e:
             raise SteprotError(f"Placo cannot load {urdf_path}: {e}") from e
         self.joint_map = JointMap(actuated_joint_names, self.robot.joint_names(), rename=rename)
+        # Index of each actuated joint in Placo's q (revolute: one coordinate each), to read
+        # them in one gather instead of one binding call per joint at the IK rate.
+        self._q_index = np.array([self.robot.get_joint_offset(n)
+                                  for n in self.joint_map.placo_names], dtype=int)
         self.last_solve_time = float("nan")
         """Wall time of the latest :meth:`solve` [s]."""
         self._build_solver()
@@ -262,7 +266,7 @@ class WholeBodyIK:
 
     def joint_positions(self) -> np.ndarray:
         """Current joint positions in MuJoCo actuator order [rad], shape (n_actuators,)."""
-        return np.array([self.robot.get_joint(n) for n in self.joint_map.placo_names])
+        return np.asarray(self.robot.state.q)[self._q_index]
 
     def joint_limits(self) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper joint limits in actuator order [rad], two arrays (n_actuators,)."""

@@ -18,6 +18,7 @@ name                shape          content
 ``mpc_state``       (M, 2, 3)      measured CoM state fed to the MPC (per axis c, ċ, c̈)
 ``mpc_feasible``    (M,)           whether the QP had a solution
 ``mpc_footsteps``   (M, 3, 4)      plan's support, step 1, step 2 (x, y, yaw, side ±1)
+``mpc_intervals``   (M, 3, 2)      rotation interval (θ_lo, θ_hi) of each of them, eq. (19)
 ``mpc_com``         (M, N+1, 2)    planned CoM over the horizon [m]
 ``pedestrians``     (M, K, 2)      pedestrian positions [m]
 ``step_t``          (S,)           step boundary when each foot became the support [s]
@@ -25,6 +26,24 @@ name                shape          content
 ``step_planned``    (S, 3)         planned sole centre and yaw (x, y, yaw)
 ``step_measured``   (S, 3)         measured sole centre and yaw at that boundary
 ==================  =============  ====================================================
+
+Settings of the run (scalars, written when the walker was given them, i.e. every walk since
+they were added; same keys as a reduced run of :mod:`steprot.campaign.trajectory`):
+
+=====================  =======  ===========================================================
+name                   shape    content
+=====================  =======  ===========================================================
+``method``             ()       ``"safe"`` or ``"sqp"``
+``dtheta``             ()       Δθ, width of the rotation interval [rad]
+``iterations``         ()       Newton iterations I
+``safety_distance``    ()       D [m]
+``fov_radius``         ()       R [m]
+``foot_size``          (2,)     MPC sole (l, w) [m]
+``reduced_foot_size``  (2,)     reduced sole (l̂, ŵ) of the safe constraints [m]
+``stride_size``        (2,)     CoM box (L, W) [m]
+``com_height``         ()       h [m]
+``capture_margin``     ()       terminal capture-point margin [m]
+=====================  =======  ===========================================================
 """
 
 from __future__ import annotations
@@ -35,6 +54,7 @@ import mujoco
 import numpy as np
 
 from steprot.mpc.plan import Plan
+from steprot.mpc.settings import MPCSettings
 from steprot.wholebody.result import WalkResult
 
 
@@ -49,8 +69,24 @@ class WalkLog:
         self._ik: dict[str, list[np.ndarray]] = {k: [] for k in (
             "t", "qpos", "ctrl", "actuator_force", "com", "com_ref", "feet", "feet_ref")}
         self._mpc: dict[str, list[np.ndarray]] = {k: [] for k in (
-            "mpc_t", "mpc_state", "mpc_feasible", "mpc_footsteps", "mpc_com", "pedestrians")}
+            "mpc_t", "mpc_state", "mpc_feasible", "mpc_footsteps", "mpc_intervals", "mpc_com",
+            "pedestrians")}
         self._site_ids: list[int] | None = None
+        self._settings: dict[str, np.ndarray] = {}
+
+    def describe(self, settings: MPCSettings) -> None:
+        """Record the MPC settings of the run (called by the walker before walking)."""
+        r = settings.robot
+        self._settings = {
+            "method": np.array(settings.method), "dtheta": np.array(settings.dtheta),
+            "iterations": np.array(settings.iterations),
+            "safety_distance": np.array(settings.safety_distance),
+            "fov_radius": np.array(settings.fov_radius),
+            "foot_size": np.array([r.foot_length, r.foot_width]),
+            "reduced_foot_size": np.array(settings.reduced_foot, dtype=float),
+            "stride_size": np.array([r.stride_length, r.stride_width]),
+            "com_height": np.array(r.com_height), "capture_margin": np.array(r.capture_margin),
+        }
 
     def sample(self, time_s: float, data: mujoco.MjData, p_world_com: np.ndarray,
                targets: dict[str, np.ndarray], swing: tuple[str, np.ndarray] | None,
@@ -78,14 +114,17 @@ class WalkLog:
     def tick(self, time_s: float, state: np.ndarray, plan: Plan, pedestrians: np.ndarray) -> None:
         """Record one MPC step (called by the walker)."""
         feet = [[*f.position, f.yaw, float(int(f.side))] for f in plan.footsteps]
+        intervals = [list(f.interval) for f in plan.footsteps]
         for key, value in (("mpc_t", time_s), ("mpc_state", state),
                            ("mpc_feasible", plan.feasible), ("mpc_footsteps", feet),
+                           ("mpc_intervals", intervals),
                            ("mpc_com", plan.com), ("pedestrians", pedestrians)):
             self._mpc[key].append(np.array(value, dtype=float))
 
     def arrays(self, result: WalkResult | None = None) -> dict[str, np.ndarray]:
         """All series as arrays (with the landed steps of ``result`` when given)."""
         out = {k: np.array(v) for k, v in {**self._ik, **self._mpc}.items()}
+        out.update(self._settings)
         if "mpc_feasible" in out:
             out["mpc_feasible"] = out["mpc_feasible"].astype(bool)
         steps = () if result is None else result.steps

@@ -2,10 +2,10 @@
 
 The reduced-model robot comes from ``robots/talos/profile.toml`` through the scenario
 loader (:func:`steprot.scenario.load_robot_profile`), so the reduced and whole-body layers
-read the same numbers. On top of it ``robots/talos/wholebody.toml`` gives what the
-whole-body walk needs and the loader cannot read from a profile yet: the effective sole,
-the step box (``[robot]``, RobotParams fields) and the step lock (``[mpc]``, MPCSettings
-fields). Whole-body settings come from a scenario's ``[walk]`` table (handed over raw by
+read the same numbers: the real sole, h, the spacing, the CoM box and the step box. On top
+of it ``robots/talos/wholebody.toml`` gives what only the whole-body walk uses: the
+effective sole (``[robot]``; the reduced model keeps the real one) and the step lock
+(``[mpc]``, an MPCSettings field, which a robot profile cannot hold). Whole-body settings come from a scenario's ``[walk]`` table (handed over raw by
 the loader) on top of the :class:`WalkSettings` defaults; unknown keys are rejected with
 their name.
 """
@@ -55,19 +55,34 @@ def _overrides(path: Path = WHOLEBODY_FILE) -> dict[str, dict[str, Any]]:
     return out
 
 
-def talos_robot() -> RobotParams:
+def talos_robot(base: RobotParams | None = None) -> RobotParams:
     """The reduced-model Talos of the whole-body walk.
 
-    ``robots/talos/profile.toml`` (real sole, h, spacing) with the ``[robot]`` overrides of
-    ``robots/talos/wholebody.toml`` (effective sole, step box).
+    Args:
+        base: A Talos robot loaded from a scenario (``[robot] profile = "talos"`` plus the
+            scenario's own overrides); ``None`` loads ``robots/talos/profile.toml``.
+
+    Returns:
+        ``base`` with the ``[robot]`` overrides of ``robots/talos/wholebody.toml``
+        (effective sole).
     """
-    return RobotParams(**{**load_robot_profile(TALOS_PROFILE), **_overrides()["robot"]})
+    if base is None:
+        base = RobotParams(**load_robot_profile(TALOS_PROFILE))
+    return dataclasses.replace(base, **_overrides()["robot"])
 
 
 def talos_mpc(base: MPCSettings | None = None) -> MPCSettings:
-    """``base`` (default: the paper's settings) with the Talos robot and ``[mpc]`` overrides."""
-    return dataclasses.replace(base or MPCSettings(), robot=talos_robot(),
-                               **_overrides()["mpc"])
+    """``base`` (default: the paper's settings) for the whole-body walk of Talos.
+
+    The robot is the Talos profile with the whole-body overrides (:func:`talos_robot`). A
+    ``base`` whose robot is already the Talos profile (a scenario with
+    ``[robot] profile = "talos"``) keeps that robot's values, its scenario overrides
+    included; any other robot (e.g. Table I's) is replaced. The ``[mpc]`` overrides of
+    ``wholebody.toml`` (step lock) are applied on top.
+    """
+    base = base or MPCSettings()
+    robot = talos_robot(base.robot if base.robot.name == TALOS_PROFILE else None)
+    return dataclasses.replace(base, robot=robot, **_overrides()["mpc"])
 
 
 def walk_settings(table: Mapping[str, Any] | None = None) -> WalkSettings:

@@ -43,6 +43,9 @@ class WalkSettings:
             (:func:`steprot.wholebody.swing.outward_bow`).
         dcm_gain: DCM feedback gain ``k`` (dimensionless): the IK's CoM target is moved by
             ``k / ω · (ξ_meas − ξ_ref)``... see :mod:`steprot.wholebody.walker`. 0 disables it.
+        stop_dcm_gain: DCM feedback gain while stopping on both feet (dimensionless, as
+            ``dcm_gain`` but only while a :class:`~steprot.wholebody.stand.StopTrajectory`
+            is followed, where no step lands). 0 disables it.
         velocity_filter: Time constant of the low-pass filter on the measured CoM velocity
             fed to the MPC [s]; 0 disables it.
         start_offset: Before walking, the CoM is settled this far from the right sole
@@ -71,6 +74,7 @@ class WalkSettings:
     double_support: float = 0.1
     swing_clearance: float = 0.02
     dcm_gain: float = 0.0
+    stop_dcm_gain: float = 0.0
     velocity_filter: float = 0.0
     state_feedback: float = 0.1
     acceleration: str = "lipm"
@@ -103,7 +107,7 @@ class WalkSettings:
             )
         _check("lift_height", self.lift_height, low=0.0, high=0.3)
         _check("double_support", self.double_support, low=0.0, high=0.6)
-        for name in ("swing_clearance", "dcm_gain", "velocity_filter", "crossing_gap",
+        for name in ("swing_clearance", "dcm_gain", "stop_dcm_gain", "velocity_filter", "crossing_gap",
                      "start_offset"):
             _check(name, getattr(self, name), low=0.0)
         _check("state_feedback", self.state_feedback, low=0.0, high=1.0)

@@ -11,6 +11,8 @@ other, DESIGN §4). Pure numpy.
 
 from __future__ import annotations
 
+import functools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,7 +37,7 @@ def pose_matrix(x: float, y: float, z: float, yaw: float) -> np.ndarray:
     Returns:
         ``T_world_frame``, shape (4, 4).
     """
-    c, s = np.cos(yaw), np.sin(yaw)
+    c, s = math.cos(yaw), math.sin(yaw)
     # Built in one call: this runs several times per IK tick (np.eye + slicing is 3x slower).
     return np.array([[c, -s, 0.0, x], [s, c, 0.0, y], [0.0, 0.0, 1.0, z], [0.0, 0.0, 0.0, 1.0]])
 
@@ -69,14 +71,24 @@ def rectangle_gap(
         The largest gap along a separating axis (positive when apart, negative by the
         smallest overlap depth when they intersect). A lower bound of the true distance.
     """
-    a, b = np.asarray(pose_a, dtype=float), np.asarray(pose_b, dtype=float)
-    ca, cb = rectangle_corners(a, length, width), rectangle_corners(b, length, width)
-    # The four candidate separating axes (each rectangle's x and y) in one product.
-    c0, s0, c1, s1 = np.cos(a[2]), np.sin(a[2]), np.cos(b[2]), np.sin(b[2])
-    axes = np.array([[c0, s0], [-s0, c0], [c1, s1], [-s1, c1]])  # (4, 2)
-    pa, pb = axes @ ca.T, axes @ cb.T  # (4, 4): axis x corner
-    gaps = np.maximum(pb.min(axis=1) - pa.max(axis=1), pa.min(axis=1) - pb.max(axis=1))
-    return float(gaps.max())
+    ax, ay, ayaw = (float(v) for v in np.asarray(pose_a, dtype=float).reshape(3))
+    bx, by, byaw = (float(v) for v in np.asarray(pose_b, dtype=float).reshape(3))
+    hl, hw = 0.5 * length, 0.5 * width
+    c0, s0, c1, s1 = math.cos(ayaw), math.sin(ayaw), math.cos(byaw), math.sin(byaw)
+    dx, dy = bx - ax, by - ay
+    # Separating-axis test on each rectangle's x and y axes. On an axis u, a centred
+    # rectangle projects to its centre ± (hl |u·x| + hw |u·y|); the gap is the centres'
+    # distance along u minus both half-extents. Scalar arithmetic: this runs at the IK rate.
+    cos_d, sin_d = c0 * c1 + s0 * s1, s0 * c1 - c0 * s1  # cos, sin of (ayaw - byaw)
+    ac, as_ = abs(cos_d), abs(sin_d)
+    r_b_on_a = (hl * ac + hw * as_, hl * as_ + hw * ac)  # b's half-extents on a's x, y
+    gaps = (
+        abs(c0 * dx + s0 * dy) - hl - r_b_on_a[0],
+        abs(-s0 * dx + c0 * dy) - hw - r_b_on_a[1],
+        abs(c1 * dx + s1 * dy) - hl - r_b_on_a[0],  # a's half-extents on b's axes are equal
+        abs(-s1 * dx + c1 * dy) - hw - r_b_on_a[1],
+    )
+    return max(gaps)
 
 
 @dataclass(frozen=True)
@@ -169,10 +181,29 @@ class SwingTrajectory:
         return pose, velocity
 
     def T_world_swing(self, t: float) -> np.ndarray:
-        """Swing-foot frame (sole centre on the sole plane) at time ``t`` [s], shape (4, 4)."""
-        pose, _ = self.sample(t)
-        x, y, z, yaw = pose
-        return pose_matrix(x, y, z, yaw)
+        """Swing-foot frame (sole centre on the sole plane) at time ``t`` [s], shape (4, 4).
+
+        The pose of :meth:`sample` in scalar arithmetic: this runs at the IK rate, where
+        numpy's per-call overhead on (4,) arrays costs more than the arithmetic.
+        """
+        phase = min(max(t / self.duration, 0.0), 1.0)
+        s = phase**3 * (10.0 - 15.0 * phase + 6.0 * phase**2)
+        bump = self.bow * math.sin(math.pi * s)
+        x0, y0, yaw0 = self._start_xyyaw
+        dx, dy, lx, ly, dyaw = self._geometry
+        z = self.lift_height * math.sin(math.pi * phase) ** 2
+        return pose_matrix(x0 + s * dx + bump * lx, y0 + s * dy + bump * ly, z, yaw0 + s * dyaw)
+
+    @property
+    def _start_xyyaw(self) -> tuple[float, float, float]:
+        return float(self.start[0]), float(self.start[1]), float(self.start[2])
+
+    @functools.cached_property
+    def _geometry(self) -> tuple[float, float, float, float, float]:
+        """Travel (dx, dy), unit lateral (lx, ly) and yaw change, as floats."""
+        travel, lateral = self.end[:2] - self.start[:2], self.lateral
+        return (float(travel[0]), float(travel[1]), float(lateral[0]), float(lateral[1]),
+                self.delta_yaw)
 
 
 def min_planar_gap(

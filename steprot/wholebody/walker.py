@@ -214,6 +214,8 @@ class Walker:
             self.world.set_pedestrian_xy(crowd.positions(0.0))
         self.mpc.reset()
         self.last_plan, self.monitor = None, None
+        if log is not None:
+            log.describe(st)
         wall0, cpu0 = time.perf_counter(), time.process_time()
         landed = self._start(settle, on_frame)  # frozen landed poses, by side name
         monitor = Monitor(model, crossing_gap=ws.crossing_gap, fall_height=ws.fall_height,
@@ -291,8 +293,9 @@ class Walker:
                 tl = (m + 1) * dt
                 x_ref = self._reference(x_start, jerk, stand, t_stand, tl)
                 p_world_com = np.array([*(x_ref[:, 0] + c_ik0), r.com_height])
-                if ws.dcm_gain > 0.0:
-                    p_world_com[:2] -= ws.dcm_gain * self._dcm_error(x_ref)
+                gain = ws.dcm_gain if stand is None else ws.stop_dcm_gain
+                if gain > 0.0:
+                    p_world_com[:2] -= gain * self._dcm_error(x_ref)
                 targets = {}
                 for side, pose in landed.items():
                     if side in blend:  # landing error blended in over the double support
