@@ -141,3 +141,18 @@ def test_critical_interval_rejected():
     check_interval(math.radians(59.99), L_FOOT, W_FOOT)
     with pytest.raises(ConfigError, match="dtheta"):
         adapted_distance(-0.1, L_FOOT, W_FOOT)
+
+
+@settings(max_examples=300, deadline=None)
+@given(cx=coords, cy=coords, mx=coords, my=coords, gx=coords, gy=coords)
+def test_pedestrian_half_plane_keeps_the_disc_out(cx, cy, mx, my, gx, gy):
+    """(13) linearised: a CoM on the safe side of the half-plane facing any guess is at least D
+    from the pedestrian (the half-plane is tangent to the disc, outside it)."""
+    from steprot.geometry.constraints import pedestrian_margin
+
+    m = np.array([mx, my]) * 5
+    guess = m + np.array([gx, gy]) + 1e-3
+    normal = (guess - m) / np.linalg.norm(guess - m)
+    c = np.array([cx, cy]) * 5
+    if pedestrian_margin(c, m, normal, 1.0) >= 0:
+        assert np.linalg.norm(c - m) >= 1.0 - 1e-12

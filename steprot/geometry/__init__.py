@@ -6,7 +6,7 @@ from steprot.geometry.constraints import (
     critical_interval,
     reduced_sizes,
 )
-from steprot.geometry.rotation import rotation, rotation_derivative, wrap_angle
+from steprot.geometry.rotation import rotation, wrap_angle
 
 __all__ = [
     "Side",
@@ -14,6 +14,5 @@ __all__ = [
     "critical_interval",
     "reduced_sizes",
     "rotation",
-    "rotation_derivative",
     "wrap_angle",
 ]

@@ -19,12 +19,6 @@ def rotation(theta: float) -> np.ndarray:
     return np.array([[c, -s], [s, c]])
 
 
-def rotation_derivative(theta: float) -> np.ndarray:
-    """Derivative ``dR/dtheta`` of :func:`rotation`, a (2, 2) matrix."""
-    c, s = np.cos(theta), np.sin(theta)
-    return np.array([[-s, -c], [c, -s]])
-
-
 def wrap_angle(theta: npt.ArrayLike) -> np.ndarray:
     """Wrap angles to ``[-pi, pi)`` [rad]."""
     return (np.asarray(theta, dtype=float) + np.pi) % (2.0 * np.pi) - np.pi

@@ -21,6 +21,7 @@ actuator ↔ Placo correspondence explicit.
 from __future__ import annotations
 
 import logging
+import math
 import time
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
@@ -33,7 +34,7 @@ import placo
 
 from steprot.errors import ConfigError, FrameNotFound, SolverError, SteprotError
 from steprot.sim import talos
-from steprot.wholebody.swing import pose_matrix, wrap_angle
+from steprot.wholebody.swing import pose_matrix
 
 logger = logging.getLogger(__name__)
 
@@ -137,16 +138,15 @@ class JointMap:
 
 def _transform(T: npt.ArrayLike, name: str) -> np.ndarray:
     array = np.asarray(T, dtype=float)
-    if array.shape != (4, 4) or not np.all(np.isfinite(array)):
+    if array.shape != (4, 4) or not np.isfinite(array).all():
         raise ConfigError(f"{name} must be a finite 4x4 transform, got shape {array.shape}")
     return array
 
 
 def _flat(T_world_frame: np.ndarray) -> np.ndarray:
     """Keep the position and yaw of a transform, drop roll and pitch."""
-    yaw = float(np.arctan2(T_world_frame[1, 0], T_world_frame[0, 0]))
-    x, y, z = T_world_frame[:3, 3]
-    return pose_matrix(x, y, z, yaw)
+    x, y, z = T_world_frame[:3, 3].tolist()
+    return pose_matrix(x, y, z, math.atan2(T_world_frame[1, 0], T_world_frame[0, 0]))
 
 
 def _rotation_angle(R: np.ndarray) -> float:
@@ -377,9 +377,8 @@ class WholeBodyIK:
         for side, T in (("left", T_world_left), ("right", T_world_right)):
             self._foot_tasks[side].T_world_frame = _flat(_transform(T, f"T_world_{side}"))
         self._com_task.target_world = com
-        self._trunk_task.R_world_frame = pose_matrix(0.0, 0.0, 0.0, float(wrap_angle(yaw_trunk)))[
-            :3, :3
-        ]
+        c, s = math.cos(yaw_trunk), math.sin(yaw_trunk)  # upright trunk at that yaw
+        self._trunk_task.R_world_frame = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
         self.solver.dt = dt
         start = time.perf_counter()
         try:

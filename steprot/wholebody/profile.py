@@ -5,9 +5,9 @@ loader (:func:`steprot.scenario.load_robot_profile`), so the reduced and whole-b
 read the same numbers: the real sole, h, the spacing, the CoM box and the step box. On top
 of it ``robots/talos/wholebody.toml`` gives what only the whole-body walk uses: the
 effective sole (``[robot]``; the reduced model keeps the real one) and the step lock
-(``[mpc]``, an MPCSettings field, which a robot profile cannot hold). Whole-body settings come from a scenario's ``[walk]`` table (handed over raw by
-the loader) on top of the :class:`WalkSettings` defaults; unknown keys are rejected with
-their name.
+(``[mpc]``, an MPCSettings field, which a robot profile cannot hold). Whole-body settings
+come from a scenario's ``[walk]`` table (handed over raw by the loader) on top of the
+:class:`WalkSettings` defaults; unknown keys are rejected with their name.
 """
 
 from __future__ import annotations

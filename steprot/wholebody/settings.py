@@ -107,8 +107,8 @@ class WalkSettings:
             )
         _check("lift_height", self.lift_height, low=0.0, high=0.3)
         _check("double_support", self.double_support, low=0.0, high=0.6)
-        for name in ("swing_clearance", "dcm_gain", "stop_dcm_gain", "velocity_filter", "crossing_gap",
-                     "start_offset"):
+        for name in ("swing_clearance", "dcm_gain", "stop_dcm_gain", "velocity_filter",
+                     "crossing_gap", "start_offset"):
             _check(name, getattr(self, name), low=0.0)
         _check("state_feedback", self.state_feedback, low=0.0, high=1.0)
         _check("stand_time", self.stand_time, low=0.0, strict=True)

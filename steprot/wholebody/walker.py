@@ -167,10 +167,14 @@ class Walker:
         T = {s: pose_matrix(p[0], p[1], 0.0, p[2]) for s, p in targets.items()}
         if swing is not None:
             T[swing[0]] = swing[1]
-        yaw_of = {s: math.atan2(T[s][1, 0], T[s][0, 0]) for s in talos.SIDES}
-        q = self.ik.solve(T["left"], T["right"], p_world_com,
-                          mean_yaw(yaw_of["left"], yaw_of["right"]), dt)
-        self._q_target = q
+        self._solve(T, p_world_com, dt)
+
+    def _solve(self, T: dict[str, np.ndarray], p_world_com: np.ndarray, dt: float) -> None:
+        """One IK step to the sole frames ``T`` (by side) and the CoM target."""
+        T_left, T_right = T["left"], T["right"]
+        yaw_trunk = mean_yaw(math.atan2(T_left[1, 0], T_left[0, 0]),
+                             math.atan2(T_right[1, 0], T_right[0, 0]))
+        self._q_target = self.ik.solve(T_left, T_right, p_world_com, yaw_trunk, dt)
 
     # -- the loop ------------------------------------------------------------------------------
     def run(
@@ -234,6 +238,7 @@ class Walker:
         mujoco.mj_subtreeVel(model, data)
         self._velocity = data.subtree_linvel[self.base, :2].copy()
         dt, n_ik = 1.0 / ws.ik_rate, int(round(tau * ws.ik_rate))
+        n_phys = ws.physics_per_ik
         half_ds, swing_time = 0.5 * ws.double_support, st.step_duration - ws.double_support
         steps: list[LandedStep] = []
         com_path = [p_cop.copy()]
@@ -289,6 +294,7 @@ class Walker:
             # target never jumps to the measured CoM, which sags behind it under load
             # (servo compliance), so the sag is not integrated into the reference.
             c_ik0 = self.ik.p_world_com()[:2] - x_start[:, 0]
+            T_landed: dict[str, np.ndarray] | None = None
             for m in range(n_ik):
                 tl = (m + 1) * dt
                 x_ref = self._reference(x_start, jerk, stand, t_stand, tl)
@@ -296,22 +302,28 @@ class Walker:
                 gain = ws.dcm_gain if stand is None else ws.stop_dcm_gain
                 if gain > 0.0:
                     p_world_com[:2] -= gain * self._dcm_error(x_ref)
-                targets = {}
-                for side, pose in landed.items():
-                    if side in blend:  # landing error blended in over the double support
-                        w = min(1.0, tl / tau)
-                        pose = pose - (1.0 - w) * blend[side]
-                    targets[side] = pose
+                if blend:  # landing error blended in over the double support
+                    w = min(1.0, tl / tau)
+                    targets = {side: pose - (1.0 - w) * blend[side] if side in blend else pose
+                               for side, pose in landed.items()}
+                    T_feet = {side: pose_matrix(p[0], p[1], 0.0, p[2])
+                              for side, p in targets.items()}
+                else:  # the landed poses are frozen during this MPC step: built once
+                    targets = landed
+                    T_feet = T_landed if T_landed is not None else {
+                        side: pose_matrix(p[0], p[1], 0.0, p[2]) for side, p in landed.items()}
+                    T_landed = T_feet
                 T_swing = None
                 if swing is not None:
                     t_swing = min(max(phase * tau + tl - half_ds, 0.0), swing_time)
                     T_swing = (swing_side, swing.T_world_swing(t_swing))
+                    T_feet = {**T_feet, swing_side: T_swing[1]}
                 try:
-                    self._ik_step(targets, p_world_com, dt, T_swing)
+                    self._solve(T_feet, p_world_com, dt)
                 except SolverError:
                     try:  # a target moved faster than the joint velocity limits allow
                         self.ik.solver.enable_velocity_limits(False)
-                        self._ik_step(targets, p_world_com, dt, T_swing)
+                        self._solve(T_feet, p_world_com, dt)
                     except SolverError as e:
                         outcome, event = WalkOutcome.IK_FAILED, f"t={t + tl:.2f} s: {e}"
                         break
@@ -324,12 +336,12 @@ class Walker:
                     # an observer, else once per MPC step (below).
                     self.world.set_pedestrian_xy(crowd.positions(t + tl))
                 q_from = data.ctrl.copy()
-                for j in range(ws.physics_per_ik):
+                dq = self._q_target - q_from
+                for j in range(n_phys):
                     # Servo targets ramp linearly between IK solutions (first-order hold).
-                    w_hold = (j + 1) / ws.physics_per_ik
-                    data.ctrl[:] = q_from + w_hold * (self._q_target - q_from)
+                    np.add(q_from, ((j + 1) / n_phys) * dq, out=data.ctrl)
                     if disturbance is not None:
-                        lag = (ws.physics_per_ik - 1 - j) * model.opt.timestep
+                        lag = (n_phys - 1 - j) * model.opt.timestep
                         disturbance(data, t + tl - lag)
                     mujoco.mj_step(model, data)
                     monitor.after_physics(data, t + tl)
