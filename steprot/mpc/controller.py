@@ -16,6 +16,7 @@ from steprot.geometry.constraints import (
     rectangle_margin,
 )
 from steprot.mpc.layout import Iterate, Support
+from steprot.mpc.pedestrians import half_plane_normals, pedestrians_in_view
 from steprot.mpc.plan import Footstep, IterateReport, Plan, QPStatus, Violations
 from steprot.mpc.qp import QP, QPBuilder
 from steprot.mpc.schedule import step_start_sample
@@ -98,41 +99,6 @@ class WalkingMPC:
             jerk=np.zeros((st.horizon, 2)), steps=steps, yaws=np.full(st.free_steps, support.yaw)
         ), False
 
-    # ------------------------------------------------------------------ pedestrians
-    def _pedestrians_in_view(
-        self, com: np.ndarray, positions: np.ndarray, velocities: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Pedestrians within the field of view, predicted at constant velocity.
-
-        Args:
-            com: (2,) current CoM [m].
-            positions: (K, 2) current pedestrian positions [m].
-            velocities: (K, 2) their velocities [m/s].
-
-        Returns:
-            ``(predicted, velocities)``: (K_fov, N, 2) positions at samples 1..N [m] and the
-            (K_fov, 2) velocities of those in view.
-        """
-        if positions.shape[0] == 0:
-            return np.zeros((0, self.settings.horizon, 2)), velocities
-        d = positions - com
-        inside = d[:, 0] ** 2 + d[:, 1] ** 2 <= self.settings.fov_radius**2
-        pos, vel = positions[inside], velocities[inside]
-        t = self._sample_times
-        return pos[:, None, :] + t[None, :, None] * vel[:, None, :], vel
-
-    @staticmethod
-    def _normals(predicted: np.ndarray, guess: np.ndarray) -> np.ndarray:
-        """Unit normals of the half-planes (13), (K, N, 2).
-
-        Each points from a predicted pedestrian to the CoM trajectory the constraints are
-        linearised around.
-        """
-        diff = guess[None, :, :] - predicted
-        norm = np.sqrt(diff[..., 0] ** 2 + diff[..., 1] ** 2)[..., None]
-        # Exactly on a pedestrian's predicted path: keep behind it (the crowd comes along -x).
-        return np.where(norm > 1e-9, diff / np.maximum(norm, 1e-12), np.array([-1.0, 0.0]))
-
     # ------------------------------------------------------------------ step
     def step(
         self,
@@ -194,7 +160,7 @@ class WalkingMPC:
         if warm and st.samples_per_step - phase <= st.step_lock:
             locked = (*iterate.steps[0].tolist(), float(iterate.yaws[0]))
         t0 = time.perf_counter()
-        predicted, velocities = self._pedestrians_in_view(x0[:, 0], peds, vels)
+        predicted = pedestrians_in_view(x0[:, 0], peds, vels, self._sample_times, st.fov_radius)
         prep = time.perf_counter() - t0  # shared by the iterations' build times
         for _ in range(st.iterations):
             t0 = time.perf_counter()
@@ -204,7 +170,7 @@ class WalkingMPC:
                     guess = self.builder.com(x0, iterate)
                 else:  # first call: extrapolate the CoM at the reference velocity (DESIGN §5)
                     guess = x0[:, 0] + self._sample_times[:, None] * vref
-                normals = self._normals(predicted, guess)
+                normals = half_plane_normals(predicted, guess)
             else:
                 normals = predicted
             heading = self.builder.heading_velocity(x0, past_com, vref)
