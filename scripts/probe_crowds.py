@@ -41,13 +41,19 @@ def _one(job: tuple[int, dict[str, Any]]) -> dict[str, Any]:
     crowd_id, opts = job
     scenario = load_scenario("scenario_a")
     case = case_from_scenario(scenario, crowd_id=None if crowd_id < 0 else crowd_id)
-    mpc = dataclasses.replace(case.mpc, robot=dataclasses.replace(case.mpc.robot,
-                                                                  **opts["robot"]),
-                              **opts["mpc"])
+    mpc = dataclasses.replace(
+        case.mpc, robot=dataclasses.replace(case.mpc.robot, **opts["robot"]), **opts["mpc"]
+    )
     walk = dataclasses.replace(case.walk, **opts["walk"])
-    case = dataclasses.replace(case, mpc=mpc, walk=walk, speed=opts["speed"],
-                               duration=opts["duration"], turn=math.radians(opts["turn"]),
-                               turn_rate=math.radians(opts["turn_rate"]) / 0.8)
+    case = dataclasses.replace(
+        case,
+        mpc=mpc,
+        walk=walk,
+        speed=opts["speed"],
+        duration=opts["duration"],
+        turn=math.radians(opts["turn"]),
+        turn_rate=math.radians(opts["turn_rate"]) / 0.8,
+    )
     c0 = time.process_time()
     result = WalkRunner().run(case)
     summary = {"crowd": crowd_id, **result.summary(), "cpu_s": time.process_time() - c0}
@@ -68,20 +74,29 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--jobs", type=int, default=2)
     p.add_argument("--json", type=Path)
     a = p.parse_args(argv)
-    opts = {"robot": json.loads(a.robot), "mpc": json.loads(a.mpc), "walk": json.loads(a.walk),
-            "speed": a.speed, "duration": a.duration, "turn": a.turn, "turn_rate": a.turn_rate}
+    opts = {
+        "robot": json.loads(a.robot),
+        "mpc": json.loads(a.mpc),
+        "walk": json.loads(a.walk),
+        "speed": a.speed,
+        "duration": a.duration,
+        "turn": a.turn,
+        "turn_rate": a.turn_rate,
+    }
     jobs = [(i, opts) for i in _ids(a.crowds)]
     with ProcessPoolExecutor(a.jobs) as pool:
         results = list(pool.map(_one, jobs))
     passed = 0
     for s in results:
         passed += bool(s["passed"])
-        print(f"crowd {s['crowd']:2d} {'PASS' if s['passed'] else 'fail'} {s['outcome']:9s} "
-              f"t={s['duration']:5.1f} steps={s['steps']:2d} cross={s['foot_crossings']} "
-              f"pos={1e3 * s['max_step_position_error_m']:6.1f}mm "
-              f"yaw={s['max_step_yaw_error_deg']:5.2f}deg inf={s['infeasible_qps']:3d} "
-              f"ped={s['pedestrian_collisions']} marg={s['joint_margin_deg']:6.1f} "
-              f"{s['tightest_joint']} rtf={s['realtime_factor']:.1f} {s['event']}")
+        print(
+            f"crowd {s['crowd']:2d} {'PASS' if s['passed'] else 'fail'} {s['outcome']:9s} "
+            f"t={s['duration']:5.1f} steps={s['steps']:2d} cross={s['foot_crossings']} "
+            f"pos={1e3 * s['max_step_position_error_m']:6.1f}mm "
+            f"yaw={s['max_step_yaw_error_deg']:5.2f}deg inf={s['infeasible_qps']:3d} "
+            f"ped={s['pedestrian_collisions']} marg={s['joint_margin_deg']:6.1f} "
+            f"{s['tightest_joint']} rtf={s['realtime_factor']:.1f} {s['event']}"
+        )
     print(f"passed {passed} of {len(results)}  opts={json.dumps(opts)}")
     if a.json:
         a.json.write_text(json.dumps(results, default=float))

@@ -31,8 +31,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--profile", action="store_true")
     a = p.parse_args(argv)
     case = case_from_scenario(load_scenario("scenario_a"), crowd_id=a.crowd)
-    case = dataclasses.replace(case, duration=a.duration,
-                               walk=dataclasses.replace(case.walk, ik_rate=a.ik_rate))
+    case = dataclasses.replace(
+        case, duration=a.duration, walk=dataclasses.replace(case.walk, ik_rate=a.ik_rate)
+    )
     runner = WalkRunner()
     runner.run(dataclasses.replace(case, duration=0.8))  # compile the world, warm the caches
     if a.profile:
@@ -47,9 +48,11 @@ def main(argv: list[str] | None = None) -> int:
         c0 = time.process_time()
         result = runner.run(case)
         rtf.append((result.duration + 2.0) / (time.process_time() - c0))
-        print(f"{result.outcome.value} {len(result.steps)} steps, CPU RTF {rtf[-1]:.2f}, "
-              f"wall RTF {result.realtime_factor:.2f}, "
-              f"max step error {1e3 * result.max_step_position_error:.1f} mm")
+        print(
+            f"{result.outcome.value} {len(result.steps)} steps, CPU RTF {rtf[-1]:.2f}, "
+            f"wall RTF {result.realtime_factor:.2f}, "
+            f"max step error {1e3 * result.max_step_position_error:.1f} mm"
+        )
     print(f"median CPU RTF {statistics.median(rtf):.2f} at {a.ik_rate:g} Hz IK")
     return 0
 

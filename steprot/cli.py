@@ -20,12 +20,18 @@ from steprot.errors import SteprotError
 COMMANDS: dict[str, tuple[str, str]] = {
     "bench": ("steprot.mpc.bench", "time the MPC iteration (build and solve) per QP solver"),
     "walk": ("steprot.wholebody.cli", "walk Talos through a scenario in MuJoCo (whole-body IK)"),
-    "executability": ("steprot.wholebody.executability",
-                      "sweep Δθ and turning/crowd cases on the full robot: which rotations "
-                      "Talos executes"),
-    "experiment": ("steprot.campaign.cli", "run a crowd scenario's campaign (paper §V, Fig. 4, Fig. 5)"),
-    "view": ("steprot.viewer.cli", "replay a saved run in the browser (viser), or export it "
-             "as a standalone HTML page"),
+    "executability": (
+        "steprot.wholebody.executability",
+        "sweep Δθ and turning/crowd cases on the full robot: which rotations Talos executes",
+    ),
+    "experiment": (
+        "steprot.campaign.cli",
+        "run a crowd scenario's campaign (paper §V, Fig. 4, Fig. 5)",
+    ),
+    "view": (
+        "steprot.viewer.cli",
+        "replay a saved run in the browser (viser), or export it as a standalone HTML page",
+    ),
 }
 
 

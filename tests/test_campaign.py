@@ -27,8 +27,12 @@ TABLES = ("runs.csv", "summary.csv")
 @pytest.fixture(scope="module")
 def small() -> Scenario:
     """2 crowds × Δθ {0, 30}° × I {1, 3} × both methods = 16 runs of 10 s (scenario B)."""
-    return dataclasses.replace(load_scenario("scenario_b"), duration=10.0, crowd_count=2,
-                               grid=Grid(("safe", "sqp"), (0.0, 30.0), (1, 3)))
+    return dataclasses.replace(
+        load_scenario("scenario_b"),
+        duration=10.0,
+        crowd_count=2,
+        grid=Grid(("safe", "sqp"), (0.0, 30.0), (1, 3)),
+    )
 
 
 @pytest.fixture(scope="module")
@@ -52,8 +56,9 @@ def test_small_campaign_shows_the_papers_findings(reference: Path):
     safe = [r for r in records if r.key.method == "safe"]
     assert all(r.outcome != "failure" and r.max_violation_m <= 1e-6 for r in safe)
     assert all(r.n_violating_plans == 0 for r in safe)  # every safe iterate is feasible
-    sqp_1_30 = [r for r in records if (r.key.method, r.key.dtheta_deg, r.key.iterations)
-                == ("sqp", 30.0, 1)]
+    sqp_1_30 = [
+        r for r in records if (r.key.method, r.key.dtheta_deg, r.key.iterations) == ("sqp", 30.0, 1)
+    ]
     # Every single-iteration SQP run plans motions that violate the true constraints (the
     # paper's 100 %); only the executed part counts as a failure, and it does here.
     assert all(r.n_violating_plans > 0 for r in sqp_1_30)
@@ -63,9 +68,15 @@ def test_small_campaign_shows_the_papers_findings(reference: Path):
     assert all(math.isclose(r.end_time_s / 0.8, round(r.end_time_s / 0.8)) for r in failures)
     # At Δθ = 0 nothing rotates: both methods solve the same problem.
     for crowd in range(2):
-        a, b = ([r for r in records if (r.key.method, r.key.dtheta_deg, r.key.iterations,
-                                         r.key.crowd_id) == (m, 0.0, 1, crowd)][0]
-                for m in ("safe", "sqp"))
+        a, b = (
+            [
+                r
+                for r in records
+                if (r.key.method, r.key.dtheta_deg, r.key.iterations, r.key.crowd_id)
+                == (m, 0.0, 1, crowd)
+            ][0]
+            for m in ("safe", "sqp")
+        )
         assert (a.outcome, a.end_time_s) == (b.outcome, b.end_time_s)
     summary = (reference / "summary.csv").read_text().splitlines()
     assert len(summary) == 1 + 8
@@ -76,7 +87,8 @@ def test_small_campaign_shows_the_papers_findings(reference: Path):
 
 
 def test_same_tables_with_two_workers_and_a_local_dask_cluster(
-        small: Scenario, reference: Path, tmp_path: Path):
+    small: Scenario, reference: Path, tmp_path: Path
+):
     run_campaign(small, tmp_path / "two", workers=2)
     assert _tables(tmp_path / "two") == _tables(reference)
     run_campaign(small, tmp_path / "dask", workers=2, scheduler="local")
@@ -84,7 +96,8 @@ def test_same_tables_with_two_workers_and_a_local_dask_cluster(
 
 
 def test_resume_after_an_interruption_gives_the_same_tables(
-        small: Scenario, reference: Path, tmp_path: Path):
+    small: Scenario, reference: Path, tmp_path: Path
+):
     seen: list[RunRecord] = []
 
     def interrupt(record: RunRecord) -> None:
@@ -171,18 +184,38 @@ def test_cli_json_plot_and_errors(tmp_path: Path, capsys: pytest.CaptureFixture[
     scene = tmp_path / "tiny.toml"
     scene.write_text(
         'name = "tiny"\nseed = 3\nduration = 4.0\n[crowd]\nsize = 20\ncount = 25\n'
-        '[mpc]\nmethod = "safe"\ndtheta_deg = 30.0\niterations = 1\n')
+        '[mpc]\nmethod = "safe"\ndtheta_deg = 30.0\niterations = 1\n'
+    )
     out = tmp_path / "out"
-    code = main(["experiment", str(scene), "--out", str(out), "--crowds", "2", "--json",
-                 "--plot", "--quiet", "--workers", "1"])
+    code = main(
+        [
+            "experiment",
+            str(scene),
+            "--out",
+            str(out),
+            "--crowds",
+            "2",
+            "--json",
+            "--plot",
+            "--quiet",
+            "--workers",
+            "1",
+        ]
+    )
     assert code == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["runs"] == 2 and doc["wall_s"] > 0
     (row,) = doc["summary"]
-    assert {"method", "dtheta_deg", "iterations", "n", "infeasible_iteration_rate",
-            "collision_rate", "failure_rate"} <= set(row)
-    assert (row["method"], row["dtheta_deg"], row["iterations"], row["n"]) == ("safe", 30.0,
-                                                                               1, 2)
+    assert {
+        "method",
+        "dtheta_deg",
+        "iterations",
+        "n",
+        "infeasible_iteration_rate",
+        "collision_rate",
+        "failure_rate",
+    } <= set(row)
+    assert (row["method"], row["dtheta_deg"], row["iterations"], row["n"]) == ("safe", 30.0, 1, 2)
     assert (out / "fig4.png").read_bytes()[:4] == b"\x89PNG"
     assert main(["experiment", "no_such_scenario", "--out", str(out)]) == 2
     assert "not found" in capsys.readouterr().err

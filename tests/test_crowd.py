@@ -42,8 +42,7 @@ def test_constant_velocity_prediction_matches_the_future_positions():
     for i, dt in enumerate(offsets):
         np.testing.assert_allclose(predicted[:, i], crowd.positions(2.0 + dt), atol=1e-12)
     mask = crowd.in_view(2.0, (0.0, 0.0), 4.0)
-    np.testing.assert_array_equal(
-        mask, np.linalg.norm(crowd.positions(2.0), axis=1) <= 4.0)
+    np.testing.assert_array_equal(mask, np.linalg.norm(crowd.positions(2.0), axis=1) <= 4.0)
     assert crowd.predict(2.0, offsets, mask=mask).shape == (int(mask.sum()), 18, 2)
 
 

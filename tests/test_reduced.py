@@ -18,8 +18,10 @@ TOL = 1e-6
 
 @pytest.fixture(scope="module")
 def controllers() -> dict[str, WalkingMPC]:
-    return {m: WalkingMPC(MPCSettings(method=m, dtheta=math.radians(30), iterations=1))
-            for m in ("safe", "sqp")}
+    return {
+        m: WalkingMPC(MPCSettings(method=m, dtheta=math.radians(30), iterations=1))
+        for m in ("safe", "sqp")
+    }
 
 
 def _recheck(run: ReducedRun, settings: MPCSettings) -> float:
@@ -29,12 +31,14 @@ def _recheck(run: ReducedRun, settings: MPCSettings) -> float:
     for k in range(1, len(run.times)):
         foot = run.steps[run.support[k]]
         cop = rectangle_margin(run.cop[k], foot.position, foot.yaw, r.foot_length, r.foot_width)
-        box = com_box_margin(run.com[k], foot.position, foot.yaw, int(foot.side),
-                             r.stride_length, r.stride_width)
+        box = com_box_margin(
+            run.com[k], foot.position, foot.yaw, int(foot.side), r.stride_length, r.stride_width
+        )
         worst = max(worst, -float(cop), -float(box))
     for prev, nxt in zip(run.steps, run.steps[1:], strict=False):
-        cross = leg_crossing_margin(nxt.position, prev.position, prev.yaw, int(prev.side),
-                                    r.separation)
+        cross = leg_crossing_margin(
+            nxt.position, prev.position, prev.yaw, int(prev.side), r.separation
+        )
         worst = max(worst, -float(cross))
     return worst
 
@@ -48,8 +52,9 @@ def test_walking_without_pedestrians_is_always_feasible(controllers, method):
     assert run.com[-1, 0] > 2.5  # walks forward (~0.36 m/s average from rest)
     sides = [int(s.side) for s in run.steps]
     assert all(a == -b for a, b in zip(sides, sides[1:], strict=False))  # feet alternate
-    np.testing.assert_allclose([s.start_time for s in run.steps], 0.8 * np.arange(len(sides)),
-                               atol=1e-9)
+    np.testing.assert_allclose(
+        [s.start_time for s in run.steps], 0.8 * np.arange(len(sides)), atol=1e-9
+    )
 
 
 def test_recorded_trajectory_satisfies_the_true_constraints(controllers):
@@ -58,7 +63,8 @@ def test_recorded_trajectory_satisfies_the_true_constraints(controllers):
     st = controllers["safe"].settings
     assert _recheck(run, st) <= TOL
     np.testing.assert_allclose(
-        run.cop, run.com - st.robot.com_height / st.robot.gravity * run.states[:, :, 2])
+        run.cop, run.com - st.robot.com_height / st.robot.gravity * run.states[:, :, 2]
+    )
     np.testing.assert_allclose(run.pedestrians[-1], crowd.positions(run.end_time))
     assert run.times[39] == 3.9  # exact decimals, no 3.9000000000000004
 

@@ -68,8 +68,11 @@ def test_robot_profile_with_overrides():
         ({"speed": 1.0}, "speed", r"unknown key or table 'speed'; valid keys: .*duration"),
         ({"viewer": {"port": 1}}, "viewer", r"unknown key or table 'viewer'"),
         ({"mpc": {"dtheta": 0.5}}, "mpc.dtheta", r"unknown key 'mpc.dtheta'.*dtheta_deg"),
-        ({"mpc": {"weights": {"cop_weight": 1.0}}}, "mpc.weights.cop_weight",
-         r"valid keys of \[mpc.weights\]: alignment"),
+        (
+            {"mpc": {"weights": {"cop_weight": 1.0}}},
+            "mpc.weights.cop_weight",
+            r"valid keys of \[mpc.weights\]: alignment",
+        ),
         ({"crowd": {"people": 3}}, "crowd.people", r"valid keys of \[crowd\]: area_x"),
         ({"grid": {"dtheta": [0]}}, "grid.dtheta", r"unknown key 'grid.dtheta'"),
     ],
@@ -135,8 +138,12 @@ def test_dtheta_equal_to_the_critical_interval_rejected():
 
 
 def test_resolved_config_records_every_mpc_and_robot_setting():
-    s = scenario_from_mapping({"mpc": {"step_lock": 2, "screening": False},
-                               "robot": {"profile": "talos", "step_width": 0.3}})
+    s = scenario_from_mapping(
+        {
+            "mpc": {"step_lock": 2, "screening": False},
+            "robot": {"profile": "talos", "step_width": 0.3},
+        }
+    )
     d = s.to_dict()
     assert d["mpc"]["step_lock"] == 2 and d["mpc"]["screening"] is False
     assert d["robot"]["step_width"] == 0.3 and d["robot"]["profile"] == "talos"

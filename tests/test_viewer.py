@@ -36,8 +36,16 @@ from steprot.wholebody.profile import talos_robot
 from steprot.wholebody.session import WalkCase, WalkRunner, case_from_scenario
 
 CHROMIUM = Path("/usr/bin/chromium")
-FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-         "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-quic"]
+FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+    "--disable-quic",
+]
 
 
 def wait_for(condition: Callable[[], Any], timeout: float, what: str) -> Any:
@@ -57,8 +65,9 @@ def crowd_case(duration: float) -> WalkCase:
 
 
 # -- without a browser ---------------------------------------------------------------------
-def test_missing_viser_says_how_to_install(monkeypatch: pytest.MonkeyPatch,
-                                           capsys: pytest.CaptureFixture[str]) -> None:
+def test_missing_viser_says_how_to_install(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
     monkeypatch.setitem(sys.modules, "viser", None)  # import viser -> ImportError
     with pytest.raises(ViewerUnavailable, match=r'pip install "steprot\[viewer\]"'):
         require_viewer()
@@ -154,8 +163,9 @@ def test_scene_geometry_uses_reduced_sizes() -> None:
     g = SceneGeometry.from_settings(settings)
     c = math.cos(math.radians(15.0))
     assert g.reduced_foot == pytest.approx(settings.reduced_foot)
-    assert g.com_box == pytest.approx((settings.robot.stride_length * c,
-                                       settings.reduced_stride_width))
+    assert g.com_box == pytest.approx(
+        (settings.robot.stride_length * c, settings.reduced_stride_width)
+    )
     sqp = SceneGeometry.from_settings(dataclasses.replace(settings, method="sqp"))
     assert sqp.com_box == (settings.robot.stride_length, settings.robot.stride_width)
 
@@ -172,8 +182,12 @@ def browser(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Any]:
 
     with sync_playwright() as p:
         context = p.chromium.launch_persistent_context(
-            str(tmp_path_factory.mktemp("chromium-profile")), executable_path=str(CHROMIUM),
-            headless=True, args=FLAGS, viewport={"width": 640, "height": 480})
+            str(tmp_path_factory.mktemp("chromium-profile")),
+            executable_path=str(CHROMIUM),
+            headless=True,
+            args=FLAGS,
+            viewport={"width": 640, "height": 480},
+        )
         yield context
         context.close()
 
@@ -186,25 +200,44 @@ def test_live_view_in_browser(browser: Any, walk_runner: WalkRunner) -> None:
     from steprot.viewer.live import LiveViewer
 
     scenario = load_scenario("scenario_a")
-    viewer = LiveViewer(crowd_case(20.0), crowd_spec=scenario.crowd, seed=scenario.seed,
-                        crowd_id=2, settings=ViewerSettings.lite(port=0), runner=walk_runner)
+    viewer = LiveViewer(
+        crowd_case(20.0),
+        crowd_spec=scenario.crowd,
+        seed=scenario.seed,
+        crowd_id=2,
+        settings=ViewerSettings.lite(port=0),
+        runner=walk_runner,
+    )
     thread = threading.Thread(target=viewer.run, daemon=True)
     thread.start()
     page = browser.new_page()
     try:
         page.goto(f"http://127.0.0.1:{viewer.port}")
-        client = wait_for(lambda: next(iter(viewer.server.get_clients().values()), None),
-                          30.0, "the page to connect")
+        client = wait_for(
+            lambda: next(iter(viewer.server.get_clients().values()), None),
+            30.0,
+            "the page to connect",
+        )
         wait_for(lambda: viewer.sim_time > 0.5, 30.0, "the walk to start")
         page.get_by_text("Connected").wait_for(timeout=10_000)
 
         # The scene holds the robot, pedestrians and footsteps (server side) ...
         names = viewer.scene.node_names
         assert sum(n.startswith("/robot/") for n in names) > 30  # Talos' links and meshes
-        for node in ("/pedestrians/p0", "/pedestrians/p0/safety", "/fov", "/plan/support",
-                     "/plan/support/com_box", "/plan/step0", "/plan/step0/lo",
-                     "/plan/step0/hi", "/plan/step1/reduced", "/plan/com", "/plan/cop",
-                     "/executed/s0"):
+        for node in (
+            "/pedestrians/p0",
+            "/pedestrians/p0/safety",
+            "/fov",
+            "/plan/support",
+            "/plan/support/com_box",
+            "/plan/step0",
+            "/plan/step0/lo",
+            "/plan/step0/hi",
+            "/plan/step1/reduced",
+            "/plan/com",
+            "/plan/cop",
+            "/executed/s0",
+        ):
             assert node in names, node
         assert viewer.scene.steps[0].ends[0].visible  # the interval's extreme rotations
 
@@ -240,8 +273,12 @@ def test_live_view_in_browser(browser: Any, walk_runner: WalkRunner) -> None:
             nodes.box.visible = False
         time.sleep(0.5)
         hidden = render(client)
-        orange = (shown[..., 0] > 170) & (shown[..., 1] > 60) & (shown[..., 1] < 200) & (
-            shown[..., 2] < 100)
+        orange = (
+            (shown[..., 0] > 170)
+            & (shown[..., 1] > 60)
+            & (shown[..., 1] < 200)
+            & (shown[..., 2] < 100)
+        )
         assert orange.sum() > 20  # planned footsteps, drawn (255, 140, 0)
         assert np.abs(shown - hidden).mean() > 1.0
     finally:
@@ -254,8 +291,11 @@ def test_live_view_in_browser(browser: Any, walk_runner: WalkRunner) -> None:
 def test_exported_html_plays_from_file(browser: Any, walk_log: Path, tmp_path: Path) -> None:
     from steprot.viewer.export import export_html
 
-    out = export_html(load_recording(walk_log), tmp_path / "walk.html",
-                      settings=ViewerSettings.lite(replay_fps=10.0))
+    out = export_html(
+        load_recording(walk_log),
+        tmp_path / "walk.html",
+        settings=ViewerSettings.lite(replay_fps=10.0),
+    )
     assert out.stat().st_size > 100_000
     page = browser.new_page()
     try:
@@ -263,9 +303,13 @@ def test_exported_html_plays_from_file(browser: Any, walk_log: Path, tmp_path: P
         page.wait_for_selector("canvas", timeout=20_000)
 
         def playback_time() -> float:
-            values = [float(v) for v in page.eval_on_selector_all(
-                "input[type=hidden]", "els => els.map(e => e.value)")
-                if v.replace(".", "", 1).isdigit()]
+            values = [
+                float(v)
+                for v in page.eval_on_selector_all(
+                    "input[type=hidden]", "els => els.map(e => e.value)"
+                )
+                if v.replace(".", "", 1).isdigit()
+            ]
             return values[0] if values else -1.0
 
         first = wait_for(lambda: playback_time() > 0.0, 30.0, "the playback to start")
@@ -281,8 +325,14 @@ def test_live_controls_rebuild_the_walk(walk_runner: WalkRunner) -> None:
     from steprot.viewer.live import LiveViewer
 
     scenario = load_scenario("scenario_a")
-    viewer = LiveViewer(crowd_case(3.0), crowd_spec=scenario.crowd, seed=scenario.seed,
-                        crowd_id=2, settings=ViewerSettings.lite(port=0), runner=walk_runner)
+    viewer = LiveViewer(
+        crowd_case(3.0),
+        crowd_spec=scenario.crowd,
+        seed=scenario.seed,
+        crowd_id=2,
+        settings=ViewerSettings.lite(port=0),
+        runner=walk_runner,
+    )
     viewer.controls.speed_slider.value = 4.0
     thread = threading.Thread(target=viewer.run, daemon=True)
     thread.start()
@@ -290,8 +340,9 @@ def test_live_controls_rebuild_the_walk(walk_runner: WalkRunner) -> None:
         wait_for(lambda: viewer.sim_time > -1.0, 20.0, "the first walk")
         first_crowd = viewer.case.crowd.initial.copy()  # type: ignore[union-attr]
         viewer.controls.method.value = "sqp"
-        wait_for(lambda: viewer.walks == 2 and viewer.case.mpc.method == "sqp", 10.0,
-                 "the sqp walk")
+        wait_for(
+            lambda: viewer.walks == 2 and viewer.case.mpc.method == "sqp", 10.0, "the sqp walk"
+        )
         viewer.controls.dtheta.value = 10.0
         wait_for(lambda: viewer.walks == 3, 10.0, "the Δθ = 10° walk")
         assert viewer.scene.geometry.reduced_foot == pytest.approx(viewer.case.mpc.reduced_foot)

@@ -24,8 +24,7 @@ from steprot.wholebody.swing import pose_matrix
 
 
 def case(duration: float, speed: float, **changes: object) -> WalkCase:
-    return WalkCase(mpc=talos_mpc(), walk=WalkSettings(),
-                    duration=duration, speed=speed, **changes)  # type: ignore[arg-type]
+    return WalkCase(mpc=talos_mpc(), walk=WalkSettings(), duration=duration, speed=speed, **changes)  # type: ignore[arg-type]
 
 
 def assert_clean(result) -> None:  # type: ignore[no-untyped-def]
@@ -46,8 +45,9 @@ def test_straight_walk(walk_runner: WalkRunner) -> None:
 
 
 def test_turning_walk(walk_runner: WalkRunner) -> None:
-    result = walk_runner.run(case(5.6, 0.2, turn=math.radians(60.0),
-                                  turn_rate=math.radians(15.0) / 0.8))
+    result = walk_runner.run(
+        case(5.6, 0.2, turn=math.radians(60.0), turn_rate=math.radians(15.0) / 0.8)
+    )
     assert_clean(result)
     assert result.max_yaw_change > math.radians(5.0)  # it really turns
     total = math.remainder(result.steps[-1].measured[2], math.tau)
@@ -91,13 +91,16 @@ def test_crossed_feet_are_reported(talos_world: World, stand_state) -> None:  # 
     com = ik.p_world_com()
     monitor = Monitor(talos_world.model)
     data = talos_world.data
-    qpos_idx = talos.joint_qpos_indices(talos_world.model, talos.actuated_joint_names(
-        talos_world.model))
-    targets = np.linspace([p_right[0], p_right[1] + 0.2], [p_right[0] - 0.05, p_right[1] - 0.03],
-                          300)
+    qpos_idx = talos.joint_qpos_indices(
+        talos_world.model, talos.actuated_joint_names(talos_world.model)
+    )
+    targets = np.linspace(
+        [p_right[0], p_right[1] + 0.2], [p_right[0] - 0.05, p_right[1] - 0.03], 300
+    )
     for x, y in targets:  # velocity-limited steps along the way
-        q = ik.solve(pose_matrix(x, y, 0.06, 0.0), T_right, [com[0], p_right[1], com[2]], 0.0,
-                     0.004)
+        q = ik.solve(
+            pose_matrix(x, y, 0.06, 0.0), T_right, [com[0], p_right[1], com[2]], 0.0, 0.004
+        )
         data.qpos[:7] = ik.free_joint_qpos()
         data.qpos[qpos_idx] = q
         mujoco.mj_forward(talos_world.model, data)
@@ -115,17 +118,21 @@ def test_walk_settings_reject_bad_values() -> None:
         WalkSettings(acceleration="measured")
     with pytest.raises(ConfigError, match="state_feedback"):
         WalkSettings(state_feedback=1.5)
+    with pytest.raises(ConfigError, match=r"compliance_feedforward = 1\.0"):
+        WalkSettings(compliance_feedforward=1.0)  # kp / (1 - α): unbounded at α = 1
     with pytest.raises(ConfigError, match="walk.bogus"):
         walk_settings({"bogus": 1})
     assert walk_settings({"step_yaw_tolerance_deg": 3.0}).step_yaw_tolerance == pytest.approx(
-        math.radians(3.0))
+        math.radians(3.0)
+    )
 
 
 def test_walk_case_is_reproducible(walk_runner: WalkRunner) -> None:
     first = walk_runner.run(case(1.6, 0.3))
     second = walk_runner.run(dataclasses.replace(case(1.6, 0.3)))
-    np.testing.assert_allclose([s.measured for s in first.steps],
-                               [s.measured for s in second.steps], atol=1e-9)
+    np.testing.assert_allclose(
+        [s.measured for s in first.steps], [s.measured for s in second.steps], atol=1e-9
+    )
 
 
 def test_talos_profile_has_step_box_and_lock() -> None:
@@ -133,6 +140,47 @@ def test_talos_profile_has_step_box_and_lock() -> None:
     assert mpc.step_lock >= 1
     assert mpc.robot.step_box
     assert mpc.robot.foot_length < talos.SOLE.length  # effective sole inside the real one
+
+
+def test_talos_profile_reads_the_robot_profile() -> None:
+    from steprot.scenario import load_robot_profile, scenario_from_mapping
+
+    profile = load_robot_profile("talos")  # the step box is a robot (scenario) setting
+    assert {"step_forward", "step_backward", "step_width"} <= set(profile)
+    robot = talos_mpc().robot
+    assert (robot.step_forward, robot.step_backward, robot.step_width) == (
+        profile["step_forward"],
+        profile["step_backward"],
+        profile["step_width"],
+    )
+    # A scenario on the Talos profile keeps its own robot values in the whole-body walk.
+    scenario = scenario_from_mapping({"robot": {"profile": "talos", "step_width": 0.25}})
+    assert talos_mpc(scenario.mpc).robot.step_width == 0.25
+
+
+def test_walk_log_carries_its_settings(walk_runner: WalkRunner, tmp_path) -> None:  # type: ignore[no-untyped-def]
+    from steprot.viewer.recording import load_recording
+    from steprot.wholebody.log import WalkLog
+
+    walk = case(0.8, 0.3)
+    log = WalkLog()
+    path = log.save(tmp_path / "walk.npz", walk_runner.run(walk, log=log))
+    mpc, r = walk.mpc, walk.mpc.robot
+    with np.load(path) as a:
+        assert str(a["method"]) == mpc.method
+        assert float(a["dtheta"]) == pytest.approx(mpc.dtheta)
+        assert int(a["iterations"]) == mpc.iterations
+        assert float(a["safety_distance"]) == mpc.safety_distance
+        assert float(a["fov_radius"]) == mpc.fov_radius
+        np.testing.assert_allclose(a["foot_size"], [r.foot_length, r.foot_width])
+        np.testing.assert_allclose(a["stride_size"], [r.stride_length, r.stride_width])
+        intervals = a["mpc_intervals"]  # (M, 3, 2): lo <= yaw <= hi for every planned foot
+        assert intervals.shape == (*a["mpc_footsteps"].shape[:2], 2)
+        yaw = a["mpc_footsteps"][..., 2]
+        assert np.all(intervals[..., 0] <= yaw + 1e-9) and np.all(yaw <= intervals[..., 1] + 1e-9)
+    rec = load_recording(path)
+    assert rec.geometry.foot == (r.foot_length, r.foot_width)
+    assert rec.frame(len(rec.times) - 1).planned[0].interval is not None
 
 
 def test_stop_trajectory_rests_at_goal() -> None:
@@ -143,7 +191,8 @@ def test_stop_trajectory_rests_at_goal() -> None:
     np.testing.assert_allclose(traj.state(0.0), start, atol=1e-12)
     np.testing.assert_allclose(traj.state(1.0 - 1e-9)[:, 0], [0.2, 0.05], atol=1e-6)
     np.testing.assert_allclose(traj.state(1.0 - 1e-9)[:, 1:], 0.0, atol=1e-6)
-    poly = support_polygon([np.array([0.0, 0.1, 0.0]), np.array([0.0, -0.1, 0.0])],
-                           length=0.2, width=0.1, margin=0.02)
+    poly = support_polygon(
+        [np.array([0.0, 0.1, 0.0]), np.array([0.0, -0.1, 0.0])], length=0.2, width=0.1, margin=0.02
+    )
     np.testing.assert_allclose(clip_to_polygon([0.0, 0.0], poly), [0.0, 0.0])
     np.testing.assert_allclose(clip_to_polygon([0.5, 0.0], poly), [0.08, 0.0], atol=1e-12)

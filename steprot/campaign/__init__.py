@@ -8,7 +8,20 @@ from steprot.campaign.summary import GroupSummary, summarise, wilson_interval
 from steprot.campaign.trajectory import Trajectory
 
 __all__ = [
-    "CampaignMismatch", "CampaignResult", "CampaignStore", "GroupSummary", "RunKey",
-    "RunOutput", "RunRecord", "RunTask", "Trajectory", "atomic_write", "campaign_keys",
-    "execute_run", "run_campaign", "simulate_run", "summarise", "wilson_interval",
+    "CampaignMismatch",
+    "CampaignResult",
+    "CampaignStore",
+    "GroupSummary",
+    "RunKey",
+    "RunOutput",
+    "RunRecord",
+    "RunTask",
+    "Trajectory",
+    "atomic_write",
+    "campaign_keys",
+    "execute_run",
+    "run_campaign",
+    "simulate_run",
+    "summarise",
+    "wilson_interval",
 ]

@@ -32,30 +32,68 @@ log = logging.getLogger(__name__)
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``steprot experiment``."""
-    parser.add_argument("scenario", metavar="SCENARIO",
-                        help=f"scenario name ({', '.join(available_scenarios())}) or path to a "
-                        f".toml file")
-    parser.add_argument("--out", type=Path, default=None, metavar="DIR",
-                        help="output directory (default: results/<scenario name>); an "
-                        "existing one made with the same config is resumed")
-    parser.add_argument("--crowds", type=int, default=None, metavar="K",
-                        help="number of stored crowds (default: the scenario's crowd.count)")
-    parser.add_argument("--seed", type=int, default=None, metavar="S",
-                        help="campaign seed (default: the scenario's seed)")
-    parser.add_argument("--workers", type=int, default=None, metavar="W",
-                        help="worker processes (default: every core)")
-    parser.add_argument("--scheduler", default=None, metavar="ADDR",
-                        help="run on Dask: 'local' starts a LocalCluster of W workers, "
-                        "tcp://HOST:PORT joins a running scheduler (needs steprot[cluster])")
-    parser.add_argument("--save-runs", action="store_true",
-                        help="save every run's trajectory under DIR/trajectories/*.npz")
-    parser.add_argument("--plot", action="store_true",
-                        help="also draw Fig. 4 (footsteps, CoM and pedestrian paths) of one run")
-    parser.add_argument("--plot-crowd", type=int, default=None, metavar="ID",
-                        help="crowd of the Fig. 4 run (default: the first that completed the "
-                        "whole duration at the first grid point)")
-    parser.add_argument("--json", action="store_true",
-                        help='print {"runs", "wall_s", "summary": [...]} on stdout')
+    parser.add_argument(
+        "scenario",
+        metavar="SCENARIO",
+        help=f"scenario name ({', '.join(available_scenarios())}) or path to a .toml file",
+    )
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="output directory (default: results/<scenario name>); an "
+        "existing one made with the same config is resumed",
+    )
+    parser.add_argument(
+        "--crowds",
+        type=int,
+        default=None,
+        metavar="K",
+        help="number of stored crowds (default: the scenario's crowd.count)",
+    )
+    parser.add_argument(
+        "--seed",
+        type=int,
+        default=None,
+        metavar="S",
+        help="campaign seed (default: the scenario's seed)",
+    )
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        metavar="W",
+        help="worker processes (default: every core)",
+    )
+    parser.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDR",
+        help="run on Dask: 'local' starts a LocalCluster of W workers, "
+        "tcp://HOST:PORT joins a running scheduler (needs steprot[cluster])",
+    )
+    parser.add_argument(
+        "--save-runs",
+        action="store_true",
+        help="save every run's trajectory under DIR/trajectories/*.npz",
+    )
+    parser.add_argument(
+        "--plot",
+        action="store_true",
+        help="also draw Fig. 4 (footsteps, CoM and pedestrian paths) of one run",
+    )
+    parser.add_argument(
+        "--plot-crowd",
+        type=int,
+        default=None,
+        metavar="ID",
+        help="crowd of the Fig. 4 run (default: the first that completed the "
+        "whole duration at the first grid point)",
+    )
+    parser.add_argument(
+        "--json", action="store_true", help='print {"runs", "wall_s", "summary": [...]} on stdout'
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -64,33 +102,44 @@ def _scenario(args: argparse.Namespace) -> Scenario:
     changes: dict[str, Any] = {}
     if args.crowds is not None:
         if args.crowds < 1:
-            raise ConfigError(f"--crowds {args.crowds} is invalid: it must be >= 1",
-                              field="crowds", value=args.crowds)
+            raise ConfigError(
+                f"--crowds {args.crowds} is invalid: it must be >= 1",
+                field="crowds",
+                value=args.crowds,
+            )
         changes["crowd_count"] = args.crowds
     if args.seed is not None:
         if args.seed < 0:
-            raise ConfigError(f"--seed {args.seed} is invalid: it must be >= 0",
-                              field="seed", value=args.seed)
+            raise ConfigError(
+                f"--seed {args.seed} is invalid: it must be >= 0", field="seed", value=args.seed
+            )
         changes["seed"] = args.seed
     return dataclasses.replace(scenario, **changes) if changes else scenario
 
 
 def _plot_fig4(scenario: Scenario, result: CampaignResult, crowd: int | None) -> Path:
     method, dtheta, iterations = scenario.grid.points()[0]
-    first = [r for r in result.records
-             if (r.key.method, r.key.dtheta_deg, r.key.iterations) == (method, dtheta,
-                                                                       iterations)]
+    first = [
+        r
+        for r in result.records
+        if (r.key.method, r.key.dtheta_deg, r.key.iterations) == (method, dtheta, iterations)
+    ]
     if crowd is None:
         crowd = next((r.key.crowd_id for r in first if r.outcome == "completed"), 0)
     if not 0 <= crowd < scenario.crowd_count:
-        raise ConfigError(f"--plot-crowd {crowd} is out of range 0..{scenario.crowd_count - 1}",
-                          field="plot_crowd", value=crowd)
+        raise ConfigError(
+            f"--plot-crowd {crowd} is out of range 0..{scenario.crowd_count - 1}",
+            field="plot_crowd",
+            value=crowd,
+        )
     key = RunKey(method, dtheta, iterations, crowd)
     run = simulate_run(scenario, key)  # deterministic: the same run as in the table
     settings = scenario.settings_for(method, dtheta, iterations)
-    title = (f"{scenario.name}: {method}, Δθ = {dtheta:g}°, I = {iterations}, crowd {crowd} "
-             f"(M = {scenario.crowd.size}): {run.outcome.value} at t = {run.end_time:g} s, "
-             f"{len(run.steps)} steps")
+    title = (
+        f"{scenario.name}: {method}, Δθ = {dtheta:g}°, I = {iterations}, crowd {crowd} "
+        f"(M = {scenario.crowd.size}): {run.outcome.value} at t = {run.end_time:g} s, "
+        f"{len(run.steps)} steps"
+    )
     png = fig4(run, settings, title=title, pedestrian_radius=scenario.crowd.radius)
     return CampaignStore(result.out_dir, scenario).write("fig4.png", png)
 
@@ -99,8 +148,14 @@ def run(args: argparse.Namespace) -> int:
     """Run ``steprot experiment``."""
     scenario = _scenario(args)
     out = args.out if args.out is not None else Path("results") / scenario.name
-    result = run_campaign(scenario, out, workers=args.workers, scheduler=args.scheduler,
-                          save_runs=args.save_runs, progress=not args.quiet)
+    result = run_campaign(
+        scenario,
+        out,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        save_runs=args.save_runs,
+        progress=not args.quiet,
+    )
     if args.plot:
         path = _plot_fig4(scenario, result, args.plot_crowd)
         log.info("Fig. 4 written to %s", path)
@@ -108,11 +163,17 @@ def run(args: argparse.Namespace) -> int:
         json.dump(result.to_json(), sys.stdout)
         sys.stdout.write("\n")
     else:
-        print(f"{len(result.records)} runs ({result.executed} executed, {result.resumed} "
-              f"resumed) in {result.wall_s:.1f} s -> {result.out_dir}", file=sys.stderr)
+        print(
+            f"{len(result.records)} runs ({result.executed} executed, {result.resumed} "
+            f"resumed) in {result.wall_s:.1f} s -> {result.out_dir}",
+            file=sys.stderr,
+        )
         for g in result.summary:
-            print(f"  {g.method:4s} Δθ={g.dtheta_deg:4g}° I={g.iterations}: infeasible "
-                  f"{100 * g.infeasible_iteration_rate:5.2f} %, collisions "
-                  f"{100 * g.collision_rate:5.1f} %, failures {100 * g.failure_rate:5.1f} % "
-                  f"(n={g.n})", file=sys.stderr)
+            print(
+                f"  {g.method:4s} Δθ={g.dtheta_deg:4g}° I={g.iterations}: infeasible "
+                f"{100 * g.infeasible_iteration_rate:5.2f} %, collisions "
+                f"{100 * g.collision_rate:5.1f} %, failures {100 * g.failure_rate:5.1f} % "
+                f"(n={g.n})",
+                file=sys.stderr,
+            )
     return 0

@@ -121,8 +121,9 @@ def execute_run(task: RunTask) -> RunOutput:
     )
     trajectory = None
     if task.keep_trajectory:
-        settings = task.scenario.settings_for(task.key.method, task.key.dtheta_deg,
-                                              task.key.iterations)
+        settings = task.scenario.settings_for(
+            task.key.method, task.key.dtheta_deg, task.key.iterations
+        )
         crowd = crowd_for(task.scenario.crowd, task.scenario.seed, task.key.crowd_id)
         trajectory = trajectory_of(run, settings, crowd.velocities)
     return RunOutput(record, trajectory)

@@ -69,23 +69,33 @@ def run_dask(tasks: Sequence[RunTask], scheduler: Any, workers: int) -> Iterator
     except ImportError as e:
         raise ConfigError(
             "--scheduler needs Dask distributed, the [cluster] extra: pip install "
-            "'steprot[cluster]'", field="scheduler", value=str(scheduler)) from e
+            "'steprot[cluster]'",
+            field="scheduler",
+            value=str(scheduler),
+        ) from e
     cluster = None
     own_client = not isinstance(scheduler, Client)
     try:
         if isinstance(scheduler, Client):
             client = scheduler
         elif scheduler == "local":
-            cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1,
-                                   processes=True, dashboard_address=None)
+            cluster = LocalCluster(
+                n_workers=max(1, workers),
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+            )
             client = Client(cluster)
         else:
             client = Client(str(scheduler), timeout="20s")
     except (OSError, TimeoutError) as e:
         if cluster is not None:
             cluster.close()
-        raise ConfigError(f"cannot reach the Dask scheduler {scheduler!r}: {e}",
-                          field="scheduler", value=str(scheduler)) from e
+        raise ConfigError(
+            f"cannot reach the Dask scheduler {scheduler!r}: {e}",
+            field="scheduler",
+            value=str(scheduler),
+        ) from e
     log.info("running %d tasks on %s", len(tasks), client)
     futures = [client.submit(execute_run, t, pure=False) for t in tasks]
     try:

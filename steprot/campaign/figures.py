@@ -53,17 +53,26 @@ def fig5(groups: Sequence[GroupSummary], *, title: str = "", dpi: int = 110) -> 
     markers = {"safe": "o", "sqp": "s"}
     for ax, (name, label) in zip(axes, panels, strict=True):
         for method, iterations in lines:
-            rows = sorted((g for g in groups if (g.method, g.iterations) == (method, iterations)),
-                          key=lambda g: g.dtheta_deg)
+            rows = sorted(
+                (g for g in groups if (g.method, g.iterations) == (method, iterations)),
+                key=lambda g: g.dtheta_deg,
+            )
             x = np.array([g.dtheta_deg for g in rows])
             y = np.array([getattr(g, f"{name}_rate") for g in rows])
             lo = np.array([getattr(g, f"{name}_ci_low") for g in rows])
             hi = np.array([getattr(g, f"{name}_ci_high") for g in rows])
             shift = (iterations - 3) * 0.6 + (0.25 if method == "sqp" else -0.25)
-            ax.errorbar(x + shift, 100 * y, yerr=100 * np.vstack([y - lo, hi - y]),
-                        linestyle=styles.get(method, "-"), marker=markers.get(method, "o"),
-                        markersize=4, capsize=2, linewidth=1.2,
-                        label=f"{method}, I = {iterations}")
+            ax.errorbar(
+                x + shift,
+                100 * y,
+                yerr=100 * np.vstack([y - lo, hi - y]),
+                linestyle=styles.get(method, "-"),
+                marker=markers.get(method, "o"),
+                markersize=4,
+                capsize=2,
+                linewidth=1.2,
+                label=f"{method}, I = {iterations}",
+            )
         ax.set_xlabel("Δθ [deg]")
         ax.set_ylabel(f"{label} [%]")
         ax.set_xticks(sorted({g.dtheta_deg for g in groups}))
@@ -80,8 +89,14 @@ def _rectangle(centre: np.ndarray, yaw: float, length: float, width: float) -> n
     return centre + corners @ np.array([[c, s], [-s, c]])
 
 
-def fig4(run: ReducedRun, settings: MPCSettings, *, title: str = "", pedestrian_radius: float
-         = 0.25, dpi: int = 110) -> bytes:
+def fig4(
+    run: ReducedRun,
+    settings: MPCSettings,
+    *,
+    title: str = "",
+    pedestrian_radius: float = 0.25,
+    dpi: int = 110,
+) -> bytes:
     """Fig. 4: every footstep as a rotated rectangle, the CoM path and the pedestrians' paths.
 
     Args:
@@ -106,18 +121,38 @@ def fig4(run: ReducedRun, settings: MPCSettings, *, title: str = "", pedestrian_
     colours_t = plt.cm.viridis(np.linspace(0, 1, len(marks)))
     for i, colour in zip(marks, colours_t, strict=True):
         for k in range(peds.shape[1]):
-            ax.add_patch(plt.Circle(tuple(peds[i, k]), pedestrian_radius, color=colour,
-                                    alpha=0.4, zorder=2, linewidth=0))
-        ax.plot(*run.com[i], marker="o", color=colour, markeredgecolor="k", markersize=6,
-                zorder=7)
+            ax.add_patch(
+                plt.Circle(
+                    tuple(peds[i, k]),
+                    pedestrian_radius,
+                    color=colour,
+                    alpha=0.4,
+                    zorder=2,
+                    linewidth=0,
+                )
+            )
+        ax.plot(*run.com[i], marker="o", color=colour, markeredgecolor="k", markersize=6, zorder=7)
     colours = {Side.LEFT: "tab:blue", Side.RIGHT: "tab:red"}
     for step in run.steps:
         poly = _rectangle(step.position, step.yaw, r.foot_length, r.foot_width)
-        ax.add_patch(Polygon(poly, closed=True, facecolor=colours[step.side], alpha=0.6,
-                             edgecolor=colours[step.side], linewidth=0.8, zorder=5))
+        ax.add_patch(
+            Polygon(
+                poly,
+                closed=True,
+                facecolor=colours[step.side],
+                alpha=0.6,
+                edgecolor=colours[step.side],
+                linewidth=0.8,
+                zorder=5,
+            )
+        )
     ax.plot(run.com[:, 0], run.com[:, 1], color="k", linewidth=1.0, label="CoM", zorder=6)
-    ax.plot([], [], color="0.7", label="pedestrians (x: start; discs and CoM dots every 4 s, "
-            "dark to light)")
+    ax.plot(
+        [],
+        [],
+        color="0.7",
+        label="pedestrians (x: start; discs and CoM dots every 4 s, dark to light)",
+    )
     ax.add_patch(Polygon(np.zeros((3, 2)), facecolor="tab:blue", alpha=0.35, label="left foot"))
     ax.add_patch(Polygon(np.zeros((3, 2)), facecolor="tab:red", alpha=0.35, label="right foot"))
     ax.set_aspect("equal")

@@ -18,12 +18,25 @@ from steprot.errors import ConfigError
 
 KEY_COLUMNS: tuple[str, ...] = ("method", "dtheta_deg", "iterations", "crowd_id")
 RESULT_COLUMNS: tuple[str, ...] = (
-    *KEY_COLUMNS, "seed", "outcome", "end_time_s", "n_qps", "n_infeasible",
-    "max_violation_m", "max_plan_violation_m", "n_violating_plans",
-    "min_pedestrian_distance_m", "n_steps", "fallback_at_end", "event",
+    *KEY_COLUMNS,
+    "seed",
+    "outcome",
+    "end_time_s",
+    "n_qps",
+    "n_infeasible",
+    "max_violation_m",
+    "max_plan_violation_m",
+    "n_violating_plans",
+    "min_pedestrian_distance_m",
+    "n_steps",
+    "fallback_at_end",
+    "event",
 )
 TIMING_COLUMNS: tuple[str, ...] = (
-    *KEY_COLUMNS, "median_iteration_ms", "max_iteration_ms", "run_wall_s",
+    *KEY_COLUMNS,
+    "median_iteration_ms",
+    "max_iteration_ms",
+    "run_wall_s",
 )
 
 
@@ -48,8 +61,9 @@ class RunKey:
     @property
     def name(self) -> str:
         """File-name-safe identifier, e.g. ``sqp-dtheta15-I3-crowd07``."""
-        return (f"{self.method}-dtheta{self.dtheta_deg:g}-I{self.iterations}"
-                f"-crowd{self.crowd_id:02d}")
+        return (
+            f"{self.method}-dtheta{self.dtheta_deg:g}-I{self.iterations}-crowd{self.crowd_id:02d}"
+        )
 
 
 @dataclass(frozen=True)

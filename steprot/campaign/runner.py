@@ -53,14 +53,20 @@ class CampaignResult:
 
     def to_json(self) -> dict[str, Any]:
         """The ``--json`` document."""
-        return {"runs": len(self.records), "wall_s": self.wall_s,
-                "summary": json_summary(self.summary)}
+        return {
+            "runs": len(self.records),
+            "wall_s": self.wall_s,
+            "summary": json_summary(self.summary),
+        }
 
 
 def campaign_keys(scenario: Scenario) -> list[RunKey]:
     """Every run of a scenario's campaign, in canonical order."""
-    return sorted(RunKey(m, d, i, c) for m, d, i in scenario.grid.points()
-                  for c in range(scenario.crowd_count))
+    return sorted(
+        RunKey(m, d, i, c)
+        for m, d, i in scenario.grid.points()
+        for c in range(scenario.crowd_count)
+    )
 
 
 def run_campaign(
@@ -96,8 +102,9 @@ def run_campaign(
     t0 = time.perf_counter()
     n_workers = (os.cpu_count() or 1) if workers is None else workers
     if n_workers < 1:
-        raise ConfigError(f"workers = {workers} is invalid: it must be >= 1", field="workers",
-                          value=workers)
+        raise ConfigError(
+            f"workers = {workers} is invalid: it must be >= 1", field="workers", value=workers
+        )
     store = CampaignStore(out_dir, scenario)
     done = store.open()
     keys = campaign_keys(scenario)
@@ -105,18 +112,27 @@ def run_campaign(
     for stray in set(done) - wanted:  # only possible if records were copied in by hand
         log.warning("ignoring the record of %s, not part of this campaign", stray.name)
         del done[stray]
-    pending = [k for k in keys if k not in done
-               or (save_runs and not store.trajectory_path(k).exists())]
+    pending = [
+        k for k in keys if k not in done or (save_runs and not store.trajectory_path(k).exists())
+    ]
     resumed = len(keys) - len(pending)
     if resumed:
         log.info("resuming %s: %d of %d runs already done", out_dir, resumed, len(keys))
     # Longest first (more Newton iterations) for a balanced pool; order never changes results.
-    tasks = [RunTask(scenario, k, save_runs)
-             for k in sorted(pending, key=lambda k: (-k.iterations, k))]
-    outputs = (run_local(tasks, n_workers) if scheduler is None
-               else run_dask(tasks, scheduler, n_workers))
-    bar = tqdm(total=len(keys), initial=resumed, disable=not progress, unit="run",
-               desc=scenario.name, dynamic_ncols=True)
+    tasks = [
+        RunTask(scenario, k, save_runs) for k in sorted(pending, key=lambda k: (-k.iterations, k))
+    ]
+    outputs = (
+        run_local(tasks, n_workers) if scheduler is None else run_dask(tasks, scheduler, n_workers)
+    )
+    bar = tqdm(
+        total=len(keys),
+        initial=resumed,
+        disable=not progress,
+        unit="run",
+        desc=scenario.name,
+        dynamic_ncols=True,
+    )
     try:
         for output in outputs:
             store.save(output)
@@ -137,6 +153,5 @@ def run_campaign(
     store.write("summary.json", json.dumps([g.row() for g in groups], indent=1) + "\n")
     store.write("fig5.png", fig5(groups, title=f"{scenario.name}: {len(records)} runs"))
     wall = time.perf_counter() - t0
-    log.info("%s: %d runs (%d executed) in %.1f s", scenario.name, len(records),
-             len(tasks), wall)
+    log.info("%s: %d runs (%d executed) in %.1f s", scenario.name, len(records), len(tasks), wall)
     return CampaignResult(Path(out_dir), records, groups, wall, len(tasks), resumed)

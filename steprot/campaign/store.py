@@ -75,15 +75,28 @@ def atomic_write(path: Path, data: bytes | str) -> None:
 
 def provenance() -> dict[str, Any]:
     """Provenance: steprot version, git revision (with a dirty flag), Python and numpy."""
-    info: dict[str, Any] = {"steprot_version": __version__, "python": platform.python_version(),
-                            "numpy": np.__version__, "git_revision": "unknown",
-                            "git_dirty": None}
+    info: dict[str, Any] = {
+        "steprot_version": __version__,
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "git_revision": "unknown",
+        "git_dirty": None,
+    }
     try:
-        rev = subprocess.run(["git", "-C", str(REPO_ROOT), "rev-parse", "HEAD"],
-                             capture_output=True, text=True, check=True, timeout=10)
-        status = subprocess.run(["git", "-C", str(REPO_ROOT), "status", "--porcelain",
-                                 "--untracked-files=no"],
-                                capture_output=True, text=True, check=True, timeout=10)
+        rev = subprocess.run(
+            ["git", "-C", str(REPO_ROOT), "rev-parse", "HEAD"],
+            capture_output=True,
+            text=True,
+            check=True,
+            timeout=10,
+        )
+        status = subprocess.run(
+            ["git", "-C", str(REPO_ROOT), "status", "--porcelain", "--untracked-files=no"],
+            capture_output=True,
+            text=True,
+            check=True,
+            timeout=10,
+        )
         info["git_revision"] = rev.stdout.strip()
         info["git_dirty"] = bool(status.stdout.strip())
     except (OSError, subprocess.SubprocessError):
@@ -137,14 +150,24 @@ class CampaignStore:
                     f"{self.out_dir} holds a campaign made with another configuration ("
                     f"{'; '.join(diffs[:5])}{'; ...' if len(diffs) > 5 else ''}); resume only "
                     f"with the same scenario, --seed and --crowds, or choose a new --out",
-                    field="out", value=str(self.out_dir))
+                    field="out",
+                    value=str(self.out_dir),
+                )
             if manifest.get("git_revision") != here["git_revision"]:
-                log.warning("resuming %s made at git revision %s with revision %s",
-                            self.out_dir, manifest.get("git_revision"), here["git_revision"])
+                log.warning(
+                    "resuming %s made at git revision %s with revision %s",
+                    self.out_dir,
+                    manifest.get("git_revision"),
+                    here["git_revision"],
+                )
         else:
-            manifest = {"format": MANIFEST_FORMAT, "config": config,
-                        "seed": self.scenario.seed, **here,
-                        "created": datetime.now(timezone.utc).isoformat(timespec="seconds")}
+            manifest = {
+                "format": MANIFEST_FORMAT,
+                "config": config,
+                "seed": self.scenario.seed,
+                **here,
+                "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+            }
             atomic_write(self.manifest_path, json.dumps(manifest, indent=2) + "\n")
         return self._finished()
 

@@ -128,21 +128,31 @@ def summarise(records: Iterable[RunRecord]) -> list[GroupSummary]:
         inf_ci = wilson_interval(n_inf, n_qps)
         coll_ci = wilson_interval(len(coll), n)
         fail_ci = wilson_interval(fails, n)
-        out.append(GroupSummary(
-            method=method, dtheta_deg=dtheta, iterations=iterations, n=n, n_qps=n_qps,
-            n_infeasible=n_inf,
-            infeasible_iteration_rate=n_inf / n_qps if n_qps else 0.0,
-            infeasible_iteration_ci_low=inf_ci[0], infeasible_iteration_ci_high=inf_ci[1],
-            collisions=len(coll),
-            previewed_collisions=sum(r.fallback_at_end for r in coll),
-            collision_rate=len(coll) / n, collision_ci_low=coll_ci[0],
-            collision_ci_high=coll_ci[1],
-            failures=fails, failure_rate=fails / n, failure_ci_low=fail_ci[0],
-            failure_ci_high=fail_ci[1],
-            completed=sum(r.outcome == "completed" for r in runs),
-            plan_violation_runs=sum(r.n_violating_plans > 0 for r in runs),
-            plan_violation_rate=sum(r.n_violating_plans > 0 for r in runs) / n,
-        ))
+        out.append(
+            GroupSummary(
+                method=method,
+                dtheta_deg=dtheta,
+                iterations=iterations,
+                n=n,
+                n_qps=n_qps,
+                n_infeasible=n_inf,
+                infeasible_iteration_rate=n_inf / n_qps if n_qps else 0.0,
+                infeasible_iteration_ci_low=inf_ci[0],
+                infeasible_iteration_ci_high=inf_ci[1],
+                collisions=len(coll),
+                previewed_collisions=sum(r.fallback_at_end for r in coll),
+                collision_rate=len(coll) / n,
+                collision_ci_low=coll_ci[0],
+                collision_ci_high=coll_ci[1],
+                failures=fails,
+                failure_rate=fails / n,
+                failure_ci_low=fail_ci[0],
+                failure_ci_high=fail_ci[1],
+                completed=sum(r.outcome == "completed" for r in runs),
+                plan_violation_runs=sum(r.n_violating_plans > 0 for r in runs),
+                plan_violation_rate=sum(r.n_violating_plans > 0 for r in runs) / n,
+            )
+        )
     return out
 
 
@@ -150,11 +160,17 @@ def json_summary(groups: Iterable[GroupSummary]) -> list[dict[str, Any]]:
     """The ``--json`` form: the Fig. 5 rates and their intervals per group."""
     return [
         {
-            "method": g.method, "dtheta_deg": g.dtheta_deg, "iterations": g.iterations,
-            "n": g.n, "infeasible_iteration_rate": g.infeasible_iteration_rate,
-            "collision_rate": g.collision_rate, "failure_rate": g.failure_rate,
-            "infeasible_iteration_ci": [g.infeasible_iteration_ci_low,
-                                        g.infeasible_iteration_ci_high],
+            "method": g.method,
+            "dtheta_deg": g.dtheta_deg,
+            "iterations": g.iterations,
+            "n": g.n,
+            "infeasible_iteration_rate": g.infeasible_iteration_rate,
+            "collision_rate": g.collision_rate,
+            "failure_rate": g.failure_rate,
+            "infeasible_iteration_ci": [
+                g.infeasible_iteration_ci_low,
+                g.infeasible_iteration_ci_high,
+            ],
             "collision_ci": [g.collision_ci_low, g.collision_ci_high],
             "failure_ci": [g.failure_ci_low, g.failure_ci_high],
         }

@@ -74,8 +74,9 @@ class Trajectory:
             return cls({name: data[name] for name in data.files})
 
 
-def trajectory_of(run: ReducedRun, settings: MPCSettings,
-                  pedestrian_velocities: np.ndarray) -> Trajectory:
+def trajectory_of(
+    run: ReducedRun, settings: MPCSettings, pedestrian_velocities: np.ndarray
+) -> Trajectory:
     """Collect the saved-run arrays of a reduced run.
 
     Args:
@@ -87,8 +88,10 @@ def trajectory_of(run: ReducedRun, settings: MPCSettings,
         The :class:`Trajectory`.
     """
     r = settings.robot
-    steps = np.array([[s.position[0], s.position[1], s.yaw, int(s.side), s.start_time]
-                      for s in run.steps], dtype=float).reshape(-1, 5)
+    steps = np.array(
+        [[s.position[0], s.position[1], s.yaw, int(s.side), s.start_time] for s in run.steps],
+        dtype=float,
+    ).reshape(-1, 5)
     velocities = np.asarray(pedestrian_velocities, dtype=float).reshape(-1, 2)
     arrays: dict[str, Any] = {
         "format": np.array(FORMAT),

@@ -118,8 +118,9 @@ class Crowd:
         d = self.positions(time_s) - np.asarray(centre, dtype=float)
         return np.einsum("ij,ij->i", d, d) <= radius * radius
 
-    def predict(self, time_s: float, offsets: npt.ArrayLike, *,
-                mask: npt.ArrayLike | None = None) -> np.ndarray:
+    def predict(
+        self, time_s: float, offsets: npt.ArrayLike, *, mask: npt.ArrayLike | None = None
+    ) -> np.ndarray:
         """Constant-velocity prediction over a horizon, as the MPC sees it.
 
         Args:

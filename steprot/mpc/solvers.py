@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import logging
 import time
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -190,7 +191,11 @@ def _solve_qpsolvers(
     problem = qpsolvers.Problem(H, g, G, h)
     t0 = time.perf_counter()
     try:
-        solution = qpsolvers.solve_problem(problem, solver=solver)
+        with warnings.catch_warnings():
+            # Backends warn about sparse conversions and about the infeasible problems that
+            # this function reports as a status anyway.
+            warnings.simplefilter("ignore")
+            solution = qpsolvers.solve_problem(problem, solver=solver)
     except qpsolvers.SolverNotFound as e:
         raise SolverError(f"QP solver {solver!r} is not available: {e}") from e
     except Exception as e:  # noqa: BLE001 - a backend's own failure is an outcome, not a crash

@@ -67,7 +67,16 @@ from steprot.scenario.loader import (
 from steprot.scenario.values import PASSTHROUGH_TABLES
 
 __all__ = [
-    "PASSTHROUGH_TABLES", "REPO_ROOT", "ROBOTS_DIR", "SCENES_DIR", "Grid", "Scenario",
-    "available_scenarios", "load_robot_profile", "load_scenario", "resolve_scenario_path",
-    "robot_profiles", "scenario_from_mapping",
+    "PASSTHROUGH_TABLES",
+    "REPO_ROOT",
+    "ROBOTS_DIR",
+    "SCENES_DIR",
+    "Grid",
+    "Scenario",
+    "available_scenarios",
+    "load_robot_profile",
+    "load_scenario",
+    "resolve_scenario_path",
+    "robot_profiles",
+    "scenario_from_mapping",
 ]

@@ -32,25 +32,33 @@ class Grid:
     def __post_init__(self) -> None:
         for name in ("methods", "dtheta_deg", "iterations"):
             if not getattr(self, name):
-                raise ConfigError(f"Grid.{name} is empty: give at least one value",
-                                  field=name, value=getattr(self, name))
+                raise ConfigError(
+                    f"Grid.{name} is empty: give at least one value",
+                    field=name,
+                    value=getattr(self, name),
+                )
         for m in self.methods:
             if m not in METHODS:
-                raise ConfigError(f"Grid.methods contains unknown method {m!r}; valid "
-                                  f"methods: {', '.join(METHODS)}", field="methods", value=m)
+                raise ConfigError(
+                    f"Grid.methods contains unknown method {m!r}; valid "
+                    f"methods: {', '.join(METHODS)}",
+                    field="methods",
+                    value=m,
+                )
         for i in self.iterations:
             if i < 1:
-                raise ConfigError(f"Grid.iterations contains {i}: it must be >= 1",
-                                  field="iterations", value=i)
+                raise ConfigError(
+                    f"Grid.iterations contains {i}: it must be >= 1", field="iterations", value=i
+                )
         for d in self.dtheta_deg:
             if not d >= 0:
-                raise ConfigError(f"Grid.dtheta_deg contains {d}: it must be >= 0",
-                                  field="dtheta_deg", value=d)
+                raise ConfigError(
+                    f"Grid.dtheta_deg contains {d}: it must be >= 0", field="dtheta_deg", value=d
+                )
 
     def points(self) -> list[tuple[str, float, int]]:
         """Every ``(method, Δθ [deg], I)``, in grid order."""
-        return [(m, d, i) for m in self.methods for d in self.dtheta_deg
-                for i in self.iterations]
+        return [(m, d, i) for m in self.methods for d in self.dtheta_deg for i in self.iterations]
 
 
 @dataclass(frozen=True)
@@ -90,26 +98,37 @@ class Scenario:
 
     def __post_init__(self) -> None:
         if self.seed < 0:
-            raise ConfigError(f"seed = {self.seed} is invalid: it must be >= 0", field="seed",
-                              value=self.seed)
+            raise ConfigError(
+                f"seed = {self.seed} is invalid: it must be >= 0", field="seed", value=self.seed
+            )
         if not self.duration > 0:
-            raise ConfigError(f"duration = {self.duration} is invalid: it must be > 0 s",
-                              field="duration", value=self.duration)
+            raise ConfigError(
+                f"duration = {self.duration} is invalid: it must be > 0 s",
+                field="duration",
+                value=self.duration,
+            )
         if self.crowd_count < 1:
-            raise ConfigError(f"crowd.count = {self.crowd_count} is invalid: it must be >= 1",
-                              field="crowd.count", value=self.crowd_count)
+            raise ConfigError(
+                f"crowd.count = {self.crowd_count} is invalid: it must be >= 1",
+                field="crowd.count",
+                value=self.crowd_count,
+            )
         if not self.violation_tolerance >= 0:
-            raise ConfigError(f"violation_tolerance = {self.violation_tolerance} is invalid: "
-                              f"it must be >= 0 m", field="violation_tolerance",
-                              value=self.violation_tolerance)
+            raise ConfigError(
+                f"violation_tolerance = {self.violation_tolerance} is invalid: it must be >= 0 m",
+                field="violation_tolerance",
+                value=self.violation_tolerance,
+            )
         for method, dtheta_deg, iterations in self.grid.points():
             try:
                 self.settings_for(method, dtheta_deg, iterations)
             except ConfigError as e:
-                raise ConfigError(f"grid point (method={method}, dtheta_deg={dtheta_deg:g}, "
-                                  f"iterations={iterations}): {e}", field="grid.dtheta_deg"
-                                  if e.field == "dtheta" else f"grid.{e.field}",
-                                  value=e.value) from e
+                raise ConfigError(
+                    f"grid point (method={method}, dtheta_deg={dtheta_deg:g}, "
+                    f"iterations={iterations}): {e}",
+                    field="grid.dtheta_deg" if e.field == "dtheta" else f"grid.{e.field}",
+                    value=e.value,
+                ) from e
 
     @property
     def walk(self) -> Mapping[str, Any]:
@@ -118,8 +137,9 @@ class Scenario:
 
     def settings_for(self, method: str, dtheta_deg: float, iterations: int) -> MPCSettings:
         """MPC settings of one grid point."""
-        return dataclasses.replace(self.mpc, method=method, dtheta=math.radians(dtheta_deg),
-                                   iterations=iterations)
+        return dataclasses.replace(
+            self.mpc, method=method, dtheta=math.radians(dtheta_deg), iterations=iterations
+        )
 
     def to_dict(self) -> dict[str, Any]:
         """The resolved scenario in the file schema (degrees, every field explicit).
@@ -128,9 +148,14 @@ class Scenario:
         beside its results.
         """
         st, r = self.mpc, self.mpc.robot
-        robot = {"profile": self.robot_profile,
-                 **{f.name: getattr(r, f.name) for f in dataclasses.fields(r)
-                    if getattr(r, f.name) is not None}}
+        robot = {
+            "profile": self.robot_profile,
+            **{
+                f.name: getattr(r, f.name)
+                for f in dataclasses.fields(r)
+                if getattr(r, f.name) is not None
+            },
+        }
         # Every MPCSettings field (so that a new one is recorded, and checked on resume);
         # TOML has no null: None is omitted, except screening, which writes false.
         mpc: dict[str, Any] = {"dtheta_deg": round(math.degrees(st.dtheta), 9)}
@@ -144,17 +169,26 @@ class Scenario:
                 mpc["screening"] = False if value is None else value
             elif value is not None:
                 mpc[f.name] = value
-        crowd = {**{f.name: getattr(self.crowd, f.name)
-                    for f in dataclasses.fields(self.crowd)}, "count": self.crowd_count}
+        crowd = {
+            **{f.name: getattr(self.crowd, f.name) for f in dataclasses.fields(self.crowd)},
+            "count": self.crowd_count,
+        }
         crowd["area_x"], crowd["area_y"] = list(crowd["area_x"]), list(crowd["area_y"])
         return {
-            "name": self.name, "description": self.description, "seed": self.seed,
-            "duration": self.duration, "reference_velocity": list(self.reference_velocity),
-            "violation_tolerance": self.violation_tolerance, "robot": robot, "mpc": mpc,
+            "name": self.name,
+            "description": self.description,
+            "seed": self.seed,
+            "duration": self.duration,
+            "reference_velocity": list(self.reference_velocity),
+            "violation_tolerance": self.violation_tolerance,
+            "robot": robot,
+            "mpc": mpc,
             "crowd": crowd,
-            "grid": {"methods": list(self.grid.methods),
-                     "dtheta_deg": list(self.grid.dtheta_deg),
-                     "iterations": list(self.grid.iterations)},
+            "grid": {
+                "methods": list(self.grid.methods),
+                "dtheta_deg": list(self.grid.dtheta_deg),
+                "iterations": list(self.grid.iterations),
+            },
             **{k: _plain(v) for k, v in self.extras.items()},
         }
 
@@ -163,5 +197,3 @@ def _plain(value: Any) -> Any:
     if isinstance(value, Mapping):
         return {k: _plain(v) for k, v in value.items()}
     return value
-
-

@@ -56,13 +56,19 @@ def load_robot_profile(name: str) -> dict[str, Any]:
         return {"name": "paper"}
     path = ROBOTS_DIR / name / "profile.toml"
     if not path.is_file():
-        raise ConfigError(f"robot.profile = {name!r} is unknown; valid profiles: "
-                          f"{', '.join(robot_profiles())}", field="robot.profile", value=name)
+        raise ConfigError(
+            f"robot.profile = {name!r} is unknown; valid profiles: {', '.join(robot_profiles())}",
+            field="robot.profile",
+            value=name,
+        )
     data = _read_toml(path)
     unknown = sorted(set(data) - {"robot"})
     if unknown or not isinstance(data.get("robot"), Mapping):
-        raise ConfigError(f"{path}: a robot profile holds exactly one [robot] table",
-                          field="robot.profile", value=name)
+        raise ConfigError(
+            f"{path}: a robot profile holds exactly one [robot] table",
+            field="robot.profile",
+            value=name,
+        )
     values = parse_table("robot", data["robot"], ROBOT_SCHEMA)
     values.setdefault("name", name)
     return values
@@ -109,8 +115,9 @@ def _read_toml(path: Path) -> dict[str, Any]:
         raise ConfigError(f"{path} is not valid TOML: {e}", field=None, value=str(path)) from e
 
 
-def scenario_from_mapping(data: Mapping[str, Any], *, source: Path | None = None,
-                          default_name: str = "scenario") -> Scenario:
+def scenario_from_mapping(
+    data: Mapping[str, Any], *, source: Path | None = None, default_name: str = "scenario"
+) -> Scenario:
     """Build a :class:`Scenario` from parsed TOML (or :meth:`Scenario.to_dict` output).
 
     Raises:
@@ -122,28 +129,51 @@ def scenario_from_mapping(data: Mapping[str, Any], *, source: Path | None = None
     robot = build_config("robot", RobotParams, {**load_robot_profile(profile), **robot_kw})
 
     mpc_kw = parse_table("mpc", top.get("mpc", {}), MPC_SCHEMA)
-    weights = build_config("mpc.weights", Weights,
-                     parse_table("mpc.weights", mpc_kw.pop("weights", {}), WEIGHTS_SCHEMA))
+    weights = build_config(
+        "mpc.weights",
+        Weights,
+        parse_table("mpc.weights", mpc_kw.pop("weights", {}), WEIGHTS_SCHEMA),
+    )
     dtheta_deg = mpc_kw.pop("dtheta_deg", 30.0)
     mpc_kw["dtheta"] = math.radians(dtheta_deg)
-    mpc = build_config("mpc", MPCSettings, {**mpc_kw, "robot": robot, "weights": weights},
-                 renamed={"dtheta": "dtheta_deg"})
+    mpc = build_config(
+        "mpc",
+        MPCSettings,
+        {**mpc_kw, "robot": robot, "weights": weights},
+        renamed={"dtheta": "dtheta_deg"},
+    )
 
     crowd_kw = parse_table("crowd", top.get("crowd", {}), CROWD_SCHEMA)
     count = crowd_kw.pop("count", 25)
     crowd = build_config("crowd", CrowdSpec, crowd_kw)
 
     # Without [grid] (or for a key it omits) the campaign runs the single point of [mpc].
-    grid_kw = {"methods": (mpc.method,), "dtheta_deg": (dtheta_deg,),
-               "iterations": (mpc.iterations,),
-               **parse_table("grid", top.get("grid", {}), GRID_SCHEMA)}
+    grid_kw = {
+        "methods": (mpc.method,),
+        "dtheta_deg": (dtheta_deg,),
+        "iterations": (mpc.iterations,),
+        **parse_table("grid", top.get("grid", {}), GRID_SCHEMA),
+    }
     grid = build_config("grid", Grid, grid_kw)
 
-    scalars: dict[str, Any] = {k: top[k] for k in ("seed", "duration", "reference_velocity",
-                                   "violation_tolerance", "description") if k in top}
+    scalars: dict[str, Any] = {
+        k: top[k]
+        for k in ("seed", "duration", "reference_velocity", "violation_tolerance", "description")
+        if k in top
+    }
     extras = {k: copy.deepcopy(top[k]) for k in PASSTHROUGH_TABLES if k in top}
-    return build_config("", Scenario, {"name": top.get("name", default_name), **scalars, "mpc": mpc,
-                                 "crowd": crowd, "crowd_count": count, "grid": grid,
-                                 "robot_profile": profile, "extras": extras,
-                                 "source": source})
-
+    return build_config(
+        "",
+        Scenario,
+        {
+            "name": top.get("name", default_name),
+            **scalars,
+            "mpc": mpc,
+            "crowd": crowd,
+            "crowd_count": count,
+            "grid": grid,
+            "robot_profile": profile,
+            "extras": extras,
+            "source": source,
+        },
+    )

@@ -21,14 +21,12 @@ Check = Callable[[str, Any], Any]
 
 
 def _fail(key: str, value: Any, expected: str) -> ConfigError:
-    return ConfigError(f"{key} = {value!r} is invalid: expected {expected}", field=key,
-                       value=value)
+    return ConfigError(f"{key} = {value!r} is invalid: expected {expected}", field=key, value=value)
 
 
 def as_float(key: str, value: Any) -> float:
     """A finite number (TOML integer or float) as a float."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(
-            value):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise _fail(key, value, "a finite number")
     return float(value)
 
@@ -56,6 +54,7 @@ def as_pair(key: str, value: Any) -> tuple[float, float]:
 
 def list_of(check: Check) -> Check:
     """A check of a non-empty list without duplicates whose items pass ``check``."""
+
     def parse(key: str, value: Any) -> tuple[Any, ...]:
         if not isinstance(value, (list, tuple)) or not value:
             raise _fail(key, value, "a non-empty list")
@@ -81,8 +80,11 @@ def as_table(key: str, value: Any) -> dict[str, Any]:
     return dict(value)
 
 
-def parse_table(path: str, data: Mapping[str, Any], schema: Mapping[str, Check],
-                 ) -> dict[str, Any]:
+def parse_table(
+    path: str,
+    data: Mapping[str, Any],
+    schema: Mapping[str, Check],
+) -> dict[str, Any]:
     """Check a table's keys against a schema and convert its values."""
     unknown = sorted(set(data) - set(schema))
     if unknown:
@@ -97,8 +99,12 @@ def parse_table(path: str, data: Mapping[str, Any], schema: Mapping[str, Check],
     return {k: schema[k](f"{path}.{k}" if path else k, v) for k, v in data.items()}
 
 
-def build_config(path: str, cls: Callable[..., Any], kwargs: dict[str, Any],
-           renamed: Mapping[str, str] | None = None) -> Any:
+def build_config(
+    path: str,
+    cls: Callable[..., Any],
+    kwargs: dict[str, Any],
+    renamed: Mapping[str, str] | None = None,
+) -> Any:
     """Construct a config dataclass; its ConfigError is re-raised naming the file key."""
     try:
         return cls(**kwargs)
@@ -109,30 +115,60 @@ def build_config(path: str, cls: Callable[..., Any], kwargs: dict[str, Any],
 
 
 ROBOT_SCHEMA: dict[str, Check] = {
-    "name": as_str, "com_height": as_float, "gravity": as_float, "foot_length": as_float,
-    "foot_width": as_float, "stride_length": as_float, "stride_width": as_float,
-    "foot_separation": as_float, "step_forward": as_float, "step_backward": as_float,
-    "step_width": as_float, "capture_margin": as_float,
+    "name": as_str,
+    "com_height": as_float,
+    "gravity": as_float,
+    "foot_length": as_float,
+    "foot_width": as_float,
+    "stride_length": as_float,
+    "stride_width": as_float,
+    "foot_separation": as_float,
+    "step_forward": as_float,
+    "step_backward": as_float,
+    "step_width": as_float,
+    "capture_margin": as_float,
 }
 MPC_SCHEMA: dict[str, Check] = {
-    "sampling_time": as_float, "horizon": as_int, "samples_per_step": as_int, "free_steps": as_int,
-    "method": as_str, "dtheta_deg": as_float, "iterations": as_int, "solver": as_str,
-    "safety_distance": as_float, "fov_radius": as_float, "screening": as_screening,
-    "step_lock": as_int, "weights": as_table,
+    "sampling_time": as_float,
+    "horizon": as_int,
+    "samples_per_step": as_int,
+    "free_steps": as_int,
+    "method": as_str,
+    "dtheta_deg": as_float,
+    "iterations": as_int,
+    "solver": as_str,
+    "safety_distance": as_float,
+    "fov_radius": as_float,
+    "screening": as_screening,
+    "step_lock": as_int,
+    "weights": as_table,
 }
 WEIGHTS_SCHEMA: dict[str, Check] = {f.name: as_float for f in dataclasses.fields(Weights)}
 CROWD_SCHEMA: dict[str, Check] = {
-    "size": as_int, "velocity_x": as_float, "velocity_y_std": as_float, "area_x": as_pair,
-    "area_y": as_pair, "radius": as_float, "height": as_float, "count": as_int,
+    "size": as_int,
+    "velocity_x": as_float,
+    "velocity_y_std": as_float,
+    "area_x": as_pair,
+    "area_y": as_pair,
+    "radius": as_float,
+    "height": as_float,
+    "count": as_int,
 }
 GRID_SCHEMA: dict[str, Check] = {
-    "methods": list_of(as_str), "dtheta_deg": list_of(as_float), "iterations": list_of(as_int),
+    "methods": list_of(as_str),
+    "dtheta_deg": list_of(as_float),
+    "iterations": list_of(as_int),
 }
 TOP_SCHEMA: dict[str, Check] = {
-    "name": as_str, "description": as_str, "seed": as_int, "duration": as_float,
-    "reference_velocity": as_pair, "violation_tolerance": as_float, "robot": as_table,
-    "mpc": as_table, "crowd": as_table, "grid": as_table,
+    "name": as_str,
+    "description": as_str,
+    "seed": as_int,
+    "duration": as_float,
+    "reference_velocity": as_pair,
+    "violation_tolerance": as_float,
+    "robot": as_table,
+    "mpc": as_table,
+    "crowd": as_table,
+    "grid": as_table,
     **{name: as_table for name in PASSTHROUGH_TABLES},
 }
-
-

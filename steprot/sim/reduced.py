@@ -197,8 +197,11 @@ def simulate(
     x = np.zeros((2, 3))
     x[:, 0] = np.asarray(initial_com, dtype=float)
     support = initial_support or Footstep(x[:, 0].copy(), 0.0, Side.RIGHT, (0.0, 0.0))
-    steps = [ExecutedStep(np.asarray(support.position, float), float(support.yaw),
-                          Side(support.side), 0.0)]
+    steps = [
+        ExecutedStep(
+            np.asarray(support.position, float), float(support.yaw), Side(support.side), 0.0
+        )
+    ]
     phase = 0
     n_ticks = int(round(duration / tau))
     k_ped = 0 if crowd is None else crowd.velocities.shape[0]
@@ -210,7 +213,8 @@ def simulate(
     else:
         ped_velocities = np.asarray(crowd.velocities, dtype=float)
         ped_track = np.asarray(crowd.positions(0.0), dtype=float)[None] + (
-            sample_times[:, None, None] * ped_velocities[None])
+            sample_times[:, None, None] * ped_velocities[None]
+        )
     times = [0.0]
     states = [x.copy()]
     cops = [cop(x, r.com_height, r.gravity)]
@@ -227,7 +231,10 @@ def simulate(
         # Rounded so that times are exact decimals in every table (no 3.9000000000000004).
         t = round(k * tau, 9)
         plan = mpc.step(
-            x, support, phase, np.asarray(ref_fn(t), dtype=float),
+            x,
+            support,
+            phase,
+            np.asarray(ref_fn(t), dtype=float),
             pedestrian_positions=ped_track[k],
             pedestrian_velocities=ped_velocities,
             time_s=t,
@@ -264,10 +271,10 @@ def simulate(
         if phase == s_per:
             phase = 0
             if nxt is not None:  # (resting, the robot stays on its foot)
-                support = Footstep(nxt.position.copy(), nxt.yaw, nxt.side,
-                                   (nxt.yaw, nxt.yaw), 0)
-                steps.append(ExecutedStep(support.position, support.yaw, support.side,
-                                          (k + 1) * tau))
+                support = Footstep(nxt.position.copy(), nxt.yaw, nxt.side, (nxt.yaw, nxt.yaw), 0)
+                steps.append(
+                    ExecutedStep(support.position, support.yaw, support.side, (k + 1) * tau)
+                )
                 landed = True
         t1 = round((k + 1) * tau, 9)
         p = cop(x, r.com_height, r.gravity)
@@ -276,8 +283,7 @@ def simulate(
         cops.append(p)
         support_idx.append(len(steps) - 1)
 
-        viol, what = _true_violation(st, x, p, steps, landed=landed,
-                                     resting=fallback.resting)
+        viol, what = _true_violation(st, x, p, steps, landed=landed, resting=fallback.resting)
         max_viol = max(max_viol, viol)
         if k_ped:
             d = ped_track[k + 1] - x[:, 0]
@@ -287,8 +293,10 @@ def simulate(
             if viol > violation_tolerance:
                 outcome, event = Outcome.FAILURE, f"t={t1:.1f} s: {what} violated by {viol:.3g} m"
             elif k_ped and dist < st.safety_distance - violation_tolerance:
-                outcome, event = (Outcome.COLLISION,
-                                  f"t={t1:.1f} s: CoM {dist:.3f} m from a pedestrian")
+                outcome, event = (
+                    Outcome.COLLISION,
+                    f"t={t1:.1f} s: CoM {dist:.3f} m from a pedestrian",
+                )
         if outcome is not Outcome.COMPLETED and stop_on_event:
             break
 
@@ -333,8 +341,13 @@ def _come_to_rest(x: np.ndarray, capture: np.ndarray, omega: float, tau: float) 
 
 
 def _true_violation(
-    settings: MPCSettings, x: np.ndarray, p: np.ndarray, steps: list[ExecutedStep], *,
-    landed: bool, resting: bool = False,
+    settings: MPCSettings,
+    x: np.ndarray,
+    p: np.ndarray,
+    steps: list[ExecutedStep],
+    *,
+    landed: bool,
+    resting: bool = False,
 ) -> tuple[float, str]:
     """Largest violation of (6), (10) and, at a landing, (2), by an executed sample [m].
 
@@ -350,15 +363,17 @@ def _true_violation(
             rectangle_margin(p, foot.position, foot.yaw, r.foot_length, r.foot_width)
         ),
         "CoM in the kinematic box (10)": -float(
-            com_box_margin(x[:, 0], foot.position, foot.yaw, int(foot.side), r.stride_length,
-                           r.stride_width)
+            com_box_margin(
+                x[:, 0], foot.position, foot.yaw, int(foot.side), r.stride_length, r.stride_width
+            )
         ),
     }
     if landed:
         prev = steps[-2]
         checks["leg crossing (2)"] = -float(
-            leg_crossing_margin(foot.position, prev.position, prev.yaw, int(prev.side),
-                                r.separation)
+            leg_crossing_margin(
+                foot.position, prev.position, prev.yaw, int(prev.side), r.separation
+            )
         )
     what = max(checks, key=lambda name: checks[name])
     return max(0.0, checks[what]), what

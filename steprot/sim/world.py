@@ -122,14 +122,26 @@ def build_world_spec(
     # Rendering only (no effect on the physics): a checker floor, a sky, and a directional
     # sun plus headlight so that the floor is lit to the horizon (a spot light at 5 m left
     # everything beyond a few metres black in docs/walk.png).
-    spec.add_texture(name="floor", type=mujoco.mjtTexture.mjTEXTURE_2D,
-                     builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, width=512, height=512,
-                     rgb1=[0.82, 0.82, 0.78], rgb2=[0.68, 0.7, 0.72])
+    spec.add_texture(
+        name="floor",
+        type=mujoco.mjtTexture.mjTEXTURE_2D,
+        builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
+        width=512,
+        height=512,
+        rgb1=[0.82, 0.82, 0.78],
+        rgb2=[0.68, 0.7, 0.72],
+    )
     floor_material = spec.add_material(name="floor", texrepeat=[1.0, 1.0], texuniform=True)
     floor_material.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "floor"
-    spec.add_texture(name="sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
-                     builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT, width=256, height=256,
-                     rgb1=[0.6, 0.75, 0.9], rgb2=[0.95, 0.95, 0.95])
+    spec.add_texture(
+        name="sky",
+        type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
+        builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
+        width=256,
+        height=256,
+        rgb1=[0.6, 0.75, 0.9],
+        rgb2=[0.95, 0.95, 0.95],
+    )
     # Parked pedestrians (1 km away) make the model extent ~1000 m, and MuJoCo scales the
     # clip planes by it (znear = 0.01 extent = 10 m: nothing near the camera was drawn).
     spec.stat.extent = 2.0

@@ -19,22 +19,32 @@ from steprot.viewer.server import ViewerSettings
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``steprot view``."""
-    parser.add_argument("run", help="a `steprot walk --log` file or a run saved by "
-                        "`steprot experiment --save-runs` (.npz)")
-    parser.add_argument("--html", metavar="OUT.html",
-                        help="write a standalone playback page instead of serving")
+    parser.add_argument(
+        "run",
+        help="a `steprot walk --log` file or a run saved by "
+        "`steprot experiment --save-runs` (.npz)",
+    )
+    parser.add_argument(
+        "--html", metavar="OUT.html", help="write a standalone playback page instead of serving"
+    )
     parser.add_argument("--host", default="127.0.0.1", help="interface (default: 127.0.0.1)")
     parser.add_argument("--port", type=int, default=8080, help="port (default: 8080)")
-    parser.add_argument("--fps", type=float, default=20.0,
-                        help="timeline / export frame rate [Hz] (default: 20)")
-    parser.add_argument("--lite", action="store_true",
-                        help="no environment map or shadows (software WebGL)")
+    parser.add_argument(
+        "--fps", type=float, default=20.0, help="timeline / export frame rate [Hz] (default: 20)"
+    )
+    parser.add_argument(
+        "--lite", action="store_true", help="no environment map or shadows (software WebGL)"
+    )
 
 
 def _settings(args: argparse.Namespace, *, lite: bool = False) -> ViewerSettings:
-    return ViewerSettings(host=getattr(args, "host", "127.0.0.1"), port=args.port,
-                          environment_map=not lite, shadows=not lite,
-                          replay_fps=getattr(args, "fps", 20.0))
+    return ViewerSettings(
+        host=getattr(args, "host", "127.0.0.1"),
+        port=args.port,
+        environment_map=not lite,
+        shadows=not lite,
+        replay_fps=getattr(args, "fps", 20.0),
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -48,8 +58,10 @@ def run(args: argparse.Namespace) -> int:
         from steprot.viewer.export import export_html
 
         out = export_html(recording, args.html, settings=settings)
-        print(f"steprot view: wrote {out} ({out.stat().st_size / 1e6:.1f} MB, "
-              f"{recording.duration:.1f} s of {recording.kind} run)")
+        print(
+            f"steprot view: wrote {out} ({out.stat().st_size / 1e6:.1f} MB, "
+            f"{recording.duration:.1f} s of {recording.kind} run)"
+        )
         return 0
     from steprot.viewer.replay import ReplayViewer
     from steprot.viewer.server import url
@@ -81,8 +93,13 @@ def run_live(args: argparse.Namespace, case: Any) -> int:
     if args.seed is not None:
         scenario = dataclasses.replace(scenario, seed=args.seed)
     crowd_id = int(args.crowd) if str(args.crowd).isdigit() else 0
-    viewer = LiveViewer(case, crowd_spec=scenario.crowd, seed=scenario.seed, crowd_id=crowd_id,
-                        settings=_settings(args))
+    viewer = LiveViewer(
+        case,
+        crowd_spec=scenario.crowd,
+        seed=scenario.seed,
+        crowd_id=crowd_id,
+        settings=_settings(args),
+    )
     print(f"steprot walk: viewer at {url(viewer.server)} (Ctrl-C to stop)", flush=True)
     try:
         viewer.run()

@@ -32,8 +32,7 @@ class Controls:
         on_rebuild: Called (from a viser thread) when a change needs a new walk.
     """
 
-    def __init__(self, server: Any, case: WalkCase, *, seed: int,
-                 on_rebuild: Callable[[], None]):
+    def __init__(self, server: Any, case: WalkCase, *, seed: int, on_rebuild: Callable[[], None]):
         gui, r = server.gui, case.mpc.robot
         self._step_requested = threading.Event()
         with gui.add_folder("Playback"):
@@ -41,16 +40,19 @@ class Controls:
             self.step = gui.add_button("Step", hint="advance one MPC step (0.1 s), paused")
             self.speed_slider = gui.add_slider("Speed (× real time)", 0.1, 4.0, 0.1, 1.0)
         with gui.add_folder("Reference velocity"):
-            self.ref_speed = gui.add_slider("Speed [m/s]", 0.0, 1.0, 0.05,
-                                            round(case.speed, 2))
+            self.ref_speed = gui.add_slider("Speed [m/s]", 0.0, 1.0, 0.05, round(case.speed, 2))
             self.ref_heading = gui.add_slider("Heading offset [deg]", -90.0, 90.0, 5.0, 0.0)
         max_dtheta = math.floor(math.degrees(critical_interval(r.foot_length, r.foot_width)))
         with gui.add_folder("MPC (rebuilds the walk)"):
             self.method = gui.add_dropdown("Method", METHODS, initial_value=case.mpc.method)
-            self.dtheta = gui.add_slider("Δθ [deg]", 0.0, float(max_dtheta - 1), 1.0,
-                                         float(round(math.degrees(case.mpc.dtheta))))
-            self.iterations = gui.add_slider("I (Newton iterations)", 1, 5, 1,
-                                             case.mpc.iterations)
+            self.dtheta = gui.add_slider(
+                "Δθ [deg]",
+                0.0,
+                float(max_dtheta - 1),
+                1.0,
+                float(round(math.degrees(case.mpc.dtheta))),
+            )
+            self.iterations = gui.add_slider("I (Newton iterations)", 1, 5, 1, case.mpc.iterations)
             self.seed = gui.add_number("Crowd seed", seed, min=0, step=1)
             self.restart = gui.add_button("Restart")
             self.new_seed = gui.add_button("Restart with a new seed")
@@ -95,25 +97,29 @@ class Controls:
         Args:
             base: The case's reference (its direction, e.g. a turn, is kept).
         """
+
         def reference(t: float) -> np.ndarray:
             v = np.asarray(base(t), dtype=float)
             n = float(np.linalg.norm(v))
             psi = (math.atan2(v[1], v[0]) if n > 1e-9 else 0.0) + math.radians(
-                float(self.ref_heading.value))
+                float(self.ref_heading.value)
+            )
             return float(self.ref_speed.value) * np.array([math.cos(psi), math.sin(psi)])
 
         return reference
 
-    def build_case(self, base: WalkCase, crowd_spec: CrowdSpec | None,
-                   crowd_id: int) -> WalkCase:
+    def build_case(self, base: WalkCase, crowd_spec: CrowdSpec | None, crowd_id: int) -> WalkCase:
         """The walk the controls describe.
 
         Raises:
             ConfigError: The settings are invalid (e.g. Δθ too large for the foot).
         """
-        mpc = dataclasses.replace(base.mpc, method=str(self.method.value),
-                                  dtheta=math.radians(float(self.dtheta.value)),
-                                  iterations=int(self.iterations.value))
+        mpc = dataclasses.replace(
+            base.mpc,
+            method=str(self.method.value),
+            dtheta=math.radians(float(self.dtheta.value)),
+            iterations=int(self.iterations.value),
+        )
         crowd = base.crowd
         if crowd_spec is not None and crowd is not None:
             crowd = crowd_for(crowd_spec, int(self.seed.value), crowd_id)
@@ -124,8 +130,15 @@ class Controls:
         """Show what the loop is doing."""
         self.status.value = text
 
-    def show_readouts(self, time_s: float, plan: Plan | None, realtime_factor: float,
-                      monitor: Any, min_pedestrian: float, safety_distance: float) -> None:
+    def show_readouts(
+        self,
+        time_s: float,
+        plan: Plan | None,
+        realtime_factor: float,
+        monitor: Any,
+        min_pedestrian: float,
+        safety_distance: float,
+    ) -> None:
         """Update the readouts.
 
         Args:
@@ -142,9 +155,11 @@ class Controls:
             ms = [1e3 * (it.build_time + it.solve_time) for it in plan.iterates]
             self.mpc_time.value = " / ".join(f"{m:.1f}" for m in ms)
             bad = sum(it.status is not QPStatus.OPTIMAL for it in plan.iterates)
-            self.qp_status.value = ", ".join(it.status.value for it in plan.iterates) + (
-                "" if plan.feasible else " (executing the last feasible plan)") + (
-                f" [{bad} not optimal]" if bad else "")
+            self.qp_status.value = (
+                ", ".join(it.status.value for it in plan.iterates)
+                + ("" if plan.feasible else " (executing the last feasible plan)")
+                + (f" [{bad} not optimal]" if bad else "")
+            )
         parts = []
         if monitor is not None:
             parts.append("FELL" if monitor.fell else "standing")

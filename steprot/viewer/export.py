@@ -18,8 +18,9 @@ from steprot.viewer.server import ViewerSettings, start_server, stop_server
 logger = logging.getLogger(__name__)
 
 
-def export_html(recording: Recording, path: str | Path, *,
-                settings: ViewerSettings | None = None) -> Path:
+def export_html(
+    recording: Recording, path: str | Path, *, settings: ViewerSettings | None = None
+) -> Path:
     """Write a standalone playback page of a run.
 
     Args:
@@ -32,9 +33,15 @@ def export_html(recording: Recording, path: str | Path, *,
         The written path. Size: ~6 MB of Talos meshes (base64) plus ~2 kB per frame.
     """
     settings = settings or ViewerSettings()
-    server = start_server(ViewerSettings(
-        host="127.0.0.1", port=0, environment_map=settings.environment_map,
-        shadows=settings.shadows, replay_fps=settings.replay_fps))
+    server = start_server(
+        ViewerSettings(
+            host="127.0.0.1",
+            port=0,
+            environment_map=settings.environment_map,
+            shadows=settings.shadows,
+            replay_fps=settings.replay_fps,
+        )
+    )
     try:
         serializer = server.get_scene_serializer()
         scene = WalkScene(server, recording.geometry, full_robot=recording.full_robot)

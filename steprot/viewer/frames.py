@@ -67,17 +67,28 @@ class SceneGeometry:
     pedestrian_height: float = 1.7
 
     @classmethod
-    def from_settings(cls, settings: MPCSettings, *, pedestrian_radius: float = 0.25,
-                      pedestrian_height: float = 1.7) -> SceneGeometry:
+    def from_settings(
+        cls,
+        settings: MPCSettings,
+        *,
+        pedestrian_radius: float = 0.25,
+        pedestrian_height: float = 1.7,
+    ) -> SceneGeometry:
         """The geometry of an MPC configuration (reduced sizes from its Δθ)."""
         r = settings.robot
         box = (r.stride_length, r.stride_width)
         if settings.method == "safe":
             box = reduced_sizes(settings.dtheta, *box)
-        return cls(foot=(r.foot_length, r.foot_width), reduced_foot=settings.reduced_foot,
-                   com_box=box, com_height=r.com_height,
-                   safety_distance=settings.safety_distance, fov_radius=settings.fov_radius,
-                   pedestrian_radius=pedestrian_radius, pedestrian_height=pedestrian_height)
+        return cls(
+            foot=(r.foot_length, r.foot_width),
+            reduced_foot=settings.reduced_foot,
+            com_box=box,
+            com_height=r.com_height,
+            safety_distance=settings.safety_distance,
+            fov_radius=settings.fov_radius,
+            pedestrian_radius=pedestrian_radius,
+            pedestrian_height=pedestrian_height,
+        )
 
 
 @dataclass(frozen=True)
@@ -129,9 +140,16 @@ def foot_views(plan: Plan) -> tuple[FootView, tuple[FootView, ...]]:
     Returns:
         ``(support, planned)``.
     """
-    views = [FootView(float(f.position[0]), float(f.position[1]), float(f.yaw), int(f.side),
-                      None if f.fixed else (float(f.interval[0]), float(f.interval[1])))
-             for f in plan.footsteps]
+    views = [
+        FootView(
+            float(f.position[0]),
+            float(f.position[1]),
+            float(f.yaw),
+            int(f.side),
+            None if f.fixed else (float(f.interval[0]), float(f.interval[1])),
+        )
+        for f in plan.footsteps
+    ]
     return views[0], tuple(views[1:])
 
 

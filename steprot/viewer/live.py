@@ -36,8 +36,9 @@ class _Interrupt(Exception):
 
 
 def _geometry(case: WalkCase) -> SceneGeometry:
-    return SceneGeometry.from_settings(case.mpc, pedestrian_radius=case.pedestrian_radius,
-                                       pedestrian_height=case.pedestrian_height)
+    return SceneGeometry.from_settings(
+        case.mpc, pedestrian_radius=case.pedestrian_radius, pedestrian_height=case.pedestrian_height
+    )
 
 
 class LiveViewer:
@@ -53,9 +54,16 @@ class LiveViewer:
         runner: Reuses its compiled worlds.
     """
 
-    def __init__(self, case: WalkCase, *, crowd_spec: CrowdSpec | None = None, seed: int = 0,
-                 crowd_id: int = 0, settings: ViewerSettings | None = None,
-                 runner: WalkRunner | None = None):
+    def __init__(
+        self,
+        case: WalkCase,
+        *,
+        crowd_spec: CrowdSpec | None = None,
+        seed: int = 0,
+        crowd_id: int = 0,
+        settings: ViewerSettings | None = None,
+        runner: WalkRunner | None = None,
+    ):
         self.settings = settings or ViewerSettings()
         self.base_case = case
         self.case = case
@@ -95,8 +103,7 @@ class LiveViewer:
         while not self._stop.is_set():
             self._restart.clear()
             try:
-                self.case = self.controls.build_case(self.base_case, self.crowd_spec,
-                                                     self.crowd_id)
+                self.case = self.controls.build_case(self.base_case, self.crowd_spec, self.crowd_id)
             except SteprotError as e:  # e.g. Δθ beyond the critical interval: keep waiting
                 self.controls.show_status(f"cannot start: {e}")
                 self._wait_for_restart()
@@ -131,16 +138,24 @@ class LiveViewer:
         walker = Walker(world, case.mpc, case.walk, ik=self._ik)
         self._ik, self._walker = walker.ik, walker
         self.walks += 1
-        self.controls.show_status(f"walking ({case.mpc.method}, Δθ = "
-                                  f"{math.degrees(case.mpc.dtheta):.0f}°, I = "
-                                  f"{case.mpc.iterations})")
-        result = walker.run(case.duration, self.controls.reference(case.reference()),
-                            case.crowd, on_frame=self._on_frame)
+        self.controls.show_status(
+            f"walking ({case.mpc.method}, Δθ = "
+            f"{math.degrees(case.mpc.dtheta):.0f}°, I = "
+            f"{case.mpc.iterations})"
+        )
+        result = walker.run(
+            case.duration,
+            self.controls.reference(case.reference()),
+            case.crowd,
+            on_frame=self._on_frame,
+        )
         self._draw(world.data, self.sim_time, force=True)
-        self.controls.show_status(f"{result.outcome.value}: {result.distance_m:.2f} m, "
-                                  f"{len(result.steps)} steps"
-                                  + (f" ({result.event})" if result.event else "")
-                                  + ("; passed" if result.passed else "; checks failed"))
+        self.controls.show_status(
+            f"{result.outcome.value}: {result.distance_m:.2f} m, "
+            f"{len(result.steps)} steps"
+            + (f" ({result.event})" if result.event else "")
+            + ("; passed" if result.passed else "; checks failed")
+        )
 
     def _on_frame(self, data: mujoco.MjData, t: float) -> None:
         self.sim_time = t
@@ -195,7 +210,9 @@ class LiveViewer:
         if support is not None and plan is not self._plan_drawn:
             self._plan_drawn = plan
             if not self._executed or (self._executed[-1].x, self._executed[-1].y) != (
-                    support.x, support.y):
+                support.x,
+                support.y,
+            ):
                 self._executed.append(support)
             self._trail.append(com[:2])
             self._trail_array = np.array(self._trail)
@@ -203,17 +220,27 @@ class LiveViewer:
         if len(peds):
             d = float(np.min(np.linalg.norm(peds - com[:2], axis=1)))
             self._min_pedestrian = min(self._min_pedestrian, d)
-        self.scene.update(SceneFrame(
-            time=t, com=com, robot=RobotPose(data.qpos.copy()), pedestrians=peds,
-            support=support, planned=planned, executed=tuple(self._executed),
-            com_preview=None if plan is None else plan.com,
-            cop_preview=None if plan is None else plan.cop, com_trail=self._trail_array))
+        self.scene.update(
+            SceneFrame(
+                time=t,
+                com=com,
+                robot=RobotPose(data.qpos.copy()),
+                pedestrians=peds,
+                support=support,
+                planned=planned,
+                executed=tuple(self._executed),
+                com_preview=None if plan is None else plan.com,
+                cop_preview=None if plan is None else plan.cop,
+                com_trail=self._trail_array,
+            )
+        )
         self._rate_window = [(w, s) for w, s in self._rate_window if now - w < 2.0]
         self._rate_window.append((now, t))
         (w0, s0), (w1, s1) = self._rate_window[0], self._rate_window[-1]
         rtf = (s1 - s0) / (w1 - w0) if w1 > w0 else math.nan
-        self.controls.show_readouts(t, plan, rtf, walker.monitor, self._min_pedestrian,
-                                    case.mpc.safety_distance)
+        self.controls.show_readouts(
+            t, plan, rtf, walker.monitor, self._min_pedestrian, case.mpc.safety_distance
+        )
 
 
 __all__ = ["LiveViewer"]

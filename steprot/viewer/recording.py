@@ -30,8 +30,7 @@ WALK_KEYS = ("t", "qpos", "com", "mpc_t", "mpc_footsteps", "mpc_com", "pedestria
 
 def _foot(row: np.ndarray, interval: np.ndarray | None = None) -> FootView:
     span = None if interval is None else (float(interval[0]), float(interval[1]))
-    return FootView(float(row[0]), float(row[1]), float(row[2]), int(round(float(row[3]))),
-                    span)
+    return FootView(float(row[0]), float(row[1]), float(row[2]), int(round(float(row[3]))), span)
 
 
 @dataclass(frozen=True)
@@ -87,14 +86,22 @@ def _walk_frame(rec: Recording, i: int) -> SceneFrame:
         peds = peds + min(max(w, 0.0), 1.0) * (a["pedestrians"][m + 1] - peds)
     executed = [_foot(a["mpc_footsteps"][0, 0])]
     done = a["step_t"] <= t + 1e-9
-    executed += [_foot(np.array([*row, side])) for row, side in
-                 zip(a["step_measured"][done], a["step_side"][done], strict=True)]
+    executed += [
+        _foot(np.array([*row, side]))
+        for row, side in zip(a["step_measured"][done], a["step_side"][done], strict=True)
+    ]
     trail = a["mpc_state"][: m + 1, :, 0] if "mpc_state" in a else None
-    return SceneFrame(time=t, com=a["com"][i], robot=RobotPose(a["qpos"][i]),
-                      pedestrians=peds, support=_foot(feet[0]),
-                      planned=tuple(_foot(f, s) for f, s in zip(feet[1:], spans[1:], strict=True)),
-                      executed=tuple(executed),
-                      com_preview=a["mpc_com"][m], com_trail=trail)
+    return SceneFrame(
+        time=t,
+        com=a["com"][i],
+        robot=RobotPose(a["qpos"][i]),
+        pedestrians=peds,
+        support=_foot(feet[0]),
+        planned=tuple(_foot(f, s) for f, s in zip(feet[1:], spans[1:], strict=True)),
+        executed=tuple(executed),
+        com_preview=a["mpc_com"][m],
+        com_trail=trail,
+    )
 
 
 def _reduced_frame(rec: Recording, i: int) -> SceneFrame:
@@ -102,10 +109,15 @@ def _reduced_frame(rec: Recording, i: int) -> SceneFrame:
     support = int(a["support"][i])
     steps = [_foot(row) for row in a["footsteps"]]
     com = np.array([*a["com"][i], g.com_height])
-    return SceneFrame(time=float(rec.times[i]), com=com, pedestrians=a["pedestrians"][i],
-                      support=steps[support] if steps else None,
-                      executed=tuple(steps[: support + 1]),
-                      cop_preview=a["cop"][max(0, i - 8): i + 1], com_trail=a["com"][: i + 1])
+    return SceneFrame(
+        time=float(rec.times[i]),
+        com=com,
+        pedestrians=a["pedestrians"][i],
+        support=steps[support] if steps else None,
+        executed=tuple(steps[: support + 1]),
+        cop_preview=a["cop"][max(0, i - 8) : i + 1],
+        com_trail=a["com"][: i + 1],
+    )
 
 
 def _reduced_geometry(a: dict[str, np.ndarray]) -> SceneGeometry:
@@ -113,11 +125,14 @@ def _reduced_geometry(a: dict[str, np.ndarray]) -> SceneGeometry:
     box = (L, W)
     if str(a["method"]) == "safe":
         box = reduced_sizes(float(a["dtheta"]), L, W)
-    return SceneGeometry(foot=tuple(float(v) for v in a["foot_size"]),  # type: ignore[arg-type]
-                         reduced_foot=tuple(float(v) for v in a["reduced_foot_size"]),  # type: ignore[arg-type]
-                         com_box=box, com_height=float(a["com_height"]),
-                         safety_distance=float(a["safety_distance"]),
-                         fov_radius=float(a["fov_radius"]))
+    return SceneGeometry(
+        foot=tuple(float(v) for v in a["foot_size"]),  # type: ignore[arg-type]
+        reduced_foot=tuple(float(v) for v in a["reduced_foot_size"]),  # type: ignore[arg-type]
+        com_box=box,
+        com_height=float(a["com_height"]),
+        safety_distance=float(a["safety_distance"]),
+        fov_radius=float(a["fov_radius"]),
+    )
 
 
 def _walk_geometry(a: dict[str, np.ndarray]) -> SceneGeometry:
@@ -144,29 +159,40 @@ def load_recording(path: str | Path, *, geometry: SceneGeometry | None = None) -
     """
     path = Path(path)
     if not path.is_file():
-        raise ConfigError(f"run file {path} does not exist; record one with `steprot walk "
-                          "--log RUN.npz` or `steprot experiment --save-runs`",
-                          field="run", value=str(path))
+        raise ConfigError(
+            f"run file {path} does not exist; record one with `steprot walk "
+            "--log RUN.npz` or `steprot experiment --save-runs`",
+            field="run",
+            value=str(path),
+        )
     try:
         with np.load(path, allow_pickle=False) as data:
             arrays: dict[str, Any] = {k: data[k] for k in data.files}
     except (OSError, ValueError) as e:
-        raise ConfigError(f"cannot read {path} as an .npz file: {e}", field="run",
-                          value=str(path)) from e
+        raise ConfigError(
+            f"cannot read {path} as an .npz file: {e}", field="run", value=str(path)
+        ) from e
     if "format" in arrays and str(arrays["format"]) == REDUCED_FORMAT:
-        rec = Recording("reduced", geometry or _reduced_geometry(arrays),
-                        np.asarray(arrays["times"], float), arrays, path)
+        rec = Recording(
+            "reduced",
+            geometry or _reduced_geometry(arrays),
+            np.asarray(arrays["times"], float),
+            arrays,
+            path,
+        )
     elif all(k in arrays for k in WALK_KEYS):
         if len(arrays["mpc_t"]) == 0:
-            raise ConfigError(f"walk log {path} holds no MPC step", field="run",
-                              value=str(path))
-        rec = Recording("walk", geometry or _walk_geometry(arrays),
-                        np.asarray(arrays["t"], float), arrays, path)
+            raise ConfigError(f"walk log {path} holds no MPC step", field="run", value=str(path))
+        rec = Recording(
+            "walk", geometry or _walk_geometry(arrays), np.asarray(arrays["t"], float), arrays, path
+        )
     else:
         raise ConfigError(
             f"{path} is neither a whole-body log (keys {', '.join(WALK_KEYS)}) nor a reduced "
             f"run (format = {REDUCED_FORMAT!r}); it has keys {', '.join(sorted(arrays))}",
-            field="run", value=str(path))
+            field="run",
+            value=str(path),
+        )
     if len(rec.times) == 0:
         raise ConfigError(f"run file {path} holds no sample", field="run", value=str(path))
     return rec

@@ -30,8 +30,7 @@ class ReplayViewer:
         self.recording = recording
         self.settings = settings or ViewerSettings()
         self.server = start_server(self.settings)
-        self.scene = WalkScene(self.server, recording.geometry,
-                               full_robot=recording.full_robot)
+        self.scene = WalkScene(self.server, recording.geometry, full_robot=recording.full_robot)
         gui = self.server.gui
         t0, t1 = float(recording.times[0]), float(recording.times[-1])
         step = 1.0 / self.settings.replay_fps
@@ -41,8 +40,10 @@ class ReplayViewer:
             self.loop = gui.add_checkbox("Loop", True)
             self.speed = gui.add_slider("Speed (× real time)", 0.1, 4.0, 0.1, 1.0)
         kind = "whole-body walk" if recording.full_robot else "reduced run (robot = CoM)"
-        gui.add_markdown(f"**{recording.source.name if recording.source else 'run'}**: "
-                         f"{kind}, {recording.duration:.1f} s")
+        gui.add_markdown(
+            f"**{recording.source.name if recording.source else 'run'}**: "
+            f"{kind}, {recording.duration:.1f} s"
+        )
         self._stop = threading.Event()
         self.shown_time = t0
         self.time.on_update(lambda _: self.show(float(self.time.value)))
@@ -84,4 +85,3 @@ class ReplayViewer:
         """Stop the loop and the server."""
         self.stop()
         stop_server(self.server)
-

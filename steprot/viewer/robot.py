@@ -33,9 +33,10 @@ def package_handler(share_dir: Path) -> Callable[[str], str]:
     Returns:
         A function from a URDF file name to a local path.
     """
+
     def handler(fname: str) -> str:
         if fname.startswith(PACKAGE_PREFIX):
-            return str(share_dir / fname[len(PACKAGE_PREFIX):])
+            return str(share_dir / fname[len(PACKAGE_PREFIX) :])
         return fname
 
     return handler
@@ -54,9 +55,13 @@ def load_talos_urdf() -> Any:
 
     talos_dir = talos.example_robot_data_dir()
     path = talos_dir / "robots" / URDF_NAME
-    urdf = yourdfpy.URDF.load(str(path), filename_handler=package_handler(talos_dir.parents[1]),
-                              load_meshes=True, build_collision_scene_graph=False,
-                              load_collision_meshes=False)
+    urdf = yourdfpy.URDF.load(
+        str(path),
+        filename_handler=package_handler(talos_dir.parents[1]),
+        load_meshes=True,
+        build_collision_scene_graph=False,
+        load_collision_meshes=False,
+    )
     logger.debug("loaded %s (%d actuated joints)", path, len(urdf.actuated_joint_names))
     return urdf
 
@@ -75,8 +80,10 @@ class QposMap:
         index = {name: 7 + i for i, name in enumerate(talos.JOINT_NAMES)}
         missing = [n for n in urdf_joint_names if n not in index]
         if missing:
-            raise FrameNotFound(f"URDF joints {missing} are not Talos MuJoCo joints; known: "
-                                f"{', '.join(talos.JOINT_NAMES)}")
+            raise FrameNotFound(
+                f"URDF joints {missing} are not Talos MuJoCo joints; known: "
+                f"{', '.join(talos.JOINT_NAMES)}"
+            )
         self.qpos_index = np.array([index[n] for n in urdf_joint_names], dtype=int)
 
     def configuration(self, qpos: np.ndarray) -> np.ndarray:

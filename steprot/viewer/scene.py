@@ -50,8 +50,9 @@ Z_FOOT = 0.006  # [m] feet drawn as thin boxes lying on the floor
 Z_LINE = 0.015  # [m] outlines and previews just above them
 
 
-def rectangle_outline(length: float, width: float, *, z: float = 0.0,
-                      centre: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+def rectangle_outline(
+    length: float, width: float, *, z: float = 0.0, centre: tuple[float, float] = (0.0, 0.0)
+) -> np.ndarray:
     """Segments of a rectangle's outline, shape (4, 2, 3) [m]."""
     hl, hw = 0.5 * length, 0.5 * width
     c = np.array([[hl, hw], [-hl, hw], [-hl, -hw], [hl, -hw]]) + np.asarray(centre)
@@ -119,19 +120,32 @@ class WalkScene:
 
     def _build_overlays(self) -> None:
         scene, g = self.server.scene, self.geometry
-        self.com = self._add(scene.add_icosphere(
-            "/com", radius=0.05 if self._full_robot else 0.08, color=COM_RGB,
-            cast_shadow=False))
-        self.fov = self._add(scene.add_line_segments(
-            "/fov", circle(g.fov_radius, z=Z_LINE), (60, 160, 255), thickness=0.02))
+        self.com = self._add(
+            scene.add_icosphere(
+                "/com", radius=0.05 if self._full_robot else 0.08, color=COM_RGB, cast_shadow=False
+            )
+        )
+        self.fov = self._add(
+            scene.add_line_segments(
+                "/fov", circle(g.fov_radius, z=Z_LINE), (60, 160, 255), thickness=0.02
+            )
+        )
         self.pedestrians: list[Any] = []
         self.steps: list[_FootNodes] = []
         self.executed: list[tuple[Any, FootView | None]] = []
         self.support = self._foot("/plan/support", SUPPORT_RGB, com_box=True)
-        self.lines = {name: self._add(scene.add_line_segments(
-            name, polyline(np.zeros((0, 2)), Z_LINE), rgb, thickness=width, visible=False))
-            for name, rgb, width in (("/plan/com", COM_RGB, 0.02), ("/plan/cop", COP_RGB, 0.02),
-                                     ("/trail", (60, 60, 60), 0.01))}
+        self.lines = {
+            name: self._add(
+                scene.add_line_segments(
+                    name, polyline(np.zeros((0, 2)), Z_LINE), rgb, thickness=width, visible=False
+                )
+            )
+            for name, rgb, width in (
+                ("/plan/com", COM_RGB, 0.02),
+                ("/plan/cop", COP_RGB, 0.02),
+                ("/trail", (60, 60, 60), 0.01),
+            )
+        }
         self._drawn_lines: dict[str, Any] = {}
 
     def reset(self, geometry: SceneGeometry) -> None:
@@ -151,32 +165,81 @@ class WalkScene:
         return sorted(self.server.scene._handle_from_node_name)
 
     # -- node factories --------------------------------------------------------------------
-    def _foot(self, name: str, rgb: tuple[int, int, int], *, com_box: bool = False,
-              interval: bool = False) -> _FootNodes:
+    def _foot(
+        self, name: str, rgb: tuple[int, int, int], *, com_box: bool = False, interval: bool = False
+    ) -> _FootNodes:
         scene, g = self.server.scene, self.geometry
-        box = self._add(scene.add_box(name, color=rgb, dimensions=(*g.foot, 2 * Z_FOOT),
-                                      opacity=0.85, cast_shadow=False, visible=False))
-        reduced = self._add(scene.add_line_segments(
-            f"{name}/reduced", rectangle_outline(*g.reduced_foot, z=Z_LINE), SAFE_RGB,
-            thickness=0.006))
-        ends = tuple(self._add(scene.add_line_segments(
-            f"{name}/{end}", rectangle_outline(*g.foot, z=Z_LINE), color, thickness=0.006))
-            for end, color in zip(("lo", "hi"), INTERVAL_RGB, strict=True)) if interval else ()
-        box_handle = self._add(scene.add_line_segments(
-            f"{name}/com_box", rectangle_outline(*g.com_box, z=Z_LINE), SAFE_RGB,
-            thickness=0.01)) if com_box else None
+        box = self._add(
+            scene.add_box(
+                name,
+                color=rgb,
+                dimensions=(*g.foot, 2 * Z_FOOT),
+                opacity=0.85,
+                cast_shadow=False,
+                visible=False,
+            )
+        )
+        reduced = self._add(
+            scene.add_line_segments(
+                f"{name}/reduced",
+                rectangle_outline(*g.reduced_foot, z=Z_LINE),
+                SAFE_RGB,
+                thickness=0.006,
+            )
+        )
+        ends = (
+            tuple(
+                self._add(
+                    scene.add_line_segments(
+                        f"{name}/{end}",
+                        rectangle_outline(*g.foot, z=Z_LINE),
+                        color,
+                        thickness=0.006,
+                    )
+                )
+                for end, color in zip(("lo", "hi"), INTERVAL_RGB, strict=True)
+            )
+            if interval
+            else ()
+        )
+        box_handle = (
+            self._add(
+                scene.add_line_segments(
+                    f"{name}/com_box",
+                    rectangle_outline(*g.com_box, z=Z_LINE),
+                    SAFE_RGB,
+                    thickness=0.01,
+                )
+            )
+            if com_box
+            else None
+        )
         return _FootNodes(box, reduced, ends, box_handle)
 
     def _pedestrian(self, i: int) -> Any:
         scene, g = self.server.scene, self.geometry
         h = g.pedestrian_height
-        handle = self._add(scene.add_cylinder(
-            f"/pedestrians/p{i}", radius=g.pedestrian_radius, height=h, color=PEDESTRIAN_RGB,
-            cast_shadow=False))
-        self._add(scene.add_cylinder(
-            f"/pedestrians/p{i}/safety", radius=g.safety_distance, height=0.004,
-            color=DISC_RGB, opacity=0.3, position=(0.0, 0.0, 0.002 - 0.5 * h),
-            cast_shadow=False, receive_shadow=False))
+        handle = self._add(
+            scene.add_cylinder(
+                f"/pedestrians/p{i}",
+                radius=g.pedestrian_radius,
+                height=h,
+                color=PEDESTRIAN_RGB,
+                cast_shadow=False,
+            )
+        )
+        self._add(
+            scene.add_cylinder(
+                f"/pedestrians/p{i}/safety",
+                radius=g.safety_distance,
+                height=0.004,
+                color=DISC_RGB,
+                opacity=0.3,
+                position=(0.0, 0.0, 0.002 - 0.5 * h),
+                cast_shadow=False,
+                receive_shadow=False,
+            )
+        )
         return handle
 
     # -- updates ---------------------------------------------------------------------------
@@ -216,13 +279,17 @@ class WalkScene:
                     handle.position = (float(x), float(y), 0.5 * g.pedestrian_height)
             self._place(self.support, frame.support)
             while len(self.steps) < len(frame.planned):
-                self.steps.append(self._foot(f"/plan/step{len(self.steps)}", PLANNED_RGB,
-                                             interval=True))
+                self.steps.append(
+                    self._foot(f"/plan/step{len(self.steps)}", PLANNED_RGB, interval=True)
+                )
             for j, nodes in enumerate(self.steps):
                 self._place(nodes, frame.planned[j] if j < len(frame.planned) else None)
             self._update_executed(frame.executed)
-            for name, points in (("/plan/com", frame.com_preview),
-                                 ("/plan/cop", frame.cop_preview), ("/trail", frame.com_trail)):
+            for name, points in (
+                ("/plan/com", frame.com_preview),
+                ("/plan/cop", frame.cop_preview),
+                ("/trail", frame.com_trail),
+            ):
                 self._update_line(name, points)
 
     def _update_line(self, name: str, points: np.ndarray | None) -> None:
@@ -238,9 +305,15 @@ class WalkScene:
     def _update_executed(self, executed: tuple[FootView, ...]) -> None:
         scene, g = self.server.scene, self.geometry
         while len(self.executed) < len(executed):
-            handle = self._add(scene.add_box(
-                f"/executed/s{len(self.executed)}", color=EXECUTED_RGB,
-                dimensions=(*g.foot, Z_FOOT), cast_shadow=False, visible=False))
+            handle = self._add(
+                scene.add_box(
+                    f"/executed/s{len(self.executed)}",
+                    color=EXECUTED_RGB,
+                    dimensions=(*g.foot, Z_FOOT),
+                    cast_shadow=False,
+                    visible=False,
+                )
+            )
             self.executed.append((handle, None))
         for k, (handle, drawn) in enumerate(self.executed):
             foot = executed[k] if k < len(executed) else None

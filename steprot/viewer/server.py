@@ -35,13 +35,17 @@ class ViewerSettings:
 
     def __post_init__(self) -> None:
         if not (isinstance(self.port, int) and 0 <= self.port <= 65535):
-            raise ConfigError(f"ViewerSettings.port = {self.port!r} is invalid: use 0..65535 "
-                              "(0: any free port)", field="port", value=self.port)
+            raise ConfigError(
+                f"ViewerSettings.port = {self.port!r} is invalid: use 0..65535 (0: any free port)",
+                field="port",
+                value=self.port,
+            )
         for name in ("update_rate", "replay_fps"):
             value = getattr(self, name)
             if not value > 0:
-                raise ConfigError(f"ViewerSettings.{name} = {value!r} must be > 0 Hz",
-                                  field=name, value=value)
+                raise ConfigError(
+                    f"ViewerSettings.{name} = {value!r} must be > 0 Hz", field=name, value=value
+                )
 
     @classmethod
     def lite(cls, **changes: Any) -> ViewerSettings:
@@ -65,8 +69,9 @@ def start_server(settings: ViewerSettings) -> Any:
     else:
         server.scene.configure_environment_map(None)
         # Without image-based lighting the default lights leave shaded sides near black.
-        server.scene.add_light_hemisphere("/lights/sky", sky_color=(255, 255, 255),
-                                          ground_color=(120, 120, 120), intensity=1.5)
+        server.scene.add_light_hemisphere(
+            "/lights/sky", sky_color=(255, 255, 255), ground_color=(120, 120, 120), intensity=1.5
+        )
     server.scene.configure_default_lights(enabled=True, cast_shadow=settings.shadows)
     server.initial_camera.position = (-3.5, -3.5, 2.5)
     server.initial_camera.look_at = (0.8, 0.0, 0.6)

@@ -30,8 +30,9 @@ from steprot.wholebody.swing import rectangle_gap
 def site_pose(data: mujoco.MjData, site_id: int) -> np.ndarray:
     """Planar pose (x, y, yaw) of a site [m, m, rad], shape (3,)."""
     xmat = data.site_xmat[site_id]
-    return np.array([data.site_xpos[site_id, 0], data.site_xpos[site_id, 1],
-                     np.arctan2(xmat[3], xmat[0])])
+    return np.array(
+        [data.site_xpos[site_id, 0], data.site_xpos[site_id, 1], np.arctan2(xmat[3], xmat[0])]
+    )
 
 
 def _unit(c: float, s: float) -> tuple[float, float]:
@@ -69,8 +70,14 @@ class Monitor:
         saturation_margin: Force within this share of the force range counts as saturated.
     """
 
-    def __init__(self, model: mujoco.MjModel, *, crossing_gap: float = 0.0,
-                 fall_height: float = 0.5, saturation_margin: float = 0.01):
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        *,
+        crossing_gap: float = 0.0,
+        fall_height: float = 0.5,
+        saturation_margin: float = 0.01,
+    ):
         self.model = model
         self.floor = model.geom(FLOOR_GEOM).id
         soles = talos.sole_geom_ids(model)
@@ -127,7 +134,8 @@ class Monitor:
         """A geom other than a sole touches the floor: a fall."""
         other = pair[1] if pair[0] == self.floor else pair[0]
         name = self.model.geom(other).name or f"#{other} of body " + str(
-            self.model.body(self.model.geom_bodyid[other]).name)
+            self.model.body(self.model.geom_bodyid[other]).name
+        )
         self._fall(time_s, f"geom {name!r} touched the floor")
 
     def _fall(self, time_s: float, why: str) -> None:
@@ -146,8 +154,12 @@ class Monitor:
         dx, dy = lx - rx, ly - ry
         overlap = False
         if math.hypot(dx, dy) < self._diagonal:  # else they cannot touch
-            gap = rectangle_gap((lx, ly, math.atan2(ls, lc)), (rx, ry, math.atan2(rs, rc)),
-                                length=talos.SOLE.length, width=talos.SOLE.width)
+            gap = rectangle_gap(
+                (lx, ly, math.atan2(ls, lc)),
+                (rx, ry, math.atan2(rs, rc)),
+                length=talos.SOLE.length,
+                width=talos.SOLE.width,
+            )
             self.min_gap = min(self.min_gap, gap)
             overlap = gap < self.crossing_gap
         # Left centre to the left of the right foot, right centre to the right of the left
@@ -159,8 +171,11 @@ class Monitor:
         self.crossing.update(self._contact_now or overlap or wrong)
         self._contact_now = False
         q = data.qpos[self.qpos_idx]
-        np.minimum(self.min_joint_margin, np.minimum(q - self.q_lo, self.q_hi - q),
-                   out=self.min_joint_margin)
+        np.minimum(
+            self.min_joint_margin,
+            np.minimum(q - self.q_lo, self.q_hi - q),
+            out=self.min_joint_margin,
+        )
         self.saturated_samples += np.abs(data.actuator_force) >= self._f_saturated
         self.samples += 1
 
@@ -177,8 +192,11 @@ class Monitor:
 
     def leg_margins(self) -> dict[str, float]:
         """Smallest position-limit margin of every leg joint over the walk [rad]."""
-        return {n: float(m) for n, m in zip(self.joint_names, self.min_joint_margin, strict=True)
-                if n in talos.LEG_JOINT_NAMES}
+        return {
+            n: float(m)
+            for n, m in zip(self.joint_names, self.min_joint_margin, strict=True)
+            if n in talos.LEG_JOINT_NAMES
+        }
 
     def saturation(self) -> dict[str, float]:
         """Share of IK steps each saturating actuator spent at its force limit."""

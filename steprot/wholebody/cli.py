@@ -19,46 +19,90 @@ from typing import Any
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 SUMMARY_KEYS = (
-    "outcome", "event", "duration", "distance_m", "steps", "max_yaw_change_deg", "fell",
-    "foot_crossings", "foot_contacts", "footprint_overlaps", "wrong_side", "min_foot_gap_m",
-    "pedestrian_collisions", "min_pedestrian_distance_m", "max_step_position_error_m",
-    "max_step_yaw_error_deg", "tightest_joint", "joint_margin_deg", "saturation",
-    "infeasible_qps", "qps", "mpc_iteration_ms", "ik_solve_ms", "realtime_factor",
-    "cpu_realtime_factor", "passed",
+    "outcome",
+    "event",
+    "duration",
+    "distance_m",
+    "steps",
+    "max_yaw_change_deg",
+    "fell",
+    "foot_crossings",
+    "foot_contacts",
+    "footprint_overlaps",
+    "wrong_side",
+    "min_foot_gap_m",
+    "pedestrian_collisions",
+    "min_pedestrian_distance_m",
+    "max_step_position_error_m",
+    "max_step_yaw_error_deg",
+    "tightest_joint",
+    "joint_margin_deg",
+    "saturation",
+    "infeasible_qps",
+    "qps",
+    "mpc_iteration_ms",
+    "ik_solve_ms",
+    "realtime_factor",
+    "cpu_realtime_factor",
+    "passed",
 )
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``steprot walk``."""
-    parser.add_argument("scenario", nargs="?", default="scenario_a",
-                        help="scenario name in scenes/ or a .toml path (default: scenario_a)")
+    parser.add_argument(
+        "scenario",
+        nargs="?",
+        default="scenario_a",
+        help="scenario name in scenes/ or a .toml path (default: scenario_a)",
+    )
     parser.add_argument("--duration", type=float, help="walking time [s] (default: scenario)")
     parser.add_argument("--seed", type=int, help="crowd seed (default: the scenario's)")
-    parser.add_argument("--crowd", default="0",
-                        help="stored crowd index, 'all' for every stored crowd, 'none' for no "
-                        "pedestrians (default: 0)")
+    parser.add_argument(
+        "--crowd",
+        default="0",
+        help="stored crowd index, 'all' for every stored crowd, 'none' for no "
+        "pedestrians (default: 0)",
+    )
     parser.add_argument("--speed", type=float, help="reference speed [m/s] (default: scenario)")
-    parser.add_argument("--turn", type=float, default=0.0,
-                        help="heading change of the reference [deg] (default: 0)")
-    parser.add_argument("--turn-rate", type=float, default=15.0,
-                        help="heading change per 0.8 s step while turning [deg] (default: 15)")
+    parser.add_argument(
+        "--turn", type=float, default=0.0, help="heading change of the reference [deg] (default: 0)"
+    )
+    parser.add_argument(
+        "--turn-rate",
+        type=float,
+        default=15.0,
+        help="heading change per 0.8 s step while turning [deg] (default: 15)",
+    )
     parser.add_argument("--method", choices=("safe", "sqp"), help="MPC constraints")
     parser.add_argument("--dtheta", type=float, help="rotation interval Δθ [deg]")
     parser.add_argument("--iterations", type=int, help="Newton iterations I")
-    parser.add_argument("--robot-profile", default="talos",
-                        help="reduced-model profile of the MPC (default: talos; 'scenario' "
-                        "keeps the scenario's)")
+    parser.add_argument(
+        "--robot-profile",
+        default="talos",
+        help="reduced-model profile of the MPC (default: talos; 'scenario' keeps the scenario's)",
+    )
     parser.add_argument("--video", metavar="OUT.mp4", help="record an offscreen video")
     parser.add_argument("--snapshot", metavar="OUT.png", help="save the last video frame")
     parser.add_argument("--log", metavar="RUN.npz", help="save the time series")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--check", action="store_true",
-                        help="exit 1 when a check fails (fall, crossing, landed-step error)")
-    parser.add_argument("--viewer", action="store_true",
-                        help="serve the walk live in the browser (viser) with controls; "
-                        'needs `pip install "steprot[viewer]"`')
-    parser.add_argument("--port", type=int, default=8080,
-                        help="port of the --viewer page on 127.0.0.1 (default: 8080)")
+    parser.add_argument(
+        "--check",
+        action="store_true",
+        help="exit 1 when a check fails (fall, crossing, landed-step error)",
+    )
+    parser.add_argument(
+        "--viewer",
+        action="store_true",
+        help="serve the walk live in the browser (viser) with controls; "
+        'needs `pip install "steprot[viewer]"`',
+    )
+    parser.add_argument(
+        "--port",
+        type=int,
+        default=8080,
+        help="port of the --viewer page on 127.0.0.1 (default: 8080)",
+    )
 
 
 def _cases(args: argparse.Namespace) -> list[tuple[str, Any]]:
@@ -76,8 +120,9 @@ def _cases(args: argparse.Namespace) -> list[tuple[str, Any]]:
     if args.iterations is not None:
         mpc_changes["iterations"] = args.iterations
     if mpc_changes:
-        scenario = dataclasses.replace(scenario, mpc=dataclasses.replace(scenario.mpc,
-                                                                         **mpc_changes))
+        scenario = dataclasses.replace(
+            scenario, mpc=dataclasses.replace(scenario.mpc, **mpc_changes)
+        )
     profile = None if args.robot_profile == "scenario" else args.robot_profile
     ids: list[int | None]
     if args.crowd == "all":
@@ -89,20 +134,24 @@ def _cases(args: argparse.Namespace) -> list[tuple[str, Any]]:
     cases = []
     for i in ids:
         case = case_from_scenario(scenario, crowd_id=i, robot_profile=profile)
-        changes: dict[str, Any] = {"turn": math.radians(args.turn),
-                                   "turn_rate": math.radians(args.turn_rate) / 0.8}
+        changes: dict[str, Any] = {
+            "turn": math.radians(args.turn),
+            "turn_rate": math.radians(args.turn_rate) / 0.8,
+        }
         if args.duration is not None:
             changes["duration"] = args.duration
         if args.speed is not None:
             changes["speed"] = args.speed
-        cases.append((f"crowd {i}" if i is not None else "no crowd",
-                      dataclasses.replace(case, **changes)))
+        cases.append(
+            (f"crowd {i}" if i is not None else "no crowd", dataclasses.replace(case, **changes))
+        )
     return cases
 
 
 def _print_summary(label: str, summary: dict[str, Any]) -> None:
-    print(f"== {label}: {summary['outcome']}" + (f" ({summary['event']})"
-                                                  if summary["event"] else ""))
+    print(
+        f"== {label}: {summary['outcome']}" + (f" ({summary['event']})" if summary["event"] else "")
+    )
     for key in SUMMARY_KEYS[2:]:
         value = summary[key]
         if isinstance(value, float):
@@ -128,8 +177,9 @@ def run(args: argparse.Namespace) -> int:
     summaries = []
     for n, (label, case) in enumerate(_cases(args)):
         log = WalkLog() if args.log and n == 0 else None
-        video = (VideoRecorder(runner.world(case).model, args.video)
-                 if args.video and n == 0 else None)
+        video = (
+            VideoRecorder(runner.world(case).model, args.video) if args.video and n == 0 else None
+        )
         try:
             result = runner.run(case, log=log, on_frame=video)
         finally:
@@ -144,9 +194,15 @@ def run(args: argparse.Namespace) -> int:
         if not args.json:
             _print_summary(label, summary)
     if args.json:
-        out: Any = summaries[0] if len(summaries) == 1 else {
-            "runs": summaries, "passed": sum(bool(s["passed"]) for s in summaries),
-            "total": len(summaries)}
+        out: Any = (
+            summaries[0]
+            if len(summaries) == 1
+            else {
+                "runs": summaries,
+                "passed": sum(bool(s["passed"]) for s in summaries),
+                "total": len(summaries),
+            }
+        )
         print(json.dumps(out, default=float))
     elif len(summaries) > 1:
         print(f"passed {sum(bool(s['passed']) for s in summaries)} of {len(summaries)}")

@@ -25,10 +25,19 @@ HIP_YAW = ("leg_left_1_joint", "leg_right_1_joint")
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``steprot executability``."""
-    parser.add_argument("scenario", nargs="?", default="scenario_a",
-                        help="scenario giving the crowds and MPC (default: scenario_a)")
-    parser.add_argument("--dtheta", type=float, nargs="+", default=[0.0, 15.0, 30.0, 45.0],
-                        help="Δθ values [deg] (default: 0 15 30 45)")
+    parser.add_argument(
+        "scenario",
+        nargs="?",
+        default="scenario_a",
+        help="scenario giving the crowds and MPC (default: scenario_a)",
+    )
+    parser.add_argument(
+        "--dtheta",
+        type=float,
+        nargs="+",
+        default=[0.0, 15.0, 30.0, 45.0],
+        help="Δθ values [deg] (default: 0 15 30 45)",
+    )
     parser.add_argument("--speed", type=float, default=0.3, help="reference speed [m/s]")
     parser.add_argument("--duration", type=float, default=8.0, help="walk per case [s]")
     parser.add_argument("--crowds", type=int, default=2, help="crowd cases per Δθ")
@@ -38,24 +47,31 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _row(label: str, dtheta_deg: float, result: Any) -> dict[str, Any]:
     steps = result.steps
-    planned = [abs(math.remainder(s.planned[2] - p.measured[2], math.tau))
-               for p, s in zip(steps[:-1], steps[1:], strict=True)]
+    planned = [
+        abs(math.remainder(s.planned[2] - p.measured[2], math.tau))
+        for p, s in zip(steps[:-1], steps[1:], strict=True)
+    ]
     margins = result.leg_joint_margins
     hip = min((margins.get(j, math.inf) for j in HIP_YAW), default=math.inf)
     legs = {k: v for k, v in margins.items() if k not in HIP_YAW}
     tight = min(legs, key=lambda k: legs[k]) if legs else ""
     return {
-        "dtheta_deg": dtheta_deg, "case": label, "passed": result.passed,
-        "outcome": result.outcome.value, "steps": len(steps),
+        "dtheta_deg": dtheta_deg,
+        "case": label,
+        "passed": result.passed,
+        "outcome": result.outcome.value,
+        "steps": len(steps),
         "planned_yaw_change_deg": math.degrees(max(planned, default=0.0)),
         "executed_yaw_change_deg": math.degrees(result.max_yaw_change),
         "step_error_mm": 1e3 * result.max_step_position_error,
         "step_yaw_error_deg": math.degrees(result.max_step_yaw_error),
-        "foot_crossings": result.foot_crossings, "min_foot_gap_mm": 1e3 * result.min_foot_gap_m,
+        "foot_crossings": result.foot_crossings,
+        "min_foot_gap_mm": 1e3 * result.min_foot_gap_m,
         "hip_yaw_margin_deg": math.degrees(hip),
         "tightest_leg_joint": tight,
         "leg_margin_deg": math.degrees(legs[tight]) if tight else math.nan,
-        "infeasible_qps": result.infeasible_qps, "event": result.event,
+        "infeasible_qps": result.infeasible_qps,
+        "event": result.event,
     }
 
 
@@ -68,14 +84,22 @@ def sweep(args: argparse.Namespace) -> list[dict[str, Any]]:
     runner = WalkRunner()
     rows = []
     for dtheta in args.dtheta:
-        sc = dataclasses.replace(scenario, mpc=dataclasses.replace(
-            scenario.mpc, dtheta=math.radians(dtheta)))
-        base = dataclasses.replace(case_from_scenario(sc, crowd_id=None),
-                                   speed=args.speed, duration=args.duration)
+        sc = dataclasses.replace(
+            scenario, mpc=dataclasses.replace(scenario.mpc, dtheta=math.radians(dtheta))
+        )
+        base = dataclasses.replace(
+            case_from_scenario(sc, crowd_id=None), speed=args.speed, duration=args.duration
+        )
         cases = [("straight", base)]
         if dtheta > 0:  # turn at the interval's limit: Δθ/2 per 0.8 s step, 90° in all
-            cases.append(("turn", dataclasses.replace(
-                base, turn=math.radians(90.0), turn_rate=math.radians(dtheta / 2) / 0.8)))
+            cases.append(
+                (
+                    "turn",
+                    dataclasses.replace(
+                        base, turn=math.radians(90.0), turn_rate=math.radians(dtheta / 2) / 0.8
+                    ),
+                )
+            )
         for i in range(args.crowds):
             crowd = case_from_scenario(sc, crowd_id=i).crowd
             cases.append((f"crowd {i}", dataclasses.replace(base, crowd=crowd)))
@@ -93,14 +117,18 @@ def plot(rows: list[dict[str, Any]], path: str | Path) -> Path:
 
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(9, 3.6), dpi=90)
     for r in rows:
-        style = dict(marker="o" if r["passed"] else "x", color="tab:green" if r["passed"]
-                     else "tab:red")
+        style = dict(
+            marker="o" if r["passed"] else "x", color="tab:green" if r["passed"] else "tab:red"
+        )
         ax.scatter(r["dtheta_deg"], r["planned_yaw_change_deg"], **style)
         bx.scatter(r["dtheta_deg"], r["min_foot_gap_mm"], **style)
     dth = sorted({r["dtheta_deg"] for r in rows})
     ax.plot(dth, [d / 2 for d in dth], "k--", lw=0.8, label="interval limit Δθ/2")
-    ax.set(xlabel="Δθ [deg]", ylabel="largest planned yaw change / step [deg]",
-           title="o passed, x failed")
+    ax.set(
+        xlabel="Δθ [deg]",
+        ylabel="largest planned yaw change / step [deg]",
+        title="o passed, x failed",
+    )
     ax.legend(loc="upper left", fontsize=8)
     bx.set(xlabel="Δθ [deg]", ylabel="closest sole footprint gap [mm]")
     bx.axhline(0.0, color="k", lw=0.8)
@@ -116,14 +144,29 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(rows))
     else:
-        cols = ("dtheta_deg", "case", "passed", "steps", "planned_yaw_change_deg",
-                "executed_yaw_change_deg", "step_error_mm", "step_yaw_error_deg",
-                "foot_crossings", "min_foot_gap_mm", "hip_yaw_margin_deg",
-                "tightest_leg_joint", "leg_margin_deg", "event")
+        cols = (
+            "dtheta_deg",
+            "case",
+            "passed",
+            "steps",
+            "planned_yaw_change_deg",
+            "executed_yaw_change_deg",
+            "step_error_mm",
+            "step_yaw_error_deg",
+            "foot_crossings",
+            "min_foot_gap_mm",
+            "hip_yaw_margin_deg",
+            "tightest_leg_joint",
+            "leg_margin_deg",
+            "event",
+        )
         print("| " + " | ".join(cols) + " |")
         print("|" + "---|" * len(cols))
         for r in rows:
-            print("| " + " | ".join(f"{r[c]:.1f}" if isinstance(r[c], float) else str(r[c])
-                                    for c in cols) + " |")
+            print(
+                "| "
+                + " | ".join(f"{r[c]:.1f}" if isinstance(r[c], float) else str(r[c]) for c in cols)
+                + " |"
+            )
     plot(rows, args.png)
     return 0

@@ -209,8 +209,9 @@ class WholeBodyIK:
         self.joint_map = JointMap(actuated_joint_names, self.robot.joint_names(), rename=rename)
         # Index of each actuated joint in Placo's q (revolute: one coordinate each), to read
         # them in one gather instead of one binding call per joint at the IK rate.
-        self._q_index = np.array([self.robot.get_joint_offset(n)
-                                  for n in self.joint_map.placo_names], dtype=int)
+        self._q_index = np.array(
+            [self.robot.get_joint_offset(n) for n in self.joint_map.placo_names], dtype=int
+        )
         self.last_solve_time = float("nan")
         """Wall time of the latest :meth:`solve` [s]."""
         self._build_solver()

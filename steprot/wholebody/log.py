@@ -66,11 +66,22 @@ class WalkLog:
     """Collects the series listed in the module docstring; see :meth:`save`."""
 
     def __init__(self) -> None:
-        self._ik: dict[str, list[np.ndarray]] = {k: [] for k in (
-            "t", "qpos", "ctrl", "actuator_force", "com", "com_ref", "feet", "feet_ref")}
-        self._mpc: dict[str, list[np.ndarray]] = {k: [] for k in (
-            "mpc_t", "mpc_state", "mpc_feasible", "mpc_footsteps", "mpc_intervals", "mpc_com",
-            "pedestrians")}
+        self._ik: dict[str, list[np.ndarray]] = {
+            k: []
+            for k in ("t", "qpos", "ctrl", "actuator_force", "com", "com_ref", "feet", "feet_ref")
+        }
+        self._mpc: dict[str, list[np.ndarray]] = {
+            k: []
+            for k in (
+                "mpc_t",
+                "mpc_state",
+                "mpc_feasible",
+                "mpc_footsteps",
+                "mpc_intervals",
+                "mpc_com",
+                "pedestrians",
+            )
+        }
         self._site_ids: list[int] | None = None
         self._settings: dict[str, np.ndarray] = {}
 
@@ -78,19 +89,27 @@ class WalkLog:
         """Record the MPC settings of the run (called by the walker before walking)."""
         r = settings.robot
         self._settings = {
-            "method": np.array(settings.method), "dtheta": np.array(settings.dtheta),
+            "method": np.array(settings.method),
+            "dtheta": np.array(settings.dtheta),
             "iterations": np.array(settings.iterations),
             "safety_distance": np.array(settings.safety_distance),
             "fov_radius": np.array(settings.fov_radius),
             "foot_size": np.array([r.foot_length, r.foot_width]),
             "reduced_foot_size": np.array(settings.reduced_foot, dtype=float),
             "stride_size": np.array([r.stride_length, r.stride_width]),
-            "com_height": np.array(r.com_height), "capture_margin": np.array(r.capture_margin),
+            "com_height": np.array(r.com_height),
+            "capture_margin": np.array(r.capture_margin),
         }
 
-    def sample(self, time_s: float, data: mujoco.MjData, p_world_com: np.ndarray,
-               targets: dict[str, np.ndarray], swing: tuple[str, np.ndarray] | None,
-               base: int) -> None:
+    def sample(
+        self,
+        time_s: float,
+        data: mujoco.MjData,
+        p_world_com: np.ndarray,
+        targets: dict[str, np.ndarray],
+        swing: tuple[str, np.ndarray] | None,
+        base: int,
+    ) -> None:
         """Record one IK step (called by the walker)."""
         if self._site_ids is None:
             self._site_ids = [data.model.site(f"{s}_foot").id for s in ("left", "right")]
@@ -105,20 +124,31 @@ class WalkLog:
             else:
                 p = targets[side]
                 ref.append(np.array([p[0], p[1], 0.0, p[2]]))
-        for key, value in (("t", time_s), ("qpos", data.qpos), ("ctrl", data.ctrl),
-                           ("actuator_force", data.actuator_force),
-                           ("com", data.subtree_com[base]), ("com_ref", p_world_com),
-                           ("feet", feet), ("feet_ref", ref)):
+        for key, value in (
+            ("t", time_s),
+            ("qpos", data.qpos),
+            ("ctrl", data.ctrl),
+            ("actuator_force", data.actuator_force),
+            ("com", data.subtree_com[base]),
+            ("com_ref", p_world_com),
+            ("feet", feet),
+            ("feet_ref", ref),
+        ):
             self._ik[key].append(np.array(value, dtype=float))
 
     def tick(self, time_s: float, state: np.ndarray, plan: Plan, pedestrians: np.ndarray) -> None:
         """Record one MPC step (called by the walker)."""
         feet = [[*f.position, f.yaw, float(int(f.side))] for f in plan.footsteps]
         intervals = [list(f.interval) for f in plan.footsteps]
-        for key, value in (("mpc_t", time_s), ("mpc_state", state),
-                           ("mpc_feasible", plan.feasible), ("mpc_footsteps", feet),
-                           ("mpc_intervals", intervals),
-                           ("mpc_com", plan.com), ("pedestrians", pedestrians)):
+        for key, value in (
+            ("mpc_t", time_s),
+            ("mpc_state", state),
+            ("mpc_feasible", plan.feasible),
+            ("mpc_footsteps", feet),
+            ("mpc_intervals", intervals),
+            ("mpc_com", plan.com),
+            ("pedestrians", pedestrians),
+        ):
             self._mpc[key].append(np.array(value, dtype=float))
 
     def arrays(self, result: WalkResult | None = None) -> dict[str, np.ndarray]:

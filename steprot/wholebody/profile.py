@@ -38,19 +38,24 @@ def _overrides(path: Path = WHOLEBODY_FILE) -> dict[str, dict[str, Any]]:
         return {"robot": {}, "mpc": {}}
     with path.open("rb") as f:
         data = tomllib.load(f)
-    valid = {"robot": {f.name for f in dataclasses.fields(RobotParams)},
-             "mpc": {f.name for f in dataclasses.fields(MPCSettings)} - {"robot", "weights"}}
+    valid = {
+        "robot": {f.name for f in dataclasses.fields(RobotParams)},
+        "mpc": {f.name for f in dataclasses.fields(MPCSettings)} - {"robot", "weights"},
+    }
     out: dict[str, dict[str, Any]] = {}
     tables = sorted(set(data) - set(valid))
     if tables:
-        raise ConfigError(f"{path}: unknown table [{tables[0]}]; valid: [robot], [mpc]",
-                          field=tables[0])
+        raise ConfigError(
+            f"{path}: unknown table [{tables[0]}]; valid: [robot], [mpc]", field=tables[0]
+        )
     for table, names in valid.items():
         values = dict(data.get(table, {}))
         unknown = sorted(set(values) - names)
         if unknown:
-            raise ConfigError(f"{path}: unknown key {table}.{unknown[0]}; valid keys: "
-                              f"{', '.join(sorted(names))}", field=f"{table}.{unknown[0]}")
+            raise ConfigError(
+                f"{path}: unknown key {table}.{unknown[0]}; valid keys: {', '.join(sorted(names))}",
+                field=f"{table}.{unknown[0]}",
+            )
         out[table] = values
     return out
 
@@ -102,8 +107,10 @@ def walk_settings(table: Mapping[str, Any] | None = None) -> WalkSettings:
     valid += list(_DEGREE_KEYS)
     unknown = sorted(set(values) - set(valid))
     if unknown:
-        raise ConfigError(f"unknown key(s) walk.{unknown[0]} in [walk]; valid keys: "
-                          f"{', '.join(sorted(valid))}", field=f"walk.{unknown[0]}")
+        raise ConfigError(
+            f"unknown key(s) walk.{unknown[0]} in [walk]; valid keys: {', '.join(sorted(valid))}",
+            field=f"walk.{unknown[0]}",
+        )
     for deg, rad in _DEGREE_KEYS.items():
         if deg in values:
             values[rad] = math.radians(float(values.pop(deg)))

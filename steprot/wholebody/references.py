@@ -12,8 +12,9 @@ from steprot.errors import ConfigError
 Reference = Callable[[float], np.ndarray]
 
 
-def turning_reference(speed: float, turn: float, rate: float, *, start: float = 0.8,
-                      heading: float = 0.0) -> Reference:
+def turning_reference(
+    speed: float, turn: float, rate: float, *, start: float = 0.8, heading: float = 0.0
+) -> Reference:
     """Reference ``ċ_ref(t)`` of constant norm whose heading turns by ``turn``.
 
     Args:

@@ -129,14 +129,20 @@ class WalkResult:
     @property
     def steps_within_tolerance(self) -> bool:
         """Every landed step within the position and yaw tolerances."""
-        return (self.max_step_position_error <= self.step_position_tolerance
-                and self.max_step_yaw_error <= self.step_yaw_tolerance)
+        return (
+            self.max_step_position_error <= self.step_position_tolerance
+            and self.max_step_yaw_error <= self.step_yaw_tolerance
+        )
 
     @property
     def passed(self) -> bool:
         """No fall, no crossing, no IK failure, every landed step within tolerance."""
-        return (self.outcome is WalkOutcome.COMPLETED and not self.fell
-                and self.foot_crossings == 0 and self.steps_within_tolerance)
+        return (
+            self.outcome is WalkOutcome.COMPLETED
+            and not self.fell
+            and self.foot_crossings == 0
+            and self.steps_within_tolerance
+        )
 
     def summary(self) -> dict[str, object]:
         """JSON-ready summary (angles in degrees, times in ms)."""

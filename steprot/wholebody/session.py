@@ -56,8 +56,9 @@ class WalkCase:
         return turning_reference(self.speed, self.turn, self.turn_rate)
 
 
-def case_from_scenario(scenario: Scenario, *, crowd_id: int | None = 0,
-                       robot_profile: str | None = "talos") -> WalkCase:
+def case_from_scenario(
+    scenario: Scenario, *, crowd_id: int | None = 0, robot_profile: str | None = "talos"
+) -> WalkCase:
     """The walk of a scenario for one of its stored crowds.
 
     Args:
@@ -73,18 +74,30 @@ def case_from_scenario(scenario: Scenario, *, crowd_id: int | None = 0,
     if robot_profile == "talos":
         mpc = talos_mpc(mpc)
     elif robot_profile is not None:
-        raise ConfigError(f"robot profile {robot_profile!r} is not walkable; valid: talos",
-                          field="robot_profile", value=robot_profile)
+        raise ConfigError(
+            f"robot profile {robot_profile!r} is not walkable; valid: talos",
+            field="robot_profile",
+            value=robot_profile,
+        )
     crowd = None
     if crowd_id is not None:
         if not 0 <= crowd_id < scenario.crowd_count:
-            raise ConfigError(f"crowd {crowd_id} is out of range 0..{scenario.crowd_count - 1}",
-                              field="crowd", value=crowd_id)
+            raise ConfigError(
+                f"crowd {crowd_id} is out of range 0..{scenario.crowd_count - 1}",
+                field="crowd",
+                value=crowd_id,
+            )
         crowd = crowd_for(scenario.crowd, scenario.seed, crowd_id)
     speed = float(np.linalg.norm(scenario.reference_velocity))
-    return WalkCase(mpc=mpc, walk=walk_settings(scenario.walk), duration=scenario.duration,
-                    speed=speed, crowd=crowd, pedestrian_radius=scenario.crowd.radius,
-                    pedestrian_height=scenario.crowd.height)
+    return WalkCase(
+        mpc=mpc,
+        walk=walk_settings(scenario.walk),
+        duration=scenario.duration,
+        speed=speed,
+        crowd=crowd,
+        pedestrian_radius=scenario.crowd.radius,
+        pedestrian_height=scenario.crowd.height,
+    )
 
 
 class WalkRunner:
@@ -99,16 +112,30 @@ class WalkRunner:
         k = 0 if case.crowd is None else case.crowd.size
         key = (k, case.pedestrian_radius, case.pedestrian_height)
         if key not in self._worlds:
-            self._worlds[key] = build_world(k, pedestrian_radius=case.pedestrian_radius,
-                                            pedestrian_height=case.pedestrian_height)
+            self._worlds[key] = build_world(
+                k,
+                pedestrian_radius=case.pedestrian_radius,
+                pedestrian_height=case.pedestrian_height,
+            )
         return self._worlds[key]
 
-    def run(self, case: WalkCase, *, log: WalkLog | None = None,
-            on_frame: FrameCallback | None = None,
-            disturbance: Disturbance | None = None) -> WalkResult:
+    def run(
+        self,
+        case: WalkCase,
+        *,
+        log: WalkLog | None = None,
+        on_frame: FrameCallback | None = None,
+        disturbance: Disturbance | None = None,
+    ) -> WalkResult:
         """Walk one case; see :meth:`steprot.wholebody.walker.Walker.run`."""
         world = self.world(case)
         walker = Walker(world, case.mpc, case.walk, ik=self._ik)
         self._ik = walker.ik
-        return walker.run(case.duration, case.reference(), case.crowd, log=log,
-                          on_frame=on_frame, disturbance=disturbance)
+        return walker.run(
+            case.duration,
+            case.reference(),
+            case.crowd,
+            log=log,
+            on_frame=on_frame,
+            disturbance=disturbance,
+        )

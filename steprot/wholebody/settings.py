@@ -1,8 +1,7 @@
 """Settings of the whole-body walk: rates, swing, feedback gains and check tolerances.
 
-Defaults are what walks Talos on this machine (see ``docs_drafts/wholebody.md``); the Talos
-profile ``robots/talos/profile.toml`` can override them in its ``[wholebody]`` table
-(:func:`steprot.wholebody.profile.load_profile`).
+Defaults are what walks Talos on this machine (see ``docs_drafts/wholebody.md``); a
+scenario's ``[walk]`` table overrides them (:func:`steprot.wholebody.profile.walk_settings`).
 """
 
 from __future__ import annotations
@@ -17,8 +16,9 @@ PHYSICS_RATE = 500.0
 ACCELERATION_ESTIMATES = ("lipm", "plan")
 
 
-def _check(name: str, value: float, *, low: float, high: float = math.inf,
-           strict: bool = False) -> None:
+def _check(
+    name: str, value: float, *, low: float, high: float = math.inf, strict: bool = False
+) -> None:
     ok = math.isfinite(value) and (value > low if strict else value >= low) and value <= high
     if not ok:
         bound = ">" if strict else ">="
@@ -43,9 +43,11 @@ class WalkSettings:
             (:func:`steprot.wholebody.swing.outward_bow`).
         dcm_gain: DCM feedback gain ``k`` (dimensionless): the IK's CoM target is moved by
             ``k / ω · (ξ_meas − ξ_ref)``... see :mod:`steprot.wholebody.walker`. 0 disables it.
-        stop_dcm_gain: DCM feedback gain while stopping on both feet (dimensionless, as
-            ``dcm_gain`` but only while a :class:`~steprot.wholebody.stand.StopTrajectory`
-            is followed, where no step lands). 0 disables it.
+        compliance_feedforward: Share ``α`` of the (low-passed) actuator torque added to the
+            servo targets as ``α τ / kp``: the position servos sag by ``τ / kp`` under
+            load, and this raises their low-frequency stiffness to ``kp / (1 − α)``. 0
+            disables it.
+        compliance_filter: Time constant of the torque low-pass for it [s].
         velocity_filter: Time constant of the low-pass filter on the measured CoM velocity
             fed to the MPC [s]; 0 disables it.
         start_offset: Before walking, the CoM is settled this far from the right sole
@@ -58,6 +60,9 @@ class WalkSettings:
         capture_time: When a fallback plan runs out of steps, the CoM first converges on
             both feet with the CoP at the (clipped) capture point for this long [s]
             (:mod:`steprot.wholebody.stand`)...
+        stop_from_measured: Start a stop from the measured CoM state (position, velocity),
+            so that the CoP is held at the robot's real capture point, instead of the
+            executed plan's state.
         stand_time: ... then glides to rest over the last landed foot in this time [s].
         stop_margin: Inset of the soles in the support polygon of a stop [m].
         fall_height: The robot has fallen when the CoM is lower than this [m].
@@ -74,13 +79,15 @@ class WalkSettings:
     double_support: float = 0.1
     swing_clearance: float = 0.02
     dcm_gain: float = 0.0
-    stop_dcm_gain: float = 0.0
+    compliance_feedforward: float = 0.0
+    compliance_filter: float = 0.05
     velocity_filter: float = 0.0
     state_feedback: float = 0.1
     acceleration: str = "lipm"
     start_offset: float = 0.02
     capture_time: float = 1.0
     stand_time: float = 1.5
+    stop_from_measured: bool = False
     stop_margin: float = 0.02
     fall_height: float = 0.5
     step_position_tolerance: float = 0.02
@@ -107,10 +114,17 @@ class WalkSettings:
             )
         _check("lift_height", self.lift_height, low=0.0, high=0.3)
         _check("double_support", self.double_support, low=0.0, high=0.6)
-        for name in ("swing_clearance", "dcm_gain", "stop_dcm_gain", "velocity_filter",
-                     "crossing_gap", "start_offset"):
+        for name in (
+            "swing_clearance",
+            "dcm_gain",
+            "velocity_filter",
+            "crossing_gap",
+            "start_offset",
+        ):
             _check(name, getattr(self, name), low=0.0)
         _check("state_feedback", self.state_feedback, low=0.0, high=1.0)
+        _check("compliance_feedforward", self.compliance_feedforward, low=0.0, high=0.9)
+        _check("compliance_filter", self.compliance_filter, low=0.0)
         _check("stand_time", self.stand_time, low=0.0, strict=True)
         _check("capture_time", self.capture_time, low=0.0)
         _check("stop_margin", self.stop_margin, low=0.0, high=0.06)

@@ -43,8 +43,9 @@ def stand_point(support: npt.ArrayLike, other: npt.ArrayLike, offset: float) -> 
     return s + (offset / n) * d if n > 1e-9 else s.copy()
 
 
-def support_polygon(soles: list[np.ndarray], *, length: float, width: float,
-                    margin: float) -> np.ndarray:
+def support_polygon(
+    soles: list[np.ndarray], *, length: float, width: float, margin: float
+) -> np.ndarray:
     """Convex hull of the soles shrunk by ``margin`` on each side, (M, 2) counter-clockwise.
 
     Args:
@@ -53,8 +54,12 @@ def support_polygon(soles: list[np.ndarray], *, length: float, width: float,
         width: Sole width [m].
         margin: Inset of each sole rectangle [m].
     """
-    pts = np.vstack([rectangle_corners(np.asarray(p, dtype=float), length - 2 * margin,
-                                       width - 2 * margin) for p in soles])
+    pts = np.vstack(
+        [
+            rectangle_corners(np.asarray(p, dtype=float), length - 2 * margin, width - 2 * margin)
+            for p in soles
+        ]
+    )
     return pts[ConvexHull(pts).vertices]
 
 
@@ -87,8 +92,16 @@ class StopTrajectory:
         glide_time: Duration of the glide [s].
     """
 
-    def __init__(self, start: npt.ArrayLike, cop: npt.ArrayLike, goal: npt.ArrayLike, *,
-                 omega: float, capture_time: float, glide_time: float):
+    def __init__(
+        self,
+        start: npt.ArrayLike,
+        cop: npt.ArrayLike,
+        goal: npt.ArrayLike,
+        *,
+        omega: float,
+        capture_time: float,
+        glide_time: float,
+    ):
         self._x0 = np.asarray(start, dtype=float).reshape(2, 3).copy()
         self._p = np.asarray(cop, dtype=float).reshape(2).copy()
         self._omega = omega

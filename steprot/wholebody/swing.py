@@ -202,8 +202,13 @@ class SwingTrajectory:
     def _geometry(self) -> tuple[float, float, float, float, float]:
         """Travel (dx, dy), unit lateral (lx, ly) and yaw change, as floats."""
         travel, lateral = self.end[:2] - self.start[:2], self.lateral
-        return (float(travel[0]), float(travel[1]), float(lateral[0]), float(lateral[1]),
-                self.delta_yaw)
+        return (
+            float(travel[0]),
+            float(travel[1]),
+            float(lateral[0]),
+            float(lateral[1]),
+            self.delta_yaw,
+        )
 
 
 def min_planar_gap(

@@ -33,18 +33,27 @@ class VideoRecorder:
             (``pip install 'steprot[video]'``).
     """
 
-    def __init__(self, model: mujoco.MjModel, path: str | Path, *, fps: float = 30.0,
-                 width: int = 640, height: int = 480):
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        path: str | Path,
+        *,
+        fps: float = 30.0,
+        width: int = 640,
+        height: int = 480,
+    ):
         try:
             import imageio.v2 as imageio
         except ImportError as e:
-            raise SteprotError("--video needs imageio and imageio-ffmpeg: "
-                               "pip install 'steprot[video]'") from e
+            raise SteprotError(
+                "--video needs imageio and imageio-ffmpeg: pip install 'steprot[video]'"
+            ) from e
         try:
             self.renderer = mujoco.Renderer(model, height=height, width=width)
         except Exception as e:  # mujoco raises several types when there is no GL context
-            raise SteprotError(f"cannot render offscreen ({e}); set MUJOCO_GL=egl or osmesa "
-                               "before starting") from e
+            raise SteprotError(
+                f"cannot render offscreen ({e}); set MUJOCO_GL=egl or osmesa before starting"
+            ) from e
         self.path = Path(path)
         self.writer = imageio.get_writer(self.path, fps=fps, macro_block_size=8)
         self.period = 1.0 / fps

@@ -81,8 +81,14 @@ class Walker:
         ik: A whole-body IK to reuse (it is re-initialised by :meth:`run`).
     """
 
-    def __init__(self, world: World, mpc_settings: MPCSettings,
-                 settings: WalkSettings | None = None, *, ik: WholeBodyIK | None = None):
+    def __init__(
+        self,
+        world: World,
+        mpc_settings: MPCSettings,
+        settings: WalkSettings | None = None,
+        *,
+        ik: WholeBodyIK | None = None,
+    ):
         self.world = world
         self.mpc = WalkingMPC(mpc_settings)
         self.settings = settings or WalkSettings()
@@ -162,8 +168,13 @@ class Walker:
                 on_frame(data, (m + 1) * dt - settle)
         return feet
 
-    def _ik_step(self, targets: dict[str, np.ndarray], p_world_com: np.ndarray,
-                 dt: float, swing: tuple[str, np.ndarray] | None = None) -> None:
+    def _ik_step(
+        self,
+        targets: dict[str, np.ndarray],
+        p_world_com: np.ndarray,
+        dt: float,
+        swing: tuple[str, np.ndarray] | None = None,
+    ) -> None:
         T = {s: pose_matrix(p[0], p[1], 0.0, p[2]) for s, p in targets.items()}
         if swing is not None:
             T[swing[0]] = swing[1]
@@ -172,8 +183,9 @@ class Walker:
     def _solve(self, T: dict[str, np.ndarray], p_world_com: np.ndarray, dt: float) -> None:
         """One IK step to the sole frames ``T`` (by side) and the CoM target."""
         T_left, T_right = T["left"], T["right"]
-        yaw_trunk = mean_yaw(math.atan2(T_left[1, 0], T_left[0, 0]),
-                             math.atan2(T_right[1, 0], T_right[0, 0]))
+        yaw_trunk = mean_yaw(
+            math.atan2(T_left[1, 0], T_left[0, 0]), math.atan2(T_right[1, 0], T_right[0, 0])
+        )
         self._q_target = self.ik.solve(T_left, T_right, p_world_com, yaw_trunk, dt)
 
     # -- the loop ------------------------------------------------------------------------------
@@ -222,11 +234,19 @@ class Walker:
             log.describe(st)
         wall0, cpu0 = time.perf_counter(), time.process_time()
         landed = self._start(settle, on_frame)  # frozen landed poses, by side name
-        monitor = Monitor(model, crossing_gap=ws.crossing_gap, fall_height=ws.fall_height,
-                          saturation_margin=ws.saturation_margin)
+        monitor = Monitor(
+            model,
+            crossing_gap=ws.crossing_gap,
+            fall_height=ws.fall_height,
+            saturation_margin=ws.saturation_margin,
+        )
         self.monitor = monitor
-        support = Footstep(landed["right"][:2].copy(), float(landed["right"][2]), Side.RIGHT,
-                           (float(landed["right"][2]),) * 2)
+        support = Footstep(
+            landed["right"][:2].copy(),
+            float(landed["right"][2]),
+            Side.RIGHT,
+            (float(landed["right"][2]),) * 2,
+        )
         blend: dict[str, np.ndarray] = {}  # side -> correction still to blend into its target
         phase, execution = 0, _Execution()
         stopping = False  # the executed fallback has no step left
@@ -239,6 +259,9 @@ class Walker:
         self._velocity = data.subtree_linvel[self.base, :2].copy()
         dt, n_ik = 1.0 / ws.ik_rate, int(round(tau * ws.ik_rate))
         n_phys = ws.physics_per_ik
+        ff_gain, kp = ws.compliance_feedforward, model.actuator_gainprm[:, 0]
+        ff_alpha = dt / (ws.compliance_filter + dt)
+        tau_filtered = data.actuator_force.copy()
         half_ds, swing_time = 0.5 * ws.double_support, st.step_duration - ws.double_support
         steps: list[LandedStep] = []
         com_path = [p_cop.copy()]
@@ -252,14 +275,19 @@ class Walker:
         t = 0.0
         for k in range(n_ticks):
             t = k * tau
-            x_meas = self._com_state(p_cop, a_plan)
+            x_meas = x_measured = self._com_state(p_cop, a_plan)
             if x_nominal is not None:  # partial state feedback (1: measured, 0: nominal)
                 x_meas = x_nominal + ws.state_feedback * (x_meas - x_nominal)
             peds = np.zeros((0, 2)) if crowd is None else crowd.positions(t)
             plan = self.mpc.step(
-                x_meas, support, phase, np.asarray(ref_fn(t), float),
+                x_meas,
+                support,
+                phase,
+                np.asarray(ref_fn(t), float),
                 pedestrian_positions=peds,
-                pedestrian_velocities=None if crowd is None else crowd.velocities, time_s=t)
+                pedestrian_velocities=None if crowd is None else crowd.velocities,
+                time_s=t,
+            )
             self.last_plan = plan
             n_qps += len(plan.iterates)
             n_inf += sum(it.status is not QPStatus.OPTIMAL for it in plan.iterates)
@@ -274,7 +302,8 @@ class Walker:
             stopping = stopping or nxt is None
             nxt = None if stopping else nxt
             if stopping and stand is None:
-                stand, t_stand = self._stop(x_start, landed, support), 0.0
+                x_stop = x_measured if ws.stop_from_measured else x_start
+                stand, t_stand = self._stop(x_stop, landed, support), 0.0
             if stand is not None:
                 x_start = stand.state(t_stand)
             x_end = self._reference(x_start, jerk, stand, t_stand, tau)
@@ -286,9 +315,15 @@ class Walker:
                 stance_side = SIDE_NAME[nxt.side.other]
                 end = np.array([*nxt.position, nxt.yaw])
                 start = landed[swing_side]
-                bow = outward_bow(start, end, landed[stance_side], length=talos.SOLE.length,
-                                  width=talos.SOLE.width, clearance=ws.swing_clearance,
-                                  samples=25)
+                bow = outward_bow(
+                    start,
+                    end,
+                    landed[stance_side],
+                    length=talos.SOLE.length,
+                    width=talos.SOLE.width,
+                    clearance=ws.swing_clearance,
+                    samples=25,
+                )
                 swing = SwingTrajectory(start, end, swing_time, ws.lift_height, bow)
             # The plan's CoM motion is applied as increments to the IK's own CoM: the IK
             # target never jumps to the measured CoM, which sags behind it under load
@@ -299,19 +334,26 @@ class Walker:
                 tl = (m + 1) * dt
                 x_ref = self._reference(x_start, jerk, stand, t_stand, tl)
                 p_world_com = np.array([*(x_ref[:, 0] + c_ik0), r.com_height])
-                gain = ws.dcm_gain if stand is None else ws.stop_dcm_gain
-                if gain > 0.0:
-                    p_world_com[:2] -= gain * self._dcm_error(x_ref)
+                if ws.dcm_gain > 0.0:
+                    p_world_com[:2] -= ws.dcm_gain * self._dcm_error(x_ref)
                 if blend:  # landing error blended in over the double support
                     w = min(1.0, tl / tau)
-                    targets = {side: pose - (1.0 - w) * blend[side] if side in blend else pose
-                               for side, pose in landed.items()}
-                    T_feet = {side: pose_matrix(p[0], p[1], 0.0, p[2])
-                              for side, p in targets.items()}
+                    targets = {
+                        side: pose - (1.0 - w) * blend[side] if side in blend else pose
+                        for side, pose in landed.items()
+                    }
+                    T_feet = {
+                        side: pose_matrix(p[0], p[1], 0.0, p[2]) for side, p in targets.items()
+                    }
                 else:  # the landed poses are frozen during this MPC step: built once
                     targets = landed
-                    T_feet = T_landed if T_landed is not None else {
-                        side: pose_matrix(p[0], p[1], 0.0, p[2]) for side, p in landed.items()}
+                    T_feet = (
+                        T_landed
+                        if T_landed is not None
+                        else {
+                            side: pose_matrix(p[0], p[1], 0.0, p[2]) for side, p in landed.items()
+                        }
+                    )
                     T_landed = T_feet
                 T_swing = None
                 if swing is not None:
@@ -337,6 +379,8 @@ class Walker:
                     self.world.set_pedestrian_xy(crowd.positions(t + tl))
                 q_from = data.ctrl.copy()
                 dq = self._q_target - q_from
+                if ff_gain > 0.0:  # servo compliance compensation (WalkSettings)
+                    dq += ff_gain * tau_filtered / kp
                 for j in range(n_phys):
                     # Servo targets ramp linearly between IK solutions (first-order hold).
                     np.add(q_from, ((j + 1) / n_phys) * dq, out=data.ctrl)
@@ -346,6 +390,8 @@ class Walker:
                     mujoco.mj_step(model, data)
                     monitor.after_physics(data, t + tl)
                 monitor.after_ik(data)
+                if ff_gain > 0.0:
+                    tau_filtered += ff_alpha * (data.actuator_force - tau_filtered)
                 self._filter_velocity(dt, tick=m == n_ik - 1)
                 if log is not None:
                     log.sample(t + tl, data, p_world_com, targets, T_swing, self.base)
@@ -382,36 +428,56 @@ class Walker:
                     steps.append(LandedStep(t + tau, nxt.side, planned, measured, change))
                     blend[swing_side] = measured - planned
                     landed[swing_side] = measured
-                    support = Footstep(measured[:2].copy(), float(measured[2]), nxt.side,
-                                       (float(measured[2]),) * 2)
+                    support = Footstep(
+                        measured[:2].copy(), float(measured[2]), nxt.side, (float(measured[2]),) * 2
+                    )
         wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
         walked = t + tau if outcome is WalkOutcome.COMPLETED else t
         path = np.array(com_path)
         joint, margin = monitor.tightest_joint()
         result = WalkResult(
-            outcome=outcome, event=event, duration=walked,
+            outcome=outcome,
+            event=event,
+            duration=walked,
             distance_m=float(np.linalg.norm(path[-1] - path[0])),
             path_length_m=float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1))),
-            steps=tuple(steps), fell=monitor.fell, foot_crossings=monitor.foot_crossings,
-            foot_contacts=monitor.sole_contact.count, footprint_overlaps=monitor.overlap.count,
-            wrong_side=monitor.wrong_side.count, min_foot_gap_m=float(monitor.min_gap),
-            pedestrian_collisions=len(close), min_pedestrian_distance_m=min_ped,
-            infeasible_qps=n_inf, qps=n_qps, tightest_joint=joint, joint_margin_rad=margin,
-            saturation=monitor.saturation(), leg_joint_margins=monitor.leg_margins(),
-            mpc_iteration_ms=(float(np.mean(iter_ms)) if iter_ms else math.nan,
-                              float(np.max(iter_ms)) if iter_ms else math.nan),
+            steps=tuple(steps),
+            fell=monitor.fell,
+            foot_crossings=monitor.foot_crossings,
+            foot_contacts=monitor.sole_contact.count,
+            footprint_overlaps=monitor.overlap.count,
+            wrong_side=monitor.wrong_side.count,
+            min_foot_gap_m=float(monitor.min_gap),
+            pedestrian_collisions=len(close),
+            min_pedestrian_distance_m=min_ped,
+            infeasible_qps=n_inf,
+            qps=n_qps,
+            tightest_joint=joint,
+            joint_margin_rad=margin,
+            saturation=monitor.saturation(),
+            leg_joint_margins=monitor.leg_margins(),
+            mpc_iteration_ms=(
+                float(np.mean(iter_ms)) if iter_ms else math.nan,
+                float(np.max(iter_ms)) if iter_ms else math.nan,
+            ),
             ik_solve_ms=float(np.mean(ik_ms)) if ik_ms else math.nan,
             realtime_factor=(walked + settle) / wall,
             cpu_realtime_factor=(walked + settle) / cpu,
             step_position_tolerance=ws.step_position_tolerance,
             step_yaw_tolerance=ws.step_yaw_tolerance,
         )
-        logger.info("walk %s after %.1f s: %d steps, %.2f m", outcome.value, walked,
-                    len(steps), result.distance_m)
+        logger.info(
+            "walk %s after %.1f s: %d steps, %.2f m",
+            outcome.value,
+            walked,
+            len(steps),
+            result.distance_m,
+        )
         return result
 
-    def _command(self, execution: _Execution, x_meas: np.ndarray,
-                 phase: int) -> tuple[np.ndarray, np.ndarray, Footstep | None]:
+    def _command(
+        self, execution: _Execution, x_meas: np.ndarray, phase: int
+    ) -> tuple[np.ndarray, np.ndarray, Footstep | None]:
         """State to integrate from, jerk for this MPC step and the footstep landing next."""
         st = self.mpc.settings
         plan, offset = execution.plan, execution.offset
@@ -427,21 +493,37 @@ class Walker:
         nxt = plan.footsteps[index] if index > current else None
         return x_start, plan.jerk[offset], nxt
 
-    def _stop(self, x_start: np.ndarray, landed: dict[str, np.ndarray],
-              support: Footstep) -> StopTrajectory:
+    def _stop(
+        self, x_start: np.ndarray, landed: dict[str, np.ndarray], support: Footstep
+    ) -> StopTrajectory:
         """Stop on both feet from ``x_start``: capture, then rest over the last foot."""
         r, ws = self.mpc.settings.robot, self.settings
         side, other = SIDE_NAME[support.side], SIDE_NAME[support.side.other]
-        polygon = support_polygon([landed[side], landed[other]], length=talos.SOLE.length,
-                                  width=talos.SOLE.width, margin=ws.stop_margin)
+        polygon = support_polygon(
+            [landed[side], landed[other]],
+            length=talos.SOLE.length,
+            width=talos.SOLE.width,
+            margin=ws.stop_margin,
+        )
         xi = x_start[:, 0] + x_start[:, 1] / r.omega
         goal = stand_point(landed[side], landed[other], ws.start_offset)
-        return StopTrajectory(x_start, clip_to_polygon(xi, polygon), goal, omega=r.omega,
-                              capture_time=ws.capture_time, glide_time=ws.stand_time)
+        return StopTrajectory(
+            x_start,
+            clip_to_polygon(xi, polygon),
+            goal,
+            omega=r.omega,
+            capture_time=ws.capture_time,
+            glide_time=ws.stand_time,
+        )
 
     @staticmethod
-    def _reference(x_start: np.ndarray, jerk: np.ndarray, stand: StopTrajectory | None,
-                   t_stand: float, t: float) -> np.ndarray:
+    def _reference(
+        x_start: np.ndarray,
+        jerk: np.ndarray,
+        stand: StopTrajectory | None,
+        t_stand: float,
+        t: float,
+    ) -> np.ndarray:
         """(2, 3) CoM reference ``t`` [s] into this MPC step: the plan's or the stand's."""
         if stand is not None:
             return stand.state(t_stand + t)
