@@ -213,15 +213,14 @@ def run_bench(
     sequences: int = 3,
     duration: float = 8.0,
     repeats: int = 3,
-    screening: bool = True,
+    screening: float | None = None,
     dtheta_deg: float = 30.0,
     method: str = "safe",
     iterations: int = 1,
 ) -> dict[str, Any]:
     """Run the benchmark and return the JSON-ready result."""
     base = MPCSettings(method=method, dtheta=math.radians(dtheta_deg), iterations=iterations)
-    if not screening:
-        base = replace(base, screening=None)
+    base = replace(base, screening=screening)
     seqs = record_instances(base, seed=seed, sequences=sequences, duration=duration)
     # Cold snapshots: every 7th call of each sequence, which cycles through the step phases.
     cold = [c for seq in seqs for c in seq[3::7]]
@@ -309,9 +308,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--dtheta", type=float, default=30.0, help="Δθ [deg] (default 30)")
     parser.add_argument("--iterations", type=int, default=1, help="Newton iterations I")
     parser.add_argument(
-        "--no-screening",
-        action="store_true",
-        help="give every row to the solver (no working-set screening)",
+        "--screening",
+        type=float,
+        default=None,
+        metavar="SLACK",
+        help="working-set screening: first solve with the rows within SLACK [m] of active at "
+        "the warm start (default: every row)",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
@@ -334,7 +336,7 @@ def run(args: argparse.Namespace) -> int:
         sequences=args.sequences,
         duration=args.duration,
         repeats=args.repeats,
-        screening=not args.no_screening,
+        screening=args.screening,
         dtheta_deg=args.dtheta,
         method=args.method,
         iterations=args.iterations,

@@ -110,7 +110,7 @@ class PhaseObjective:
             hess_yaw[k] = reg + align * a * a
             g[lay.yaw.start + k] = -reg * th + align * a * (r0 - a * th)
         H = self.hessian.copy()
-        factor = self.factor.copy()
+        factor = self.factor.copy(order="F")  # qpmad overwrites its own copy
         H[self._yaw_diag] = hess_yaw
         factor[self._yaw_diag] = 1.0 / np.sqrt(hess_yaw)
         return H, g, factor

@@ -213,7 +213,7 @@ class QPBuilder:
         n_foot = template.n_rows
         n_ped = pedestrians.shape[0] * st.horizon
         total = n_foot + n_ped
-        A = np.zeros((total, lay.size))
+        A = np.zeros((total, lay.size), order="F")  # qpmad reads it column-major
         lower = np.empty(total)
         upper = np.empty(total)
         angle = angles(st, support, intervals, iterate)

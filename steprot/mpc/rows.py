@@ -298,9 +298,25 @@ def fill_pedestrian_rows(
         distance: ``D`` [m].
     """
     k, n = pedestrians.shape[:2]
-    neg = -normals  # (K, N, 2)
-    g3 = G.reshape(k, n, -1)
-    np.multiply(neg[:, :, 0, None], pred.pos_jerk[None], out=g3[:, :, layout.jerk(0)])
-    np.multiply(neg[:, :, 1, None], pred.pos_jerk[None], out=g3[:, :, layout.jerk(1)])
+    neg = -normals.reshape(k * n, 2)
+    # Row (k, i) holds -n_ki · pos_jerk[i]: the jerk map tiled once per pedestrian. Written
+    # by column block, so G may be in either memory order.
+    tiled = _tiled_jerk_map(pred, k)
+    np.multiply(neg[:, :1], tiled, out=G[:, layout.jerk(0)])
+    np.multiply(neg[:, 1:], tiled, out=G[:, layout.jerk(1)])
     com0 = pred.pos_state @ state.T  # (N, 2): CoM with zero jerk
     h[:] = (np.einsum("kid,kid->ki", normals, com0[None] - pedestrians) - distance).ravel()
+
+
+_TILED: dict[tuple[int, int], np.ndarray] = {}
+
+
+def _tiled_jerk_map(pred: Prediction, k: int) -> np.ndarray:
+    """``pred.pos_jerk`` stacked ``k`` times, (k N, N), cached (read-only)."""
+    key = (id(pred.pos_jerk), k)
+    tiled = _TILED.get(key)
+    if tiled is None:
+        tiled = np.tile(pred.pos_jerk, (k, 1))
+        tiled.flags.writeable = False
+        _TILED[key] = tiled
+    return tiled

@@ -204,8 +204,8 @@ class MPCSettings:
             land where it was sent; 0 (the paper) lets it move until the last sample.
         screening: Rows whose slack at the warm start exceeds this [m] are left out of the
             first solve and added back if the solution violates them (the result is the
-            full QP's optimum, see :func:`steprot.mpc.solvers.solve`); ``None`` solves every
-            row every time.
+            full QP's optimum, see :func:`steprot.mpc.solvers.solve`); ``None`` (the default)
+            solves every row every time: qpmad gains nothing from screening, quadprog does.
     """
 
     robot: RobotParams = field(default_factory=RobotParams)
@@ -220,7 +220,7 @@ class MPCSettings:
     safety_distance: float = 1.0
     fov_radius: float = 4.0
     weights: Weights = field(default_factory=Weights)
-    screening: float | None = 0.1
+    screening: float | None = None
     step_lock: int = 0
 
     def __post_init__(self) -> None:

@@ -152,7 +152,7 @@ def _solve_qpmad(qp: QP, A: np.ndarray, lower: np.ndarray, upper: np.ndarray) ->
         _QPMAD.update(solver=pyqpmad.Solver(), params=params)
     solver, params = _QPMAD["solver"], _QPMAD["params"]
     x = np.zeros(qp.n_variables)
-    factor = np.array(qp.hessian_factor, order="F")  # qpmad overwrites it
+    factor = np.array(qp.hessian_factor, order="F")  # qpmad overwrites it (a fresh copy)
     t0 = time.perf_counter()
     try:
         status = solver.solve(  # type: ignore[attr-defined]

@@ -25,7 +25,7 @@ A scenario holds every parameter of a crowd experiment (paper §V, Tables I–II
     solver = "qpmad"
     safety_distance = 1.0         # D [m]
     fov_radius = 4.0              # R [m]
-    screening = 0.1               # [m], or false to solve every row every time
+    screening = false             # or a slack [m]: solve near-active rows first (quadprog gains)
 
     [mpc.weights]                 # Weights fields (objective (17))
 
