@@ -187,7 +187,8 @@ class WalkingMPC:
                 locked=locked,
             )
             t1 = time.perf_counter()
-            result = solve(qp, st.solver, warm_start=iterate.vector(), screening=st.screening)
+            warm_z = iterate.vector() if st.screening is not None else None
+            result = solve(qp, st.solver, warm_start=warm_z, screening=st.screening)
             build_time = t1 - t0 + prep / st.iterations
             if self.keep_qps:
                 self.last_qps.append((qp, result.x))

@@ -44,6 +44,9 @@ def half_plane_normals(predicted: np.ndarray, guess: np.ndarray) -> np.ndarray:
         guess: (N, 2) CoM trajectory [m].
     """
     diff = guess[None, :, :] - predicted
-    norm = np.sqrt(diff[..., 0] ** 2 + diff[..., 1] ** 2)[..., None]
+    norm = np.sqrt(np.einsum("kid,kid->ki", diff, diff))
+    if norm.size == 0 or norm.min() > 1e-9:
+        return diff / norm[..., None]
     # Exactly on a pedestrian's predicted path: keep behind it (the crowd comes along -x).
-    return np.where(norm > 1e-9, diff / np.maximum(norm, 1e-12), np.array([-1.0, 0.0]))
+    safe = np.maximum(norm, 1e-12)[..., None]
+    return np.where(norm[..., None] > 1e-9, diff / safe, np.array([-1.0, 0.0]))
