@@ -19,6 +19,7 @@ import numpy as np
 import numpy.typing as npt
 
 from steprot.errors import ConfigError
+from steprot.mpc import pedestrians as fov  # the MPC's own field of view and prediction
 
 
 @dataclass(frozen=True)
@@ -115,8 +116,7 @@ class Crowd:
             centre: (2,) centre of the field of view, the robot's CoM [m].
             radius: Field-of-view radius ``R`` [m].
         """
-        d = self.positions(time_s) - np.asarray(centre, dtype=float)
-        return np.einsum("ij,ij->i", d, d) <= radius * radius
+        return fov.in_view(self.positions(time_s), np.asarray(centre, dtype=float), radius)
 
     def predict(
         self, time_s: float, offsets: npt.ArrayLike, *, mask: npt.ArrayLike | None = None
@@ -136,8 +136,7 @@ class Crowd:
         if mask is not None:
             sel = np.asarray(mask, dtype=bool)
             pos, vel = pos[sel], vel[sel]
-        dt = np.asarray(offsets, dtype=float)
-        return pos[:, None, :] + dt[None, :, None] * vel[:, None, :]
+        return fov.predict(pos, vel, np.asarray(offsets, dtype=float))
 
 
 def generate(spec: CrowdSpec, rng: np.random.Generator) -> Crowd:

@@ -16,6 +16,7 @@ from steprot.geometry.constraints import (
     rectangle_margin,
 )
 from steprot.mpc.layout import Iterate, Support
+from steprot.mpc.model import cop as cop_of
 from steprot.mpc.pedestrians import half_plane_normals, pedestrians_in_view
 from steprot.mpc.plan import Footstep, IterateReport, Plan, QPStatus, Violations
 from steprot.mpc.qp import QP, QPBuilder
@@ -161,6 +162,7 @@ class WalkingMPC:
             locked = (*iterate.steps[0].tolist(), float(iterate.yaws[0]))
         t0 = time.perf_counter()
         predicted = pedestrians_in_view(x0[:, 0], peds, vels, self._sample_times, st.fov_radius)
+        heading = self.builder.heading_velocity(x0, past_com, vref)  # iterate-independent
         prep = time.perf_counter() - t0  # shared by the iterations' build times
         for _ in range(st.iterations):
             t0 = time.perf_counter()
@@ -173,7 +175,6 @@ class WalkingMPC:
                 normals = half_plane_normals(predicted, guess)
             else:
                 normals = predicted
-            heading = self.builder.heading_velocity(x0, past_com, vref)
             qp = self.builder.build(
                 phase,
                 x0,
@@ -283,16 +284,13 @@ class WalkingMPC:
         feasible: bool,
     ) -> Plan:
         st = self.settings
-        p = self.builder.pred
-        jerk = iterate.jerk
+        traj = self.builder.trajectory(state, iterate)
         states = np.empty((st.horizon + 1, 2, 3))
         states[0] = state
-        for row, (s_map, j_map) in enumerate(
-            ((p.pos_state, p.pos_jerk), (p.vel_state, p.vel_jerk), (p.acc_state, p.acc_jerk))
-        ):
-            states[1:, :, row] = (state @ s_map.T).T + j_map @ jerk
-        k = st.robot.com_height / st.robot.gravity
-        cop = states[:, :, 0] - k * states[:, :, 2]
+        states[1:, :, 0] = traj.com
+        states[1:, :, 1] = traj.com_velocity
+        states[1:, :, 2] = traj.com_acceleration
+        cop = np.vstack([cop_of(state, st.robot.com_height, st.robot.gravity), traj.cop])
         side0 = Side(support.side)
         feet = [
             Footstep(
@@ -318,7 +316,7 @@ class WalkingMPC:
             phase=phase,
             states=states,
             cop=cop,
-            jerk=jerk.copy(),
+            jerk=iterate.jerk.copy(),
             footsteps=tuple(feet),
             sample_step=self.builder.step_of_sample(phase).copy(),
             iterates=tuple(reports),

@@ -5,6 +5,17 @@ from __future__ import annotations
 import numpy as np
 
 
+def in_view(positions: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
+    """(K,) mask of the positions within ``radius`` of ``centre`` (the field of view) [m]."""
+    d = np.asarray(positions, dtype=float) - np.asarray(centre, dtype=float)
+    return d[:, 0] ** 2 + d[:, 1] ** 2 <= radius * radius
+
+
+def predict(positions: np.ndarray, velocities: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """Constant-velocity prediction: (K, N, 2) positions after each of the (N,) times [m]."""
+    return positions[:, None, :] + np.asarray(times)[None, :, None] * velocities[:, None, :]
+
+
 def pedestrians_in_view(
     com: np.ndarray,
     positions: np.ndarray,
@@ -26,10 +37,8 @@ def pedestrians_in_view(
     """
     if positions.shape[0] == 0:
         return np.zeros((0, sample_times.shape[0], 2))
-    d = positions - com
-    inside = d[:, 0] ** 2 + d[:, 1] ** 2 <= fov_radius**2
-    pos, vel = positions[inside], velocities[inside]
-    return pos[:, None, :] + sample_times[None, :, None] * vel[:, None, :]
+    inside = in_view(positions, com, fov_radius)
+    return predict(positions[inside], velocities[inside], sample_times)
 
 
 def half_plane_normals(predicted: np.ndarray, guess: np.ndarray) -> np.ndarray:

@@ -84,19 +84,6 @@ class QP:
         """Value ``½ zᵀ H z + gᵀ z``."""
         return float(0.5 * z @ self.H @ z + self.g @ z)
 
-    def violation(self, z: np.ndarray) -> float:
-        """Largest violation of any row or bound by ``z`` (0 if feasible)."""
-        az = self.A @ z
-        return float(
-            max(
-                0.0,
-                np.max(az - self.upper, initial=0.0),
-                np.max(self.lower - az, initial=0.0),
-                np.max(z - self.ub),
-                np.max(self.lb - z),
-            )
-        )
-
 
 def one_sided(
     A: np.ndarray, lower: np.ndarray, upper: np.ndarray, lb: np.ndarray, ub: np.ndarray
@@ -151,11 +138,13 @@ class QPBuilder:
         }
         self._rows_cache: dict[tuple[int, int, int], dict[str, np.ndarray]] = {}
         # The original constraints at the iterate's own yaw: the SQP's rows, exact there.
-        true = replace(settings, method="sqp")
-        self._true_settings = true
-        self._true_templates = {
-            key: RowTemplate(true, self.pred, key[0], key[1]) for key in self.templates
-        }
+        if settings.method == "sqp":
+            self._true_templates = self.templates
+        else:
+            true = replace(settings, method="sqp")
+            self._true_templates = {
+                key: RowTemplate(true, self.pred, key[0], key[1]) for key in self.templates
+            }
         self._lb = np.full(self.layout.size, -np.inf)
         self._ub = np.full(self.layout.size, np.inf)
 
@@ -253,7 +242,9 @@ class QPBuilder:
             ub=ub,
             rows=rows,
             hessian_factor=factor,
-            n_constraints=template.n_one_sided + n_ped + 2 * j,
+            n_constraints=template.n_one_sided
+            + n_ped
+            + int(np.isfinite(lb).sum() + np.isfinite(ub).sum()),
         )
 
     @staticmethod

@@ -67,14 +67,7 @@ def run(args: argparse.Namespace) -> int:
     from steprot.viewer.server import url
 
     viewer = ReplayViewer(recording, settings)
-    print(f"steprot view: {args.run} at {url(viewer.server)} (Ctrl-C to stop)", flush=True)
-    try:
-        viewer.run()
-    except KeyboardInterrupt:
-        pass
-    finally:
-        viewer.close()
-    return 0
+    return _serve(viewer, f"steprot view: {args.run} at {url(viewer.server)}")
 
 
 def run_live(args: argparse.Namespace, case: Any) -> int:
@@ -100,7 +93,12 @@ def run_live(args: argparse.Namespace, case: Any) -> int:
         crowd_id=crowd_id,
         settings=_settings(args),
     )
-    print(f"steprot walk: viewer at {url(viewer.server)} (Ctrl-C to stop)", flush=True)
+    return _serve(viewer, f"steprot walk: viewer at {url(viewer.server)}")
+
+
+def _serve(viewer: Any, where: str) -> int:
+    """Announce the page, run the viewer until Ctrl-C, and close it whatever happens."""
+    print(f"{where} (Ctrl-C to stop)", flush=True)
     try:
         viewer.run()
     except KeyboardInterrupt:
