@@ -12,7 +12,7 @@ import numpy as np
 
 from steprot.mpc import rows
 from steprot.mpc.layout import Iterate, Support
-from steprot.mpc.pedestrians import half_plane_normals, pedestrians_in_view
+from steprot.mpc.pedestrians import pedestrians_in_view
 from steprot.mpc.qp import QPBuilder
 from steprot.mpc.settings import MPCSettings
 from steprot.mpc.solvers import solve
@@ -42,21 +42,20 @@ def main() -> None:
     times = st.sampling_time * np.arange(1, st.horizon + 1)
     pred = pedestrians_in_view(x0[:, 0], peds, vels, times, st.fov_radius)
     guess = b.com(x0, it)
-    nrm = half_plane_normals(pred, guess)
     hv = np.array([0.4, 0.0])
     t = b.templates[(3, -1)]
-    A = np.zeros((t.n_rows, b.layout.size))
+    A = np.zeros((t.n_rows, b.layout.size), order="F")  # column-major, as in a build
     lo, up = np.empty(t.n_rows), np.empty(t.n_rows)
     n_ped = pred.shape[0] * st.horizon
-    G, h = np.zeros((n_ped, b.layout.size)), np.empty(n_ped)
+    G = np.zeros((n_ped, b.layout.size), order="F")
+    g_lo, h = np.empty(n_ped), np.empty(n_ped)
     angle = rows.angles(st, sup, iv, it)
-    qp = b.build(3, x0, sup, hv, iv, it, pred, nrm, hv)
+    qp = b.build(3, x0, sup, hv, iv, it, pred, guess, hv)
     stages = {
         "pedestrians in view + prediction": lambda: pedestrians_in_view(
             x0[:, 0], peds, vels, times, st.fov_radius
         ),
         "CoM guess": lambda: b.com(x0, it),
-        "half-plane normals": lambda: half_plane_normals(pred, guess),
         "objective (H, g, factor)": lambda: b.objectives[3].build(
             x0, sup.position, hv, it.yaws, hv
         ),
@@ -64,9 +63,9 @@ def main() -> None:
             t, b.layout, A, lo, up, angle, x0, sup, None
         ),
         "pedestrian rows": lambda: rows.fill_pedestrian_rows(
-            b.pred, b.layout, G, h, x0, pred, nrm, st.safety_distance
+            b.pred, b.layout, G, g_lo, h, 0, x0, pred, guess, st.safety_distance
         ),
-        "whole build": lambda: b.build(3, x0, sup, hv, iv, it, pred, nrm, hv),
+        "whole build": lambda: b.build(3, x0, sup, hv, iv, it, pred, guess, hv),
         # In the closed loop the solve is screened around the shifted previous solution:
         # `steprot bench` times that; here every row is given to the solver.
         "solve, qpmad, every row": lambda: solve(qp, "qpmad"),

@@ -46,6 +46,28 @@ def test_constant_velocity_prediction_matches_the_future_positions():
     assert crowd.predict(2.0, offsets, mask=mask).shape == (int(mask.sum()), 18, 2)
 
 
+def test_the_mpc_sees_the_crowds_field_of_view():
+    """The MPC's compiled field-of-view pass selects and predicts exactly as the crowd does,
+    boundary included."""
+    from steprot.mpc.pedestrians import pedestrians_in_view
+
+    crowd = crowd_for(CrowdSpec(size=40), 1, 0)
+    offsets = 0.1 * np.arange(1, 19)
+    for t in (0.0, 3.0, 9.0):
+        centre = np.array([0.5 * t, 0.2])
+        # A pedestrian exactly on the circle counts as in view in both.
+        radius = float(np.linalg.norm(crowd.positions(t)[7] - centre))
+        mask = crowd.in_view(t, centre, radius)
+        seen = pedestrians_in_view(centre, crowd.positions(t), crowd.velocities, offsets, radius)
+        assert mask[7] and 0 < mask.sum() < 40
+        np.testing.assert_allclose(seen, crowd.predict(t, offsets, mask=mask), atol=1e-12)
+    assert pedestrians_in_view(centre, np.zeros((0, 2)), np.zeros((0, 2)), offsets, 4.0).shape == (
+        0,
+        18,
+        2,
+    )
+
+
 def test_empty_crowd():
     crowd = crowd_for(CrowdSpec(size=0), 0, 0)
     assert crowd.size == 0

@@ -229,6 +229,50 @@ def test_fast_violation_check_matches_the_geometry_oracle():
     assert seen_violation
 
 
+def test_pedestrian_rows_are_the_half_planes_tangent_at_the_guess():
+    """Each pedestrian row of a built QP is (13) with the normal from the predicted pedestrian
+    to the CoM guess: at any z its slack equals the geometric half-plane margin, which is the
+    exact clearance |c - m| - D where c is the guess itself and never exceeds it elsewhere."""
+    from steprot.geometry.constraints import pedestrian_margin
+    from steprot.mpc.layout import Iterate, Support
+    from steprot.mpc.pedestrians import pedestrians_in_view
+
+    rng = np.random.default_rng(4)
+    mpc = WalkingMPC(MPCSettings())
+    st, b = mpc.settings, mpc.builder
+    times = st.sampling_time * np.arange(1, st.horizon + 1)
+    for _ in range(20):
+        state, support, phase, peds, vels = _random_instance(rng, mpc)
+        sup = Support(support.position, support.yaw, int(support.side))
+        predicted = pedestrians_in_view(state[:, 0], peds, vels, times, st.fov_radius)
+        assert predicted.shape[0] > 0
+        guess_it = Iterate(
+            rng.normal(0, 2, (st.horizon, 2)), rng.normal(0, 0.3, (2, 2)), np.zeros(2)
+        )
+        guess = b.com(state, guess_it)
+        intervals = np.array([[-0.2, 0.2], [-0.2, 0.2]])
+        qp = b.build(
+            phase, state, sup, (0.5, 0.0), intervals, guess_it, predicted, guess, (0.5, 0.0)
+        )
+        rows = qp.rows["pedestrians"]
+        assert np.all(np.isneginf(qp.lower[rows]))
+        normal = (guess[None] - predicted) / np.linalg.norm(guess[None] - predicted, axis=2)[
+            ..., None
+        ]
+        for z_it in (
+            guess_it,
+            Iterate(rng.normal(0, 2, (st.horizon, 2)), np.zeros((2, 2)), np.zeros(2)),
+        ):
+            slack = (qp.upper[rows] - qp.A[rows] @ z_it.vector()).reshape(predicted.shape[:2])
+            com = b.com(state, z_it)  # (N, 2)
+            margin = pedestrian_margin(com[None], predicted, normal, st.safety_distance)
+            np.testing.assert_allclose(slack, margin, atol=1e-9)
+            clearance = np.linalg.norm(com[None] - predicted, axis=2) - st.safety_distance
+            assert np.all(margin <= clearance + 1e-9)
+            if z_it is guess_it:
+                np.testing.assert_allclose(margin, clearance, atol=1e-9)
+
+
 def test_step_box_and_step_lock():
     """The step box bounds every executed step in the previous foot's frame (safe at any yaw
     of the interval), and a locked first step does not move in the last samples of a swing."""

@@ -17,7 +17,7 @@ from steprot.geometry.constraints import (
 )
 from steprot.mpc.layout import Iterate, Support
 from steprot.mpc.model import cop as cop_of
-from steprot.mpc.pedestrians import half_plane_normals, pedestrians_in_view
+from steprot.mpc.pedestrians import pedestrians_in_view
 from steprot.mpc.plan import Footstep, IterateReport, Plan, QPStatus, Violations
 from steprot.mpc.qp import QP, QPBuilder
 from steprot.mpc.schedule import step_start_sample
@@ -43,6 +43,7 @@ class WalkingMPC:
         self.layout = self.builder.layout
         st = self.settings
         self._sample_times = st.sampling_time * np.arange(1, st.horizon + 1)
+        self._no_guess = np.zeros((st.horizon, 2))  # no pedestrian in view: nothing to linearise
         # For inspection and benchmarks: keep the QPs of the last call with their solutions.
         self.keep_qps = False
         self.last_qps: list[tuple[QP, np.ndarray | None]] = []
@@ -167,14 +168,12 @@ class WalkingMPC:
         for _ in range(st.iterations):
             t0 = time.perf_counter()
             intervals = self._intervals(sup.yaw, iterate.yaws)
-            if predicted.shape[0]:
-                if warm or solution is not None:
-                    guess = self.builder.com(x0, iterate)
-                else:  # first call: extrapolate the CoM at the reference velocity (DESIGN §5)
-                    guess = x0[:, 0] + self._sample_times[:, None] * vref
-                normals = half_plane_normals(predicted, guess)
-            else:
-                normals = predicted
+            if not predicted.shape[0]:
+                guess = self._no_guess
+            elif warm or solution is not None:
+                guess = self.builder.com(x0, iterate)
+            else:  # first call: extrapolate the CoM at the reference velocity (DESIGN §5)
+                guess = x0[:, 0] + self._sample_times[:, None] * vref
             qp = self.builder.build(
                 phase,
                 x0,
@@ -183,7 +182,7 @@ class WalkingMPC:
                 intervals,
                 iterate,
                 predicted,
-                normals,
+                guess,
                 heading,
                 locked=locked,
             )

@@ -8,10 +8,9 @@ linearised alignment term and a small regularisation) changes from build to buil
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
+from steprot.mpc import kernels
 from steprot.mpc.layout import Layout
 from steprot.mpc.model import Prediction
 from steprot.mpc.schedule import step_of_sample
@@ -62,12 +61,9 @@ class PhaseObjective:
         )
         self.grad_support = -w.cop * cop.T @ (~on_free).astype(float)
         self.grad_reference = -w.velocity * vel.T @ np.ones(n)
-        self._grad_inputs = np.column_stack([self.grad_support, self.grad_reference])
         self._layout = layout
         self._alignment = w.alignment * settings.samples_per_step
         self._regularisation = w.yaw_regularisation
-        yaw = np.arange(layout.yaw.start, layout.size)
-        self._yaw_diag = (yaw, yaw)
 
     def build(
         self,
@@ -94,23 +90,22 @@ class PhaseObjective:
         Returns:
             ``(H, g, R⁻¹)``.
         """
-        lay = self._layout
-        g = np.empty(lay.size)
-        inputs = np.array([support_position, reference_velocity])  # (2, 2): rows s_0, ċ_ref
-        g_axes = self.grad_state @ state.T + self._grad_inputs @ inputs  # (N + J, 2)
-        g[: 2 * lay.axis_size] = g_axes.T.ravel()
-        # r(θ) ≈ r* + a (θ - θ*), a = -(cos θ* v̄x + sin θ* v̄y); J scalars, plain floats.
-        vx, vy = float(heading_velocity[0]), float(heading_velocity[1])
-        reg, align = self._regularisation, self._alignment
-        hess_yaw = np.empty(lay.free_steps)
-        for k, th in enumerate(yaws.tolist()):
-            c, s = math.cos(th), math.sin(th)
-            r0 = c * vy - s * vx
-            a = -(c * vx + s * vy)
-            hess_yaw[k] = reg + align * a * a
-            g[lay.yaw.start + k] = -reg * th + align * a * (r0 - a * th)
+        g = np.empty(self._layout.size)
         H = self.hessian.copy()
         factor = self.factor.copy(order="F")  # qpmad overwrites its own copy
-        H[self._yaw_diag] = hess_yaw
-        factor[self._yaw_diag] = 1.0 / np.sqrt(hess_yaw)
+        kernels.fill_objective(
+            self.grad_state,
+            self.grad_support,
+            self.grad_reference,
+            state,
+            support_position,
+            reference_velocity,
+            yaws,
+            heading_velocity,
+            self._alignment,
+            self._regularisation,
+            g,
+            H,
+            factor,
+        )
         return H, g, factor

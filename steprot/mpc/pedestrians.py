@@ -1,8 +1,13 @@
-"""Pedestrians for the collision constraints (13): field of view, prediction, half-planes."""
+"""Pedestrians for the collision constraints (13): field of view and prediction.
+
+The half-planes themselves are rows of the QP (:func:`steprot.mpc.rows.fill_pedestrian_rows`).
+"""
 
 from __future__ import annotations
 
 import numpy as np
+
+from steprot.mpc import kernels
 
 
 def in_view(positions: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
@@ -25,6 +30,9 @@ def pedestrians_in_view(
 ) -> np.ndarray:
     """Pedestrians within the field of view, predicted at constant velocity.
 
+    The same rule as :func:`in_view` and :func:`predict`, in one compiled pass (this runs at
+    every MPC step).
+
     Args:
         com: (2,) current CoM [m].
         positions: (K, 2) current pedestrian positions [m].
@@ -35,27 +43,10 @@ def pedestrians_in_view(
     Returns:
         (K_fov, N, 2) predicted positions of those in view [m].
     """
-    if positions.shape[0] == 0:
-        return np.zeros((0, sample_times.shape[0], 2))
-    inside = in_view(positions, com, fov_radius)
-    return predict(positions[inside], velocities[inside], sample_times)
-
-
-def half_plane_normals(predicted: np.ndarray, guess: np.ndarray) -> np.ndarray:
-    """Unit normals of the linearised half-planes (13), (K, N, 2).
-
-    Each points from a predicted pedestrian to the CoM trajectory the constraints are
-    linearised around (the previous plan shifted), so the half-plane ``nᵀ(c - m) >= D`` is
-    tangent to the disc of radius ``D`` on the side the robot is.
-
-    Args:
-        predicted: (K, N, 2) predicted pedestrian positions [m].
-        guess: (N, 2) CoM trajectory [m].
-    """
-    diff = guess[None, :, :] - predicted
-    norm = np.sqrt(np.einsum("kid,kid->ki", diff, diff))
-    if norm.size == 0 or norm.min() > 1e-9:
-        return diff / norm[..., None]
-    # Exactly on a pedestrian's predicted path: keep behind it (the crowd comes along -x).
-    safe = np.maximum(norm, 1e-12)[..., None]
-    return np.where(norm[..., None] > 1e-9, diff / safe, np.array([-1.0, 0.0]))
+    return kernels.predict_in_view(
+        np.ascontiguousarray(com, dtype=float),
+        np.ascontiguousarray(positions, dtype=float),
+        np.ascontiguousarray(velocities, dtype=float),
+        np.ascontiguousarray(sample_times, dtype=float),
+        float(fov_radius),
+    )

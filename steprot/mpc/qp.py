@@ -147,6 +147,10 @@ class QPBuilder:
             }
         self._lb = np.full(self.layout.size, -np.inf)
         self._ub = np.full(self.layout.size, np.inf)
+        lay = self.layout
+        self._yaw_columns = lay.yaw
+        # (x, y, yaw) columns of the first free step, for the step lock.
+        self._lock_columns = (lay.step(0).start, lay.step(1).start, lay.yaw.start)
 
     def step_of_sample(self, phase: int) -> np.ndarray:
         """(N,) footstep index under each sample at a phase."""
@@ -161,7 +165,7 @@ class QPBuilder:
         intervals: np.ndarray,
         iterate: Iterate,
         pedestrians: np.ndarray,
-        normals: np.ndarray,
+        guess: np.ndarray,
         heading_velocity: np.ndarray,
         *,
         locked: tuple[float, float, float] | None = None,
@@ -183,7 +187,8 @@ class QPBuilder:
             intervals: (J, 2) rotation interval ``(θ_lo, θ_hi)`` of each free step [rad].
             iterate: Linearisation point.
             pedestrians: (K, N, 2) predicted pedestrians in the field of view [m].
-            normals: (K, N, 2) unit half-plane normals, pointing away from the pedestrians.
+            guess: (N, 2) CoM trajectory the pedestrian half-planes are linearised around
+                (their normals point from each pedestrian to it) [m].
             heading_velocity: (2,) velocity the feet are aligned with [m/s].
             locked: ``(x, y, θ)`` the first free step is held at (``MPCSettings.step_lock``),
                 as bounds of width 2e-9; ``None`` leaves it free.
@@ -211,23 +216,26 @@ class QPBuilder:
             fill_pedestrian_rows(
                 self.pred,
                 lay,
-                A[n_foot:],
-                upper[n_foot:],
+                A,
+                lower,
+                upper,
+                n_foot,
                 state,
                 pedestrians,
-                normals,
+                guess,
                 st.safety_distance,
             )
-            lower[n_foot:] = -np.inf
         lb = self._lb.copy()
         ub = self._ub.copy()
-        lb[lay.yaw] = intervals[:, 0]
-        ub[lay.yaw] = intervals[:, 1]
+        yaw = self._yaw_columns
+        lb[yaw] = intervals[:, 0]
+        ub[yaw] = intervals[:, 1]
+        n_bounds = 2 * j  # finite bounds: the yaw intervals, and a locked step's x, y
         if locked is not None:
-            cols = (lay.step(0).start, lay.step(1).start, lay.yaw.start)
-            for col, value in zip(cols, locked, strict=True):
+            for col, value in zip(self._lock_columns, locked, strict=True):
                 lb[col] = max(lb[col], value - _LOCK_BAND)
                 ub[col] = min(ub[col], value + _LOCK_BAND)
+            n_bounds += 4
         key = (phase, support.side, n_ped)
         rows = self._rows_cache.get(key)
         if rows is None:
@@ -242,9 +250,7 @@ class QPBuilder:
             ub=ub,
             rows=rows,
             hessian_factor=factor,
-            n_constraints=template.n_one_sided
-            + n_ped
-            + int(np.isfinite(lb).sum() + np.isfinite(ub).sum()),
+            n_constraints=template.n_one_sided + n_ped + n_bounds,
         )
 
     @staticmethod
@@ -293,7 +299,7 @@ class QPBuilder:
             ``b - d(θ + o)ᵀ (q - s)`` of its rows, non-negative where satisfied.
         """
         t = self._true_templates[(phase, support.side)]
-        A = np.zeros((t.n_rows, self.layout.size))
+        A = np.zeros((t.n_rows, self.layout.size), order="F")  # as in a build
         lower = np.empty(t.n_rows)
         upper = np.empty(t.n_rows)
         angle = np.concatenate([[support.yaw], iterate.yaws])

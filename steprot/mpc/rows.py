@@ -30,6 +30,7 @@ import math
 
 import numpy as np
 
+from steprot.mpc import kernels
 from steprot.mpc.layout import Iterate, Layout, Support
 from steprot.mpc.model import Prediction
 from steprot.mpc.schedule import step_of_sample
@@ -245,78 +246,84 @@ def fill_footstep_rows(
         iterate: Linearisation point for the SQP, ``None`` for the safe method.
     """
     t = template
-    m = layout.axis_size
-    a = angle[t.slot] + t.offset
-    cx = np.cos(a)
-    cy = np.sin(a)
-    rows = A[: t.n_rows]
-    np.multiply(cx[:, None], t.axis_map, out=rows[:, :m])
-    np.multiply(cy[:, None], t.axis_map, out=rows[:, m : 2 * m])
-    fixed_part = t.affine @ np.vstack([state.T, support.position])  # (R, 2)
-    shift = cx * fixed_part[:, 0] + cy * fixed_part[:, 1]
-    if iterate is not None and t.free_rows.size:
-        fr = t.free_rows
-        # r* = q* - s*_j at the iterate; the yaw derivative of d(θ + o)ᵀ r* is
-        # d(θ + o + π/2)ᵀ r* = -sin(.) r*_x + cos(.) r*_y.
-        z_axes = np.column_stack(
-            [
-                np.concatenate([iterate.jerk[:, 0], iterate.steps[:, 0]]),
-                np.concatenate([iterate.jerk[:, 1], iterate.steps[:, 1]]),
-            ]
-        )  # (N + J, 2)
-        r_star = t.axis_map[fr] @ z_axes + fixed_part[fr]
-        coef = -cy[fr] * r_star[:, 0] + cx[fr] * r_star[:, 1]
-        k = t.yaw_step[fr] - 1
-        A[fr, layout.yaw.start + k] = coef
-        shift[fr] -= coef * iterate.yaws[k]
-    lower[: t.n_rows] = t.lower - shift
-    upper[: t.n_rows] = t.upper - shift
+    kernels.fill_footstep_rows(
+        t.axis_map,
+        t.affine,
+        t.slot,
+        t.offset,
+        t.lower,
+        t.upper,
+        angle,
+        state,
+        support.position,
+        A,
+        lower,
+        upper,
+    )
+    if iterate is None or not t.free_rows.size:
+        return
+    # SQP: the yaw column. With r* = q* - s*_j at the iterate, the yaw derivative of
+    # d(θ + o)ᵀ r* is d(θ + o + π/2)ᵀ r* = -sin(.) r*_x + cos(.) r*_y.
+    fr = t.free_rows
+    a = angle[t.slot[fr]] + t.offset[fr]
+    cx, cy = np.cos(a), np.sin(a)
+    z_axes = np.column_stack(
+        [
+            np.concatenate([iterate.jerk[:, 0], iterate.steps[:, 0]]),
+            np.concatenate([iterate.jerk[:, 1], iterate.steps[:, 1]]),
+        ]
+    )  # (N + J, 2)
+    r_star = t.axis_map[fr] @ z_axes + t.affine[fr] @ np.vstack([state.T, support.position])
+    coef = -cy * r_star[:, 0] + cx * r_star[:, 1]
+    k = t.yaw_step[fr] - 1
+    A[fr, layout.yaw.start + k] = coef
+    # The row now reads ... + coef θ: its constant coef θ* moves into the bounds.
+    constant = coef * iterate.yaws[k]
+    lower[fr] += constant
+    upper[fr] += constant
 
 
 def fill_pedestrian_rows(
     pred: Prediction,
     layout: Layout,
-    G: np.ndarray,
-    h: np.ndarray,
+    A: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    first_row: int,
     state: np.ndarray,
     pedestrians: np.ndarray,
-    normals: np.ndarray,
+    guess: np.ndarray,
     distance: float,
 ) -> None:
-    """Half-planes ``nᵀ (c_i - m_i) >= D`` from (13), one per pedestrian and sample.
+    """Half-planes ``nᵀ (c_i - m_i) >= D`` of (13), one per pedestrian and sample.
 
-    Written as ``G z <= h`` (upper bounds; their lower bounds are -inf).
+    Each normal ``n`` points from a predicted pedestrian to the CoM trajectory ``guess`` the
+    constraints are linearised around (the previous plan shifted), so the half-plane is
+    tangent to the disc of radius ``D`` on the side the robot is. Rows ``first_row + k N + i``
+    of ``A`` (zero-initialised) get the jerk columns; their lower bounds are ``-inf``.
 
     Args:
         pred: Prediction matrices.
         layout: Decision vector layout.
-        G: Output rows (K N of them), zero-initialised.
-        h: Output bounds.
+        A: Output rows.
+        lower: Output lower bounds.
+        upper: Output upper bounds.
+        first_row: Row of the first pedestrian's first sample.
         state: (2, 3) initial state.
         pedestrians: (K, N, 2) predicted positions [m].
-        normals: (K, N, 2) unit normals pointing from the pedestrians to the CoM side.
+        guess: (N, 2) CoM trajectory to linearise around [m].
         distance: ``D`` [m].
     """
-    k, n = pedestrians.shape[:2]
-    neg = -normals.reshape(k * n, 2)
-    # Row (k, i) holds -n_ki · pos_jerk[i]: the jerk map tiled once per pedestrian. Written
-    # by column block, so G may be in either memory order.
-    tiled = _tiled_jerk_map(pred, k)
-    np.multiply(neg[:, :1], tiled, out=G[:, layout.jerk(0)])
-    np.multiply(neg[:, 1:], tiled, out=G[:, layout.jerk(1)])
-    com0 = pred.pos_state @ state.T  # (N, 2): CoM with zero jerk
-    h[:] = (np.einsum("kid,kid->ki", normals, com0[None] - pedestrians) - distance).ravel()
-
-
-_TILED: dict[tuple[int, int], np.ndarray] = {}
-
-
-def _tiled_jerk_map(pred: Prediction, k: int) -> np.ndarray:
-    """``pred.pos_jerk`` stacked ``k`` times, (k N, N), cached (read-only)."""
-    key = (id(pred.pos_jerk), k)
-    tiled = _TILED.get(key)
-    if tiled is None:
-        tiled = np.tile(pred.pos_jerk, (k, 1))
-        tiled.flags.writeable = False
-        _TILED[key] = tiled
-    return tiled
+    kernels.fill_pedestrian_rows(
+        pred.pos_jerk,
+        pred.pos_state @ state.T,  # (N, 2): CoM with zero jerk
+        pedestrians,
+        guess,
+        distance,
+        first_row,
+        0,  # x jerks: columns [0, N)
+        layout.axis_size,  # y jerks
+        A,
+        lower,
+        upper,
+    )
