@@ -140,22 +140,44 @@ def _solve_rows(
     return _solve_qpsolvers(qp.H, qp.g, G, h, solver)
 
 
-_QPMAD: dict[str, object] = {}  # one solver object and its parameters per process
+class _QpmadWorkspace:
+    """One qpmad solver per process, its workspace reserved for the largest QP seen."""
+
+    def __init__(self) -> None:
+        import pyqpmad
+
+        self.solver = pyqpmad.Solver()
+        self.params = pyqpmad.SolverParameters()
+        self.params.hessian_type = pyqpmad.HESSIAN_INVERTED_CHOLESKY_FACTOR
+        self.n_variables = 0
+        self.n_rows = 0
+
+    def reserve(self, n_variables: int, n_rows: int) -> None:
+        """Make room for a QP of this size: no allocation inside the solves that follow."""
+        if n_variables == self.n_variables and n_rows <= self.n_rows:
+            return
+        # Room for more rows than now: the pedestrians in view vary from call to call.
+        rows = max(n_rows, 2 * self.n_rows if n_variables == self.n_variables else 0, 256)
+        self.solver.reserve(n_variables, n_variables, rows)
+        self.n_variables, self.n_rows = n_variables, rows
+
+
+_QPMAD: list[_QpmadWorkspace] = []  # created on first use (pyqpmad imported lazily)
 
 
 def _solve_qpmad(qp: QP, A: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> QPResult:
     import pyqpmad
 
     if not _QPMAD:
-        params = pyqpmad.SolverParameters()
-        params.hessian_type = pyqpmad.HESSIAN_INVERTED_CHOLESKY_FACTOR
-        _QPMAD.update(solver=pyqpmad.Solver(), params=params)
-    solver, params = _QPMAD["solver"], _QPMAD["params"]
+        _QPMAD.append(_QpmadWorkspace())
+    work = _QPMAD[0]
+    work.reserve(qp.n_variables, A.shape[0])
+    solver, params = work.solver, work.params
     x = np.zeros(qp.n_variables)
     factor = np.array(qp.hessian_factor, order="F")  # qpmad overwrites it (a fresh copy)
     t0 = time.perf_counter()
     try:
-        status = solver.solve(  # type: ignore[attr-defined]
+        status = solver.solve(
             x, factor, qp.g, qp.lb, qp.ub, np.asfortranarray(A), lower, upper, params
         )
     except RuntimeError as e:
