@@ -1,6 +1,6 @@
 """Settings of the whole-body walk: rates, swing, feedback gains and check tolerances.
 
-Defaults are what walks Talos on this machine (see ``docs_drafts/wholebody.md``); a
+Defaults are what walks Talos on this machine (see ``docs/wholebody.md``); a
 scenario's ``[walk]`` table overrides them (:func:`steprot.wholebody.profile.walk_settings`).
 """
 
