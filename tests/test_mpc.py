@@ -273,6 +273,24 @@ def test_pedestrian_rows_are_the_half_planes_tangent_at_the_guess():
                 np.testing.assert_allclose(margin, clearance, atol=1e-9)
 
 
+def _turning_step(settings: MPCSettings, *, phases: int, turn: float, speed: float) -> list:
+    """Plans of one step's phases 0..phases-1 while the reference turns by ``turn`` [rad] a
+    sample (closed loop on the reduced model, right foot down)."""
+    from steprot.mpc.model import integrate
+
+    mpc = WalkingMPC(settings)
+    foot = Footstep(np.zeros(2), 0.0, Side.RIGHT, (0.0, 0.0))
+    x = np.zeros((2, 3))
+    plans = []
+    for phase in range(phases):
+        heading = turn * phase
+        plans.append(
+            mpc.step(x, foot, phase, speed * np.array([math.cos(heading), math.sin(heading)]))
+        )
+        x = integrate(x, plans[-1].jerk[0], 0.1)
+    return plans
+
+
 def test_step_box_and_step_lock():
     """The step box bounds every executed step in the previous foot's frame (safe at any yaw
     of the interval), and a locked first step does not move in the last samples of a swing."""
@@ -312,19 +330,7 @@ def test_step_box_and_step_lock():
     assert max(strides) > math.hypot(0.25, 0.28) + 0.01
     # Lock: from phase S - 2 on, the first free step is where the previous call put it,
     # however the reference turns; before that it follows the reference.
-    mpc = WalkingMPC(MPCSettings(step_lock=2))
-    from steprot.mpc.model import integrate
-    from steprot.mpc.plan import Footstep
-
-    foot = Footstep(np.zeros(2), 0.0, Side.RIGHT, (0.0, 0.0))
-    x = np.zeros((2, 3))
-    plans = []
-    for phase in range(8):
-        heading = 0.3 * phase  # [rad] the reference keeps turning
-        plans.append(
-            mpc.step(x, foot, phase, 0.4 * np.array([math.cos(heading), math.sin(heading)]))
-        )
-        x = integrate(x, plans[-1].jerk[0], 0.1)
+    plans = _turning_step(MPCSettings(step_lock=2), phases=8, turn=0.3, speed=0.4)
     moved = [
         np.linalg.norm(plans[k].footsteps[1].position - plans[k - 1].footsteps[1].position)
         for k in range(1, 8)
@@ -333,6 +339,26 @@ def test_step_box_and_step_lock():
     assert max(moved[5:]) <= 3e-9  # phases 6, 7 keep it
     for k in (6, 7):
         assert abs(plans[k].footsteps[1].yaw - plans[5].footsteps[1].yaw) <= 3e-9
+
+
+def test_step_retarget_bounds_how_far_the_swing_target_moves():
+    """With step_retarget, a swinging foot's target moves at most that far per MPC step once
+    the swing has started (phase >= 1), however the reference turns; at phase 0 (a new step)
+    it is free. Without it the same turn moves the target further."""
+
+    def moves(settings: MPCSettings) -> list[float]:
+        plans = _turning_step(settings, phases=6, turn=0.5, speed=0.5)
+        assert all(p.feasible for p in plans)
+        return [
+            float(np.abs(plans[k].footsteps[1].position - plans[k - 1].footsteps[1].position).max())
+            for k in range(1, 6)
+        ]
+
+    free = moves(MPCSettings())
+    bounded = moves(MPCSettings(step_retarget=0.01))
+    assert max(free) > 0.02
+    assert max(bounded) <= 0.01 + 1e-9
+    assert min(bounded) > 0.009  # the bound is what holds the target back
 
 
 def test_capture_margin_keeps_the_terminal_capture_point_inside():

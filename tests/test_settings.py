@@ -25,6 +25,10 @@ from steprot.mpc.solvers import available_solvers
         ({"safety_distance": 0.0}, r"safety_distance = 0\.0"),
         ({"screening": -1.0}, r"screening = -1\.0"),
         ({"step_lock": 8}, r"step_lock = 8 is invalid: it must be an integer in 0\.\.7"),
+        (
+            {"step_retarget": 0.0},
+            r"step_retarget = 0\.0 is invalid: it must be a finite number > 0",
+        ),
     ],
 )
 def test_mpc_settings_errors(kwargs, pattern):

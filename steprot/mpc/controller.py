@@ -26,6 +26,8 @@ from steprot.mpc.solvers import solve
 
 log = logging.getLogger(__name__)
 
+_LOCK_BAND = 1e-9  # [m, rad] half-width of a locked variable's bounds
+
 
 class WalkingMPC:
     """Walking MPC choosing CoM jerks, footstep positions and yaws (paper §IV).
@@ -157,10 +159,7 @@ class WalkingMPC:
         solution: Iterate | None = None
         self.last_qps = []
         intervals = self._intervals(sup.yaw, iterate.yaws)
-        # Step lock: close to touchdown the first free step keeps its last planned pose.
-        locked = None
-        if warm and st.samples_per_step - phase <= st.step_lock:
-            locked = (*iterate.steps[0].tolist(), float(iterate.yaws[0]))
+        first_step = self._first_step_box(phase, iterate) if warm else None
         t0 = time.perf_counter()
         predicted = pedestrians_in_view(x0[:, 0], peds, vels, self._sample_times, st.fov_radius)
         heading = self.builder.heading_velocity(x0, past_com, vref)  # iterate-independent
@@ -184,7 +183,7 @@ class WalkingMPC:
                 predicted,
                 guess,
                 heading,
-                locked=locked,
+                first_step=first_step,
             )
             t1 = time.perf_counter()
             warm_z = iterate.vector() if st.screening is not None else None
@@ -224,6 +223,22 @@ class WalkingMPC:
         return self._plan(
             time_s, phase, x0, sup, plan_iterate, plan_intervals, reports, solution is not None
         )
+
+    def _first_step_box(self, phase: int, warm: Iterate) -> tuple[np.ndarray, np.ndarray] | None:
+        """Bounds on the swinging foot's target ``(x, y, θ)`` around the last plan's.
+
+        The step lock holds it for the last ``step_lock`` samples before touchdown (bounds
+        ±1e-9, not a degenerate lb = ub); before that, ``step_retarget`` lets its position
+        move by at most that much per MPC step once the swing has started (phase ≥ 1).
+        """
+        st = self.settings
+        last = np.array([*warm.steps[0], warm.yaws[0]])
+        if st.samples_per_step - phase <= st.step_lock:
+            return last - _LOCK_BAND, last + _LOCK_BAND
+        if st.step_retarget is not None and phase >= 1:
+            reach = np.array([st.step_retarget, st.step_retarget, np.inf])
+            return last - reach, last + reach
+        return None
 
     def _intervals(self, support_yaw: float, yaws: np.ndarray) -> np.ndarray:
         """Rotation intervals (19): θ_j in θ*_{j-1} ± Δθ/2, θ*_0 the support yaw; (J, 2)."""

@@ -19,14 +19,13 @@ from dataclasses import dataclass, replace
 from functools import cached_property
 
 import numpy as np
+import numpy.typing as npt
 
 from steprot.mpc.layout import Iterate, Layout, Support
 from steprot.mpc.model import prediction
 from steprot.mpc.objective import PhaseObjective
 from steprot.mpc.rows import RowTemplate, angles, fill_footstep_rows, fill_pedestrian_rows
 from steprot.mpc.settings import MPCSettings
-
-_LOCK_BAND = 1e-9  # [m, rad] half-width of a locked variable's bounds (not a degenerate lb = ub)
 
 __all__ = ["QP", "Iterate", "IterateTrajectory", "Layout", "QPBuilder", "Support"]
 
@@ -149,8 +148,8 @@ class QPBuilder:
         self._ub = np.full(self.layout.size, np.inf)
         lay = self.layout
         self._yaw_columns = lay.yaw
-        # (x, y, yaw) columns of the first free step, for the step lock.
-        self._lock_columns = (lay.step(0).start, lay.step(1).start, lay.yaw.start)
+        # (x, y, yaw) columns of the first free step, for its box (step lock, retarget).
+        self._first_step_columns = [lay.step(0).start, lay.step(1).start, lay.yaw.start]
 
     def step_of_sample(self, phase: int) -> np.ndarray:
         """(N,) footstep index under each sample at a phase."""
@@ -168,7 +167,7 @@ class QPBuilder:
         guess: np.ndarray,
         heading_velocity: np.ndarray,
         *,
-        locked: tuple[float, float, float] | None = None,
+        first_step: tuple[npt.ArrayLike, npt.ArrayLike] | None = None,
     ) -> QP:
         """Build the QP of one Newton iteration.
 
@@ -190,8 +189,9 @@ class QPBuilder:
             guess: (N, 2) CoM trajectory the pedestrian half-planes are linearised around
                 (their normals point from each pedestrian to it) [m].
             heading_velocity: (2,) velocity the feet are aligned with [m/s].
-            locked: ``(x, y, θ)`` the first free step is held at (``MPCSettings.step_lock``),
-                as bounds of width 2e-9; ``None`` leaves it free.
+            first_step: ``(lower, upper)``, each ``(x, y, θ)``, a box the first free step
+                must stay in (``±inf`` where free), on top of its yaw interval: the step
+                lock and the retarget limit of :class:`MPCSettings`; ``None`` leaves it free.
 
         Returns:
             The :class:`QP`.
@@ -230,12 +230,12 @@ class QPBuilder:
         yaw = self._yaw_columns
         lb[yaw] = intervals[:, 0]
         ub[yaw] = intervals[:, 1]
-        n_bounds = 2 * j  # finite bounds: the yaw intervals, and a locked step's x, y
-        if locked is not None:
-            for col, value in zip(self._lock_columns, locked, strict=True):
-                lb[col] = max(lb[col], value - _LOCK_BAND)
-                ub[col] = min(ub[col], value + _LOCK_BAND)
-            n_bounds += 4
+        n_bounds = 2 * j  # finite bounds: the yaw intervals
+        if first_step is not None:
+            cols = self._first_step_columns
+            lb[cols] = np.maximum(lb[cols], first_step[0])
+            ub[cols] = np.minimum(ub[cols], first_step[1])
+            n_bounds = int(np.isfinite(lb).sum() + np.isfinite(ub).sum())
         key = (phase, support.side, n_ped)
         rows = self._rows_cache.get(key)
         if rows is None:

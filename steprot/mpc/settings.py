@@ -202,6 +202,9 @@ class MPCSettings:
         step_lock: Samples before a touchdown during which the first free step (position
             and yaw) keeps the value of the previous solution, so that a swing foot can
             land where it was sent; 0 (the paper) lets it move until the last sample.
+        step_retarget: Largest move of the swinging foot's planned position from one MPC
+            step to the next once its swing has started [m]; ``None`` (the paper) lets the
+            MPC move it anywhere at any time.
         screening: Rows whose slack at the warm start exceeds this [m] are left out of the
             first solve and added back if the solution violates them (the result is the
             full QP's optimum, see :func:`steprot.mpc.solvers.solve`); ``None`` (the default)
@@ -222,11 +225,13 @@ class MPCSettings:
     weights: Weights = field(default_factory=Weights)
     screening: float | None = None
     step_lock: int = 0
+    step_retarget: float | None = None
 
     def __post_init__(self) -> None:
         _require_positive(self, "sampling_time", "safety_distance", "fov_radius")
-        if self.screening is not None:
-            _require_positive(self, "screening")
+        for name in ("screening", "step_retarget"):
+            if getattr(self, name) is not None:
+                _require_positive(self, name)
         if not (isinstance(self.step_lock, int) and 0 <= self.step_lock < self.samples_per_step):
             raise ConfigError(
                 f"MPCSettings.step_lock = {self.step_lock!r} is invalid: it must be an integer "

@@ -66,8 +66,8 @@ def list_of(check: Check) -> Check:
     return parse
 
 
-def as_screening(key: str, value: Any) -> float | None:
-    """A screening distance [m], or ``false`` for ``None`` (TOML has no null)."""
+def as_optional_float(key: str, value: Any) -> float | None:
+    """A number, or ``false`` for ``None`` (TOML has no null)."""
     if value is False:
         return None
     return as_float(key, value)
@@ -139,8 +139,9 @@ MPC_SCHEMA: dict[str, Check] = {
     "solver": as_str,
     "safety_distance": as_float,
     "fov_radius": as_float,
-    "screening": as_screening,
+    "screening": as_optional_float,
     "step_lock": as_int,
+    "step_retarget": as_optional_float,
     "weights": as_table,
 }
 WEIGHTS_SCHEMA: dict[str, Check] = {f.name: as_float for f in dataclasses.fields(Weights)}
