@@ -120,6 +120,16 @@ def test_walk_settings_reject_bad_values() -> None:
         WalkSettings(state_feedback=1.5)
     with pytest.raises(ConfigError, match=r"compliance_feedforward = 1\.0"):
         WalkSettings(compliance_feedforward=1.0)  # kp / (1 - α): unbounded at α = 1
+    with pytest.raises(ConfigError, match=r"stop_dcm_gain = -0\.1 is invalid: it must be >= 0"):
+        WalkSettings(stop_dcm_gain=-0.1)
+    with pytest.raises(ConfigError, match=r"stop_dcm_gain = 6\.0 .* and <= 5"):
+        WalkSettings(stop_dcm_gain=6.0)
+    with pytest.raises(ConfigError, match=r"dcm_filter = -0\.01"):
+        WalkSettings(dcm_filter=-0.01)
+    with pytest.raises(ConfigError, match=r"stop_dcm_hold = 1\.5 .* and <= 1"):
+        WalkSettings(stop_dcm_hold=1.5)
+    with pytest.raises(ConfigError, match=r"stop_dcm_fade = 0\.0 is invalid: it must be > 0"):
+        WalkSettings(stop_dcm_fade=0.0)
     with pytest.raises(ConfigError, match="walk.bogus"):
         walk_settings({"bogus": 1})
     assert walk_settings({"step_yaw_tolerance_deg": 3.0}).step_yaw_tolerance == pytest.approx(

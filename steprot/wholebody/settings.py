@@ -41,8 +41,13 @@ class WalkSettings:
             evenly before and after it; the swing lasts the step duration minus this.
         swing_clearance: Planar gap the swing sole keeps from the stance sole [m]
             (:func:`steprot.wholebody.swing.outward_bow`).
-        dcm_gain: DCM feedback gain ``k`` (dimensionless): the IK's CoM target is moved by
-            ``k / ω · (ξ_meas − ξ_ref)``... see :mod:`steprot.wholebody.walker`. 0 disables it.
+        dcm_gain: DCM feedback gain ``k`` while walking (dimensionless): at every IK step the
+            IK's CoM target is moved by ``−k (ξ_meas − ξ_ref)``, ξ the capture point
+            ``c + ċ/ω`` (measured, and of the executed plan), proportionally (the last
+            correction is taken out of the target at every MPC step, not integrated). 0
+            disables it.
+        dcm_filter: Time constant of the low-pass on that DCM error, walking and stopping
+            [s]; 0 disables it.
         compliance_feedforward: Share ``α`` of the (low-passed) actuator torque added to the
             servo targets as ``α τ / kp``: the position servos sag by ``τ / kp`` under
             load, and this raises their low-frequency stiffness to ``kp / (1 − α)``. 0
@@ -65,6 +70,11 @@ class WalkSettings:
             executed plan's state.
         stand_time: ... then glides to rest over the last landed foot in this time [s].
         stop_margin: Inset of the soles in the support polygon of a stop [m].
+        stop_dcm_gain: The same gain while stopping on both feet, with ``ξ_ref`` the stop
+            trajectory's (dimensionless); 0 disables it.
+        stop_dcm_hold: The stop's DCM gain is held for ``capture_time`` plus this share of
+            ``stand_time`` (dimensionless, 0 to 1)...
+        stop_dcm_fade: ... then decreases linearly to 0 in this time [s].
         fall_height: The robot has fallen when the CoM is lower than this [m].
         step_position_tolerance: Largest landed-step position error that passes [m].
         step_yaw_tolerance: Largest landed-step yaw error that passes [rad].
@@ -78,7 +88,8 @@ class WalkSettings:
     lift_height: float = 0.05
     double_support: float = 0.1
     swing_clearance: float = 0.02
-    dcm_gain: float = 0.0
+    dcm_gain: float = 0.2
+    dcm_filter: float = 0.03
     compliance_feedforward: float = 0.0
     compliance_filter: float = 0.05
     velocity_filter: float = 0.0
@@ -89,6 +100,9 @@ class WalkSettings:
     stand_time: float = 1.5
     stop_from_measured: bool = False
     stop_margin: float = 0.02
+    stop_dcm_gain: float = 0.5
+    stop_dcm_hold: float = 1.0
+    stop_dcm_fade: float = 1.0
     fall_height: float = 0.5
     step_position_tolerance: float = 0.02
     step_yaw_tolerance: float = math.radians(2.0)
@@ -128,6 +142,10 @@ class WalkSettings:
         _check("stand_time", self.stand_time, low=0.0, strict=True)
         _check("capture_time", self.capture_time, low=0.0)
         _check("stop_margin", self.stop_margin, low=0.0, high=0.06)
+        _check("stop_dcm_gain", self.stop_dcm_gain, low=0.0, high=5.0)
+        _check("dcm_filter", self.dcm_filter, low=0.0)
+        _check("stop_dcm_hold", self.stop_dcm_hold, low=0.0, high=1.0)
+        _check("stop_dcm_fade", self.stop_dcm_fade, low=0.0, strict=True)
         _check("fall_height", self.fall_height, low=0.0, strict=True)
         _check("step_position_tolerance", self.step_position_tolerance, low=0.0, strict=True)
         _check("step_yaw_tolerance", self.step_yaw_tolerance, low=0.0, strict=True)
