@@ -134,10 +134,13 @@ class WalkingMPC:
             The :class:`Plan`.
         """
         st = self.settings
-        x0 = np.asarray(state, dtype=float).reshape(2, 3)
-        vref = np.asarray(reference_velocity, dtype=float).reshape(2)
+        # Contiguous float arrays: the types the compiled row loops are loaded for.
+        x0 = np.ascontiguousarray(state, dtype=float).reshape(2, 3)
+        vref = np.ascontiguousarray(reference_velocity, dtype=float).reshape(2)
         sup = Support(
-            np.asarray(support.position, dtype=float), float(support.yaw), int(support.side)
+            np.ascontiguousarray(support.position, dtype=float),
+            float(support.yaw),
+            int(support.side),
         )
         peds = (
             np.zeros((0, 2))

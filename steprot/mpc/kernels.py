@@ -239,3 +239,64 @@ def fill_objective(
         H[col, col] = h
         factor[col, col] = 1.0 / math.sqrt(h)
         g[col] = -regularisation * th + alignment * a * (r0 - a * th)
+
+
+def warm_up() -> None:
+    """Load (or compile) every loop for the argument types the QP build passes.
+
+    Numba compiles at a function's first call, or loads the cached machine code then (≈ 0.1 s
+    a function): a QP builder calls this when it is made, so that the first MPC step of a
+    walk or a campaign run is not the slow one. Later calls cost a few microseconds.
+    """
+    rows, cols = 2, 3
+    C, F = np.zeros((rows, cols)), np.zeros((rows, 2 * cols + 1), order="F")
+    vec, pair, state = np.zeros(rows), np.zeros(2), np.zeros((2, 3))
+    slot = np.zeros(rows, dtype=np.int64)
+    fill_footstep_rows(
+        C,
+        np.zeros((rows, 4)),
+        slot,
+        vec,
+        vec,
+        vec,
+        vec,
+        state,
+        pair,
+        F,
+        np.empty(rows),
+        np.empty(rows),
+    )
+    n = 2
+    pos_jerk, traj = np.zeros((n, n)), np.zeros((n, 2))
+    peds = np.ones((1, n, 2))
+    fill_pedestrian_rows(
+        pos_jerk,
+        traj,
+        peds,
+        traj,
+        1.0,
+        0,
+        0,
+        n,
+        np.zeros((n, 2 * n), order="F"),
+        np.empty(n),
+        np.empty(n),
+    )
+    m = 2
+    size = 2 * m + 1
+    fill_objective(
+        np.zeros((m, 3)),
+        np.zeros(m),
+        np.zeros(m),
+        state,
+        pair,
+        pair,
+        np.zeros(1),
+        pair,
+        1.0,
+        1.0,
+        np.empty(size),
+        np.zeros((size, size)),
+        np.zeros((size, size), order="F"),
+    )
+    predict_in_view(pair, np.zeros((1, 2)), np.zeros((1, 2)), np.zeros(n), 1.0)

@@ -21,6 +21,7 @@ from functools import cached_property
 import numpy as np
 import numpy.typing as npt
 
+from steprot.mpc import kernels
 from steprot.mpc.layout import Iterate, Layout, Support
 from steprot.mpc.model import prediction
 from steprot.mpc.objective import PhaseObjective
@@ -124,6 +125,7 @@ class QPBuilder:
 
     def __init__(self, settings: MPCSettings):
         self.settings = settings
+        kernels.warm_up()  # the compiled row loops, loaded now rather than in the first build
         r = settings.robot
         self.pred = prediction(settings.sampling_time, settings.horizon, r.com_height, r.gravity)
         self.layout = Layout(settings.horizon, settings.free_steps)
