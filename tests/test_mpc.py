@@ -342,9 +342,9 @@ def test_step_box_and_step_lock():
 
 
 def test_step_retarget_bounds_how_far_the_swing_target_moves():
-    """With step_retarget, a swinging foot's target moves at most that far per MPC step once
-    the swing has started (phase >= 1), however the reference turns; at phase 0 (a new step)
-    it is free. Without it the same turn moves the target further."""
+    """With step_retarget, each coordinate of a swinging foot's target moves at most that far
+    per MPC step once the swing has started (phase >= 1), however the reference turns; without
+    it the same turn moves the target further. The box counts as 4 more bounds of the QP."""
 
     def moves(settings: MPCSettings) -> list[float]:
         plans = _turning_step(settings, phases=6, turn=0.5, speed=0.5)
@@ -359,6 +359,93 @@ def test_step_retarget_bounds_how_far_the_swing_target_moves():
     assert max(free) > 0.02
     assert max(bounded) <= 0.01 + 1e-9
     assert min(bounded) > 0.009  # the bound is what holds the target back
+    counts = {}
+    for retarget in (None, 0.01):
+        mpc = WalkingMPC(MPCSettings(step_retarget=retarget))
+        mpc.keep_qps = True
+        plans = _turning_step(mpc.settings, phases=2, turn=0.5, speed=0.5)
+        counts[retarget] = [p.iterates[0].n_constraints for p in plans]
+    assert counts[0.01][0] == counts[None][0]  # phase 0: no box
+    assert counts[0.01][1] == counts[None][1] + 4  # x, y from both sides
+
+
+def test_objective_is_the_weighted_residuals_of_17():
+    """½ zᵀ H z + gᵀ z of a built QP equals, up to a constant, the objective (17) evaluated from
+    the trajectory: velocity, CoP-to-foot, jerk and terminal terms per axis, plus the
+    alignment residual linearised at the iterate's yaw and the yaw regularisation."""
+    from steprot.mpc.layout import Iterate, Support
+
+    rng = np.random.default_rng(9)
+    st = MPCSettings()
+    w, b = st.weights, WalkingMPC(st).builder
+    state = rng.normal(0, 0.1, (2, 3))
+    sup = Support(np.array([0.05, -0.1]), 0.1, -1)
+    vref, heading = np.array([0.4, 0.1]), np.array([0.35, 0.05])
+    lin = Iterate(np.zeros((18, 2)), np.zeros((2, 2)), np.array([0.2, -0.1]))
+    for phase in (0, 5):
+        qp = b.build(
+            phase,
+            state,
+            sup,
+            vref,
+            np.array([[-1, 1], [-1, 1]]),
+            lin,
+            np.zeros((0, 18, 2)),
+            np.zeros((18, 2)),
+            heading,
+        )
+        on = b.step_of_sample(phase)  # (N,) footstep under each sample
+
+        def f(z, on=on):
+            it = Iterate.from_vector(z, b.layout)
+            tr = b.trajectory(state, it)
+            feet = np.vstack([sup.position, it.steps])[on]
+            vx, vy = heading
+            th, th0 = it.yaws, lin.yaws
+            a = -(np.cos(th0) * vx + np.sin(th0) * vy)
+            r = np.cos(th0) * vy - np.sin(th0) * vx + a * (th - th0)
+            return 0.5 * (
+                w.velocity * np.sum((tr.com_velocity - vref) ** 2)
+                + w.cop * np.sum((tr.cop - feet) ** 2)
+                + w.jerk * np.sum(it.jerk**2)
+                + w.terminal * np.sum((tr.cop[-1] - tr.capture) ** 2)
+                + w.alignment * st.samples_per_step * np.sum(r**2)
+                + w.yaw_regularisation * np.sum((th - th0) ** 2)
+            )
+
+        zs = rng.normal(0, 0.5, (4, qp.n_variables))
+        values = [qp.objective(z) - f(z) for z in zs]
+        np.testing.assert_allclose(values, values[0], atol=1e-9 * max(abs(f(z)) for z in zs))
+
+
+def test_a_pedestrian_on_the_guess_gets_the_half_plane_behind_it():
+    """Degenerate linearisation point (the guess on the predicted pedestrian): the half-plane
+    normal is -x, the crowd's direction of travel, and the row stays finite."""
+    from steprot.mpc.layout import Iterate, Support
+
+    b = WalkingMPC(MPCSettings()).builder
+    state = np.zeros((2, 3))
+    it = Iterate(np.zeros((18, 2)), np.array([[0.3, 0.1], [0.6, -0.1]]), np.zeros(2))
+    guess = b.com(state, it)
+    predicted = (guess + np.array([1.0, 0.0]))[None].copy()
+    predicted[0, 4] = guess[4]  # sample 4 sits on the guess
+    qp = b.build(
+        3,
+        state,
+        Support(np.zeros(2), 0.0, -1),
+        np.array([0.4, 0.0]),
+        np.array([[-0.2, 0.2], [-0.2, 0.2]]),
+        it,
+        predicted,
+        guess,
+        np.array([0.4, 0.0]),
+    )
+    row = qp.rows["pedestrians"][4]
+    assert np.all(np.isfinite(qp.A[row])) and np.isfinite(qp.upper[row])
+    # -n = (1, 0): the row bounds +x of the CoM at sample 4 (c_x <= m_x - D).
+    pos_jerk = b.pred.pos_jerk[4]
+    np.testing.assert_allclose(qp.A[row, b.layout.jerk(0)], pos_jerk)
+    np.testing.assert_allclose(qp.A[row, b.layout.jerk(1)], 0.0)
 
 
 def test_capture_margin_keeps_the_terminal_capture_point_inside():

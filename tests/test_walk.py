@@ -148,8 +148,11 @@ def test_walk_case_is_reproducible(walk_runner: WalkRunner) -> None:
 def test_talos_profile_has_step_box_and_lock() -> None:
     mpc = talos_mpc()
     assert mpc.step_lock >= 1
+    assert mpc.step_retarget is not None and 0.0 < mpc.step_retarget <= 0.05  # wholebody.toml
     assert mpc.robot.step_box
     assert mpc.robot.foot_length < talos.SOLE.length  # effective sole inside the real one
+    # The walk's feedback is on by default (docs/wholebody.md items 4 and 5b).
+    assert WalkSettings().dcm_gain > 0.0 and WalkSettings().stop_dcm_gain > 0.0
 
 
 def test_talos_profile_reads_the_robot_profile() -> None:
@@ -206,3 +209,27 @@ def test_stop_trajectory_rests_at_goal() -> None:
     )
     np.testing.assert_allclose(clip_to_polygon([0.0, 0.0], poly), [0.0, 0.0])
     np.testing.assert_allclose(clip_to_polygon([0.5, 0.0], poly), [0.08, 0.0], atol=1e-12)
+
+
+def test_dcm_feedback_is_proportional_and_never_jumps() -> None:
+    """A constant capture-point error gives a constant correction -k e (not a growing one), and
+    a gain step moves the correction gradually, at the filter's pace."""
+    from steprot.wholebody.feedback import DcmFeedback, stop_fade
+
+    dt = 0.004
+    fb = DcmFeedback(dt, filter_time=0.03)
+    error = np.array([0.02, -0.01])
+    for _ in range(500):  # 2 s, many filter time constants
+        offset = fb.update(error, 0.2)
+    np.testing.assert_allclose(offset, -0.2 * error, rtol=1e-9)
+    steps = []
+    for _ in range(100):  # walking -> stopping: the gain goes 0.2 -> 0.5
+        before = fb.offset.copy()
+        steps.append(np.abs(fb.update(error, 0.5) - before).max())
+    assert max(steps) <= fb.alpha * 0.3 * np.abs(error).max() + 1e-15  # no jump
+    np.testing.assert_allclose(fb.offset, -0.5 * error, rtol=1e-3)
+    unfiltered = DcmFeedback(dt, filter_time=0.0)
+    np.testing.assert_allclose(unfiltered.update(error, 0.5), -0.5 * error)
+    assert stop_fade(0.5, hold=1.0, fade=1.0) == 1.0
+    assert stop_fade(1.5, hold=1.0, fade=1.0) == pytest.approx(0.5)
+    assert stop_fade(3.0, hold=1.0, fade=1.0) == 0.0

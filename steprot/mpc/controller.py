@@ -162,7 +162,7 @@ class WalkingMPC:
         solution: Iterate | None = None
         self.last_qps = []
         intervals = self._intervals(sup.yaw, iterate.yaws)
-        first_step = self._first_step_box(phase, iterate) if warm else None
+        first_step = self._first_step_box(phase, iterate, intervals[0]) if warm else None
         t0 = time.perf_counter()
         predicted = pedestrians_in_view(x0[:, 0], peds, vels, self._sample_times, st.fov_radius)
         heading = self.builder.heading_velocity(x0, past_com, vref)  # iterate-independent
@@ -227,15 +227,21 @@ class WalkingMPC:
             time_s, phase, x0, sup, plan_iterate, plan_intervals, reports, solution is not None
         )
 
-    def _first_step_box(self, phase: int, warm: Iterate) -> tuple[np.ndarray, np.ndarray] | None:
+    def _first_step_box(
+        self, phase: int, warm: Iterate, interval: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray] | None:
         """Bounds on the swinging foot's target ``(x, y, θ)`` around the last plan's.
 
         The step lock holds it for the last ``step_lock`` samples before touchdown (bounds
-        ±1e-9, not a degenerate lb = ub); before that, ``step_retarget`` lets its position
-        move by at most that much per MPC step once the swing has started (phase ≥ 1).
+        ±1e-9, not a degenerate lb = ub); before that, ``step_retarget`` lets each coordinate
+        of its position (a box, per axis) move by at most that much per MPC step once the
+        swing has started (phase ≥ 1). The held yaw is clipped into the step's rotation
+        ``interval`` (θ_lo, θ_hi): after infeasible calls across a step switch the interval is
+        centred on the measured support yaw, and the old yaw may lie outside it.
         """
         st = self.settings
-        last = np.array([*warm.steps[0], warm.yaws[0]])
+        yaw = min(max(float(warm.yaws[0]), float(interval[0])), float(interval[1]))
+        last = np.array([*warm.steps[0], yaw])
         if st.samples_per_step - phase <= st.step_lock:
             return last - _LOCK_BAND, last + _LOCK_BAND
         if st.step_retarget is not None and phase >= 1:

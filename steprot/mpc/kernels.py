@@ -47,7 +47,8 @@ def fill_footstep_rows(
         offset: (R,) direction offset [rad].
         bound_lower: (R,) lower bounds of ``d(.)ᵀ (q - s)``, ``-inf`` where one-sided.
         bound_upper: (R,) upper bounds.
-        angle: Angles of the support and the free steps' interval ends [rad].
+        angle: (1 + 2 J) angles: the support's yaw, then each free step's interval ends
+            (safe method; (1 + J) with Δθ = 0), or each free step's yaw (SQP) [rad].
         state: (2, 3) initial CoM state.
         support: (2,) fixed support foot [m].
         A: Output, (≥ R, ≥ 2 M); columns ``[0, M)`` get the x part, ``[M, 2 M)`` the y part.
@@ -107,7 +108,9 @@ def fill_pedestrian_rows(
         first_row: Row of pedestrian 0, sample 0.
         jerk_x: First column of the x jerks.
         jerk_y: First column of the y jerks.
-        A: Output rows (their other columns are left as they are).
+        A: Output rows, zero-initialised: only the entries ``col <= i`` of each sample's jerk
+            columns are written (``pos_jerk`` is lower triangular: jerk ``col`` moves the CoM
+            from sample ``col`` on); the other columns are left as they are.
         lower: Output lower bounds (set to ``-inf``).
         upper: Output upper bounds.
     """

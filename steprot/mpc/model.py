@@ -109,14 +109,14 @@ def prediction(tau: float, horizon: int, com_height: float, gravity: float) -> P
     k = com_height / gravity
     t_c = np.sqrt(k)
     # Contiguous copies: the compiled row loops (kernels.py) read them row by row.
-    c = np.ascontiguousarray
+    contiguous = np.ascontiguousarray
     return Prediction(
-        pos_state=c(state[:, 0, :]),
-        pos_jerk=c(jerk[:, 0, :]),
-        vel_state=c(state[:, 1, :]),
-        vel_jerk=c(jerk[:, 1, :]),
-        acc_state=c(state[:, 2, :]),
-        acc_jerk=c(jerk[:, 2, :]),
+        pos_state=contiguous(state[:, 0, :]),
+        pos_jerk=contiguous(jerk[:, 0, :]),
+        vel_state=contiguous(state[:, 1, :]),
+        vel_jerk=contiguous(jerk[:, 1, :]),
+        acc_state=contiguous(state[:, 2, :]),
+        acc_jerk=contiguous(jerk[:, 2, :]),
         cop_state=state[:, 0, :] - k * state[:, 2, :],
         cop_jerk=jerk[:, 0, :] - k * jerk[:, 2, :],
         capture_state=state[-1, 0, :] + t_c * state[-1, 1, :],

@@ -19,7 +19,8 @@ METHODS: tuple[str, ...] = ("safe", "sqp")
 def _require_positive(obj: object, *names: str) -> None:
     for name in names:
         value = getattr(obj, name)
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        number = isinstance(value, (int, float)) and not isinstance(value, bool)
+        if not (number and math.isfinite(value) and value > 0):
             raise ConfigError(
                 f"{type(obj).__name__}.{name} = {value!r} is invalid: it must be a finite "
                 f"number > 0",
@@ -202,9 +203,9 @@ class MPCSettings:
         step_lock: Samples before a touchdown during which the first free step (position
             and yaw) keeps the value of the previous solution, so that a swing foot can
             land where it was sent; 0 (the paper) lets it move until the last sample.
-        step_retarget: Largest move of the swinging foot's planned position from one MPC
-            step to the next once its swing has started [m]; ``None`` (the paper) lets the
-            MPC move it anywhere at any time.
+        step_retarget: Largest move of each coordinate (x, y: a box) of the swinging foot's
+            planned position from one MPC step to the next once its swing has started [m];
+            ``None`` (the paper) lets the MPC move it anywhere at any time.
         screening: Rows whose slack at the warm start exceeds this [m] are left out of the
             first solve and added back if the solution violates them (the result is the
             full QP's optimum, see :func:`steprot.mpc.solvers.solve`); ``None`` (the default)

@@ -11,6 +11,7 @@ precomputes per step phase, and skip the conversion layer:
 
 from __future__ import annotations
 
+import functools
 import logging
 import time
 import warnings
@@ -162,15 +163,16 @@ class _QpmadWorkspace:
         self.n_variables, self.n_rows = n_variables, rows
 
 
-_QPMAD: list[_QpmadWorkspace] = []  # created on first use (pyqpmad imported lazily)
+@functools.cache
+def _qpmad_workspace() -> _QpmadWorkspace:
+    """The process's qpmad workspace, made on first use (pyqpmad is imported lazily)."""
+    return _QpmadWorkspace()
 
 
 def _solve_qpmad(qp: QP, A: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> QPResult:
     import pyqpmad
 
-    if not _QPMAD:
-        _QPMAD.append(_QpmadWorkspace())
-    work = _QPMAD[0]
+    work = _qpmad_workspace()
     work.reserve(qp.n_variables, A.shape[0])
     solver, params = work.solver, work.params
     x = np.zeros(qp.n_variables)

@@ -71,7 +71,9 @@ class WalkSettings:
         stand_time: ... then glides to rest over the last landed foot in this time [s].
         stop_margin: Inset of the soles in the support polygon of a stop [m].
         stop_dcm_gain: The same gain while stopping on both feet, with ``ξ_ref`` the stop
-            trajectory's (dimensionless); 0 disables it.
+            trajectory's (dimensionless); 0 disables it. Gain changes (walk to stop, the
+            fade below) are slewed with ``dcm_filter``, so the CoM target never jumps
+            (:class:`steprot.wholebody.feedback.DcmFeedback`).
         stop_dcm_hold: The stop's DCM gain is held for ``capture_time`` plus this share of
             ``stand_time`` (dimensionless, 0 to 1)...
         stop_dcm_fade: ... then decreases linearly to 0 in this time [s].
@@ -130,7 +132,6 @@ class WalkSettings:
         _check("double_support", self.double_support, low=0.0, high=0.6)
         for name in (
             "swing_clearance",
-            "dcm_gain",
             "velocity_filter",
             "crossing_gap",
             "start_offset",
@@ -142,6 +143,8 @@ class WalkSettings:
         _check("stand_time", self.stand_time, low=0.0, strict=True)
         _check("capture_time", self.capture_time, low=0.0)
         _check("stop_margin", self.stop_margin, low=0.0, high=0.06)
+        # Gains above ≈ 0.7 were unstable (docs/wholebody.md); 5 rejects typos, not tuning.
+        _check("dcm_gain", self.dcm_gain, low=0.0, high=5.0)
         _check("stop_dcm_gain", self.stop_dcm_gain, low=0.0, high=5.0)
         _check("dcm_filter", self.dcm_filter, low=0.0)
         _check("stop_dcm_hold", self.stop_dcm_hold, low=0.0, high=1.0)

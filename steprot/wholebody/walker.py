@@ -13,7 +13,7 @@ Between MPC steps the CoM reference is the plan's jerk integrated exactly from t
 plan started at. A DCM term (``WalkSettings.dcm_gain``, ``stop_dcm_gain`` while stopping)
 moves the IK's CoM target against the low-passed error of the measured capture point at the
 IK rate, proportionally: the MPC's partial state feedback alone lets single-support errors
-grow with the pendulum's unstable mode (``e^{ωt}``, ×5 in half a step).
+grow with the pendulum's unstable mode (``e^{ωt}``, ≈ ×4 in half a step).
 
 Gait timing is the MPC's (0.8 s steps). The swing foot leaves the floor ``double_support/2``
 after a step boundary and lands ``double_support/2`` before the next one, following
@@ -45,6 +45,7 @@ from steprot.sim import talos
 from steprot.sim.reduced import Crowd
 from steprot.sim.world import World
 from steprot.wholebody.checks import Monitor, site_pose
+from steprot.wholebody.feedback import DcmFeedback, stop_fade
 from steprot.wholebody.ik import WholeBodyIK
 from steprot.wholebody.log import WalkLog
 from steprot.wholebody.result import LandedStep, WalkOutcome, WalkResult
@@ -254,8 +255,6 @@ class Walker:
         stopping = False  # the executed fallback has no step left
         stand: StopTrajectory | None = None  # stopping on both feet, see stand.py
         t_stand = 0.0
-        dcm_offset = np.zeros(2)  # the DCM correction of the IK's CoM target [m]
-        dcm_error = np.zeros(2)  # its low-passed DCM error [m]
         p_cop = data.subtree_com[self.base, :2].copy()
         a_plan = np.zeros(2)
         x_nominal: np.ndarray | None = None  # the executed plan's state for now
@@ -266,7 +265,8 @@ class Walker:
         ff_gain, kp = ws.compliance_feedforward, model.actuator_gainprm[:, 0]
         ff_alpha = dt / (ws.compliance_filter + dt)
         tau_filtered = data.actuator_force.copy()
-        dcm_alpha = dt / (ws.dcm_filter + dt)
+        dcm = DcmFeedback(dt, ws.dcm_filter)  # correction of the IK's CoM target
+        hold = ws.capture_time + ws.stop_dcm_hold * ws.stand_time  # full stop gain until then
         half_ds, swing_time = 0.5 * ws.double_support, st.step_duration - ws.double_support
         steps: list[LandedStep] = []
         com_path = [p_cop.copy()]
@@ -336,24 +336,20 @@ class Walker:
             c_ik0 = self.ik.p_world_com()[:2] - x_start[:, 0]
             # The DCM correction stays proportional: the IK's CoM carries the last one, which
             # must not be integrated into the target.
-            c_ik0 -= dcm_offset
+            c_ik0 -= dcm.offset
             T_landed: dict[str, np.ndarray] | None = None
             for m in range(n_ik):
                 tl = (m + 1) * dt
                 x_ref = self._reference(x_start, jerk, stand, t_stand, tl)
                 p_world_com = np.array([*(x_ref[:, 0] + c_ik0), r.com_height])
                 if stand is not None:
-                    gain = ws.stop_dcm_gain * self._stop_fade(t_stand + tl)
+                    gain = ws.stop_dcm_gain * stop_fade(t_stand + tl, hold, ws.stop_dcm_fade)
                 else:
                     gain = ws.dcm_gain
-                if gain > 0.0:
+                if gain > 0.0 or dcm.gain > 0.0:
                     # Low-passed: the measured velocity's high-frequency content makes the
                     # feet creep on the floor (stick-slip) when fed back unfiltered.
-                    dcm_error += dcm_alpha * (self._dcm_error(x_ref) - dcm_error)
-                    dcm_offset = -gain * dcm_error
-                else:
-                    dcm_offset, dcm_error = np.zeros(2), np.zeros(2)
-                p_world_com[:2] += dcm_offset
+                    p_world_com[:2] += dcm.update(self._dcm_error(x_ref), gain)
                 if blend:  # landing error blended in over the double support
                     w = min(1.0, tl / tau)
                     targets = {
@@ -533,12 +529,6 @@ class Walker:
             capture_time=ws.capture_time,
             glide_time=ws.stand_time,
         )
-
-    def _stop_fade(self, t_stand: float) -> float:
-        """Weight of the stop's DCM feedback ``t_stand`` [s] into a stop (1, then to 0)."""
-        ws = self.settings
-        t_fade = t_stand - ws.capture_time - ws.stop_dcm_hold * ws.stand_time
-        return min(1.0, max(0.0, 1.0 - t_fade / ws.stop_dcm_fade))
 
     @staticmethod
     def _reference(

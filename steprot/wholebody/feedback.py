@@ -1,0 +1,47 @@
+"""Capture-point (DCM) feedback on the IK's CoM target, walking and stopping.
+
+The walker tracks the MPC's CoM through the IK; between MPC steps nothing else corrects the
+robot, and an error of the pendulum's divergent component ``ξ = c + ċ/ω`` grows as ``e^{ωt}``
+(≈ ×4 in half a step of Talos). :class:`DcmFeedback` moves the IK's CoM target against the
+low-passed error of the measured ξ, proportionally: the walker hands it the IK's CoM without
+the last correction (:attr:`DcmFeedback.offset`) as the base of the next MPC step, so the
+correction is never integrated into the target.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+class DcmFeedback:
+    """``offset = -k (ξ_measured - ξ_reference)``, low-passed, with a gain that slews.
+
+    The gain changes (walking, stopping, fading out at the end of a stop) are slewed with the
+    same time constant as the error, so that the IK's CoM target never jumps.
+
+    Args:
+        dt: Update period [s] (the IK's).
+        filter_time: Time constant of the first-order low-pass on the error and the gain
+            [s]; 0 disables it.
+    """
+
+    def __init__(self, dt: float, filter_time: float):
+        self.alpha = dt / (filter_time + dt)
+        self.error = np.zeros(2)  # low-passed ξ error [m]
+        self.gain = 0.0  # slewed gain (dimensionless)
+        self.offset = np.zeros(2)  # correction of the CoM target [m]
+
+    def update(self, xi_error: np.ndarray, gain: float) -> np.ndarray:
+        """One step: filter the error (2,) [m] and the gain, return the offset (2,) [m]."""
+        self.error += self.alpha * (np.asarray(xi_error, dtype=float) - self.error)
+        self.gain += self.alpha * (gain - self.gain)
+        self.offset = -self.gain * self.error
+        return self.offset
+
+
+def stop_fade(t_stand: float, hold: float, fade: float) -> float:
+    """Weight of the stop's feedback ``t_stand`` [s] into a stop.
+
+    1 until ``hold`` [s], then down linearly to 0 over ``fade`` [s].
+    """
+    return min(1.0, max(0.0, 1.0 - (t_stand - hold) / fade))
