@@ -29,7 +29,6 @@ import logging
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -38,40 +37,34 @@ import numpy.typing as npt
 from steprot.errors import SolverError
 from steprot.geometry.constraints import Side
 from steprot.mpc.controller import WalkingMPC
-from steprot.mpc.model import cop, integrate
-from steprot.mpc.plan import Footstep, Plan, QPStatus
+from steprot.mpc.model import cop
+from steprot.mpc.plan import Footstep, Plan
 from steprot.mpc.settings import MPCSettings
 from steprot.sim import talos
 from steprot.sim.reduced import Crowd
 from steprot.sim.world import World
 from steprot.wholebody.checks import Monitor, site_pose
+from steprot.wholebody.execution import (
+    Execution,
+    reference,
+    stop_on_both_feet,
+    swing_to,
+)
 from steprot.wholebody.feedback import DcmFeedback, stop_fade
 from steprot.wholebody.ik import WholeBodyIK
 from steprot.wholebody.log import WalkLog
-from steprot.wholebody.result import LandedStep, WalkOutcome, WalkResult
+from steprot.wholebody.result import LandedStep, WalkOutcome, WalkResult, WalkTally
 from steprot.wholebody.settings import WalkSettings
 from steprot.wholebody.stand import (
     StopTrajectory,
-    clip_to_polygon,
-    stand_point,
-    support_polygon,
 )
-from steprot.wholebody.swing import SwingTrajectory, mean_yaw, outward_bow, pose_matrix, wrap_angle
+from steprot.wholebody.swing import SwingTrajectory, mean_yaw, pose_matrix, wrap_angle
 
 logger = logging.getLogger(__name__)
 
 Reference = Callable[[float], npt.ArrayLike]
 Disturbance = Callable[[mujoco.MjData, float], None]
 FrameCallback = Callable[[mujoco.MjData, float], None]
-SIDE_NAME = {Side.LEFT: "left", Side.RIGHT: "right"}
-
-
-@dataclass
-class _Execution:
-    """The plan being executed and how far into it the robot is (infeasible MPC steps)."""
-
-    plan: Plan | None = None
-    offset: int = 0
 
 
 class Walker:
@@ -251,7 +244,7 @@ class Walker:
             (float(landed["right"][2]),) * 2,
         )
         blend: dict[str, np.ndarray] = {}  # side -> correction still to blend into its target
-        phase, execution = 0, _Execution()
+        phase, execution = 0, Execution()
         stopping = False  # the executed fallback has no step left
         stand: StopTrajectory | None = None  # stopping on both feet, see stand.py
         t_stand = 0.0
@@ -268,13 +261,7 @@ class Walker:
         dcm = DcmFeedback(dt, ws.dcm_filter)  # correction of the IK's CoM target
         hold = ws.capture_time + ws.stop_dcm_hold * ws.stand_time  # full stop gain until then
         half_ds, swing_time = 0.5 * ws.double_support, st.step_duration - ws.double_support
-        steps: list[LandedStep] = []
-        com_path = [p_cop.copy()]
-        iter_ms: list[float] = []
-        ik_ms: list[float] = []
-        n_qps = n_inf = n_ik_relaxed = 0
-        min_ped = math.inf
-        close: set[int] = set()
+        tally = WalkTally([p_cop.copy()])
         outcome, event = WalkOutcome.COMPLETED, ""
         n_ticks = int(round(duration / tau))
         t = 0.0
@@ -294,42 +281,27 @@ class Walker:
                 time_s=t,
             )
             self.last_plan = plan
-            n_qps += len(plan.iterates)
-            n_inf += sum(it.status is not QPStatus.OPTIMAL for it in plan.iterates)
-            iter_ms += [1e3 * (it.build_time + it.solve_time) for it in plan.iterates]
+            tally.count(plan)
             if plan.feasible:
-                execution, stopping, stand = _Execution(plan, 0), False, None
+                execution, stopping, stand = Execution(plan, 0), False, None
             else:
                 execution.offset += 1
-            x_start, jerk, nxt = self._command(execution, x_meas, phase)
+            x_start, jerk, nxt = execution.command(x_meas, phase, st)
             # A fallback out of steps: both feet stay down, the CoM follows the plan to its
             # end, then glides to rest over the last foot (stand.py).
             stopping = stopping or nxt is None
             nxt = None if stopping else nxt
             if stopping and stand is None:
                 x_stop = x_measured if ws.stop_from_measured else x_start
-                stand, t_stand = self._stop(x_stop, landed, support), 0.0
+                stand, t_stand = stop_on_both_feet(x_stop, landed, support, r.omega, ws), 0.0
             if stand is not None:
                 x_start = stand.state(t_stand)
-            x_end = self._reference(x_start, jerk, stand, t_stand, tau)
+            x_end = reference(x_start, jerk, stand, t_stand, tau)
             p_cop, a_plan, x_nominal = cop(x_end, r.com_height, r.gravity), x_end[:, 2], x_end
             swing: SwingTrajectory | None = None
             swing_side = ""
             if nxt is not None:
-                swing_side = SIDE_NAME[nxt.side]
-                stance_side = SIDE_NAME[nxt.side.other]
-                end = np.array([*nxt.position, nxt.yaw])
-                start = landed[swing_side]
-                bow = outward_bow(
-                    start,
-                    end,
-                    landed[stance_side],
-                    length=talos.SOLE.length,
-                    width=talos.SOLE.width,
-                    clearance=ws.swing_clearance,
-                    samples=25,
-                )
-                swing = SwingTrajectory(start, end, swing_time, ws.lift_height, bow)
+                swing_side, swing = swing_to(nxt, landed, swing_time, ws)
             # The plan's CoM motion is applied as increments to the IK's own CoM: the IK
             # target never jumps to the measured CoM, which sags behind it under load
             # (servo compliance), so the sag is not integrated into the reference.
@@ -340,7 +312,7 @@ class Walker:
             T_landed: dict[str, np.ndarray] | None = None
             for m in range(n_ik):
                 tl = (m + 1) * dt
-                x_ref = self._reference(x_start, jerk, stand, t_stand, tl)
+                x_ref = reference(x_start, jerk, stand, t_stand, tl)
                 p_world_com = np.array([*(x_ref[:, 0] + c_ik0), r.com_height])
                 if stand is not None:
                     gain = ws.stop_dcm_gain * stop_fade(t_stand + tl, hold, ws.stop_dcm_fade)
@@ -385,8 +357,7 @@ class Walker:
                         break
                     finally:
                         self.ik.solver.enable_velocity_limits(self.ik.settings.velocity_limits)
-                    n_ik_relaxed += 1
-                ik_ms.append(1e3 * self.ik.last_solve_time)
+                tally.ik_ms.append(1e3 * self.ik.last_solve_time)
                 if crowd is not None and on_frame is not None:
                     # Pedestrians are visual only (contype 0): moved every IK tick only for
                     # an observer, else once per MPC step (below).
@@ -419,9 +390,9 @@ class Walker:
             if k_ped:
                 c_now = data.subtree_com[self.base, :2]
                 dist = np.linalg.norm(crowd.positions(t + tau) - c_now, axis=1)  # type: ignore[union-attr]
-                min_ped = min(min_ped, float(dist.min()))
-                close.update(int(i) for i in np.flatnonzero(dist < st.safety_distance))
-            com_path.append(data.subtree_com[self.base, :2].copy())
+                tally.min_ped = min(tally.min_ped, float(dist.min()))
+                tally.close.update(int(i) for i in np.flatnonzero(dist < st.safety_distance))
+            tally.com_path.append(data.subtree_com[self.base, :2].copy())
             if log is not None:
                 log.tick(t, x_meas, plan, peds)
             if monitor.fell:
@@ -439,7 +410,7 @@ class Walker:
                     measured = self._sole(swing_side)
                     planned = np.array([*nxt.position, nxt.yaw])
                     change = float(wrap_angle(measured[2] - support.yaw))
-                    steps.append(LandedStep(t + tau, nxt.side, planned, measured, change))
+                    tally.steps.append(LandedStep(t + tau, nxt.side, planned, measured, change))
                     blend[swing_side] = measured - planned
                     landed[swing_side] = measured
                     support = Footstep(
@@ -447,101 +418,17 @@ class Walker:
                     )
         wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
         walked = t + tau if outcome is WalkOutcome.COMPLETED else t
-        path = np.array(com_path)
-        joint, margin = monitor.tightest_joint()
-        result = WalkResult(
-            outcome=outcome,
-            event=event,
-            duration=walked,
-            distance_m=float(np.linalg.norm(path[-1] - path[0])),
-            path_length_m=float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1))),
-            steps=tuple(steps),
-            fell=monitor.fell,
-            foot_crossings=monitor.foot_crossings,
-            foot_contacts=monitor.sole_contact.count,
-            footprint_overlaps=monitor.overlap.count,
-            wrong_side=monitor.wrong_side.count,
-            min_foot_gap_m=float(monitor.min_gap),
-            pedestrian_collisions=len(close),
-            min_pedestrian_distance_m=min_ped,
-            infeasible_qps=n_inf,
-            qps=n_qps,
-            tightest_joint=joint,
-            joint_margin_rad=margin,
-            saturation=monitor.saturation(),
-            leg_joint_margins=monitor.leg_margins(),
-            mpc_iteration_ms=(
-                float(np.mean(iter_ms)) if iter_ms else math.nan,
-                float(np.max(iter_ms)) if iter_ms else math.nan,
-            ),
-            ik_solve_ms=float(np.mean(ik_ms)) if ik_ms else math.nan,
-            realtime_factor=(walked + settle) / wall,
-            cpu_realtime_factor=(walked + settle) / cpu,
-            step_position_tolerance=ws.step_position_tolerance,
-            step_yaw_tolerance=ws.step_yaw_tolerance,
+        result = tally.result(
+            outcome, event, walked, monitor, settings=ws, wall=wall, cpu=cpu, settle=settle
         )
         logger.info(
             "walk %s after %.1f s: %d steps, %.2f m",
             outcome.value,
             walked,
-            len(steps),
+            len(result.steps),
             result.distance_m,
         )
         return result
-
-    def _command(
-        self, execution: _Execution, x_meas: np.ndarray, phase: int
-    ) -> tuple[np.ndarray, np.ndarray, Footstep | None]:
-        """State to integrate from, jerk for this MPC step and the footstep landing next."""
-        st = self.mpc.settings
-        plan, offset = execution.plan, execution.offset
-        if plan is None or offset >= st.horizon:  # nothing left to execute: stand
-            return (x_meas if plan is None else plan.states[-1]), np.zeros(2), None
-        x_start = x_meas if offset == 0 else plan.states[offset]
-        boundary = offset + st.samples_per_step - phase  # horizon sample of the next switch
-        if boundary > st.horizon:  # the plan ends before the next switch: no more steps
-            return x_start, plan.jerk[offset], None
-        index = int(plan.sample_step[boundary - 1])
-        current = int(plan.sample_step[boundary - 2]) if boundary >= 2 else 0
-        # index == current: the plan holds its last foot to the end of the horizon.
-        nxt = plan.footsteps[index] if index > current else None
-        return x_start, plan.jerk[offset], nxt
-
-    def _stop(
-        self, x_start: np.ndarray, landed: dict[str, np.ndarray], support: Footstep
-    ) -> StopTrajectory:
-        """Stop on both feet from ``x_start``: capture, then rest over the last foot."""
-        r, ws = self.mpc.settings.robot, self.settings
-        side, other = SIDE_NAME[support.side], SIDE_NAME[support.side.other]
-        polygon = support_polygon(
-            [landed[side], landed[other]],
-            length=talos.SOLE.length,
-            width=talos.SOLE.width,
-            margin=ws.stop_margin,
-        )
-        xi = x_start[:, 0] + x_start[:, 1] / r.omega
-        goal = stand_point(landed[side], landed[other], ws.start_offset)
-        return StopTrajectory(
-            x_start,
-            clip_to_polygon(xi, polygon),
-            goal,
-            omega=r.omega,
-            capture_time=ws.capture_time,
-            glide_time=ws.stand_time,
-        )
-
-    @staticmethod
-    def _reference(
-        x_start: np.ndarray,
-        jerk: np.ndarray,
-        stand: StopTrajectory | None,
-        t_stand: float,
-        t: float,
-    ) -> np.ndarray:
-        """(2, 3) CoM reference ``t`` [s] into this MPC step: the plan's or the stand's."""
-        if stand is not None:
-            return stand.state(t_stand + t)
-        return integrate(x_start, jerk, t)
 
     def _dcm_error(self, x_ref: np.ndarray) -> np.ndarray:
         """Measured minus reference divergent component of motion ξ = c + ċ/ω [m], (2,)."""
