@@ -130,6 +130,8 @@ def test_walk_settings_reject_bad_values() -> None:
         WalkSettings(stop_dcm_hold=1.5)
     with pytest.raises(ConfigError, match=r"stop_dcm_fade = 0\.0 is invalid: it must be > 0"):
         WalkSettings(stop_dcm_fade=0.0)
+    with pytest.raises(ConfigError, match=r"stop_convergence = -1\.0 is invalid: it must be >= 0"):
+        WalkSettings(stop_convergence=-1.0)
     with pytest.raises(ConfigError, match="walk.bogus"):
         walk_settings({"bogus": 1})
     assert walk_settings({"step_yaw_tolerance_deg": 3.0}).step_yaw_tolerance == pytest.approx(
@@ -233,3 +235,35 @@ def test_dcm_feedback_is_proportional_and_never_jumps() -> None:
     assert stop_fade(0.5, hold=1.0, fade=1.0) == 1.0
     assert stop_fade(1.5, hold=1.0, fade=1.0) == pytest.approx(0.5)
     assert stop_fade(3.0, hold=1.0, fade=1.0) == 0.0
+
+
+def test_converging_stop_brings_the_capture_point_back() -> None:
+    """With ``convergence`` the capture stage's ξ goes to the held point (the constant CoP
+    diverges from it), the state obeys the LIPM with the CoP ``ξ + (k/ω)(ξ − p)``, and a
+    capture point that starts there gives the constant-CoP trajectory."""
+    from steprot.wholebody.stand import StopTrajectory
+
+    w, p = 3.5, np.array([0.672, -0.011])
+    start = np.array([[0.697, -0.093, 0.0], [0.08, -0.319, 0.0]])  # ξ0 = (0.670, -0.011)
+    xi0 = start[:, 0] + start[:, 1] / w
+
+    def xi(traj: StopTrajectory, t: float) -> np.ndarray:
+        x = traj.state(t)
+        return x[:, 0] + x[:, 1] / w
+
+    held = StopTrajectory(start, p, p, omega=w, capture_time=1.0, glide_time=1.5)
+    closed = StopTrajectory(start, p, p, omega=w, capture_time=1.0, glide_time=1.5, convergence=2.0)
+    np.testing.assert_allclose(closed.state(0.0)[:, :2], start[:, :2], atol=1e-12)
+    assert np.abs(xi(held, 0.99) - p).max() > 10 * np.abs(xi0 - p).max()  # diverges
+    np.testing.assert_allclose(xi(closed, 0.99) - p, (xi0 - p) * math.exp(-2.0 * 0.99), atol=1e-9)
+    t, h = 0.4, 1e-6  # ċ and c̈ are the derivatives of c
+    dc = (closed.state(t + h)[:, 0] - closed.state(t - h)[:, 0]) / (2 * h)
+    dv = (closed.state(t + h)[:, 1] - closed.state(t - h)[:, 1]) / (2 * h)
+    np.testing.assert_allclose(dc, closed.state(t)[:, 1], atol=1e-7)
+    np.testing.assert_allclose(dv, closed.state(t)[:, 2], atol=1e-6)
+    inside = np.array([[0.68, 0.05, 0.0], [0.0, 0.0, 0.0]])
+    inside[:, 1] = (p - inside[:, 0]) * w  # ξ0 = p
+    a = StopTrajectory(inside, p, p, omega=w, capture_time=1.0, glide_time=1.5)
+    b = StopTrajectory(inside, p, p, omega=w, capture_time=1.0, glide_time=1.5, convergence=2.0)
+    for t in (0.1, 0.5, 0.9, 1.5):
+        np.testing.assert_allclose(a.state(t), b.state(t), atol=1e-9)

@@ -92,6 +92,7 @@ def stop_on_both_feet(
         omega=omega,
         capture_time=ws.capture_time,
         glide_time=ws.stand_time,
+        convergence=ws.stop_convergence,
     )
 
 

@@ -65,6 +65,10 @@ class WalkSettings:
         capture_time: When a fallback plan runs out of steps, the CoM first converges on
             both feet with the CoP at the (clipped) capture point for this long [s]
             (:mod:`steprot.wholebody.stand`)...
+        stop_convergence: Rate ``k`` [1/s] at which the capture stage brings the capture
+            point back to the held CoP when it starts outside the polygon (the reference's
+            CoP ``ξ + (k/ω)(ξ − p)``, :class:`steprot.wholebody.stand.StopTrajectory`); 0
+            holds the CoP at the clipped point, and the reference then diverges from it.
         stop_from_measured: Start a stop from the measured CoM state (position, velocity),
             so that the CoP is held at the robot's real capture point, instead of the
             executed plan's state.
@@ -100,6 +104,7 @@ class WalkSettings:
     start_offset: float = 0.02
     capture_time: float = 1.0
     stand_time: float = 1.5
+    stop_convergence: float = 2.0
     stop_from_measured: bool = False
     stop_margin: float = 0.02
     stop_dcm_gain: float = 0.5
@@ -142,6 +147,7 @@ class WalkSettings:
         _check("compliance_filter", self.compliance_filter, low=0.0)
         _check("stand_time", self.stand_time, low=0.0, strict=True)
         _check("capture_time", self.capture_time, low=0.0)
+        _check("stop_convergence", self.stop_convergence, low=0.0, high=20.0)
         _check("stop_margin", self.stop_margin, low=0.0, high=0.06)
         # Gains above ≈ 0.7 were unstable (docs/wholebody.md); 5 rejects typos, not tuning.
         _check("dcm_gain", self.dcm_gain, low=0.0, high=5.0)

@@ -83,6 +83,16 @@ def clip_to_polygon(point: npt.ArrayLike, polygon: np.ndarray) -> np.ndarray:
 class StopTrajectory:
     """Capture on both feet, then glide to rest at a stand point (module docstring).
 
+    With ``convergence`` ``k > 0`` the capture stage is closed on the capture point: ξ goes
+    to ``cop`` as ``e^{−kt}`` with the CoP ``p = ξ + (k/ω)(ξ − cop)``. That is the constant
+    CoP ``cop`` when ξ starts there (inside the polygon); when ξ starts outside it (the
+    fallback's terminal capture point a few mm past the inset heel edge), the constant CoP
+    makes the reference itself diverge as ``e^{ωt}`` (2 mm → 6.6 cm in 1 s, measured), and
+    the glide then asks for a CoP 9 cm behind the heel. The closed capture's CoP starts
+    ``(1 + k/ω)`` times as far outside as ξ and comes back as ``e^{−kt}``: meant for a
+    capture point a few millimetres out, which the robot's feedback can absorb (a stop that
+    starts centimetres out is lost either way). ``k = 0`` keeps the constant CoP.
+
     Args:
         start: (2, 3) CoM state when stopping begins.
         cop: (2,) CoP held during the capture [m] (the clipped capture point).
@@ -90,6 +100,7 @@ class StopTrajectory:
         omega: LIPM natural frequency [1/s].
         capture_time: Duration of the capture stage [s].
         glide_time: Duration of the glide [s].
+        convergence: Rate ``k`` [1/s] at which ξ converges to ``cop``; 0: constant CoP.
     """
 
     def __init__(
@@ -101,21 +112,36 @@ class StopTrajectory:
         omega: float,
         capture_time: float,
         glide_time: float,
+        convergence: float = 0.0,
     ):
         self._x0 = np.asarray(start, dtype=float).reshape(2, 3).copy()
         self._p = np.asarray(cop, dtype=float).reshape(2).copy()
         self._omega = omega
+        # ω − k must not vanish (the closed form divides by it); k ≈ ω is nudged.
+        k = float(convergence)
+        self._k = k if abs(omega - k) > 1e-6 else omega * (1.0 - 1e-6)
         self.capture_time = capture_time
         self._glide = StandTrajectory(self._lipm(capture_time), goal, glide_time)
 
     def _lipm(self, t: float) -> np.ndarray:
         w, p = self._omega, self._p
         c0, v0 = self._x0[:, 0], self._x0[:, 1]
-        ch, sh = math.cosh(w * t), math.sinh(w * t)
         x = np.empty((2, 3))
-        x[:, 0] = p + (c0 - p) * ch + v0 / w * sh
-        x[:, 1] = (c0 - p) * w * sh + v0 * ch
-        x[:, 2] = w * w * (x[:, 0] - p)
+        if self._k == 0.0:
+            ch, sh = math.cosh(w * t), math.sinh(w * t)
+            x[:, 0] = p + (c0 - p) * ch + v0 / w * sh
+            x[:, 1] = (c0 - p) * w * sh + v0 * ch
+            x[:, 2] = w * w * (x[:, 0] - p)
+            return x
+        # ξ − g = ε₀ e^{−kt} and ċ = ω (ξ − c): c − g = (e₀ − A) e^{−ωt} + A e^{−kt}.
+        k = self._k
+        eps0 = c0 + v0 / w - p
+        a = w * eps0 / (w - k)
+        ew, ek = math.exp(-w * t), math.exp(-k * t)
+        x[:, 0] = p + (c0 - p - a) * ew + a * ek
+        x[:, 1] = -w * (c0 - p - a) * ew - k * a * ek
+        cop_t = p + (1.0 + k / w) * eps0 * ek  # ξ + (k/ω)(ξ − g)
+        x[:, 2] = w * w * (x[:, 0] - cop_t)
         return x
 
     def state(self, t: float) -> np.ndarray:
