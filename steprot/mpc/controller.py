@@ -161,15 +161,16 @@ class WalkingMPC:
         reports: list[IterateReport] = []
         solution: Iterate | None = None
         self.last_qps = []
+        t0 = time.perf_counter()
         intervals = self._intervals(sup.yaw, iterate.yaws)
         first_step = self._first_step_box(phase, iterate, intervals[0]) if warm else None
-        t0 = time.perf_counter()
         predicted = pedestrians_in_view(x0[:, 0], peds, vels, self._sample_times, st.fov_radius)
         heading = self.builder.heading_velocity(x0, past_com, vref)  # iterate-independent
         prep = time.perf_counter() - t0  # shared by the iterations' build times
-        for _ in range(st.iterations):
+        for i in range(st.iterations):
             t0 = time.perf_counter()
-            intervals = self._intervals(sup.yaw, iterate.yaws)
+            if i:  # (19): the intervals follow the previous Newton iterate
+                intervals = self._intervals(sup.yaw, iterate.yaws)
             if not predicted.shape[0]:
                 guess = self._no_guess
             elif warm or solution is not None:

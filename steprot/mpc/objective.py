@@ -92,7 +92,7 @@ class PhaseObjective:
         """
         g = np.empty(self._layout.size)
         H = self.hessian.copy()
-        factor = self.factor.copy(order="F")  # qpmad overwrites its own copy
+        factor = self.factor.copy(order="F")  # its own yaw diagonal (set below)
         kernels.fill_objective(
             self.grad_state,
             self.grad_support,
