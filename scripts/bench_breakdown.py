@@ -1,10 +1,12 @@
 """Where an MPC iteration's build time goes: each stage timed alone on a fixed instance.
 
-Run: python scripts/bench_breakdown.py   (medians of 3000 calls each, in microseconds)
+Run: python scripts/bench_breakdown.py   (medians of 3000 calls each, in microseconds; then
+qpmad's active-set iterations on the QPs `steprot bench` replays)
 """
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 
@@ -66,13 +68,47 @@ def main() -> None:
             b.pred, b.layout, G, g_lo, h, 0, x0, pred, guess, st.safety_distance
         ),
         "whole build": lambda: b.build(3, x0, sup, hv, iv, it, pred, guess, hv),
-        # In the closed loop the solve is screened around the shifted previous solution:
-        # `steprot bench` times that; here every row is given to the solver.
-        "solve, qpmad, every row": lambda: solve(qp, "qpmad"),
+        # A cold, crowded instance: harder than the bench's median QP (see below).
+        "solve, qpmad": lambda: solve(qp, "qpmad"),
     }
     print(f"{pred.shape[0]} pedestrians in view, {qp.n_constraints} constraints")
     for name, fn in stages.items():
         print(f"{name:<34} {median_us(fn):7.1f} us")
+    active_set_iterations()
+
+
+def active_set_iterations() -> None:
+    """qpmad's iterations on the QPs of `steprot bench`'s warm sequences, and their cost."""
+    from steprot.mpc.bench import record_instances
+    from steprot.mpc.controller import WalkingMPC
+    from steprot.mpc.solvers import _qpmad_workspace
+
+    st = MPCSettings(dtheta=math.radians(30))
+    mpc = WalkingMPC(st)
+    mpc.keep_qps = True
+    iterations, per_iteration = [], []
+    for seq in record_instances(st, seed=0, sequences=3, duration=8.0):
+        mpc.reset()
+        for c in seq:
+            mpc.step(
+                c.state,
+                c.support,
+                c.phase,
+                c.reference,
+                pedestrian_positions=c.pedestrians,
+                pedestrian_velocities=c.velocities,
+            )
+            for qp, x in mpc.last_qps:
+                if x is None:
+                    continue
+                t = median_us(lambda qp=qp: solve(qp, "qpmad"), calls=20)
+                k = _qpmad_workspace().solver.get_num_iterations()
+                iterations.append(k)
+                per_iteration.append(t / max(k, 1))
+    print(
+        f"qpmad on {len(iterations)} feasible bench QPs: median {np.median(iterations):.0f} "
+        f"active-set iterations, {np.median(per_iteration):.1f} us per iteration"
+    )
 
 
 if __name__ == "__main__":
