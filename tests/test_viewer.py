@@ -196,18 +196,23 @@ def render(client: Any) -> np.ndarray:
     return np.asarray(client.get_render(height=120, width=160), dtype=float)
 
 
-def test_live_view_in_browser(browser: Any, walk_runner: WalkRunner) -> None:
+def _live_viewer(walk_runner: WalkRunner, duration: float) -> Any:
+    """A lite live viewer of scenario A's crowd 2 for ``duration`` seconds, on a free port."""
     from steprot.viewer.live import LiveViewer
 
     scenario = load_scenario("scenario_a")
-    viewer = LiveViewer(
-        crowd_case(20.0),
+    return LiveViewer(
+        crowd_case(duration),
         crowd_spec=scenario.crowd,
         seed=scenario.seed,
         crowd_id=2,
         settings=ViewerSettings.lite(port=0),
         runner=walk_runner,
     )
+
+
+def test_live_view_in_browser(browser: Any, walk_runner: WalkRunner) -> None:
+    viewer = _live_viewer(walk_runner, 20.0)
     thread = threading.Thread(target=viewer.run, daemon=True)
     thread.start()
     page = browser.new_page()
@@ -322,17 +327,7 @@ def test_exported_html_plays_from_file(browser: Any, walk_log: Path, tmp_path: P
 
 
 def test_live_controls_rebuild_the_walk(walk_runner: WalkRunner) -> None:
-    from steprot.viewer.live import LiveViewer
-
-    scenario = load_scenario("scenario_a")
-    viewer = LiveViewer(
-        crowd_case(3.0),
-        crowd_spec=scenario.crowd,
-        seed=scenario.seed,
-        crowd_id=2,
-        settings=ViewerSettings.lite(port=0),
-        runner=walk_runner,
-    )
+    viewer = _live_viewer(walk_runner, 3.0)
     viewer.controls.speed_slider.value = 4.0
     thread = threading.Thread(target=viewer.run, daemon=True)
     thread.start()
@@ -348,7 +343,7 @@ def test_live_controls_rebuild_the_walk(walk_runner: WalkRunner) -> None:
         assert viewer.scene.geometry.reduced_foot == pytest.approx(viewer.case.mpc.reduced_foot)
         viewer.controls.new_seed_clicked()
         wait_for(lambda: viewer.walks == 4, 10.0, "the new-seed walk")
-        assert int(viewer.controls.seed.value) == scenario.seed + 1
+        assert int(viewer.controls.seed.value) == load_scenario("scenario_a").seed + 1
         assert not np.allclose(viewer.case.crowd.initial, first_crowd)  # type: ignore[union-attr]
     finally:
         viewer.close()
