@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from steprot.errors import ConfigError
+from steprot.geometry.rotation import wrap_angle
 from steprot.sim.talos import SOLE
 from steprot.wholebody.swing import (
     SwingTrajectory,
@@ -14,7 +15,6 @@ from steprot.wholebody.swing import (
     outward_bow,
     pose_matrix,
     rectangle_gap,
-    wrap_angle,
 )
 
 START = np.array([0.0, 0.085, 0.0])

@@ -55,6 +55,7 @@ import numpy as np
 
 from steprot.mpc.plan import Plan
 from steprot.mpc.settings import MPCSettings
+from steprot.sim import talos
 from steprot.wholebody.result import WalkResult
 
 
@@ -112,13 +113,13 @@ class WalkLog:
     ) -> None:
         """Record one IK step (called by the walker)."""
         if self._site_ids is None:
-            self._site_ids = [data.model.site(f"{s}_foot").id for s in ("left", "right")]
+            self._site_ids = [data.model.site(talos.FOOT_FRAMES[s]).id for s in talos.SIDES]
         feet = []
         for sid in self._site_ids:
             R = data.site_xmat[sid]
             feet.append([*data.site_xpos[sid], np.arctan2(R[3], R[0])])
         ref = []
-        for side in ("left", "right"):
+        for side in talos.SIDES:
             if swing is not None and swing[0] == side:
                 ref.append(_pose4(swing[1]))
             else:

@@ -19,11 +19,7 @@ import numpy as np
 import numpy.typing as npt
 
 from steprot.errors import ConfigError
-
-
-def wrap_angle(angle: npt.ArrayLike) -> np.ndarray:
-    """Wrap angles to [-π, π) [rad]."""
-    return (np.asarray(angle, dtype=float) + np.pi) % (2.0 * np.pi) - np.pi
+from steprot.geometry.rotation import wrap_angle
 
 
 def mean_yaw(yaw_a: float, yaw_b: float) -> float:

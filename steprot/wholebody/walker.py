@@ -36,6 +36,7 @@ import numpy.typing as npt
 
 from steprot.errors import SolverError
 from steprot.geometry.constraints import Side
+from steprot.geometry.rotation import wrap_angle
 from steprot.mpc.controller import WalkingMPC
 from steprot.mpc.model import cop
 from steprot.mpc.plan import Footstep, Plan
@@ -58,7 +59,7 @@ from steprot.wholebody.settings import WalkSettings
 from steprot.wholebody.stand import (
     StopTrajectory,
 )
-from steprot.wholebody.swing import SwingTrajectory, mean_yaw, pose_matrix, wrap_angle
+from steprot.wholebody.swing import SwingTrajectory, mean_yaw, pose_matrix
 
 logger = logging.getLogger(__name__)
 
