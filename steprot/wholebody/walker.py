@@ -127,7 +127,10 @@ class Walker:
             return
         mujoco.mj_subtreeVel(self.world.model, self.world.data)
         v = self.world.data.subtree_linvel[self.base, :2]
-        self._velocity += (dt / (tc + dt)) * (v - self._velocity)
+        if tc == 0.0:
+            self._velocity = v.copy()
+        else:
+            self._velocity += (dt / (tc + dt)) * (v - self._velocity)
 
     def _sole(self, side: str) -> np.ndarray:
         return site_pose(self.world.data, self.sites[side])
@@ -265,9 +268,10 @@ class Walker:
         tally = WalkTally([p_cop.copy()])
         outcome, event = WalkOutcome.COMPLETED, ""
         n_ticks = int(round(duration / tau))
-        t = 0.0
+        t = t1 = 0.0
         for k in range(n_ticks):
-            t = k * tau
+            # Rounded as in the reduced loop: times are exact decimals (no 3.9000000000000004).
+            t, t1 = round(k * tau, 9), round((k + 1) * tau, 9)
             x_meas = x_measured = self._com_state(p_cop, a_plan)
             if x_nominal is not None:  # partial state feedback (1: measured, 0: nominal)
                 x_meas = x_nominal + ws.state_feedback * (x_meas - x_nominal)
@@ -387,10 +391,10 @@ class Walker:
                     break
             blend = {}
             if crowd is not None and on_frame is None:
-                self.world.set_pedestrian_xy(crowd.positions(t + tau))
+                self.world.set_pedestrian_xy(crowd.positions(t1))
             if k_ped:
                 c_now = data.subtree_com[self.base, :2]
-                dist = np.linalg.norm(crowd.positions(t + tau) - c_now, axis=1)  # type: ignore[union-attr]
+                dist = np.linalg.norm(crowd.positions(t1) - c_now, axis=1)  # type: ignore[union-attr]
                 tally.min_ped = min(tally.min_ped, float(dist.min()))
                 tally.close.update(int(i) for i in np.flatnonzero(dist < st.safety_distance))
             tally.com_path.append(data.subtree_com[self.base, :2].copy())
@@ -411,14 +415,14 @@ class Walker:
                     measured = self._sole(swing_side)
                     planned = np.array([*nxt.position, nxt.yaw])
                     change = float(wrap_angle(measured[2] - support.yaw))
-                    tally.steps.append(LandedStep(t + tau, nxt.side, planned, measured, change))
+                    tally.steps.append(LandedStep(t1, nxt.side, planned, measured, change))
                     blend[swing_side] = measured - planned
                     landed[swing_side] = measured
                     support = Footstep(
                         measured[:2].copy(), float(measured[2]), nxt.side, (float(measured[2]),) * 2
                     )
         wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
-        walked = t + tau if outcome is WalkOutcome.COMPLETED else t
+        walked = t1 if outcome is WalkOutcome.COMPLETED else t
         result = tally.result(
             outcome, event, walked, monitor, settings=ws, wall=wall, cpu=cpu, settle=settle
         )
