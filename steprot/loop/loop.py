@@ -1,0 +1,276 @@
+"""The receding-horizon loop, written once for every plant.
+
+Every MPC period ``τ`` (:func:`run_loop`):
+
+1. the plant is observed (:meth:`Plant.observe`): the CoM state the MPC starts from;
+2. the reference is asked for ``ċ_ref`` at this time;
+3. the MPC plans from that state, the support foot and the step phase, seeing the crowd;
+4. the plan is executed (:class:`~steprot.loop.execution.Execution`): a feasible plan from
+   its start, else the last feasible one, one sample further;
+5. the plant advances one period (:meth:`Plant.advance`), landing the plan's next foot at a
+   step boundary, or standing still;
+6. the gait clock moves on (held at phase 0 while the plant stands on both feet), the
+   pedestrian distances are measured and the observers are told.
+
+The loop ends after ``duration``, at a terminal event of the plant (a fall), or at the first
+event of any kind (a failure, a collision) when asked to.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from steprot.crowd import Crowd
+from steprot.geometry.rotation import wrap_angle
+from steprot.loop.execution import Command, Execution
+from steprot.loop.observers import Observer, Tick
+from steprot.loop.plant import Advance, Event, Plant
+from steprot.loop.reference import Reference
+from steprot.mpc.controller import WalkingMPC
+from steprot.mpc.plan import Footstep, Plan, QPStatus
+
+
+@dataclass(frozen=True)
+class Landing:
+    """A footstep that became the support.
+
+    Attributes:
+        time: The step boundary [s].
+        planned: The plan's footstep.
+        landed: The footstep as it landed (the plant's; e.g. the measured sole).
+        previous: The support foot before it.
+    """
+
+    time: float
+    planned: Footstep
+    landed: Footstep
+    previous: Footstep
+
+    @property
+    def yaw_change(self) -> float:
+        """Landed yaw minus the previous support's, wrapped [rad]."""
+        return float(wrap_angle(self.landed.yaw - self.previous.yaw))
+
+
+@dataclass(frozen=True)
+class LoopResult:
+    """What the loop counted.
+
+    Attributes:
+        ticks: MPC periods executed.
+        end_time: End of the last executed period [s].
+        last_tick_time: Start of the last executed period [s].
+        event: The first event (failure, fall, collision), or ``None``.
+        stopped_by: The event that ended the loop early, or ``None``.
+        n_qps: QPs solved (every Newton iterate).
+        n_infeasible: QPs without a solution.
+        iteration_times: (n_qps,) build + solve time of every QP [s].
+        plan_violations: (ticks,) largest true-constraint violation of each plan [m] (NaN
+            when infeasible).
+        min_pedestrian_distance: Smallest CoM-to-pedestrian distance at the end of a
+            period [m] (inf without pedestrians).
+        close_pedestrians: Pedestrians that came within the safety distance ``D``.
+        com_path: (ticks + 1, 2) CoM at the start and at the end of every period [m].
+        landings: The feet that landed, in order.
+        on_fallback_at_end: An older plan was being executed at the end (the last QPs were
+            infeasible): a collision then was previewed.
+    """
+
+    ticks: int
+    end_time: float
+    last_tick_time: float
+    event: Event | None
+    stopped_by: Event | None
+    n_qps: int
+    n_infeasible: int
+    iteration_times: np.ndarray
+    plan_violations: np.ndarray
+    min_pedestrian_distance: float
+    close_pedestrians: frozenset[int]
+    com_path: np.ndarray
+    landings: tuple[Landing, ...]
+    on_fallback_at_end: bool
+
+    @property
+    def infeasible_rate(self) -> float:
+        """Infeasible QPs over all QPs."""
+        return self.n_infeasible / self.n_qps if self.n_qps else 0.0
+
+
+@dataclass
+class _Tally:
+    com_path: list[np.ndarray]
+    n_qps: int = 0
+    n_infeasible: int = 0
+    iteration_times: list[float] = field(default_factory=list)
+    plan_violations: list[float] = field(default_factory=list)
+    min_distance: float = math.inf
+    close: set[int] = field(default_factory=set)
+    landings: list[Landing] = field(default_factory=list)
+    event: Event | None = None
+
+    def count(self, plan: Plan) -> None:
+        self.n_qps += len(plan.iterates)
+        self.n_infeasible += sum(it.status is not QPStatus.OPTIMAL for it in plan.iterates)
+        self.iteration_times.extend(it.build_time + it.solve_time for it in plan.iterates)
+        self.plan_violations.append(plan.max_violation if plan.feasible else math.nan)
+
+
+def run_loop(
+    mpc: WalkingMPC,
+    plant: Plant,
+    *,
+    duration: float,
+    reference: Reference,
+    crowd: Crowd | None = None,
+    observers: Sequence[Observer] = (),
+    stop_on_event: bool = False,
+    collision_tolerance: float = 0.0,
+) -> LoopResult:
+    """Drive a plant with the MPC for ``duration`` seconds (module docstring).
+
+    Args:
+        mpc: The controller (reset here).
+        plant: The robot.
+        duration: Time to run [s] (whole MPC periods).
+        reference: The reference velocity (reset here).
+        crowd: Pedestrians, or ``None``.
+        observers: Told of the start, every period and the end.
+        stop_on_event: End at the first event of any kind (failure, collision).
+        collision_tolerance: A CoM closer than ``D`` minus this to a pedestrian is a
+            collision event [m]; pedestrians closer than ``D`` are counted either way.
+
+    Returns:
+        The :class:`LoopResult`.
+    """
+    st = mpc.settings
+    tau, samples = st.sampling_time, st.samples_per_step
+    mpc.reset()
+    reference.reset()
+    for observer in observers:
+        observer.on_start(st)
+    support = plant.start()
+    velocities = None if crowd is None else np.asarray(crowd.velocities, dtype=float)
+    no_pedestrians = np.zeros((0, 2))
+    tally = _Tally([np.array(plant.com(), dtype=float)])
+    execution = Execution(st.horizon, samples)
+    phase, t, t1, ticks, stopped_by = 0, 0.0, 0.0, 0, None
+    for k in range(int(round(duration / tau))):
+        # Rounded so that times are exact decimals in every table (no 3.9000000000000004).
+        t, t1 = round(k * tau, 9), round((k + 1) * tau, 9)
+        state = plant.observe()
+        peds = no_pedestrians if crowd is None else crowd.positions(t)
+        vref = np.asarray(reference.velocity(t, state[:, 0]), dtype=float)
+        plan = mpc.step(
+            state,
+            support,
+            phase,
+            vref,
+            pedestrian_positions=peds,
+            pedestrian_velocities=velocities,
+            time_s=t,
+        )
+        tally.count(plan)
+        execution.update(plan)
+        command = execution.command(phase)
+        advance = plant.advance(command, t, t1)
+        com = np.array(plant.com(), dtype=float)
+        tally.com_path.append(com)
+        collision = _record_distances(
+            tally, t1, com, crowd, st.safety_distance, collision_tolerance
+        )
+        event = advance.event or collision
+        if tally.event is None:
+            tally.event = event
+        tick = Tick(
+            k,
+            t,
+            state,
+            support,
+            phase,
+            vref,
+            peds,
+            _or_empty(velocities),
+            plan,
+            command,
+            advance,
+            com,
+        )
+        support, phase = _next_support(support, phase, samples, advance, command, t1, tally)
+        ticks += 1
+        for observer in observers:
+            observer.on_tick(tick)
+        if event is not None and (event.terminal or stop_on_event):
+            stopped_by = event
+            break
+    result = LoopResult(
+        ticks=ticks,
+        end_time=t1,
+        last_tick_time=t,
+        event=tally.event,
+        stopped_by=stopped_by,
+        n_qps=tally.n_qps,
+        n_infeasible=tally.n_infeasible,
+        iteration_times=np.array(tally.iteration_times),
+        plan_violations=np.array(tally.plan_violations),
+        min_pedestrian_distance=tally.min_distance,
+        close_pedestrians=frozenset(tally.close),
+        com_path=np.array(tally.com_path),
+        landings=tuple(tally.landings),
+        on_fallback_at_end=execution.on_fallback,
+    )
+    for observer in observers:
+        observer.on_end(result)
+    return result
+
+
+def _or_empty(velocities: np.ndarray | None) -> np.ndarray:
+    return np.zeros((0, 2)) if velocities is None else velocities
+
+
+def _record_distances(
+    tally: _Tally,
+    time_s: float,
+    com: np.ndarray,
+    crowd: Crowd | None,
+    distance: float,
+    tolerance: float,
+) -> Event | None:
+    """Distances from the CoM to the crowd at the end of a period; a collision event."""
+    if crowd is None or not crowd.size:
+        return None
+    d = crowd.positions(time_s) - com
+    dist = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
+    nearest = float(dist.min())
+    tally.min_distance = min(tally.min_distance, nearest)
+    tally.close.update(int(i) for i in np.flatnonzero(dist < distance))
+    if nearest < distance - tolerance:
+        return Event(
+            "collision", time_s, f"t={time_s:.1f} s: CoM {nearest:.3f} m from a pedestrian"
+        )
+    return None
+
+
+def _next_support(
+    support: Footstep,
+    phase: int,
+    samples: int,
+    advance: Advance,
+    command: Command,
+    time_s: float,
+    tally: _Tally,
+) -> tuple[Footstep, int]:
+    """The gait clock after a period: held while standing, a new support at a boundary."""
+    if advance.holding:
+        return support, 0
+    phase += 1
+    if phase < samples:
+        return support, phase
+    if advance.landed is not None and command.next_step is not None:
+        tally.landings.append(Landing(time_s, command.next_step, advance.landed, support))
+        return advance.landed, 0
+    return support, 0
