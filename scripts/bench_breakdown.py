@@ -79,17 +79,19 @@ def main() -> None:
 
 def active_set_iterations() -> None:
     """qpmad's iterations on the QPs of `steprot bench`'s warm sequences, and their cost."""
-    from steprot.mpc.bench import record_instances
+    from steprot.apps.bench import record_instances
     from steprot.mpc.controller import WalkingMPC
     from steprot.mpc.solvers import _qpmad_workspace
 
     st = MPCSettings(dtheta=math.radians(30))
     mpc = WalkingMPC(st)
-    mpc.keep_qps = True
+    last_qps: list = []
+    mpc.qp_observers.append(lambda qp, result: last_qps.append((qp, result.x)))
     iterations, per_iteration = [], []
     for seq in record_instances(st, seed=0, sequences=3, duration=8.0):
         mpc.reset()
         for c in seq:
+            last_qps.clear()
             mpc.step(
                 c.state,
                 c.support,
@@ -98,7 +100,7 @@ def active_set_iterations() -> None:
                 pedestrian_positions=c.pedestrians,
                 pedestrian_velocities=c.velocities,
             )
-            for qp, x in mpc.last_qps:
+            for qp, x in last_qps:
                 if x is None:
                     continue
                 t = median_us(lambda qp=qp: solve(qp, "qpmad"), calls=20)

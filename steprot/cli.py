@@ -15,13 +15,14 @@ from collections.abc import Sequence
 
 from steprot import __version__
 from steprot.errors import SteprotError
+from steprot.options import OneLineParser
 
 # name -> (module, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
-    "bench": ("steprot.mpc.bench", "time the MPC iteration (build and solve) per QP solver"),
-    "walk": ("steprot.wholebody.cli", "walk Talos through a scenario in MuJoCo (whole-body IK)"),
+    "bench": ("steprot.apps.bench", "time the MPC iteration (build and solve) per QP solver"),
+    "walk": ("steprot.apps.walk", "walk Talos through a scenario in MuJoCo (whole-body IK)"),
     "executability": (
-        "steprot.wholebody.executability",
+        "steprot.apps.executability",
         "sweep Δθ and turning/crowd cases on the full robot: which rotations Talos executes",
     ),
     "experiment": (
@@ -37,7 +38,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every subcommand's options."""
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="steprot",
         description="Biped walking MPC with adaptive footstep rotation (Bohórquez & Wieber, "
         "IROS 2018).",
@@ -46,7 +47,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "-v", "--verbose", action="count", default=0, help="more log output (-v info, -vv debug)"
     )
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineParser)
     sub.required = True
     for name, (module_name, help_text) in COMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text)

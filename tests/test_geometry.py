@@ -15,12 +15,13 @@ from steprot.geometry.constraints import (
     critical_interval,
     leg_crossing_margin,
     rectangle_margin,
-    rectangles_overlap,
     reduced_sizes,
     safe_margin,
 )
+from steprot.geometry.footprints import overlap_depth, rectangle_gap
 
 L_FOOT, W_FOOT = 0.25, 0.125  # Table I
+FOOT = {"length": L_FOOT, "width": W_FOOT}
 L_BOX, W_BOX = 0.30, 0.30
 CRIT = critical_interval(L_FOOT, W_FOOT)
 THETAS = np.linspace(0.0, 1.0, 201)  # interval fractions sampled densely
@@ -113,16 +114,22 @@ def test_feet_on_the_boundary_of_4_never_overlap(centre, dtheta, frac, along, re
     assert safe_margin(leg_crossing_margin, (lo, hi), s_next, s_j, side, d) >= -1e-9
     theta_j = lo + frac * dtheta
     theta_next = theta_j + rel * dtheta
-    assert not rectangles_overlap((s_j, theta_j), (s_next, theta_next), L_FOOT, W_FOOT)
+    # Touching (depth 0 up to round-off) is allowed: (5) is the distance at which they touch.
+    assert overlap_depth((*s_j, theta_j), (*s_next, theta_next), **FOOT) <= 1e-9
 
 
 def test_overlap_check_can_fail():
     """Placed at w instead of d, feet rotated by Δθ = 40° do overlap."""
     dtheta = math.radians(40)
     s_next = np.array([0.0, W_FOOT])
-    assert rectangles_overlap((np.zeros(2), 0.0), (s_next, dtheta), L_FOOT, W_FOOT)
+    depth = overlap_depth((0.0, 0.0, 0.0), (*s_next, dtheta), **FOOT)
+    # Rotated by Δθ about its centre, a foot at the lateral distance w reaches the other by
+    # (l/2) sin Δθ − (w/2)(1 − cos Δθ) (the gap is measured along its own width axis).
+    assert depth == pytest.approx(
+        0.5 * L_FOOT * math.sin(dtheta) - 0.5 * W_FOOT * (1 - math.cos(dtheta)), rel=1e-9
+    )
     d = adapted_distance(dtheta, L_FOOT, W_FOOT)
-    assert not rectangles_overlap((np.zeros(2), 0.0), (np.array([0.0, d]), dtheta), L_FOOT, W_FOOT)
+    assert rectangle_gap((0.0, 0.0, 0.0), (0.0, d, dtheta), **FOOT) == pytest.approx(0.0, abs=1e-12)
 
 
 def test_adapted_distance_closed_form():
@@ -156,3 +163,10 @@ def test_pedestrian_half_plane_keeps_the_disc_out(cx, cy, mx, my, gx, gy):
     c = np.array([cx, cy]) * 5
     if pedestrian_margin(c, m, normal, 1.0) >= 0:
         assert np.linalg.norm(c - m) >= 1.0 - 1e-12
+
+
+def test_rectangle_gap() -> None:
+    assert rectangle_gap([0, 0, 0], [0, 0.2, 0], length=0.2, width=0.1) == pytest.approx(0.1)
+    assert rectangle_gap([0, 0, 0], [0, 0.05, 0], length=0.2, width=0.1) == pytest.approx(-0.05)
+    rotated = rectangle_gap([0, 0, 0], [0, 0.2, np.pi / 2], length=0.2, width=0.1)
+    assert rotated == pytest.approx(0.2 - 0.05 - 0.1)

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from steprot.errors import ConfigError, FrameNotFound, SolverError, SteprotError
+from steprot.geometry.constraints import Side
 from steprot.sim import talos
 from steprot.sim.world import World
 from steprot.wholebody.ik import IKSettings, JointMap, WholeBodyIK
@@ -46,7 +47,7 @@ def test_placo_and_mujoco_agree_on_feet_and_com(ik: WholeBodyIK, talos_world: Wo
 
 
 def test_zero_error_when_targets_are_the_current_pose(ik: WholeBodyIK) -> None:
-    T_world_left, T_world_right = ik.T_world_foot("left"), ik.T_world_foot("right")
+    T_world_left, T_world_right = ik.T_world_foot(Side.LEFT), ik.T_world_foot(Side.RIGHT)
     p_world_com = ik.p_world_com()
     q_before = ik.joint_positions()
     for _ in range(10):
@@ -59,7 +60,7 @@ def test_zero_error_when_targets_are_the_current_pose(ik: WholeBodyIK) -> None:
 
 
 def _shifted_target(ik: WholeBodyIK) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-    T_world_left, T_world_right = ik.T_world_foot("left"), ik.T_world_foot("right")
+    T_world_left, T_world_right = ik.T_world_foot(Side.LEFT), ik.T_world_foot(Side.RIGHT)
     yaw = np.deg2rad(15.0)
     T_target = pose_matrix(T_world_left[0, 3] + 0.1, T_world_left[1, 3], 0.0, yaw)
     p_world_com = np.array([*T_world_right[:2, 3], ik.p_world_com()[2] - 0.03])
@@ -82,7 +83,7 @@ def test_reaches_shifted_rotated_foot_within_limits(stand_state: StandState) -> 
 def test_tracks_a_swing_within_velocity_limits(stand_state: StandState) -> None:
     ik = make_ik(stand_state)
     T_left, T_right, p_world_com, yaw_trunk = _shifted_target(ik)
-    T_start = ik.T_world_foot("left")
+    T_start = ik.T_world_foot(Side.LEFT)
     swing = SwingTrajectory(
         [*T_start[:2, 3], yaw_of(T_start)], [*T_left[:2, 3], yaw_of(T_left)], 0.8, 0.05
     )
@@ -128,7 +129,7 @@ def test_solve_returns_mujoco_actuator_order(
 def test_infeasible_hard_target_raises_solver_error(ik: WholeBodyIK) -> None:
     T_far = pose_matrix(0.5, 0.1, 0.0, 0.0)
     with pytest.raises(SolverError, match="Infeasible"):
-        ik.solve(T_far, ik.T_world_foot("right"), ik.p_world_com(), 0.0, dt=0.004)
+        ik.solve(T_far, ik.T_world_foot(Side.RIGHT), ik.p_world_com(), 0.0, dt=0.004)
 
 
 def test_missing_or_broken_urdf_raises(tmp_path: Path) -> None:
@@ -167,7 +168,11 @@ def test_rename_maps_mujoco_to_placo_names(ik: WholeBodyIK) -> None:
 
 
 def test_bad_shapes_and_dt_raise(ik: WholeBodyIK) -> None:
-    T_left, T_right, p_com = ik.T_world_foot("left"), ik.T_world_foot("right"), ik.p_world_com()
+    T_left, T_right, p_com = (
+        ik.T_world_foot(Side.LEFT),
+        ik.T_world_foot(Side.RIGHT),
+        ik.p_world_com(),
+    )
     with pytest.raises(ConfigError, match="dt must be > 0 s, got 0.0"):
         ik.solve(T_left, T_right, p_com, 0.0, dt=0.0)
     with pytest.raises(ConfigError, match="T_world_left must be a finite 4x4"):

@@ -5,14 +5,47 @@ import math
 import numpy as np
 import pytest
 
-from steprot.geometry.constraints import Side
+from steprot.geometry.constraints import (
+    Side,
+    com_box_margin,
+    leg_crossing_margin,
+    rectangle_margin,
+)
 from steprot.mpc.controller import WalkingMPC
-from steprot.mpc.plan import Footstep, QPStatus
+from steprot.mpc.plan import Footstep, QPStatus, Violations
 from steprot.mpc.settings import MPCSettings
 from steprot.mpc.solvers import solve
 from steprot.sim.reduced import Outcome, simulate
 
 TOL = 1e-9  # [m] what counts as satisfying a constraint (solver round-off is ~1e-12)
+
+
+def keep_qps(mpc: WalkingMPC) -> list:
+    """Subscribe to the MPC's QPs: the list fills with (qp, solution or None) per QP."""
+    qps: list = []
+    mpc.qp_observers.append(lambda qp, result: qps.append((qp, result.x)))
+    return qps
+
+
+def reference_violations(mpc: WalkingMPC, state, support, iterate, phase) -> Violations:
+    """The MPC's true-constraint violations computed point by point with steprot.geometry."""
+    st = mpc.settings
+    r = st.robot
+    traj = mpc.builder.trajectory(state, iterate)
+    positions = np.vstack([support.position, iterate.steps])  # (J + 1, 2)
+    yaws = np.concatenate([[support.yaw], iterate.yaws])
+    sides = support.side * (-1.0) ** np.arange(st.free_steps + 1)
+    k = mpc.builder.step_of_sample(phase)
+    cop = rectangle_margin(traj.cop, positions[k], yaws[k], r.foot_length, r.foot_width)
+    com = com_box_margin(traj.com, positions[k], yaws[k], sides[k], r.stride_length, r.stride_width)
+    cross = leg_crossing_margin(positions[1:], positions[:-1], yaws[:-1], sides[:-1], r.separation)
+    cap = rectangle_margin(traj.capture, positions[-1], yaws[-1], r.foot_length, r.foot_width)
+    return Violations(
+        cop=float(max(0.0, -cop.min())),
+        com=float(max(0.0, -com.min())),
+        crossing=float(max(0.0, -cross.min())),
+        capture=float(max(0.0, -float(cap))),
+    )
 
 
 def _turning_reference(t: float) -> np.ndarray:
@@ -131,12 +164,12 @@ def test_safe_footstep_rows_do_not_depend_on_the_yaw():
     rng = np.random.default_rng(3)
     for method, expect in (("safe", False), ("sqp", True)):
         mpc = WalkingMPC(MPCSettings(method=method))
-        mpc.keep_qps = True
+        qps = keep_qps(mpc)
         state, support, phase, peds, vels = _random_instance(rng, mpc)
         mpc.step(
             state, support, phase, (0.5, 0.0), pedestrian_positions=peds, pedestrian_velocities=vels
         )
-        qp, _ = mpc.last_qps[0]
+        qp, _ = qps[0]
         yaw_cols = qp.A[:, mpc.layout.yaw]
         footstep = np.concatenate([qp.rows[k] for k in ("cop", "com", "capture", "crossing")])
         assert bool(np.any(yaw_cols[footstep] != 0)) is expect
@@ -151,15 +184,16 @@ def test_safe_footstep_rows_do_not_depend_on_the_yaw():
 def test_other_solvers_agree_with_quadprog(solver):
     rng = np.random.default_rng(11)
     mpc = WalkingMPC(MPCSettings())
-    mpc.keep_qps = True
+    qps = keep_qps(mpc)
     compared = 0
     for _ in range(10):
         state, support, phase, peds, vels = _random_instance(rng, mpc)
         mpc.reset()
+        qps.clear()
         mpc.step(
             state, support, phase, (0.5, 0.0), pedestrian_positions=peds, pedestrian_velocities=vels
         )
-        qp, x = mpc.last_qps[0]
+        qp, x = qps[0]
         other = solve(qp, solver)
         if x is None:
             assert other.status is not QPStatus.OPTIMAL
@@ -173,15 +207,16 @@ def test_other_solvers_agree_with_quadprog(solver):
 def test_screening_gives_the_full_solution_and_infeasible_is_a_status():
     rng = np.random.default_rng(5)
     mpc = WalkingMPC(MPCSettings())
-    mpc.keep_qps = True
+    qps = keep_qps(mpc)
     full = None
     while full is None or full.x is None:  # a feasible instance
         state, support, phase, peds, vels = _random_instance(rng, mpc)
         mpc.reset()
+        qps.clear()
         mpc.step(
             state, support, phase, (0.5, 0.0), pedestrian_positions=peds, pedestrian_velocities=vels
         )
-        qp, x = mpc.last_qps[0]
+        qp, x = qps[0]
         full = solve(qp, "quadprog")
     # A warm start far from the optimum: screening must recover the same point.
     screened = solve(qp, "quadprog", warm_start=np.zeros(42), screening=0.01)
@@ -222,7 +257,7 @@ def test_fast_violation_check_matches_the_geometry_oracle():
             np.array([f.yaw for f in plan.footsteps[1:]]),
         )
         fast = mpc.violations(state, sup, it, phase)
-        ref = mpc.reference_violations(state, sup, it, phase)
+        ref = reference_violations(mpc, state, sup, it, phase)
         for name in ("cop", "com", "crossing", "capture"):
             assert getattr(fast, name) == pytest.approx(getattr(ref, name), abs=1e-12)
         seen_violation |= ref.max > 1e-3
@@ -362,7 +397,6 @@ def test_step_retarget_bounds_how_far_the_swing_target_moves():
     counts = {}
     for retarget in (None, 0.01):
         mpc = WalkingMPC(MPCSettings(step_retarget=retarget))
-        mpc.keep_qps = True
         plans = _turning_step(mpc.settings, phases=2, turn=0.5, speed=0.5)
         counts[retarget] = [p.iterates[0].n_constraints for p in plans]
     assert counts[0.01][0] == counts[None][0]  # phase 0: no box

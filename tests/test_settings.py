@@ -8,8 +8,8 @@ import sys
 import pytest
 
 from steprot.errors import ConfigError
+from steprot.mpc.registry import available_solvers
 from steprot.mpc.settings import MPCSettings, RobotParams, Weights
-from steprot.mpc.solvers import available_solvers
 
 
 @pytest.mark.parametrize(

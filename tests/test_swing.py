@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from steprot.errors import ConfigError
+from steprot.geometry.footprints import rectangle_gap
 from steprot.geometry.rotation import wrap_angle
 from steprot.sim.talos import SOLE
 from steprot.wholebody.swing import (
@@ -14,7 +15,6 @@ from steprot.wholebody.swing import (
     min_planar_gap,
     outward_bow,
     pose_matrix,
-    rectangle_gap,
 )
 
 START = np.array([0.0, 0.085, 0.0])
@@ -92,13 +92,6 @@ def test_outward_bow_is_zero_when_straight_clears() -> None:
     stance = np.array([0.0, 0.1, 0.0])
     bow = outward_bow([-0.2, -0.1, 0.0], [0.2, -0.1, 0.0], stance, length=0.221, width=0.134)
     assert bow == 0.0
-
-
-def test_rectangle_gap() -> None:
-    assert rectangle_gap([0, 0, 0], [0, 0.2, 0], length=0.2, width=0.1) == pytest.approx(0.1)
-    assert rectangle_gap([0, 0, 0], [0, 0.05, 0], length=0.2, width=0.1) == pytest.approx(-0.05)
-    rotated = rectangle_gap([0, 0, 0], [0, 0.2, np.pi / 2], length=0.2, width=0.1)
-    assert rotated == pytest.approx(0.2 - 0.05 - 0.1)
 
 
 def test_angle_helpers() -> None:

@@ -105,7 +105,7 @@ def test_robot_pose_matches_mujoco(talos_world_model: mujoco.MjModel) -> None:
 @pytest.fixture(scope="module")
 def walk_log(tmp_path_factory: pytest.TempPathFactory, walk_runner: WalkRunner) -> Path:
     log = WalkLog()
-    result = walk_runner.run(crowd_case(1.6), log=log)
+    result = walk_runner.run(crowd_case(1.6), observers=[log], frame_observers=[log])
     return log.save(tmp_path_factory.mktemp("runs") / "walk.npz", result)
 
 

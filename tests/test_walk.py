@@ -1,4 +1,4 @@
-"""Whole-body walks: the CI checks on falls and foot crossing (issue 4)."""
+"""Whole-body walks: the CI checks on falls and foot crossing."""
 
 from __future__ import annotations
 
@@ -11,15 +11,22 @@ import pytest
 
 from steprot.crowd import crowd_for
 from steprot.errors import ConfigError
+from steprot.geometry.constraints import Side
 from steprot.scenario import load_scenario
 from steprot.sim import talos
 from steprot.sim.world import World
 from steprot.wholebody.checks import Monitor
 from steprot.wholebody.ik import IKSettings, WholeBodyIK
-from steprot.wholebody.profile import talos_mpc, walk_settings
+from steprot.wholebody.profile import talos_mpc
 from steprot.wholebody.result import WalkOutcome
 from steprot.wholebody.session import WalkCase, WalkRunner
-from steprot.wholebody.settings import WalkSettings
+from steprot.wholebody.settings import (
+    CheckThresholds,
+    StopSettings,
+    TrackingSettings,
+    WalkSettings,
+    walk_settings,
+)
 from steprot.wholebody.swing import pose_matrix
 
 
@@ -86,7 +93,7 @@ def test_crossed_feet_are_reported(talos_world: World, stand_state) -> None:  # 
     ik = WholeBodyIK(settings=IKSettings(velocity_limits=False))
     ik.set_state(*stand_state)
     ik.set_posture(stand_state[1])
-    T_right = ik.T_world_foot("right")
+    T_right = ik.T_world_foot(Side.RIGHT)
     p_right = T_right[:3, 3]
     com = ik.p_world_com()
     monitor = Monitor(talos_world.model)
@@ -112,31 +119,55 @@ def test_crossed_feet_are_reported(talos_world: World, stand_state) -> None:  # 
 
 
 def test_walk_settings_reject_bad_values() -> None:
-    with pytest.raises(ConfigError, match="ik_rate"):
-        WalkSettings(ik_rate=300.0)
-    with pytest.raises(ConfigError, match="acceleration"):
-        WalkSettings(acceleration="measured")
-    with pytest.raises(ConfigError, match="state_feedback"):
-        WalkSettings(state_feedback=1.5)
-    with pytest.raises(ConfigError, match=r"compliance_feedforward = 1\.0"):
-        WalkSettings(compliance_feedforward=1.0)  # kp / (1 - α): unbounded at α = 1
-    with pytest.raises(ConfigError, match=r"stop_dcm_gain = -0\.1 is invalid: it must be >= 0"):
-        WalkSettings(stop_dcm_gain=-0.1)
-    with pytest.raises(ConfigError, match=r"stop_dcm_gain = 6\.0 .* and <= 5"):
-        WalkSettings(stop_dcm_gain=6.0)
-    with pytest.raises(ConfigError, match=r"dcm_filter = -0\.01"):
-        WalkSettings(dcm_filter=-0.01)
-    with pytest.raises(ConfigError, match=r"stop_dcm_hold = 1\.5 .* and <= 1"):
-        WalkSettings(stop_dcm_hold=1.5)
-    with pytest.raises(ConfigError, match=r"stop_dcm_fade = 0\.0 is invalid: it must be > 0"):
-        WalkSettings(stop_dcm_fade=0.0)
-    with pytest.raises(ConfigError, match=r"stop_convergence = -1\.0 is invalid: it must be >= 0"):
-        WalkSettings(stop_convergence=-1.0)
-    with pytest.raises(ConfigError, match="walk.bogus"):
-        walk_settings({"bogus": 1})
-    assert walk_settings({"step_yaw_tolerance_deg": 3.0}).step_yaw_tolerance == pytest.approx(
-        math.radians(3.0)
+    with pytest.raises(ConfigError, match=r"TrackingSettings.ik_rate = 300.0 Hz does not divide"):
+        TrackingSettings(ik_rate=300.0)
+    with pytest.raises(ConfigError, match=r"TrackingSettings.state_feedback = 1\.5 .* <= 1"):
+        TrackingSettings(state_feedback=1.5)
+    with pytest.raises(ConfigError, match=r"TrackingSettings.dcm_filter = -0\.01"):
+        TrackingSettings(dcm_filter=-0.01)
+    with pytest.raises(
+        ConfigError, match=r"StopSettings.dcm_gain = -0\.1 is invalid: it must be >= 0"
+    ):
+        StopSettings(dcm_gain=-0.1)
+    with pytest.raises(ConfigError, match=r"StopSettings.dcm_gain = 6\.0 .* and <= 5"):
+        StopSettings(dcm_gain=6.0)
+    with pytest.raises(ConfigError, match=r"StopSettings.dcm_hold = 1\.5 .* and <= 1"):
+        StopSettings(dcm_hold=1.5)
+    with pytest.raises(
+        ConfigError, match=r"StopSettings.dcm_fade = 0\.0 is invalid: it must be > 0"
+    ):
+        StopSettings(dcm_fade=0.0)
+    with pytest.raises(ConfigError, match=r"StopSettings.convergence = -1\.0 is invalid"):
+        StopSettings(convergence=-1.0)
+    with pytest.raises(ConfigError, match=r"CheckThresholds.fall_height = nan is invalid"):
+        CheckThresholds(fall_height=math.nan)
+    with pytest.raises(ConfigError, match="CheckThresholds.step_position_tolerance = 'x'"):
+        CheckThresholds(step_position_tolerance="x")  # type: ignore[arg-type]
+
+
+def test_walk_table_maps_onto_the_settings() -> None:
+    walk = walk_settings(
+        {
+            "tracking": {"dcm_gain": 0.3},
+            "stop": {"capture_time": 0.5},
+            "checks": {"step_yaw_tolerance_deg": 3.0},
+        }
     )
+    assert walk.tracking.dcm_gain == 0.3 and walk.stop.capture_time == 0.5
+    assert walk.checks.step_yaw_tolerance == pytest.approx(math.radians(3.0))
+    assert walk_settings({}) == WalkSettings()
+    with pytest.raises(ConfigError, match=r"unknown table walk.bogus in \[walk\]; valid: "):
+        walk_settings({"bogus": {}})
+    with pytest.raises(
+        ConfigError, match=r"unknown key walk.stop.dcm; valid keys of \[walk.stop\]"
+    ):
+        walk_settings({"stop": {"dcm": 1.0}})
+    with pytest.raises(ConfigError, match=r"walk.tracking = 0.2 is invalid: expected a table"):
+        walk_settings({"tracking": 0.2})
+    with pytest.raises(ConfigError, match=r"walk.tracking.lift_height: .* <= 0.3"):
+        walk_settings({"tracking": {"lift_height": 0.5}})
+    with pytest.raises(ConfigError, match=r"walk.checks.step_yaw_tolerance_deg = 'big'"):
+        walk_settings({"checks": {"step_yaw_tolerance_deg": "big"}})
 
 
 def test_walk_case_is_reproducible(walk_runner: WalkRunner) -> None:
@@ -153,8 +184,8 @@ def test_talos_profile_has_step_box_and_lock() -> None:
     assert mpc.step_retarget is not None and 0.0 < mpc.step_retarget <= 0.05  # wholebody.toml
     assert mpc.robot.step_box
     assert mpc.robot.foot_length < talos.SOLE.length  # effective sole inside the real one
-    # The walk's feedback is on by default (docs/wholebody.md items 4 and 5b).
-    assert WalkSettings().dcm_gain > 0.0 and WalkSettings().stop_dcm_gain > 0.0
+    # The walk's feedback is on by default (docs/wholebody.md).
+    assert TrackingSettings().dcm_gain > 0.0 and StopSettings().dcm_gain > 0.0
 
 
 def test_talos_profile_reads_the_robot_profile() -> None:
@@ -179,7 +210,9 @@ def test_walk_log_carries_its_settings(walk_runner: WalkRunner, tmp_path) -> Non
 
     walk = case(0.8, 0.3)
     log = WalkLog()
-    path = log.save(tmp_path / "walk.npz", walk_runner.run(walk, log=log))
+    path = log.save(
+        tmp_path / "walk.npz", walk_runner.run(walk, observers=[log], frame_observers=[log])
+    )
     mpc, r = walk.mpc, walk.mpc.robot
     with np.load(path) as a:
         assert str(a["method"]) == mpc.method

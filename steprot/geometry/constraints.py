@@ -44,6 +44,11 @@ class Side(enum.IntEnum):
         """The opposite foot."""
         return Side(-int(self))
 
+    @property
+    def label(self) -> str:
+        """``"left"`` or ``"right"``: the side in file names, joint names and messages."""
+        return self.name.lower()
+
 
 def critical_interval(foot_length: float, foot_width: float) -> float:
     """Critical length of a rotation interval, eq. (3) [rad].
@@ -238,31 +243,3 @@ def pedestrian_margin(
     """
     diff = np.asarray(com, dtype=float) - np.asarray(pedestrian, dtype=float)
     return np.sum(np.asarray(normal, dtype=float) * diff, axis=-1) - distance
-
-
-def rectangle_corners(
-    centre: npt.ArrayLike, theta: float, length: float, width: float
-) -> np.ndarray:
-    """Corners of a rotated rectangle, counter-clockwise, shape (4, 2) [m]."""
-    half = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]]) * (0.5 * np.array([length, width]))
-    c, s = math.cos(theta), math.sin(theta)
-    return np.asarray(centre, dtype=float) + half @ np.array([[c, s], [-s, c]])
-
-
-def rectangles_overlap(
-    a: tuple[npt.ArrayLike, float], b: tuple[npt.ArrayLike, float], length: float, width: float
-) -> bool:
-    """Whether two equal rotated rectangles (``(centre, yaw)`` each) overlap (separating axes).
-
-    Touching edges count as no overlap.
-    """
-    corners = [rectangle_corners(c, th, length, width) for c, th in (a, b)]
-    for th in (a[1], b[1]):
-        for axis in (
-            np.array([math.cos(th), math.sin(th)]),
-            np.array([-math.sin(th), math.cos(th)]),
-        ):
-            pa, pb = corners[0] @ axis, corners[1] @ axis
-            if pa.max() <= pb.min() + 1e-12 or pb.max() <= pa.min() + 1e-12:
-                return False
-    return True

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from steprot.crowd import Crowd
+from steprot.errors import ConfigError
 from steprot.geometry.rotation import wrap_angle
 from steprot.loop.execution import Command, Execution
 from steprot.loop.observers import Observer, Tick
@@ -136,7 +137,7 @@ def run_loop(
     Args:
         mpc: The controller (reset here).
         plant: The robot.
-        duration: Time to run [s] (whole MPC periods).
+        duration: Time to run [s] (whole MPC periods, at least one).
         reference: The reference velocity (reset here).
         crowd: Pedestrians, or ``None``.
         observers: Told of the start, every period and the end.
@@ -146,90 +147,128 @@ def run_loop(
 
     Returns:
         The :class:`LoopResult`.
+
+    Raises:
+        ConfigError: ``duration`` is not at least one MPC period.
     """
-    st = mpc.settings
-    tau, samples = st.sampling_time, st.samples_per_step
-    mpc.reset()
-    reference.reset()
-    for observer in observers:
-        observer.on_start(st)
-    support = plant.start()
-    velocities = None if crowd is None else np.asarray(crowd.velocities, dtype=float)
-    no_pedestrians = np.zeros((0, 2))
-    tally = _Tally([np.array(plant.com(), dtype=float)])
-    execution = Execution(st.horizon, samples)
-    phase, t, t1, ticks, stopped_by = 0, 0.0, 0.0, 0, None
+    tau = mpc.settings.sampling_time
+    if not (math.isfinite(duration) and duration >= tau - 1e-9):
+        raise ConfigError(
+            f"duration = {duration!r} s is invalid: it must be at least one MPC period ({tau:g} s)",
+            field="duration",
+            value=duration,
+        )
+    run = _Run(mpc, plant, reference, crowd, observers, collision_tolerance)
     for k in range(int(round(duration / tau))):
-        # Rounded so that times are exact decimals in every table (no 3.9000000000000004).
-        t, t1 = round(k * tau, 9), round((k + 1) * tau, 9)
-        state = plant.observe()
-        peds = no_pedestrians if crowd is None else crowd.positions(t)
-        vref = np.asarray(reference.velocity(t, state[:, 0]), dtype=float)
-        plan = mpc.step(
-            state,
-            support,
-            phase,
-            vref,
-            pedestrian_positions=peds,
-            pedestrian_velocities=velocities,
-            time_s=t,
-        )
-        tally.count(plan)
-        execution.update(plan)
-        command = execution.command(phase)
-        advance = plant.advance(command, t, t1)
-        com = np.array(plant.com(), dtype=float)
-        tally.com_path.append(com)
-        collision = _record_distances(
-            tally, t1, com, crowd, st.safety_distance, collision_tolerance
-        )
-        event = advance.event or collision
-        if tally.event is None:
-            tally.event = event
-        tick = Tick(
-            k,
-            t,
-            state,
-            support,
-            phase,
-            vref,
-            peds,
-            _or_empty(velocities),
-            plan,
-            command,
-            advance,
-            com,
-        )
-        support, phase = _next_support(support, phase, samples, advance, command, t1, tally)
-        ticks += 1
-        for observer in observers:
-            observer.on_tick(tick)
+        event = run.tick(k)
         if event is not None and (event.terminal or stop_on_event):
-            stopped_by = event
+            run.stopped_by = event
             break
-    result = LoopResult(
-        ticks=ticks,
-        end_time=t1,
-        last_tick_time=t,
-        event=tally.event,
-        stopped_by=stopped_by,
-        n_qps=tally.n_qps,
-        n_infeasible=tally.n_infeasible,
-        iteration_times=np.array(tally.iteration_times),
-        plan_violations=np.array(tally.plan_violations),
-        min_pedestrian_distance=tally.min_distance,
-        close_pedestrians=frozenset(tally.close),
-        com_path=np.array(tally.com_path),
-        landings=tuple(tally.landings),
-        on_fallback_at_end=execution.on_fallback,
-    )
+    result = run.result()
     for observer in observers:
         observer.on_end(result)
     return result
 
 
-def _or_empty(velocities: np.ndarray | None) -> np.ndarray:
-    return np.zeros((0, 2)) if velocities is None else velocities
+class _Run:
+    """The state of one :func:`run_loop`: the gait clock, the execution and the tallies."""
+
+    def __init__(
+        self,
+        mpc: WalkingMPC,
+        plant: Plant,
+        reference: Reference,
+        crowd: Crowd | None,
+        observers: Sequence[Observer],
+        collision_tolerance: float,
+    ):
+        st = mpc.settings
+        self.mpc, self.plant, self.reference, self.crowd = mpc, plant, reference, crowd
+        self.observers, self.collision_tolerance = observers, collision_tolerance
+        mpc.reset()
+        reference.reset()
+        for observer in observers:
+            observer.on_start(st)
+        self.support = plant.start()
+        self.phase = 0
+        self.velocities = None if crowd is None else np.asarray(crowd.velocities, dtype=float)
+        self.tally = _Tally([np.array(plant.com(), dtype=float)])
+        self.execution = Execution(st.horizon, st.samples_per_step)
+        self.t = self.t1 = 0.0
+        self.ticks = 0
+        self.stopped_by: Event | None = None
+
+    def tick(self, k: int) -> Event | None:
+        """One MPC period (module docstring); returns its event, if any."""
+        st, tally = self.mpc.settings, self.tally
+        # Rounded so that times are exact decimals in every table (no 3.9000000000000004).
+        t, t1 = round(k * st.sampling_time, 9), round((k + 1) * st.sampling_time, 9)
+        state = self.plant.observe()
+        peds = np.zeros((0, 2)) if self.crowd is None else self.crowd.positions(t)
+        vref = np.asarray(self.reference.velocity(t, state[:, 0]), dtype=float)
+        plan = self.mpc.step(
+            state,
+            self.support,
+            self.phase,
+            vref,
+            pedestrian_positions=peds,
+            pedestrian_velocities=self.velocities,
+            time_s=t,
+        )
+        tally.count(plan)
+        self.execution.update(plan)
+        command = self.execution.command(self.phase)
+        advance = self.plant.advance(command, t, t1)
+        com = np.array(self.plant.com(), dtype=float)
+        tally.com_path.append(com)
+        collision = _record_distances(
+            tally, t1, com, self.crowd, st.safety_distance, self.collision_tolerance
+        )
+        event = advance.event or collision  # a failure first, as the plant saw it first
+        if tally.event is None:
+            tally.event = event
+        velocities = np.zeros((0, 2)) if self.velocities is None else self.velocities
+        tick = Tick(
+            k,
+            t,
+            state,
+            self.support,
+            self.phase,
+            vref,
+            peds,
+            velocities,
+            plan,
+            command,
+            advance,
+            com,
+        )
+        self.support, self.phase = _next_support(
+            self.support, self.phase, st.samples_per_step, advance, command, t1, tally
+        )
+        self.t, self.t1, self.ticks = t, t1, self.ticks + 1
+        for observer in self.observers:
+            observer.on_tick(tick)
+        return event
+
+    def result(self) -> LoopResult:
+        """What the loop counted so far."""
+        tally = self.tally
+        return LoopResult(
+            ticks=self.ticks,
+            end_time=self.t1,
+            last_tick_time=self.t,
+            event=tally.event,
+            stopped_by=self.stopped_by,
+            n_qps=tally.n_qps,
+            n_infeasible=tally.n_infeasible,
+            iteration_times=np.array(tally.iteration_times),
+            plan_violations=np.array(tally.plan_violations),
+            min_pedestrian_distance=tally.min_distance,
+            close_pedestrians=frozenset(tally.close),
+            com_path=np.array(tally.com_path),
+            landings=tuple(tally.landings),
+            on_fallback_at_end=self.execution.on_fallback,
+        )
 
 
 def _record_distances(

@@ -5,16 +5,13 @@ from __future__ import annotations
 import logging
 import time
 from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 
-from steprot.geometry.constraints import (
-    Side,
-    com_box_margin,
-    leg_crossing_margin,
-    rectangle_margin,
-)
+from steprot.geometry.constraints import Side
 from steprot.mpc.layout import Iterate, Support
 from steprot.mpc.model import cop as cop_of
 from steprot.mpc.pedestrians import pedestrians_in_view
@@ -22,11 +19,29 @@ from steprot.mpc.plan import Footstep, IterateReport, Plan, QPStatus, Violations
 from steprot.mpc.qp import QP, QPBuilder
 from steprot.mpc.schedule import step_start_sample
 from steprot.mpc.settings import MPCSettings
-from steprot.mpc.solvers import solve
+from steprot.mpc.solvers import QPResult, solve
 
 log = logging.getLogger(__name__)
 
+QPObserver = Callable[[QP, QPResult], None]
+
 _LOCK_BAND = 1e-9  # [m, rad] half-width of a locked variable's bounds
+
+
+@dataclass(frozen=True)
+class _Problem:
+    """The inputs of one MPC step, shared by its Newton iterations."""
+
+    phase: int
+    state: np.ndarray  # (2, 3)
+    support: Support
+    reference: np.ndarray  # (2,) [m/s]
+    iterate: Iterate  # the warm start (or the cold guess)
+    warm: bool
+    intervals: np.ndarray  # (J, 2) rotation intervals around the warm start
+    first_step: tuple[np.ndarray, np.ndarray] | None  # step lock / retarget box
+    pedestrians: np.ndarray  # (K_fov, N, 2) predicted, in view
+    heading: np.ndarray  # (2,) velocity the feet align with [m/s]
 
 
 class WalkingMPC:
@@ -46,9 +61,8 @@ class WalkingMPC:
         st = self.settings
         self._sample_times = st.sampling_time * np.arange(1, st.horizon + 1)
         self._no_guess = np.zeros((st.horizon, 2))  # no pedestrian in view: nothing to linearise
-        # For inspection and benchmarks: keep the QPs of the last call with their solutions.
-        self.keep_qps = False
-        self.last_qps: list[tuple[QP, np.ndarray | None]] = []
+        self.qp_observers: list[QPObserver] = []
+        """Called with every QP and its result (inspection, benchmarks, tests)."""
         # Last solution: (phase it was computed at, solution, failed calls since then).
         self._previous: tuple[int, Iterate, int] | None = None
         # CoM at the last 2 S calls, oldest first, for the heading of the alignment term.
@@ -133,6 +147,51 @@ class WalkingMPC:
         Returns:
             The :class:`Plan`.
         """
+        t0 = time.perf_counter()
+        problem = self._problem(
+            state, support, phase, reference_velocity, pedestrian_positions, pedestrian_velocities
+        )
+        prep = time.perf_counter() - t0  # shared by the iterations' build times
+        iterate, intervals = problem.iterate, problem.intervals
+        reports: list[IterateReport] = []
+        solution: Iterate | None = None
+        for i in range(self.settings.iterations):
+            report, intervals, found = self._newton_iteration(problem, iterate, solution, i, prep)
+            reports.append(report)
+            if found is None:
+                log.debug("MPC at t=%.2f: QP %s", time_s, report.status.value)
+                break
+            iterate = solution = found
+            plan_intervals = intervals
+        if solution is not None:
+            self._previous = (phase, solution, 0)
+            plan_iterate = solution
+        else:
+            if self._previous is not None:
+                p0, old, age = self._previous
+                self._previous = (p0, old, age + 1)
+            plan_iterate, plan_intervals = iterate, intervals
+        return self._plan(
+            time_s,
+            phase,
+            problem.state,
+            problem.support,
+            plan_iterate,
+            plan_intervals,
+            reports,
+            solution is not None,
+        )
+
+    def _problem(
+        self,
+        state: npt.ArrayLike,
+        support: Footstep,
+        phase: int,
+        reference_velocity: npt.ArrayLike,
+        pedestrian_positions: npt.ArrayLike | None,
+        pedestrian_velocities: npt.ArrayLike | None,
+    ) -> _Problem:
+        """What every Newton iteration of this step shares: inputs, warm start, crowd."""
         st = self.settings
         # Contiguous float arrays: the types the compiled row loops are loaded for.
         x0 = np.ascontiguousarray(state, dtype=float).reshape(2, 3)
@@ -158,75 +217,76 @@ class WalkingMPC:
         past = self._past_com
         past_com = past[0] if len(past) == past.maxlen else None
         past.append(x0[:, 0].copy())
-        reports: list[IterateReport] = []
-        solution: Iterate | None = None
-        self.last_qps = []
-        t0 = time.perf_counter()
         intervals = self._intervals(sup.yaw, iterate.yaws)
-        first_step = self._first_step_box(phase, iterate, intervals[0]) if warm else None
-        predicted = pedestrians_in_view(x0[:, 0], peds, vels, self._sample_times, st.fov_radius)
-        heading = self.builder.heading_velocity(x0, past_com, vref)  # iterate-independent
-        prep = time.perf_counter() - t0  # shared by the iterations' build times
-        for i in range(st.iterations):
-            t0 = time.perf_counter()
-            if i:  # (19): the intervals follow the previous Newton iterate
-                intervals = self._intervals(sup.yaw, iterate.yaws)
-            if not predicted.shape[0]:
-                guess = self._no_guess
-            elif warm or solution is not None:
-                guess = self.builder.com(x0, iterate)
-            else:  # first call: extrapolate the CoM at the reference velocity (DESIGN §5)
-                guess = x0[:, 0] + self._sample_times[:, None] * vref
-            qp = self.builder.build(
-                phase,
-                x0,
-                sup,
-                vref,
-                intervals,
-                iterate,
-                predicted,
-                guess,
-                heading,
-                first_step=first_step,
-            )
-            t1 = time.perf_counter()
-            warm_z = iterate.vector() if st.screening is not None else None
-            result = solve(qp, st.solver, warm_start=warm_z, screening=st.screening)
-            build_time = t1 - t0 + prep / st.iterations
-            if self.keep_qps:
-                self.last_qps.append((qp, result.x))
-            if result.status is not QPStatus.OPTIMAL or result.x is None:
-                log.debug("MPC at t=%.2f: QP %s (%s)", time_s, result.status.value, result.message)
-                reports.append(
-                    IterateReport(
-                        result.status, build_time, result.solve_time, qp.n_constraints, None
-                    )
-                )
-                break
-            iterate = Iterate.from_vector(result.x, self.layout)
-            solution = iterate
-            reports.append(
-                IterateReport(
-                    QPStatus.OPTIMAL,
-                    build_time,
-                    result.solve_time,
-                    qp.n_constraints,
-                    self.violations(x0, sup, iterate, phase),
-                )
-            )
-            plan_intervals = intervals
-        if solution is not None:
-            self._previous = (phase, solution, 0)
-            plan_iterate = solution
-        else:
-            if self._previous is not None:
-                p0, old, age = self._previous
-                self._previous = (p0, old, age + 1)
-            plan_iterate = iterate
-            plan_intervals = intervals
-        return self._plan(
-            time_s, phase, x0, sup, plan_iterate, plan_intervals, reports, solution is not None
+        return _Problem(
+            phase=phase,
+            state=x0,
+            support=sup,
+            reference=vref,
+            iterate=iterate,
+            warm=warm,
+            intervals=intervals,
+            first_step=self._first_step_box(phase, iterate, intervals[0]) if warm else None,
+            pedestrians=pedestrians_in_view(
+                x0[:, 0], peds, vels, self._sample_times, st.fov_radius
+            ),
+            heading=self.builder.heading_velocity(x0, past_com, vref),  # iterate-independent
         )
+
+    def _newton_iteration(
+        self,
+        problem: _Problem,
+        iterate: Iterate,
+        solution: Iterate | None,
+        i: int,
+        prep: float,
+    ) -> tuple[IterateReport, np.ndarray, Iterate | None]:
+        """Build and solve the QP of iteration ``i`` around ``iterate``.
+
+        Returns:
+            Its report, the rotation intervals it used and its solution (``None`` when the
+            QP had none).
+        """
+        st = self.settings
+        t0 = time.perf_counter()
+        # (19): the intervals follow the previous Newton iterate.
+        intervals = self._intervals(problem.support.yaw, iterate.yaws) if i else problem.intervals
+        x0 = problem.state
+        if not problem.pedestrians.shape[0]:
+            guess = self._no_guess
+        elif problem.warm or solution is not None:
+            guess = self.builder.com(x0, iterate)
+        else:  # first call: extrapolate the CoM at the reference velocity (docs/design.md)
+            guess = x0[:, 0] + self._sample_times[:, None] * problem.reference
+        qp = self.builder.build(
+            problem.phase,
+            x0,
+            problem.support,
+            problem.reference,
+            intervals,
+            iterate,
+            problem.pedestrians,
+            guess,
+            problem.heading,
+            first_step=problem.first_step,
+        )
+        t1 = time.perf_counter()
+        warm_z = iterate.vector() if st.screening is not None else None
+        result = solve(qp, st.solver, warm_start=warm_z, screening=st.screening)
+        build_time = t1 - t0 + prep / st.iterations
+        for observer in self.qp_observers:
+            observer(qp, result)
+        if result.status is not QPStatus.OPTIMAL or result.x is None:
+            report = IterateReport(
+                result.status, build_time, result.solve_time, qp.n_constraints, None
+            )
+            return report, intervals, None
+        found = Iterate.from_vector(result.x, self.layout)
+        violations = self.violations(x0, problem.support, found, problem.phase)
+        report = IterateReport(
+            QPStatus.OPTIMAL, build_time, result.solve_time, qp.n_constraints, violations
+        )
+        return report, intervals, found
 
     def _first_step_box(
         self, phase: int, warm: Iterate, interval: np.ndarray
@@ -264,37 +324,11 @@ class WalkingMPC:
 
         Evaluated with the iterate's actual yaws, not the intervals: the SQP's rows
         linearised at the iterate itself are exact there, so this is one vectorised build
-        (:meth:`QPBuilder.true_margins`). :meth:`reference_violations` computes the same from
-        the geometry functions, independently.
+        (:meth:`QPBuilder.true_margins`); the tests compute the same point by point from the
+        geometry functions.
         """
         margins = self.builder.true_margins(phase, state, support, iterate)
         return Violations(**{k: float(max(0.0, -v.min())) for k, v in margins.items()})
-
-    def reference_violations(
-        self, state: np.ndarray, support: Support, iterate: Iterate, phase: int
-    ) -> Violations:
-        """:meth:`violations` computed point by point with :mod:`steprot.geometry` [m]."""
-        st = self.settings
-        r = st.robot
-        traj = self.builder.trajectory(state, iterate)
-        positions = np.vstack([support.position, iterate.steps])  # (J + 1, 2)
-        yaws = np.concatenate([[support.yaw], iterate.yaws])
-        sides = support.side * (-1.0) ** np.arange(st.free_steps + 1)
-        k = self.builder.step_of_sample(phase)
-        cop = rectangle_margin(traj.cop, positions[k], yaws[k], r.foot_length, r.foot_width)
-        com = com_box_margin(
-            traj.com, positions[k], yaws[k], sides[k], r.stride_length, r.stride_width
-        )
-        cross = leg_crossing_margin(
-            positions[1:], positions[:-1], yaws[:-1], sides[:-1], r.separation
-        )
-        cap = rectangle_margin(traj.capture, positions[-1], yaws[-1], r.foot_length, r.foot_width)
-        return Violations(
-            cop=float(max(0.0, -cop.min())),
-            com=float(max(0.0, -com.min())),
-            crossing=float(max(0.0, -cross.min())),
-            capture=float(max(0.0, -float(cap))),
-        )
 
     def _plan(
         self,

@@ -11,6 +11,7 @@ from typing import Literal
 
 from steprot.errors import ConfigError
 from steprot.geometry.constraints import adapted_distance, check_interval, reduced_sizes
+from steprot.mpc.registry import check_solver
 
 Method = Literal["safe", "sqp"]
 METHODS: tuple[str, ...] = ("safe", "sqp")
@@ -196,7 +197,7 @@ class MPCSettings:
         method: ``"safe"`` (safe linear constraints) or ``"sqp"`` (linearised originals, eq. 20).
         dtheta: Length of the rotation interval ``Δθ`` [rad].
         iterations: Newton iterations ``I`` per MPC step.
-        solver: QP solver name (see :func:`steprot.mpc.solvers.available_solvers`).
+        solver: QP solver name (see :func:`steprot.mpc.registry.available_solvers`).
         safety_distance: Distance ``D`` kept from every pedestrian [m], eq. (13).
         fov_radius: Radius ``R`` of the field of view [m].
         weights: Objective weights.
@@ -267,9 +268,6 @@ class MPCSettings:
                 value=self.method,
             )
         check_interval(self.dtheta, self.robot.foot_length, self.robot.foot_width)
-        # Imported here: the solver registry imports optional backends.
-        from steprot.mpc.solvers import check_solver
-
         check_solver(self.solver)
 
     @property

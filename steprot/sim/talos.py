@@ -20,6 +20,7 @@ import mujoco
 import numpy as np
 
 from steprot.errors import FrameNotFound, SteprotError
+from steprot.geometry.constraints import Side
 
 logger = logging.getLogger(__name__)
 
@@ -37,20 +38,21 @@ BASE_BODY = "base_link"
 TRUNK_FRAME = "trunk"
 """Name of the trunk frame in the Placo URDF (coincides with ``base_link``)."""
 
-SIDES: tuple[str, str] = ("left", "right")
-FOOT_FRAMES: dict[str, str] = {"left": "left_foot", "right": "right_foot"}
+SIDES: tuple[Side, Side] = (Side.LEFT, Side.RIGHT)
+"""Both feet, left first: the order of every per-side array (logs, monitors)."""
+FOOT_FRAMES: dict[Side, str] = {Side.LEFT: "left_foot", Side.RIGHT: "right_foot"}
 """Foot frames: MJCF sites and Placo URDF frames, at the sole centre on the sole plane."""
-SOLE_GEOMS: dict[str, str] = {"left": "left_sole", "right": "right_sole"}
-ANKLE_BODIES: dict[str, str] = {"left": "leg_left_6_link", "right": "leg_right_6_link"}
+SOLE_GEOMS: dict[Side, str] = {Side.LEFT: "left_sole", Side.RIGHT: "right_sole"}
+ANKLE_BODIES: dict[Side, str] = {Side.LEFT: "leg_left_6_link", Side.RIGHT: "leg_right_6_link"}
 
 LEG_JOINT_NAMES: tuple[str, ...] = tuple(
-    f"leg_{side}_{i}_joint" for side in SIDES for i in range(1, 7)
+    f"leg_{side.label}_{i}_joint" for side in SIDES for i in range(1, 7)
 )
 """Per leg: hip yaw, hip roll, hip pitch, knee, ankle pitch, ankle roll; left leg first."""
 TORSO_JOINT_NAMES: tuple[str, ...] = ("torso_1_joint", "torso_2_joint")
 HEAD_JOINT_NAMES: tuple[str, ...] = ("head_1_joint", "head_2_joint")
 ARM_JOINT_NAMES: tuple[str, ...] = tuple(
-    f"arm_{side}_{i}_joint" for side in SIDES for i in range(1, 8)
+    f"arm_{side.label}_{i}_joint" for side in SIDES for i in range(1, 8)
 )
 GRIPPER_JOINT_NAMES: tuple[str, ...] = ("gripper_left_joint", "gripper_right_joint")
 JOINT_NAMES: tuple[str, ...] = (
@@ -290,8 +292,8 @@ def stand_keyframe(model: mujoco.MjModel) -> int:
     return int(_ids(model, mujoco.mjtObj.mjOBJ_KEY, [STAND_KEYFRAME], "keyframe")[0])
 
 
-def sole_geom_ids(model: mujoco.MjModel) -> dict[str, int]:
-    """Geom ids of the two sole boxes, keyed by side (``"left"``, ``"right"``).
+def sole_geom_ids(model: mujoco.MjModel) -> dict[Side, int]:
+    """Geom ids of the two sole boxes, keyed by side.
 
     Raises:
         FrameNotFound: A sole geom is missing.

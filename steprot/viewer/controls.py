@@ -16,9 +16,9 @@ import numpy as np
 
 from steprot.crowd import CrowdSpec, crowd_for
 from steprot.geometry.constraints import critical_interval
+from steprot.loop import Reference
 from steprot.mpc.plan import Plan, QPStatus
 from steprot.mpc.settings import METHODS
-from steprot.wholebody.references import Reference
 from steprot.wholebody.session import WalkCase
 
 
@@ -97,16 +97,7 @@ class Controls:
         Args:
             base: The case's reference (its direction, e.g. a turn, is kept).
         """
-
-        def reference(t: float) -> np.ndarray:
-            v = np.asarray(base(t), dtype=float)
-            n = float(np.linalg.norm(v))
-            psi = (math.atan2(v[1], v[0]) if n > 1e-9 else 0.0) + math.radians(
-                float(self.ref_heading.value)
-            )
-            return float(self.ref_speed.value) * np.array([math.cos(psi), math.sin(psi)])
-
-        return reference
+        return _SliderReference(base, self)
 
     def build_case(self, base: WalkCase, crowd_spec: CrowdSpec | None, crowd_id: int) -> WalkCase:
         """The walk the controls describe.
@@ -168,3 +159,20 @@ class Controls:
             flag = " COLLISION" if min_pedestrian < safety_distance else ""
             parts.append(f"closest pedestrian {min_pedestrian:.2f} m{flag}")
         self.checks.value = ", ".join(parts) or "-"
+
+
+class _SliderReference(Reference):
+    """A reference whose speed and heading offset are the sliders' values when asked."""
+
+    def __init__(self, base: Reference, controls: Controls):
+        self.base, self.controls = base, controls
+
+    def reset(self) -> None:
+        self.base.reset()
+
+    def velocity(self, time_s: float, p_world_com: np.ndarray) -> np.ndarray:
+        v = np.asarray(self.base.velocity(time_s, p_world_com), dtype=float)
+        n = float(np.linalg.norm(v))
+        heading = math.atan2(v[1], v[0]) if n > 1e-9 else 0.0
+        psi = heading + math.radians(float(self.controls.ref_heading.value))
+        return float(self.controls.ref_speed.value) * np.array([math.cos(psi), math.sin(psi)])

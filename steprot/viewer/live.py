@@ -1,11 +1,12 @@
 """``steprot walk --viewer``: a whole-body walk served live to the browser, with controls.
 
-The walk runs in the calling thread; viser's GUI callbacks run in its own threads and only
-set values this loop reads. The walker's ``on_frame`` callback (after every IK step) is
-where the loop is paced (speed), held (pause, single step), drawn (at
+The walk runs in the calling thread (:meth:`WalkRunner.run`); viser's GUI callbacks run in
+its own threads and only set values this loop reads. The viewer observes the walk: the
+loop tells it every MPC step (the latest plan), the plant every IK step (a frame), and the
+frame callback is where the walk is paced (speed), held (pause, single step), drawn (at
 ``ViewerSettings.update_rate``) and interrupted (restart, stop). The reference velocity is
-a function the walker calls every MPC step, so its sliders act at once; a changed method,
-Δθ, I or seed rebuilds the walk.
+read from the sliders every MPC step, so they act at once; a changed method, Δθ, I or seed
+rebuilds the walk.
 """
 
 from __future__ import annotations
@@ -21,12 +22,16 @@ import numpy as np
 
 from steprot.crowd import CrowdSpec
 from steprot.errors import SteprotError
+from steprot.loop import Observer, Tick
+from steprot.mpc.plan import Plan
+from steprot.sim import talos
 from steprot.viewer.controls import Controls
 from steprot.viewer.frames import FootView, RobotPose, SceneFrame, SceneGeometry, foot_views
 from steprot.viewer.scene import WalkScene
 from steprot.viewer.server import ViewerSettings, start_server, stop_server
+from steprot.wholebody.checks import Monitor
+from steprot.wholebody.plant import Frame
 from steprot.wholebody.session import WalkCase, WalkRunner
-from steprot.wholebody.walker import Walker
 
 logger = logging.getLogger(__name__)
 
@@ -41,7 +46,7 @@ def _geometry(case: WalkCase) -> SceneGeometry:
     )
 
 
-class LiveViewer:
+class LiveViewer(Observer):
     """Serves a walk live; see the module docstring.
 
     Args:
@@ -72,7 +77,6 @@ class LiveViewer:
         self.server = start_server(self.settings)
         self.scene = WalkScene(self.server, _geometry(case))
         self.controls = Controls(self.server, case, seed=seed, on_rebuild=self.request_restart)
-        self._ik: Any = None
         self._stop = threading.Event()
         self._restart = threading.Event()
         self.sim_time = -math.inf  # [s] time of the latest IK step
@@ -117,7 +121,8 @@ class LiveViewer:
 
     # -- the walk --------------------------------------------------------------------------
     def _reset_walk_state(self) -> None:
-        self._walker: Walker | None = None
+        self._plan: Plan | None = None  # the latest MPC plan
+        self._monitor: Monitor | None = None
         self._plan_drawn: Any = None
         self._executed: list[FootView] = []
         self._trail: list[np.ndarray] = []
@@ -135,19 +140,18 @@ class LiveViewer:
     def _walk(self, case: WalkCase) -> None:
         self._reset_walk_state()
         world = self.runner.world(case)
-        walker = Walker(world, case.mpc, case.walk, ik=self._ik)
-        self._ik, self._walker = walker.ik, walker
+        self._base = world.model.body(talos.BASE_BODY).id
         self.walks += 1
         self.controls.show_status(
             f"walking ({case.mpc.method}, Δθ = "
             f"{math.degrees(case.mpc.dtheta):.0f}°, I = "
             f"{case.mpc.iterations})"
         )
-        result = walker.run(
-            case.duration,
-            self.controls.reference(case.reference()),
-            case.crowd,
-            on_frame=self._on_frame,
+        result = self.runner.run(
+            case,
+            reference=self.controls.reference(case.reference()),
+            observers=[self],
+            frame_observers=[self._on_frame],
         )
         self._draw(world.data, self.sim_time, force=True)
         self.controls.show_status(
@@ -157,11 +161,16 @@ class LiveViewer:
             + ("; passed" if result.passed else "; checks failed")
         )
 
-    def _on_frame(self, data: mujoco.MjData, t: float) -> None:
-        self.sim_time = t
-        self._hold(data, t)
-        self._pace(t)
-        self._draw(data, t)
+    def on_tick(self, tick: Tick) -> None:
+        """Keep the latest plan (a loop observer)."""
+        self._plan = tick.plan
+
+    def _on_frame(self, frame: Frame) -> None:
+        self.sim_time = frame.time
+        self._monitor = frame.monitor
+        self._hold(frame.data, frame.time)
+        self._pace(frame.time)
+        self._draw(frame.data, frame.time)
 
     def _interrupt_if_asked(self) -> None:
         if self._stop.is_set() or self._restart.is_set():
@@ -198,11 +207,9 @@ class LiveViewer:
         if not force and now - self._last_draw < 1.0 / self.settings.update_rate:
             return
         self._last_draw = now
-        walker, case = self._walker, self.case
-        assert walker is not None
-        base = walker.base
-        com = data.subtree_com[base].copy()
-        plan = walker.last_plan
+        case = self.case
+        com = data.subtree_com[self._base].copy()
+        plan = self._plan
         support: FootView | None = None
         planned: tuple[FootView, ...] = ()
         if plan is not None:
@@ -239,7 +246,7 @@ class LiveViewer:
         (w0, s0), (w1, s1) = self._rate_window[0], self._rate_window[-1]
         rtf = (s1 - s0) / (w1 - w0) if w1 > w0 else math.nan
         self.controls.show_readouts(
-            t, plan, rtf, walker.monitor, self._min_pedestrian, case.mpc.safety_distance
+            t, plan, rtf, self._monitor, self._min_pedestrian, case.mpc.safety_distance
         )
 
 

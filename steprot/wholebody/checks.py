@@ -22,9 +22,11 @@ import math
 import mujoco
 import numpy as np
 
+from steprot.geometry.constraints import Side
+from steprot.geometry.footprints import rectangle_gap
 from steprot.sim import talos
 from steprot.sim.world import FLOOR_GEOM
-from steprot.wholebody.swing import rectangle_gap
+from steprot.wholebody.settings import CheckThresholds
 
 
 def site_pose(data: mujoco.MjData, site_id: int) -> np.ndarray:
@@ -65,23 +67,17 @@ class Monitor:
 
     Args:
         model: The world model (floor, Talos, pedestrians).
-        crossing_gap: Footprints closer than this count as overlapping [m].
-        fall_height: CoM height under which the robot has fallen [m].
-        saturation_margin: Force within this share of the force range counts as saturated.
+        checks: What counts as a crossing, a fall and saturation.
     """
 
-    def __init__(
-        self,
-        model: mujoco.MjModel,
-        *,
-        crossing_gap: float = 0.0,
-        fall_height: float = 0.5,
-        saturation_margin: float = 0.01,
-    ):
+    def __init__(self, model: mujoco.MjModel, checks: CheckThresholds | None = None):
+        checks = CheckThresholds() if checks is None else checks
+        crossing_gap, fall_height = checks.crossing_gap, checks.fall_height
+        saturation_margin = checks.saturation_margin
         self.model = model
         self.floor = model.geom(FLOOR_GEOM).id
         soles = talos.sole_geom_ids(model)
-        self.soles = np.array([soles["left"], soles["right"]])
+        self.soles = np.array([soles[Side.LEFT], soles[Side.RIGHT]])
         self.sites = [model.site(talos.FOOT_FRAMES[s]).id for s in talos.SIDES]
         self.base = model.body(talos.BASE_BODY).id
         names = talos.actuated_joint_names(model)
@@ -108,7 +104,7 @@ class Monitor:
         self._contact_now = False
         # Contact pairs that are no event (a sole on the floor), and the sole-sole pairs,
         # both orders: the per-physics-step scan is a set lookup per contact.
-        floor, left, right = self.floor, int(soles["left"]), int(soles["right"])
+        floor, left, right = self.floor, int(soles[Side.LEFT]), int(soles[Side.RIGHT])
         self._sole_floor = {(floor, left), (left, floor), (floor, right), (right, floor)}
         self._sole_sole = {(left, right), (right, left)}
 

@@ -33,6 +33,7 @@ import numpy.typing as npt
 import placo
 
 from steprot.errors import ConfigError, FrameNotFound, SolverError, SteprotError
+from steprot.geometry.constraints import Side
 from steprot.sim import talos
 from steprot.wholebody.swing import pose_matrix
 
@@ -310,14 +311,15 @@ class WholeBodyIK:
             target = dict(zip(self.joint_map.placo_names, map(float, array), strict=True))
         self._posture_task.set_joints(target)
 
-    def T_world_foot(self, side: str) -> np.ndarray:
+    def T_world_foot(self, side: Side) -> np.ndarray:
         """Current foot frame (sole centre on the sole plane), shape (4, 4).
 
         Raises:
-            FrameNotFound: ``side`` is neither ``"left"`` nor ``"right"``.
+            FrameNotFound: ``side`` is not a :class:`~steprot.geometry.constraints.Side`.
         """
         if side not in talos.FOOT_FRAMES:
-            raise FrameNotFound(f"no foot side {side!r}; valid: {list(talos.FOOT_FRAMES)}")
+            valid = ", ".join(f"Side.{s.name}" for s in talos.FOOT_FRAMES)
+            raise FrameNotFound(f"no foot side {side!r}; valid: {valid}")
         return np.array(self.robot.get_T_world_frame(talos.FOOT_FRAMES[side]))
 
     def p_world_com(self) -> np.ndarray:
@@ -332,11 +334,13 @@ class WholeBodyIK:
         The foot targets are flattened (roll and pitch dropped) as in :meth:`solve`.
         """
         residual = {}
-        for side, T in (("left", T_world_left), ("right", T_world_right)):
-            T_target = _flat(_transform(T, f"T_world_{side}"))
+        for side, T in ((Side.LEFT, T_world_left), (Side.RIGHT, T_world_right)):
+            T_target = _flat(_transform(T, f"T_world_{side.label}"))
             T_now = self.T_world_foot(side)
-            residual[f"{side}_position"] = float(np.linalg.norm(T_now[:3, 3] - T_target[:3, 3]))
-            residual[f"{side}_angle"] = _rotation_angle(T_target[:3, :3].T @ T_now[:3, :3])
+            residual[f"{side.label}_position"] = float(
+                np.linalg.norm(T_now[:3, 3] - T_target[:3, 3])
+            )
+            residual[f"{side.label}_angle"] = _rotation_angle(T_target[:3, :3].T @ T_now[:3, :3])
         com = np.asarray(p_world_com, dtype=float)
         residual["com_position"] = float(np.linalg.norm(self.p_world_com() - com))
         return IKResidual(**residual)
@@ -375,8 +379,8 @@ class WholeBodyIK:
         com = np.asarray(p_world_com, dtype=float).reshape(-1)
         if com.shape != (3,):
             raise ConfigError(f"p_world_com must have 3 coordinates, got {com.shape[0]}")
-        for side, T in (("left", T_world_left), ("right", T_world_right)):
-            self._foot_tasks[side].T_world_frame = _flat(_transform(T, f"T_world_{side}"))
+        for side, T in ((Side.LEFT, T_world_left), (Side.RIGHT, T_world_right)):
+            self._foot_tasks[side].T_world_frame = _flat(_transform(T, f"T_world_{side.label}"))
         self._com_task.target_world = com
         c, s = math.cos(yaw_trunk), math.sin(yaw_trunk)  # upright trunk at that yaw
         self._trunk_task.R_world_frame = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])

@@ -48,14 +48,16 @@ name                   shape    content
 
 from __future__ import annotations
 
+import os
+import tempfile
 from pathlib import Path
 
-import mujoco
 import numpy as np
 
-from steprot.mpc.plan import Plan
+from steprot.loop import Observer, Tick
 from steprot.mpc.settings import MPCSettings
 from steprot.sim import talos
+from steprot.wholebody.plant import Frame
 from steprot.wholebody.result import WalkResult
 
 
@@ -63,8 +65,12 @@ def _pose4(T: np.ndarray) -> np.ndarray:
     return np.array([T[0, 3], T[1, 3], T[2, 3], np.arctan2(T[1, 0], T[0, 0])])
 
 
-class WalkLog:
-    """Collects the series listed in the module docstring; see :meth:`save`."""
+class WalkLog(Observer):
+    """Collects the series listed in the module docstring; see :meth:`save`.
+
+    Subscribe it to the loop (MPC steps) and to the plant's frames (IK steps):
+    ``WalkRunner.run(case, observers=[log], frame_observers=[log])``.
+    """
 
     def __init__(self) -> None:
         self._ik: dict[str, list[np.ndarray]] = {
@@ -83,11 +89,11 @@ class WalkLog:
                 "pedestrians",
             )
         }
-        self._site_ids: list[int] | None = None
+        self._ids: tuple[list[int], int] | None = None  # sole sites, base body
         self._settings: dict[str, np.ndarray] = {}
 
-    def describe(self, settings: MPCSettings) -> None:
-        """Record the MPC settings of the run (called by the walker before walking)."""
+    def on_start(self, settings: MPCSettings) -> None:
+        """Record the MPC settings of the run."""
         r = settings.robot
         self._settings = {
             "method": np.array(settings.method),
@@ -102,53 +108,52 @@ class WalkLog:
             "capture_margin": np.array(r.capture_margin),
         }
 
-    def sample(
-        self,
-        time_s: float,
-        data: mujoco.MjData,
-        p_world_com: np.ndarray,
-        targets: dict[str, np.ndarray],
-        swing: tuple[str, np.ndarray] | None,
-        base: int,
-    ) -> None:
-        """Record one IK step (called by the walker)."""
-        if self._site_ids is None:
-            self._site_ids = [data.model.site(talos.FOOT_FRAMES[s]).id for s in talos.SIDES]
+    def __call__(self, frame: Frame) -> None:
+        """Record one IK step (settling is not recorded)."""
+        if frame.feet is None or frame.com_target is None:
+            return
+        data = frame.data
+        if self._ids is None:
+            model = data.model
+            sites = [model.site(talos.FOOT_FRAMES[s]).id for s in talos.SIDES]
+            self._ids = sites, model.body(talos.BASE_BODY).id
+        sites, base = self._ids
         feet = []
-        for sid in self._site_ids:
+        for sid in sites:
             R = data.site_xmat[sid]
             feet.append([*data.site_xpos[sid], np.arctan2(R[3], R[0])])
         ref = []
         for side in talos.SIDES:
-            if swing is not None and swing[0] == side:
-                ref.append(_pose4(swing[1]))
+            if frame.swing is not None and frame.swing[0] == side:
+                ref.append(_pose4(frame.swing[1]))
             else:
-                p = targets[side]
+                p = frame.feet[side]
                 ref.append(np.array([p[0], p[1], 0.0, p[2]]))
         for key, value in (
-            ("t", time_s),
+            ("t", frame.time),
             ("qpos", data.qpos),
             ("ctrl", data.ctrl),
             ("actuator_force", data.actuator_force),
             ("com", data.subtree_com[base]),
-            ("com_ref", p_world_com),
+            ("com_ref", frame.com_target),
             ("feet", feet),
             ("feet_ref", ref),
         ):
             self._ik[key].append(np.array(value, dtype=float))
 
-    def tick(self, time_s: float, state: np.ndarray, plan: Plan, pedestrians: np.ndarray) -> None:
-        """Record one MPC step (called by the walker)."""
+    def on_tick(self, tick: Tick) -> None:
+        """Record one MPC step."""
+        plan = tick.plan
         feet = [[*f.position, f.yaw, float(int(f.side))] for f in plan.footsteps]
         intervals = [list(f.interval) for f in plan.footsteps]
         for key, value in (
-            ("mpc_t", time_s),
-            ("mpc_state", state),
+            ("mpc_t", tick.time),
+            ("mpc_state", tick.state),
             ("mpc_feasible", plan.feasible),
             ("mpc_footsteps", feet),
             ("mpc_intervals", intervals),
             ("mpc_com", plan.com),
-            ("pedestrians", pedestrians),
+            ("pedestrians", tick.pedestrians),
         ):
             self._mpc[key].append(np.array(value, dtype=float))
 
@@ -166,7 +171,18 @@ class WalkLog:
         return out
 
     def save(self, path: str | Path, result: WalkResult | None = None) -> Path:
-        """Write the series to a compressed ``.npz`` file and return its path."""
+        """Write the series to a compressed ``.npz`` file and return its path.
+
+        Written to a temporary file beside it and renamed: an interrupted save leaves no
+        half-written log.
+        """
         path = Path(path)
-        np.savez_compressed(path, **self.arrays(result))  # type: ignore[arg-type]
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".npz")
+        try:
+            with os.fdopen(fd, "wb") as f:
+                np.savez_compressed(f, **self.arrays(result))  # type: ignore[arg-type]
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
         return path

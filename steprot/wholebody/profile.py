@@ -1,20 +1,18 @@
-"""Configuration of the whole-body walk: the Talos robot profile and the ``[walk]`` table.
+"""The MPC settings of the whole-body walk: the Talos robot profile and its overrides.
 
 The reduced-model robot comes from ``robots/talos/profile.toml`` through the scenario
 loader (:func:`steprot.scenario.load_robot_profile`), so the reduced and whole-body layers
 read the same numbers: the real sole, h, the spacing, the CoM box and the step box. On top
 of it ``robots/talos/wholebody.toml`` gives what only the whole-body walk uses: the
 effective sole (``[robot]``; the reduced model keeps the real one) and the step lock
-(``[mpc]``, an MPCSettings field, which a robot profile cannot hold). Whole-body settings
-come from a scenario's ``[walk]`` table (handed over raw by the loader) on top of the
-:class:`WalkSettings` defaults; unknown keys are rejected with their name.
+(``[mpc]``, an MPCSettings field, which a robot profile cannot hold). The whole-body
+settings themselves come from a scenario's ``[walk]`` table
+(:func:`steprot.wholebody.settings.walk_settings`).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import math
-from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -23,13 +21,10 @@ import tomllib
 from steprot.errors import ConfigError
 from steprot.mpc.settings import MPCSettings, RobotParams
 from steprot.scenario import load_robot_profile
-from steprot.wholebody.settings import WalkSettings
 
 TALOS_PROFILE = "talos"
 WHOLEBODY_FILE = Path(__file__).resolve().parents[2] / "robots" / TALOS_PROFILE / "wholebody.toml"
 """Whole-body MPC overrides of the Talos profile (``[robot]``, ``[mpc]``)."""
-_DEGREE_KEYS = {"step_yaw_tolerance_deg": "step_yaw_tolerance"}
-"""Angles are given in degrees in files and converted here (radians inside)."""
 
 
 def _overrides(path: Path = WHOLEBODY_FILE) -> dict[str, dict[str, Any]]:
@@ -88,33 +83,3 @@ def talos_mpc(base: MPCSettings | None = None) -> MPCSettings:
     base = base or MPCSettings()
     robot = talos_robot(base.robot if base.robot.name == TALOS_PROFILE else None)
     return dataclasses.replace(base, robot=robot, **_overrides()["mpc"])
-
-
-def walk_settings(table: Mapping[str, Any] | None = None) -> WalkSettings:
-    """Whole-body settings from a scenario's ``[walk]`` table.
-
-    Args:
-        table: Raw ``[walk]`` table (``Scenario.walk``); ``None`` or empty for defaults.
-
-    Returns:
-        The validated settings.
-
-    Raises:
-        ConfigError: Unknown key (the valid keys are listed) or a bad value.
-    """
-    values = dict(table or {})
-    valid = [k for k in WalkSettings.field_names() if k not in _DEGREE_KEYS.values()]
-    valid += list(_DEGREE_KEYS)
-    unknown = sorted(set(values) - set(valid))
-    if unknown:
-        raise ConfigError(
-            f"unknown key(s) walk.{unknown[0]} in [walk]; valid keys: {', '.join(sorted(valid))}",
-            field=f"walk.{unknown[0]}",
-        )
-    for deg, rad in _DEGREE_KEYS.items():
-        if deg in values:
-            values[rad] = math.radians(float(values.pop(deg)))
-    try:
-        return WalkSettings(**values)
-    except TypeError as e:  # pragma: no cover - keys are checked above
-        raise ConfigError(f"bad [walk] table: {e}") from e

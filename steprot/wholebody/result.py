@@ -10,11 +10,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from steprot.geometry.constraints import Side
-from steprot.mpc.plan import Plan, QPStatus
 
 if TYPE_CHECKING:
-    from steprot.wholebody.checks import Monitor
-    from steprot.wholebody.settings import WalkSettings
+    from steprot.loop import Landing
 
 
 class WalkOutcome(str, enum.Enum):
@@ -43,6 +41,18 @@ class LandedStep:
     measured: np.ndarray
     yaw_change: float
 
+    @classmethod
+    def of(cls, landing: Landing) -> LandedStep:
+        """The loop's landing: planned against the measured sole."""
+        planned, landed = landing.planned, landing.landed
+        return cls(
+            landing.time,
+            landed.side,
+            np.array([*planned.position, planned.yaw]),
+            np.array([*landed.position, landed.yaw]),
+            landing.yaw_change,
+        )
+
     @property
     def position_error(self) -> float:
         """Horizontal distance between measured and planned sole centres [m]."""
@@ -57,7 +67,7 @@ class LandedStep:
 
 @dataclass(frozen=True)
 class WalkResult:
-    """Outcome and summary of a whole-body walk (all checks of issue 4).
+    """Outcome and summary of a whole-body walk: every check of ``steprot walk``.
 
     Attributes:
         outcome: How it ended.
@@ -166,74 +176,3 @@ class WalkResult:
         )
         del d["joint_margin_rad"], d["step_yaw_tolerance"]
         return d
-
-
-@dataclass
-class WalkTally:
-    """What a walk counts as it goes, and the :class:`WalkResult` it makes of it.
-
-    Filled by :class:`steprot.wholebody.walker.Walker` after every MPC step and IK step.
-    """
-
-    com_path: list[np.ndarray]  # (2,) measured CoM after each MPC step, the start first
-    steps: list[LandedStep] = field(default_factory=list)
-    iter_ms: list[float] = field(default_factory=list)  # MPC build + solve per iterate
-    ik_ms: list[float] = field(default_factory=list)
-    n_qps: int = 0
-    n_infeasible: int = 0
-    min_ped: float = math.inf  # [m] closest pedestrian to the CoM
-    close: set[int] = field(default_factory=set)  # pedestrians that came within D
-
-    def count(self, plan: Plan) -> None:
-        """Count an MPC step's QPs and their times."""
-        self.n_qps += len(plan.iterates)
-        self.n_infeasible += sum(it.status is not QPStatus.OPTIMAL for it in plan.iterates)
-        self.iter_ms += [1e3 * (it.build_time + it.solve_time) for it in plan.iterates]
-
-    def result(
-        self,
-        outcome: WalkOutcome,
-        event: str,
-        walked: float,
-        monitor: Monitor,
-        *,
-        settings: WalkSettings,
-        wall: float,
-        cpu: float,
-        settle: float,
-    ) -> WalkResult:
-        """The walk's result after ``walked`` seconds; ``wall``, ``cpu`` its times [s]."""
-        path = np.array(self.com_path)
-        joint, margin = monitor.tightest_joint()
-        iter_ms = self.iter_ms
-        return WalkResult(
-            outcome=outcome,
-            event=event,
-            duration=walked,
-            distance_m=float(np.linalg.norm(path[-1] - path[0])),
-            path_length_m=float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1))),
-            steps=tuple(self.steps),
-            fell=monitor.fell,
-            foot_crossings=monitor.foot_crossings,
-            foot_contacts=monitor.sole_contact.count,
-            footprint_overlaps=monitor.overlap.count,
-            wrong_side=monitor.wrong_side.count,
-            min_foot_gap_m=float(monitor.min_gap),
-            pedestrian_collisions=len(self.close),
-            min_pedestrian_distance_m=self.min_ped,
-            infeasible_qps=self.n_infeasible,
-            qps=self.n_qps,
-            tightest_joint=joint,
-            joint_margin_rad=margin,
-            saturation=monitor.saturation(),
-            leg_joint_margins=monitor.leg_margins(),
-            mpc_iteration_ms=(
-                float(np.mean(iter_ms)) if iter_ms else math.nan,
-                float(np.max(iter_ms)) if iter_ms else math.nan,
-            ),
-            ik_solve_ms=float(np.mean(self.ik_ms)) if self.ik_ms else math.nan,
-            realtime_factor=(walked + settle) / wall,
-            cpu_realtime_factor=(walked + settle) / cpu,
-            step_position_tolerance=settings.step_position_tolerance,
-            step_yaw_tolerance=settings.step_yaw_tolerance,
-        )

@@ -1,28 +1,36 @@
-"""One whole-body walk from a scenario: robot profile, crowd, reference, world.
+"""One whole-body walk: a :class:`WalkCase` from a scenario, run by a :class:`WalkRunner`.
 
-Shared by ``steprot walk`` and ``steprot executability``; worlds are cached per pedestrian
-count and cylinder size (compiling Talos takes ~0.3 s).
+The runner drives the :class:`~steprot.wholebody.plant.TalosPlant` with the shared loop
+(:func:`steprot.loop.run_loop`) and turns what both counted into a :class:`WalkResult`.
+Worlds are cached per pedestrian count and cylinder size (compiling Talos takes ~0.3 s), and
+the Placo robot is reused.
 """
 
 from __future__ import annotations
 
+import logging
 import math
+import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from steprot.crowd import Crowd, crowd_for
 from steprot.errors import ConfigError
+from steprot.loop import LoopResult, Observer, Reference, Turning, run_loop
+from steprot.mpc.controller import WalkingMPC
 from steprot.mpc.settings import MPCSettings
 from steprot.scenario import Scenario
+from steprot.sim import talos
 from steprot.sim.world import World, build_world
 from steprot.wholebody.ik import WholeBodyIK
-from steprot.wholebody.log import WalkLog
-from steprot.wholebody.profile import talos_mpc, walk_settings
-from steprot.wholebody.references import Reference, turning_reference
-from steprot.wholebody.result import WalkResult
-from steprot.wholebody.settings import WalkSettings
-from steprot.wholebody.walker import Disturbance, FrameCallback, Walker
+from steprot.wholebody.plant import Disturbance, FrameObserver, TalosPlant
+from steprot.wholebody.profile import talos_mpc
+from steprot.wholebody.result import LandedStep, WalkOutcome, WalkResult
+from steprot.wholebody.settings import WalkSettings, walk_settings
+
+logger = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -52,8 +60,12 @@ class WalkCase:
     pedestrian_height: float = 1.7
 
     def reference(self) -> Reference:
-        """The reference velocity as a function of time."""
-        return turning_reference(self.speed, self.turn, self.turn_rate)
+        """The reference velocity: ``speed``, its heading turning by ``turn`` at ``turn_rate``.
+
+        Raises:
+            ConfigError: A negative speed or a non-positive turn rate.
+        """
+        return Turning(self.speed, self.turn, self.turn_rate)
 
 
 def case_from_scenario(
@@ -123,19 +135,115 @@ class WalkRunner:
         self,
         case: WalkCase,
         *,
-        log: WalkLog | None = None,
-        on_frame: FrameCallback | None = None,
+        reference: Reference | None = None,
+        observers: Sequence[Observer] = (),
+        frame_observers: Sequence[FrameObserver] = (),
         disturbance: Disturbance | None = None,
+        settle: float = 2.0,
     ) -> WalkResult:
-        """Walk one case; see :meth:`steprot.wholebody.walker.Walker.run`."""
+        """Walk one case.
+
+        Args:
+            case: The walk.
+            reference: Replaces the case's reference velocity (e.g. a viewer's sliders).
+            observers: Told of every MPC step (e.g. a :class:`~steprot.wholebody.log.WalkLog`).
+            frame_observers: Told of every IK step, settling included (log, video, viewer).
+            disturbance: Called before every physics step with ``(data, t)``, e.g. to push.
+            settle: Time to lower the CoM to h over the right foot before walking [s].
+
+        Returns:
+            The :class:`WalkResult`; a fall or an IK failure ends the walk early.
+        """
         world = self.world(case)
-        walker = Walker(world, case.mpc, case.walk, ik=self._ik)
-        self._ik = walker.ik
-        return walker.run(
-            case.duration,
-            case.reference(),
-            case.crowd,
-            log=log,
-            on_frame=on_frame,
+        if self._ik is None:
+            self._ik = WholeBodyIK(actuated_joint_names=talos.actuated_joint_names(world.model))
+        plant = TalosPlant(
+            world,
+            case.mpc,
+            case.walk,
+            self._ik,
+            crowd=case.crowd,
+            settle=settle,
             disturbance=disturbance,
+            frame_observers=frame_observers,
         )
+        mpc = WalkingMPC(case.mpc)
+        cpu0, wall0 = time.process_time(), time.perf_counter()
+        loop = run_loop(
+            mpc,
+            plant,
+            duration=case.duration,
+            reference=case.reference() if reference is None else reference,
+            crowd=case.crowd,
+            observers=observers,
+        )
+        cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
+        result = walk_result(loop, plant, case.walk, wall=wall, cpu=cpu, settle=settle)
+        logger.info(
+            "walk %s after %.1f s: %d steps, %.2f m",
+            result.outcome.value,
+            result.duration,
+            len(result.steps),
+            result.distance_m,
+        )
+        return result
+
+
+def walk_result(
+    loop: LoopResult,
+    plant: TalosPlant,
+    settings: WalkSettings,
+    *,
+    wall: float,
+    cpu: float,
+    settle: float,
+) -> WalkResult:
+    """The walk's :class:`WalkResult` from the loop's tallies and the plant's checks.
+
+    Args:
+        loop: What the loop counted.
+        plant: The plant after the walk (its monitor and IK timings).
+        settings: The walk's settings (the check thresholds).
+        wall: Wall time of the walk, settling included [s].
+        cpu: Process CPU time of it [s].
+        settle: Settling time before walking [s].
+    """
+    stopped = loop.stopped_by
+    walked = loop.end_time if stopped is None else loop.last_tick_time
+    outcome = WalkOutcome.COMPLETED if stopped is None else WalkOutcome(stopped.kind)
+    path = loop.com_path
+    monitor = plant.monitor
+    joint, margin = monitor.tightest_joint()
+    iter_ms = 1e3 * loop.iteration_times
+    checks = settings.checks
+    return WalkResult(
+        outcome=outcome,
+        event="" if stopped is None else stopped.message,
+        duration=walked,
+        distance_m=float(np.linalg.norm(path[-1] - path[0])),
+        path_length_m=float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1))),
+        steps=tuple(LandedStep.of(landing) for landing in loop.landings),
+        fell=monitor.fell,
+        foot_crossings=monitor.foot_crossings,
+        foot_contacts=monitor.sole_contact.count,
+        footprint_overlaps=monitor.overlap.count,
+        wrong_side=monitor.wrong_side.count,
+        min_foot_gap_m=float(monitor.min_gap),
+        pedestrian_collisions=len(loop.close_pedestrians),
+        min_pedestrian_distance_m=loop.min_pedestrian_distance,
+        infeasible_qps=loop.n_infeasible,
+        qps=loop.n_qps,
+        tightest_joint=joint,
+        joint_margin_rad=margin,
+        saturation=monitor.saturation(),
+        leg_joint_margins=monitor.leg_margins(),
+        mpc_iteration_ms=(
+            float(np.mean(iter_ms)) if iter_ms.size else math.nan,
+            float(np.max(iter_ms)) if iter_ms.size else math.nan,
+        ),
+        ik_solve_ms=float(np.mean(plant.ik_ms)) if plant.ik_ms else math.nan,
+        realtime_factor=(walked + settle) / wall,
+        cpu_realtime_factor=(walked + settle) / cpu,
+        step_position_tolerance=checks.step_position_tolerance,
+        step_yaw_tolerance=checks.step_yaw_tolerance,
+    )

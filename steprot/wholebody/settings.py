@@ -1,29 +1,43 @@
-"""Settings of the whole-body walk: rates, swing, feedback gains and check tolerances.
+"""Settings of the whole-body walk, by concern: tracking, stopping, and the pass/fail checks.
 
-Defaults are what walks Talos on this machine (see ``docs/wholebody.md``); a
-scenario's ``[walk]`` table overrides them (:func:`steprot.wholebody.profile.walk_settings`).
+Defaults are what walks Talos on this machine (``docs/wholebody.md`` gives each one's
+measurement). A scenario's ``[walk]`` table overrides them through its sub-tables
+``[walk.tracking]``, ``[walk.stop]`` and ``[walk.checks]`` (:func:`walk_settings`).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields
+from typing import Any
 
 from steprot.errors import ConfigError
 
 PHYSICS_RATE = 500.0
 """MuJoCo rate [Hz] (timestep 0.002 s of the Talos MJCF)."""
-ACCELERATION_ESTIMATES = ("lipm", "plan")
 
 
 def _check(
-    name: str, value: float, *, low: float, high: float = math.inf, strict: bool = False
+    owner: str,
+    name: str,
+    value: float,
+    *,
+    low: float,
+    high: float = math.inf,
+    strict: bool = False,
 ) -> None:
-    ok = math.isfinite(value) and (value > low if strict else value >= low) and value <= high
+    number = isinstance(value, (int, float)) and not isinstance(value, bool)
+    ok = (
+        number
+        and math.isfinite(value)
+        and (value > low if strict else value >= low)
+        and value <= high
+    )
     if not ok:
         bound = ">" if strict else ">="
         raise ConfigError(
-            f"WalkSettings.{name} = {value!r} is invalid: it must be {bound} {low}"
+            f"{owner}.{name} = {value!r} is invalid: it must be {bound} {low}"
             + (f" and <= {high}" if math.isfinite(high) else ""),
             field=name,
             value=value,
@@ -31,8 +45,8 @@ def _check(
 
 
 @dataclass(frozen=True)
-class WalkSettings:
-    """How the whole-body layer tracks the MPC.
+class TrackingSettings:
+    """How the whole body tracks the MPC while it walks.
 
     Attributes:
         ik_rate: IK (and servo target) rate [Hz]; must divide the 500 Hz physics rate.
@@ -41,46 +55,103 @@ class WalkSettings:
             evenly before and after it; the swing lasts the step duration minus this.
         swing_clearance: Planar gap the swing sole keeps from the stance sole [m]
             (:func:`steprot.wholebody.swing.outward_bow`).
-        dcm_gain: DCM feedback gain ``k`` while walking (dimensionless): at every IK step the
-            IK's CoM target is moved by ``−k (ξ_meas − ξ_ref)``, ξ the capture point
-            ``c + ċ/ω`` (measured, and of the executed plan), proportionally (the last
-            correction is taken out of the target at every MPC step, not integrated). 0
-            disables it.
-        dcm_filter: Time constant of the low-pass on that DCM error, walking and stopping
-            [s]; 0 disables it.
-        compliance_feedforward: Share ``α`` of the (low-passed) actuator torque added to the
-            servo targets as ``α τ / kp``: the position servos sag by ``τ / kp`` under
-            load, and this raises their low-frequency stiffness to ``kp / (1 − α)``. 0
-            disables it.
-        compliance_filter: Time constant of the torque low-pass for it [s].
-        velocity_filter: Time constant of the low-pass filter on the measured CoM velocity
-            fed to the MPC [s]; 0 disables it.
-        start_offset: Before walking, the CoM is settled this far from the right sole
-            centre towards the left foot [m] (inside the CoM box of eq. 10).
         state_feedback: Share ``K`` of the measured CoM state error fed to the MPC: its
             initial state is ``x_nominal + K (x_measured − x_nominal)``, ``x_nominal`` the
             executed plan's state for now (1: re-initialised from the measurement).
-        acceleration: CoM acceleration given to the MPC: ``"lipm"``, ``(g/h)(c − p)`` with
-            the measured CoM and the executed plan's CoP, or ``"plan"``, the plan's own.
-        capture_time: When a fallback plan runs out of steps, the CoM first converges on
-            both feet with the CoP at the (clipped) capture point for this long [s]
-            (:mod:`steprot.wholebody.stand`)...
-        stop_convergence: Rate ``k`` [1/s] at which the capture stage brings the capture
-            point back to the held CoP when it starts outside the polygon (the reference's
-            CoP ``ξ + (k/ω)(ξ − p)``, :class:`steprot.wholebody.stand.StopTrajectory`); 0
-            holds the CoP at the clipped point, and the reference then diverges from it.
-        stop_from_measured: Start a stop from the measured CoM state (position, velocity),
-            so that the CoP is held at the robot's real capture point, instead of the
-            executed plan's state.
+        dcm_gain: DCM feedback gain ``k`` (dimensionless): at every IK step the IK's CoM
+            target is moved by ``−k (ξ_meas − ξ_ref)``, ξ the capture point ``c + ċ/ω``
+            (measured, and of the executed plan), proportionally (the last correction is
+            taken out of the target at every MPC step, not integrated). 0 disables it.
+        dcm_filter: Time constant of the low-pass on that DCM error and on the gain, walking
+            and stopping [s]; 0 disables it.
+        start_offset: The CoM rests this far from the support sole centre towards the other
+            foot [m], before walking and at the end of a stop (inside the CoM box of (10)).
+    """
+
+    ik_rate: float = 250.0
+    lift_height: float = 0.05
+    double_support: float = 0.1
+    swing_clearance: float = 0.02
+    state_feedback: float = 0.1
+    dcm_gain: float = 0.2
+    dcm_filter: float = 0.03
+    start_offset: float = 0.02
+
+    def __post_init__(self) -> None:
+        owner = "TrackingSettings"
+        _check(owner, "ik_rate", self.ik_rate, low=0.0, high=PHYSICS_RATE, strict=True)
+        ratio = PHYSICS_RATE / self.ik_rate
+        if abs(ratio - round(ratio)) > 1e-9:
+            raise ConfigError(
+                f"{owner}.ik_rate = {self.ik_rate!r} Hz does not divide the physics rate "
+                f"{PHYSICS_RATE:g} Hz; use e.g. 100, 125, 250 or 500",
+                field="ik_rate",
+                value=self.ik_rate,
+            )
+        _check(owner, "lift_height", self.lift_height, low=0.0, high=0.3)
+        _check(owner, "double_support", self.double_support, low=0.0, high=0.6)
+        for name in ("swing_clearance", "start_offset", "dcm_filter"):
+            _check(owner, name, getattr(self, name), low=0.0)
+        _check(owner, "state_feedback", self.state_feedback, low=0.0, high=1.0)
+        # Gains above ≈ 0.7 were unstable (docs/wholebody.md); 5 rejects typos, not tuning.
+        _check(owner, "dcm_gain", self.dcm_gain, low=0.0, high=5.0)
+
+    @property
+    def physics_per_ik(self) -> int:
+        """MuJoCo steps per IK step."""
+        return int(round(PHYSICS_RATE / self.ik_rate))
+
+
+@dataclass(frozen=True)
+class StopSettings:
+    """How Talos stops on both feet when the executed plan has no step left.
+
+    Attributes:
+        capture_time: The CoM first converges on both feet with the CoP at the (clipped)
+            capture point for this long [s] (:mod:`steprot.wholebody.stand`) ...
         stand_time: ... then glides to rest over the last landed foot in this time [s].
-        stop_margin: Inset of the soles in the support polygon of a stop [m].
-        stop_dcm_gain: The same gain while stopping on both feet, with ``ξ_ref`` the stop
-            trajectory's (dimensionless); 0 disables it. Gain changes (walk to stop, the
-            fade below) are slewed with ``dcm_filter``, so the CoM target never jumps
-            (:class:`steprot.wholebody.feedback.DcmFeedback`).
-        stop_dcm_hold: The stop's DCM gain is held for ``capture_time`` plus this share of
-            ``stand_time`` (dimensionless, 0 to 1)...
-        stop_dcm_fade: ... then decreases linearly to 0 in this time [s].
+        convergence: Rate ``k`` [1/s] at which the capture stage brings the capture point
+            back to the held CoP when it starts outside the polygon (the reference's CoP
+            ``ξ + (k/ω)(ξ − p)``, :class:`steprot.wholebody.stand.StopTrajectory`); 0 holds
+            the CoP at the clipped point, and the reference then diverges from it.
+        margin: Inset of the soles in the support polygon of a stop [m].
+        dcm_gain: The walking DCM gain's counterpart while stopping, with ``ξ_ref`` the stop
+            trajectory's (dimensionless); 0 disables it. Gain changes are slewed with
+            :attr:`TrackingSettings.dcm_filter`, so the CoM target never jumps.
+        dcm_hold: The stop's DCM gain is held for ``capture_time`` plus this share of
+            ``stand_time`` (dimensionless, 0 to 1) ...
+        dcm_fade: ... then decreases linearly to 0 in this time [s].
+    """
+
+    capture_time: float = 1.0
+    stand_time: float = 1.5
+    convergence: float = 2.0
+    margin: float = 0.02
+    dcm_gain: float = 0.5
+    dcm_hold: float = 1.0
+    dcm_fade: float = 1.0
+
+    def __post_init__(self) -> None:
+        owner = "StopSettings"
+        _check(owner, "capture_time", self.capture_time, low=0.0)
+        _check(owner, "stand_time", self.stand_time, low=0.0, strict=True)
+        _check(owner, "convergence", self.convergence, low=0.0, high=20.0)
+        _check(owner, "margin", self.margin, low=0.0, high=0.06)
+        _check(owner, "dcm_gain", self.dcm_gain, low=0.0, high=5.0)
+        _check(owner, "dcm_hold", self.dcm_hold, low=0.0, high=1.0)
+        _check(owner, "dcm_fade", self.dcm_fade, low=0.0, strict=True)
+
+    @property
+    def full_gain_time(self) -> float:
+        """Time into a stop until which its DCM gain is held [s]."""
+        return self.capture_time + self.dcm_hold * self.stand_time
+
+
+@dataclass(frozen=True)
+class CheckThresholds:
+    """What a walk's checks count as a failure.
+
+    Attributes:
         fall_height: The robot has fallen when the CoM is lower than this [m].
         step_position_tolerance: Largest landed-step position error that passes [m].
         step_yaw_tolerance: Largest landed-step yaw error that passes [rad].
@@ -90,26 +161,6 @@ class WalkSettings:
             saturated (dimensionless).
     """
 
-    ik_rate: float = 250.0
-    lift_height: float = 0.05
-    double_support: float = 0.1
-    swing_clearance: float = 0.02
-    dcm_gain: float = 0.2
-    dcm_filter: float = 0.03
-    compliance_feedforward: float = 0.0
-    compliance_filter: float = 0.05
-    velocity_filter: float = 0.0
-    state_feedback: float = 0.1
-    acceleration: str = "lipm"
-    start_offset: float = 0.02
-    capture_time: float = 1.0
-    stand_time: float = 1.5
-    stop_convergence: float = 2.0
-    stop_from_measured: bool = False
-    stop_margin: float = 0.02
-    stop_dcm_gain: float = 0.5
-    stop_dcm_hold: float = 1.0
-    stop_dcm_fade: float = 1.0
     fall_height: float = 0.5
     step_position_tolerance: float = 0.02
     step_yaw_tolerance: float = math.radians(2.0)
@@ -117,55 +168,100 @@ class WalkSettings:
     saturation_margin: float = 0.01
 
     def __post_init__(self) -> None:
-        _check("ik_rate", self.ik_rate, low=0.0, high=PHYSICS_RATE, strict=True)
-        ratio = PHYSICS_RATE / self.ik_rate
-        if abs(ratio - round(ratio)) > 1e-9:
-            raise ConfigError(
-                f"WalkSettings.ik_rate = {self.ik_rate!r} Hz does not divide the physics rate "
-                f"{PHYSICS_RATE:g} Hz; use e.g. 100, 125, 250 or 500",
-                field="ik_rate",
-                value=self.ik_rate,
-            )
-        if self.acceleration not in ACCELERATION_ESTIMATES:
-            raise ConfigError(
-                f"WalkSettings.acceleration = {self.acceleration!r} is unknown; valid: "
-                f"{', '.join(ACCELERATION_ESTIMATES)}",
-                field="acceleration",
-                value=self.acceleration,
-            )
-        _check("lift_height", self.lift_height, low=0.0, high=0.3)
-        _check("double_support", self.double_support, low=0.0, high=0.6)
-        for name in (
-            "swing_clearance",
-            "velocity_filter",
-            "crossing_gap",
-            "start_offset",
-        ):
-            _check(name, getattr(self, name), low=0.0)
-        _check("state_feedback", self.state_feedback, low=0.0, high=1.0)
-        _check("compliance_feedforward", self.compliance_feedforward, low=0.0, high=0.9)
-        _check("compliance_filter", self.compliance_filter, low=0.0)
-        _check("stand_time", self.stand_time, low=0.0, strict=True)
-        _check("capture_time", self.capture_time, low=0.0)
-        _check("stop_convergence", self.stop_convergence, low=0.0, high=20.0)
-        _check("stop_margin", self.stop_margin, low=0.0, high=0.06)
-        # Gains above ≈ 0.7 were unstable (docs/wholebody.md); 5 rejects typos, not tuning.
-        _check("dcm_gain", self.dcm_gain, low=0.0, high=5.0)
-        _check("stop_dcm_gain", self.stop_dcm_gain, low=0.0, high=5.0)
-        _check("dcm_filter", self.dcm_filter, low=0.0)
-        _check("stop_dcm_hold", self.stop_dcm_hold, low=0.0, high=1.0)
-        _check("stop_dcm_fade", self.stop_dcm_fade, low=0.0, strict=True)
-        _check("fall_height", self.fall_height, low=0.0, strict=True)
-        _check("step_position_tolerance", self.step_position_tolerance, low=0.0, strict=True)
-        _check("step_yaw_tolerance", self.step_yaw_tolerance, low=0.0, strict=True)
-        _check("saturation_margin", self.saturation_margin, low=0.0, high=1.0)
+        owner = "CheckThresholds"
+        _check(owner, "fall_height", self.fall_height, low=0.0, strict=True)
+        _check(owner, "step_position_tolerance", self.step_position_tolerance, low=0.0, strict=True)
+        _check(owner, "step_yaw_tolerance", self.step_yaw_tolerance, low=0.0, strict=True)
+        _check(owner, "crossing_gap", self.crossing_gap, low=0.0)
+        _check(owner, "saturation_margin", self.saturation_margin, low=0.0, high=1.0)
 
-    @property
-    def physics_per_ik(self) -> int:
-        """MuJoCo steps per IK step."""
-        return int(round(PHYSICS_RATE / self.ik_rate))
 
-    @classmethod
-    def field_names(cls) -> tuple[str, ...]:
-        """Names of the settings, for loaders that reject unknown keys."""
-        return tuple(f.name for f in fields(cls))
+@dataclass(frozen=True)
+class WalkSettings:
+    """Everything the whole-body walk adds to the MPC.
+
+    Attributes:
+        tracking: Rates, swing, state and DCM feedback.
+        stop: Stopping on both feet.
+        checks: Pass/fail thresholds.
+    """
+
+    tracking: TrackingSettings = field(default_factory=TrackingSettings)
+    stop: StopSettings = field(default_factory=StopSettings)
+    checks: CheckThresholds = field(default_factory=CheckThresholds)
+
+
+_TABLES: dict[str, type] = {
+    "tracking": TrackingSettings,
+    "stop": StopSettings,
+    "checks": CheckThresholds,
+}
+_DEGREE_KEYS = {"checks": {"step_yaw_tolerance_deg": "step_yaw_tolerance"}}
+"""Angles are given in degrees in files and converted here (radians inside)."""
+
+
+def walk_settings(table: Mapping[str, Any] | None = None) -> WalkSettings:
+    """Whole-body settings from a scenario's ``[walk]`` table.
+
+    The table holds the sub-tables ``tracking``, ``stop`` and ``checks``, each with the
+    fields of :class:`TrackingSettings`, :class:`StopSettings` and :class:`CheckThresholds`
+    (``step_yaw_tolerance_deg`` in degrees).
+
+    Args:
+        table: Raw ``[walk]`` table (``Scenario.walk``); ``None`` or empty for defaults.
+
+    Returns:
+        The validated settings.
+
+    Raises:
+        ConfigError: Unknown sub-table or key (the valid ones are listed) or a bad value,
+            naming ``walk.<table>.<key>``.
+    """
+    data = dict(table or {})
+    unknown = sorted(set(data) - set(_TABLES))
+    if unknown:
+        raise ConfigError(
+            f"unknown table walk.{unknown[0]} in [walk]; valid: "
+            + ", ".join(f"[walk.{name}]" for name in _TABLES),
+            field=f"walk.{unknown[0]}",
+        )
+    parts = {}
+    for name, cls in _TABLES.items():
+        parts[name] = _sub_settings(name, cls, data.get(name, {}))
+    return WalkSettings(**parts)
+
+
+def _sub_settings(name: str, cls: type, table: Any) -> Any:
+    if not isinstance(table, Mapping):
+        raise ConfigError(
+            f"walk.{name} = {table!r} is invalid: expected a table [walk.{name}]",
+            field=f"walk.{name}",
+            value=table,
+        )
+    degrees = _DEGREE_KEYS.get(name, {})
+    valid = [f.name for f in fields(cls) if f.name not in degrees.values()] + list(degrees)
+    values = dict(table)
+    unknown = sorted(set(values) - set(valid))
+    if unknown:
+        raise ConfigError(
+            f"unknown key walk.{name}.{unknown[0]}; valid keys of [walk.{name}]: "
+            f"{', '.join(sorted(valid))}",
+            field=f"walk.{name}.{unknown[0]}",
+            value=values[unknown[0]],
+        )
+    for deg, rad in degrees.items():
+        if deg in values:
+            value = values.pop(deg)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ConfigError(
+                    f"walk.{name}.{deg} = {value!r} is invalid: expected a number [deg]",
+                    field=f"walk.{name}.{deg}",
+                    value=value,
+                )
+            values[rad] = math.radians(value)
+    try:
+        return cls(**values)
+    except ConfigError as e:
+        raise ConfigError(
+            f"walk.{name}.{e.field}: {e}", field=f"walk.{name}.{e.field}", value=e.value
+        ) from e

@@ -21,12 +21,20 @@ support at phase 0.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
 from scipy.spatial import ConvexHull
 
-from steprot.wholebody.swing import rectangle_corners
+from steprot.geometry.constraints import Side
+from steprot.geometry.footprints import rectangle_corners
+from steprot.mpc.model import integrate
+from steprot.mpc.plan import Footstep
+from steprot.sim.talos import SOLE
+
+if TYPE_CHECKING:
+    from steprot.wholebody.settings import WalkSettings
 
 
 def stand_point(support: npt.ArrayLike, other: npt.ArrayLike, offset: float) -> np.ndarray:
@@ -189,3 +197,50 @@ class StandTrajectory:
         x[:, 1] = (np.arange(1, 6) * powers[:5]) @ c[1:]
         x[:, 2] = (np.array([2.0, 6.0, 12.0, 20.0]) * powers[:4]) @ c[2:]
         return x
+
+
+def stop_on_both_feet(
+    x_start: np.ndarray,
+    landed: dict[Side, np.ndarray],
+    support: Footstep,
+    omega: float,
+    settings: WalkSettings,
+) -> StopTrajectory:
+    """Stop on both feet from ``x_start``: capture, then rest over the last foot.
+
+    Args:
+        x_start: (2, 3) CoM state the stop starts from.
+        landed: Landed sole poses ``(x, y, yaw)`` by side.
+        support: The last support foot.
+        omega: Pendulum frequency ``sqrt(g/h)`` [1/s].
+        settings: Whole-body settings (the stop's, and the rest offset of the tracking).
+    """
+    stop = settings.stop
+    polygon = support_polygon(
+        [landed[support.side], landed[support.side.other]],
+        length=SOLE.length,
+        width=SOLE.width,
+        margin=stop.margin,
+    )
+    xi = x_start[:, 0] + x_start[:, 1] / omega
+    goal = stand_point(
+        landed[support.side], landed[support.side.other], settings.tracking.start_offset
+    )
+    return StopTrajectory(
+        x_start,
+        clip_to_polygon(xi, polygon),
+        goal,
+        omega=omega,
+        capture_time=stop.capture_time,
+        glide_time=stop.stand_time,
+        convergence=stop.convergence,
+    )
+
+
+def com_reference(
+    x_start: np.ndarray, jerk: np.ndarray, stand: StopTrajectory | None, t_stand: float, t: float
+) -> np.ndarray:
+    """(2, 3) CoM reference ``t`` [s] into an MPC period: the plan's jerk, or the stop's."""
+    if stand is not None:
+        return stand.state(t_stand + t)
+    return integrate(x_start, jerk, t)

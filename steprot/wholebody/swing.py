@@ -14,12 +14,20 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
 
 from steprot.errors import ConfigError
+from steprot.geometry.constraints import Side
+from steprot.geometry.footprints import rectangle_gap
 from steprot.geometry.rotation import wrap_angle
+from steprot.mpc.plan import Footstep
+from steprot.sim.talos import SOLE
+
+if TYPE_CHECKING:
+    from steprot.wholebody.settings import WalkSettings
 
 
 def mean_yaw(yaw_a: float, yaw_b: float) -> float:
@@ -43,48 +51,6 @@ def _min_jerk(phase: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     s = phase**3 * (10.0 - 15.0 * phase + 6.0 * phase**2)
     ds = 30.0 * phase**2 * (1.0 - phase) ** 2
     return s, ds
-
-
-def rectangle_corners(pose: np.ndarray, length: float, width: float) -> np.ndarray:
-    """Corners of a centred rectangle at planar pose (x, y, yaw), shape (4, 2)."""
-    half = 0.5 * np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]]) * [length, width]
-    c, s = np.cos(pose[2]), np.sin(pose[2])
-    return half @ np.array([[c, s], [-s, c]]) + pose[:2]
-
-
-def rectangle_gap(
-    pose_a: npt.ArrayLike, pose_b: npt.ArrayLike, *, length: float, width: float
-) -> float:
-    """Separating gap between two equal centred rectangles in the plane [m].
-
-    Args:
-        pose_a: (x, y, yaw) of the first rectangle's centre [m, m, rad].
-        pose_b: (x, y, yaw) of the second one.
-        length: Rectangle size along its x axis [m].
-        width: Rectangle size along its y axis [m].
-
-    Returns:
-        The largest gap along a separating axis (positive when apart, negative by the
-        smallest overlap depth when they intersect). A lower bound of the true distance.
-    """
-    ax, ay, ayaw = (float(v) for v in np.asarray(pose_a, dtype=float).reshape(3))
-    bx, by, byaw = (float(v) for v in np.asarray(pose_b, dtype=float).reshape(3))
-    hl, hw = 0.5 * length, 0.5 * width
-    c0, s0, c1, s1 = math.cos(ayaw), math.sin(ayaw), math.cos(byaw), math.sin(byaw)
-    dx, dy = bx - ax, by - ay
-    # Separating-axis test on each rectangle's x and y axes. On an axis u, a centred
-    # rectangle projects to its centre ± (hl |u·x| + hw |u·y|); the gap is the centres'
-    # distance along u minus both half-extents. Scalar arithmetic: this runs at the IK rate.
-    cos_d, sin_d = c0 * c1 + s0 * s1, s0 * c1 - c0 * s1  # cos, sin of (ayaw - byaw)
-    ac, as_ = abs(cos_d), abs(sin_d)
-    r_b_on_a = (hl * ac + hw * as_, hl * as_ + hw * ac)  # b's half-extents on a's x, y
-    gaps = (
-        abs(c0 * dx + s0 * dy) - hl - r_b_on_a[0],
-        abs(-s0 * dx + c0 * dy) - hw - r_b_on_a[1],
-        abs(c1 * dx + s1 * dy) - hl - r_b_on_a[0],  # a's half-extents on b's axes are equal
-        abs(-s1 * dx + c1 * dy) - hw - r_b_on_a[1],
-    )
-    return max(gaps)
 
 
 @dataclass(frozen=True)
@@ -280,3 +246,26 @@ def outward_bow(
         mid = 0.5 * (lo + hi)
         lo, hi = (lo, mid) if gap(mid) >= clearance else (mid, hi)
     return sign * hi
+
+
+def swing_to(
+    nxt: Footstep, landed: dict[Side, np.ndarray], duration: float, settings: WalkSettings
+) -> tuple[Side, SwingTrajectory]:
+    """The swing of the foot that lands on ``nxt``, from its landed pose: ``(side, swing)``.
+
+    It bows outwards when the straight path would pass closer than ``swing_clearance`` to
+    the stance sole.
+    """
+    tracking = settings.tracking
+    end = np.array([*nxt.position, nxt.yaw])
+    start = landed[nxt.side]
+    bow = outward_bow(
+        start,
+        end,
+        landed[nxt.side.other],
+        length=SOLE.length,
+        width=SOLE.width,
+        clearance=tracking.swing_clearance,
+        samples=25,
+    )
+    return nxt.side, SwingTrajectory(start, end, duration, tracking.lift_height, bow)

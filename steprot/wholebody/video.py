@@ -1,7 +1,7 @@
 """Offscreen MP4 (and PNG snapshot) of a walk: ``mujoco.Renderer`` + imageio-ffmpeg.
 
 ``MUJOCO_GL`` must name an offscreen backend before mujoco is imported (``egl`` works on a
-CPU-only machine); :mod:`steprot.wholebody.cli` sets ``egl`` unless it is already set.
+CPU-only machine); :mod:`steprot.apps.walk` sets ``egl`` unless it is already set.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ import numpy as np
 
 from steprot.errors import SteprotError
 from steprot.sim import talos
+from steprot.wholebody.plant import Frame
 
 logger = logging.getLogger(__name__)
 
@@ -67,8 +68,9 @@ class VideoRecorder:
         self.camera.distance, self.camera.elevation, self.camera.azimuth = 4.5, -20.0, 135.0
         self.last: np.ndarray | None = None
 
-    def __call__(self, data: mujoco.MjData, time_s: float) -> None:
-        """Frame callback for :meth:`steprot.wholebody.walker.Walker.run`."""
+    def __call__(self, frame: Frame) -> None:
+        """A frame observer of :class:`~steprot.wholebody.plant.TalosPlant`."""
+        data, time_s = frame.data, frame.time
         if time_s + 1e-9 < self.next_time:
             return
         self.next_time += self.period

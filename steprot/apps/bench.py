@@ -21,10 +21,15 @@ from typing import Any
 
 import numpy as np
 
+from steprot.crowd import CrowdSpec, stored_crowds
+from steprot.loop import Constant, Observer, Tick, run_loop
 from steprot.mpc.controller import WalkingMPC
 from steprot.mpc.plan import Footstep, QPStatus
+from steprot.mpc.qp import QP
+from steprot.mpc.registry import available_solvers, check_solver
 from steprot.mpc.settings import MPCSettings
-from steprot.mpc.solvers import available_solvers, solve
+from steprot.mpc.solvers import solve
+from steprot.sim.reduced import ReducedPlant
 
 REFERENCE_SOLVER = "quadprog"  # all rows, no screening
 # Active-set solvers return vertex-exact solutions; the others stop at a tolerance.
@@ -43,56 +48,22 @@ class Call:
     velocities: np.ndarray
 
 
-class _Recorder:
-    """Stands in for a WalkingMPC in the closed loop and records every call."""
+class _Recorder(Observer):
+    """Records the inputs of every MPC call of a closed loop."""
 
-    def __init__(self, mpc: WalkingMPC):
-        self.mpc = mpc
-        self.settings = mpc.settings
+    def __init__(self) -> None:
         self.calls: list[Call] = []
 
-    def reset(self) -> None:
-        self.mpc.reset()
-
-    def step(
-        self,
-        state: Any,
-        support: Footstep,
-        phase: int,
-        reference_velocity: Any,
-        *,
-        pedestrian_positions: Any = None,
-        pedestrian_velocities: Any = None,
-        time_s: float = 0.0,
-    ) -> Any:
-        peds = (
-            np.zeros((0, 2))
-            if pedestrian_positions is None
-            else np.array(pedestrian_positions, dtype=float)
-        )
-        vels = (
-            np.zeros_like(peds)
-            if pedestrian_velocities is None
-            else np.array(pedestrian_velocities, dtype=float)
-        )
+    def on_tick(self, tick: Tick) -> None:
         self.calls.append(
             Call(
-                np.array(state, dtype=float),
-                support,
-                phase,
-                np.array(reference_velocity, dtype=float),
-                peds,
-                vels,
+                np.array(tick.state, dtype=float),
+                tick.support,
+                tick.phase,
+                np.array(tick.reference, dtype=float),
+                np.array(tick.pedestrians, dtype=float),
+                np.array(tick.pedestrian_velocities, dtype=float),
             )
-        )
-        return self.mpc.step(
-            state,
-            support,
-            phase,
-            reference_velocity,
-            pedestrian_positions=peds,
-            pedestrian_velocities=vels,
-            time_s=time_s,
         )
 
 
@@ -100,15 +71,19 @@ def record_instances(
     settings: MPCSettings, *, seed: int, sequences: int, duration: float
 ) -> list[list[Call]]:
     """Closed-loop call sequences through ``sequences`` scenario-B-like crowds."""
-    from steprot.crowd import CrowdSpec, stored_crowds
-    from steprot.sim.reduced import simulate
-
     crowds = stored_crowds(CrowdSpec(size=16), seed, sequences)
     out = []
     for crowd in crowds:
-        rec = _Recorder(WalkingMPC(settings))
-        simulate(rec, duration=duration, crowd=crowd, stop_on_event=False)  # type: ignore[arg-type]
-        out.append(rec.calls)
+        recorder = _Recorder()
+        run_loop(
+            WalkingMPC(settings),
+            ReducedPlant(settings),
+            duration=duration,
+            reference=Constant(np.array([0.5, 0.0])),
+            crowd=crowd,
+            observers=[recorder],
+        )
+        out.append(recorder.calls)
     return out
 
 
@@ -162,7 +137,8 @@ def time_solver(
         The :class:`SolverTimes`.
     """
     mpc = WalkingMPC(settings)
-    mpc.keep_qps = True
+    last_qps: list[tuple[QP, np.ndarray | None]] = []
+    mpc.qp_observers.append(lambda qp, result: last_qps.append((qp, result.x)))
     build: list[float] = []
     solve_t: list[float] = []
     rows: list[int] = []
@@ -171,6 +147,7 @@ def time_solver(
 
     def run(call: Call, check: bool) -> None:
         nonlocal failures, infeasible, deviation
+        last_qps.clear()
         plan = mpc.step(
             call.state,
             call.support,
@@ -183,7 +160,7 @@ def time_solver(
             build.append(rep.build_time)
             solve_t.append(rep.solve_time)
             rows.append(rep.n_constraints)
-        for qp, x in mpc.last_qps if check else ():
+        for qp, x in last_qps if check else ():
             ref = solve(qp, REFERENCE_SOLVER)
             if x is None:
                 if ref.status is QPStatus.OPTIMAL:
@@ -320,8 +297,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``steprot bench``."""
-    from steprot.mpc.solvers import check_solver
-
     solvers = args.solvers or list(available_solvers())
     for name in solvers:
         check_solver(name)

@@ -1,4 +1,4 @@
-"""``steprot walk`` and ``steprot executability``: Talos walking the MPC in MuJoCo.
+"""``steprot walk``: Talos walking the MPC in MuJoCo, headless.
 
 ``walk`` runs one scenario (default ``scenario_a``) on the full robot and prints a summary
 (``--json``: one JSON object); ``--check`` makes the exit status non-zero when a check fails
@@ -14,6 +14,9 @@ import math
 import os
 import sys
 from typing import Any
+
+from steprot.errors import ConfigError
+from steprot.options import integer, number
 
 # The offscreen GL backend is chosen when mujoco is imported: pick one that works headless.
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -56,27 +59,40 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default="scenario_a",
         help="scenario name in scenes/ or a .toml path (default: scenario_a)",
     )
-    parser.add_argument("--duration", type=float, help="walking time [s] (default: scenario)")
-    parser.add_argument("--seed", type=int, help="crowd seed (default: the scenario's)")
+    parser.add_argument(
+        "--duration",
+        type=number(low=0.0, strict=True, unit="s"),
+        help="walking time [s] (default: scenario)",
+    )
+    parser.add_argument("--seed", type=integer(low=0), help="crowd seed (default: the scenario's)")
     parser.add_argument(
         "--crowd",
         default="0",
         help="stored crowd index, 'all' for every stored crowd, 'none' for no "
         "pedestrians (default: 0)",
     )
-    parser.add_argument("--speed", type=float, help="reference speed [m/s] (default: scenario)")
     parser.add_argument(
-        "--turn", type=float, default=0.0, help="heading change of the reference [deg] (default: 0)"
+        "--speed",
+        type=number(low=0.0, unit="m/s"),
+        help="reference speed [m/s] (default: scenario)",
+    )
+    parser.add_argument(
+        "--turn",
+        type=number(),
+        default=0.0,
+        help="heading change of the reference [deg] (default: 0)",
     )
     parser.add_argument(
         "--turn-rate",
-        type=float,
+        type=number(low=0.0, strict=True, unit="deg per step"),
         default=15.0,
         help="heading change per 0.8 s step while turning [deg] (default: 15)",
     )
     parser.add_argument("--method", choices=("safe", "sqp"), help="MPC constraints")
-    parser.add_argument("--dtheta", type=float, help="rotation interval Δθ [deg]")
-    parser.add_argument("--iterations", type=int, help="Newton iterations I")
+    parser.add_argument(
+        "--dtheta", type=number(low=0.0, unit="deg"), help="rotation interval Δθ [deg]"
+    )
+    parser.add_argument("--iterations", type=integer(low=1), help="Newton iterations I")
     parser.add_argument(
         "--robot-profile",
         default="talos",
@@ -99,7 +115,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--port",
-        type=int,
+        type=integer(low=1, high=65535),
         default=8080,
         help="port of the --viewer page on 127.0.0.1 (default: 8080)",
     )
@@ -124,13 +140,7 @@ def _cases(args: argparse.Namespace) -> list[tuple[str, Any]]:
             scenario, mpc=dataclasses.replace(scenario.mpc, **mpc_changes)
         )
     profile = None if args.robot_profile == "scenario" else args.robot_profile
-    ids: list[int | None]
-    if args.crowd == "all":
-        ids = list(range(scenario.crowd_count))
-    elif args.crowd == "none":
-        ids = [None]
-    else:
-        ids = [int(args.crowd)]
+    ids = _crowd_ids(args.crowd, scenario.crowd_count, scenario.name)
     cases = []
     for i in ids:
         case = case_from_scenario(scenario, crowd_id=i, robot_profile=profile)
@@ -146,6 +156,26 @@ def _cases(args: argparse.Namespace) -> list[tuple[str, Any]]:
             (f"crowd {i}" if i is not None else "no crowd", dataclasses.replace(case, **changes))
         )
     return cases
+
+
+def _crowd_ids(option: str, count: int, scenario: str) -> list[int | None]:
+    """The crowds ``--crowd`` names: an index, ``all`` or ``none``.
+
+    Raises:
+        ConfigError: Neither, or an index out of the scenario's range.
+    """
+    if option == "all":
+        return list(range(count))
+    if option == "none":
+        return [None]
+    if not option.isdigit() or int(option) >= count:
+        raise ConfigError(
+            f"--crowd {option!r} is invalid: expected a stored crowd 0..{count - 1} of "
+            f"{scenario}, 'all' or 'none'",
+            field="crowd",
+            value=option,
+        )
+    return [int(option)]
 
 
 def _print_summary(label: str, summary: dict[str, Any]) -> None:
@@ -180,8 +210,11 @@ def run(args: argparse.Namespace) -> int:
         video = (
             VideoRecorder(runner.world(case).model, args.video) if args.video and n == 0 else None
         )
+        frame_observers = [o for o in (log, video) if o is not None]
         try:
-            result = runner.run(case, log=log, on_frame=video)
+            result = runner.run(
+                case, observers=[log] if log else [], frame_observers=frame_observers
+            )
         finally:
             if video is not None:
                 if args.snapshot:

@@ -2,7 +2,7 @@
 
 Example::
 
-    python scripts/probe_rtf.py --ik-rate 250 --repeat 3 [--profile]
+    python scripts/bench_rtf.py --ik-rate 250 --repeat 3 [--profile]
 
 Real-time factor = simulated time (settle + walk) / ``time.process_time()`` of the walk.
 """
@@ -32,7 +32,11 @@ def main(argv: list[str] | None = None) -> int:
     a = p.parse_args(argv)
     case = case_from_scenario(load_scenario("scenario_a"), crowd_id=a.crowd)
     case = dataclasses.replace(
-        case, duration=a.duration, walk=dataclasses.replace(case.walk, ik_rate=a.ik_rate)
+        case,
+        duration=a.duration,
+        walk=dataclasses.replace(
+            case.walk, tracking=dataclasses.replace(case.walk.tracking, ik_rate=a.ik_rate)
+        ),
     )
     runner = WalkRunner()
     runner.run(dataclasses.replace(case, duration=0.8))  # compile the world, warm the caches

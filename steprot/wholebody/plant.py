@@ -1,0 +1,379 @@
+"""Talos in MuJoCo as a plant of the shared loop: swing, stop, DCM feedback, IK, physics.
+
+One MPC period (τ = 0.1 s) of :meth:`TalosPlant.advance` runs, at three rates:
+
+======================  ======  ==========================================================
+stage                   rate    what
+======================  ======  ==========================================================
+period setup            10 Hz   a stop on both feet when the executed plan has no step
+                                left; the CoM reference (the plan's jerk, or the stop's);
+                                the swing to the plan's next footstep
+CoM target              250 Hz  the reference as increments to the IK's own CoM, plus the
+                                DCM feedback ``−k (ξ_meas − ξ_ref)`` (low-passed)
+feet targets            250 Hz  the landed poses (a landing error blended in over the
+                                double support), the swing foot on its trajectory
+IK                      250 Hz  one Placo step (retried without velocity limits)
+physics                 500 Hz  servo targets ramped between IK solutions, MuJoCo steps,
+                                contact checks
+landing                 10 Hz   at a step boundary the swing sole's measured pose becomes
+                                the support
+======================  ======  ==========================================================
+
+What the MPC starts from (:meth:`TalosPlant.observe`) is partial state feedback: the
+executed plan's state for now moved by ``state_feedback`` towards the measured CoM state
+(position and velocity of Talos' subtree CoM, acceleration from the LIPM ``c̈ = (g/h)(c − p)``
+with the executed plan's CoP). The support foot is the measured landed sole. Frame observers
+(:class:`Frame`) see every IK step: the walk log, a video, the live viewer.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from steprot.crowd import Crowd
+from steprot.errors import SolverError
+from steprot.geometry.constraints import Side
+from steprot.loop import Advance, Command, Event
+from steprot.mpc.model import cop
+from steprot.mpc.plan import Footstep
+from steprot.mpc.settings import MPCSettings
+from steprot.sim import talos
+from steprot.sim.world import World
+from steprot.wholebody.checks import Monitor, site_pose
+from steprot.wholebody.feedback import DcmFeedback, stop_fade
+from steprot.wholebody.ik import WholeBodyIK
+from steprot.wholebody.settings import WalkSettings
+from steprot.wholebody.stand import StopTrajectory, com_reference, stop_on_both_feet
+from steprot.wholebody.swing import SwingTrajectory, mean_yaw, pose_matrix, swing_to
+
+Disturbance = Callable[[mujoco.MjData, float], None]
+"""Called before every physics step with ``(data, t)``, e.g. to push the robot."""
+
+
+@dataclass(frozen=True)
+class Frame:
+    """One IK step of the walk, as frame observers see it.
+
+    Attributes:
+        time: Time [s] (0 = start of walking; negative while settling).
+        data: The MuJoCo data after the physics steps (read only).
+        com_target: (3,) CoM target given to the IK [m]; ``None`` while settling.
+        feet: Sole targets (x, y, yaw) of the feet on the ground, by side; ``None`` while
+            settling.
+        swing: The swing foot's side and (4, 4) target, or ``None``.
+        monitor: The walk's checks so far; ``None`` while settling.
+    """
+
+    time: float
+    data: mujoco.MjData
+    com_target: np.ndarray | None = None
+    feet: dict[Side, np.ndarray] | None = None
+    swing: tuple[Side, np.ndarray] | None = None
+    monitor: Monitor | None = None
+
+
+FrameObserver = Callable[[Frame], None]
+
+
+class TalosPlant:
+    """Talos walking the executed plan in a :class:`~steprot.sim.world.World` (module doc).
+
+    Args:
+        world: The MuJoCo world (reset by :meth:`start`).
+        mpc_settings: The MPC's settings (robot profile, τ, step timing).
+        settings: Whole-body settings.
+        ik: The whole-body IK (re-initialised by :meth:`start`).
+        crowd: Pedestrians to move as cylinders (visual only), or ``None``.
+        settle: Time to lower the CoM to h over the right foot before walking [s].
+        disturbance: Called before every physics step.
+        frame_observers: Called after every IK step, settling included.
+    """
+
+    def __init__(
+        self,
+        world: World,
+        mpc_settings: MPCSettings,
+        settings: WalkSettings,
+        ik: WholeBodyIK,
+        *,
+        crowd: Crowd | None = None,
+        settle: float = 2.0,
+        disturbance: Disturbance | None = None,
+        frame_observers: Sequence[FrameObserver] = (),
+    ):
+        self.world, self.mpc_settings, self.settings, self.ik = world, mpc_settings, settings, ik
+        self.crowd, self.settle = crowd, settle
+        self.disturbance, self.frame_observers = disturbance, tuple(frame_observers)
+        model = world.model
+        self.qpos_idx = talos.joint_qpos_indices(model, talos.actuated_joint_names(model))
+        self.base = model.body(talos.BASE_BODY).id
+        self.sites = {s: model.site(talos.FOOT_FRAMES[s]).id for s in talos.SIDES}
+        tr = settings.tracking
+        self.dt = 1.0 / tr.ik_rate
+        self.n_ik = int(round(mpc_settings.sampling_time * tr.ik_rate))
+        self.swing_time = mpc_settings.step_duration - tr.double_support
+        self.monitor = Monitor(model, settings.checks)
+        self.ik_ms: list[float] = []
+
+    # -- the Plant protocol ------------------------------------------------------------------
+    def start(self) -> Footstep:
+        """Settle standing with the CoM at h over the right sole; the right foot supports."""
+        if self.crowd is not None:
+            self.world.set_pedestrian_xy(self.crowd.positions(0.0))
+        self.landed = self._settle()  # frozen landed sole poses (x, y, yaw), by side
+        data = self.world.data
+        self.monitor = Monitor(self.world.model, self.settings.checks)
+        self.ik_ms = []
+        right = self.landed[Side.RIGHT]
+        self.support = Footstep(
+            right[:2].copy(), float(right[2]), Side.RIGHT, (float(right[2]),) * 2
+        )
+        self.blend: dict[Side, np.ndarray] = {}  # correction still to blend into a target
+        self.stopping = False  # the executed plan has no step left: standing on both feet
+        self.stand: StopTrajectory | None = None
+        self.t_stand = 0.0  # time into the stop [s]
+        self.p_cop = data.subtree_com[self.base, :2].copy()  # the executed plan's CoP now
+        self.x_nominal: np.ndarray | None = None  # the executed plan's state now
+        self.dcm = DcmFeedback(self.dt, self.settings.tracking.dcm_filter)
+        return self.support
+
+    def observe(self) -> np.ndarray:
+        """Partial state feedback towards the measured CoM state (module docstring)."""
+        model, data, r = self.world.model, self.world.data, self.mpc_settings.robot
+        mujoco.mj_subtreeVel(model, data)
+        x = np.zeros((2, 3))
+        x[:, 0] = data.subtree_com[self.base, :2]
+        x[:, 1] = data.subtree_linvel[self.base, :2]
+        x[:, 2] = (r.gravity / r.com_height) * (x[:, 0] - self.p_cop)
+        if self.x_nominal is not None:  # (1: measured, 0: nominal)
+            x = self.x_nominal + self.settings.tracking.state_feedback * (x - self.x_nominal)
+        self.x_mpc = x
+        return x
+
+    def com(self) -> np.ndarray:
+        """(2,) the measured CoM [m]."""
+        return self.world.data.subtree_com[self.base, :2].copy()
+
+    def advance(self, command: Command, start: float, end: float) -> Advance:
+        """One MPC period of the command: setup, 25 IK steps of 2 physics steps, landing."""
+        x_start, jerk, nxt = self._begin_period(command)
+        swing = None if nxt is None else swing_to(nxt, self.landed, self.swing_time, self.settings)
+        event = self._track(x_start, jerk, swing, command.phase, start)
+        self.blend = {}
+        if self.crowd is not None and not self.frame_observers:
+            self.world.set_pedestrian_xy(self.crowd.positions(end))
+        if event is None and self.monitor.fell:
+            event = Event("fell", end, self.monitor.fall_reason, terminal=True)
+        if event is not None:
+            return Advance(holding=self.stopping, event=event)
+        if self.stopping:  # the MPC resumes from the last foot as from a walk's start
+            self.t_stand += self.mpc_settings.sampling_time
+            return Advance(holding=True)
+        if command.at_boundary and nxt is not None:
+            return Advance(landed=self._land(nxt))
+        return Advance()
+
+    # -- one period --------------------------------------------------------------------------
+    def _begin_period(self, command: Command) -> tuple[np.ndarray, np.ndarray, Footstep | None]:
+        """State the period's reference starts from, its jerk, and the foot landing next.
+
+        A fallback out of steps: both feet stay down, the CoM follows the plan to its end,
+        then glides to rest over the last foot (:mod:`steprot.wholebody.stand`).
+        """
+        r, tau = self.mpc_settings.robot, self.mpc_settings.sampling_time
+        if command.fresh:
+            self.stopping, self.stand = False, None
+        x_start = self.x_mpc if command.state is None else command.state
+        nxt = command.next_step
+        self.stopping = self.stopping or nxt is None
+        nxt = None if self.stopping else nxt
+        if self.stopping and self.stand is None:
+            self.stand = stop_on_both_feet(
+                x_start, self.landed, self.support, r.omega, self.settings
+            )
+            self.t_stand = 0.0
+        if self.stand is not None:
+            x_start = self.stand.state(self.t_stand)
+        x_end = com_reference(x_start, command.jerk, self.stand, self.t_stand, tau)
+        self.p_cop, self.x_nominal = cop(x_end, r.com_height, r.gravity), x_end
+        return x_start, command.jerk, nxt
+
+    def _track(
+        self,
+        x_start: np.ndarray,
+        jerk: np.ndarray,
+        swing: tuple[Side, SwingTrajectory] | None,
+        phase: int,
+        start: float,
+    ) -> Event | None:
+        """The IK and physics steps of one period; an IK failure ends them."""
+        # The plan's CoM motion is applied as increments to the IK's own CoM: the IK target
+        # never jumps to the measured CoM, which sags behind it under load (servo
+        # compliance). The DCM correction stays proportional: the IK's CoM carries the last
+        # one, which must not be integrated into the target.
+        c_ik0 = self.ik.p_world_com()[:2] - x_start[:, 0]
+        c_ik0 -= self.dcm.offset
+        T_landed = {s: pose_matrix(p[0], p[1], 0.0, p[2]) for s, p in self.landed.items()}
+        for m in range(self.n_ik):
+            tl = (m + 1) * self.dt
+            p_world_com = self._com_target(x_start, jerk, c_ik0, tl)
+            targets, T_feet = self._feet_targets(T_landed, tl)
+            T_swing = None
+            if swing is not None:
+                T_swing = self._swing_target(swing, phase, tl)
+                T_feet = {**T_feet, swing[0]: T_swing[1]}
+            try:
+                self._solve(T_feet, p_world_com)
+            except SolverError as e:
+                return Event("ik_failed", start + tl, f"t={start + tl:.2f} s: {e}", terminal=True)
+            self.ik_ms.append(1e3 * self.ik.last_solve_time)
+            if self.crowd is not None and self.frame_observers:
+                # Pedestrians are visual only (contype 0): moved every IK step only for an
+                # observer, else once per MPC period.
+                self.world.set_pedestrian_xy(self.crowd.positions(start + tl))
+            self._step_physics(start + tl)
+            frame = Frame(start + tl, self.world.data, p_world_com, targets, T_swing, self.monitor)
+            for observer in self.frame_observers:
+                observer(frame)
+            if self.monitor.fell:
+                return None
+        return None
+
+    def _com_target(
+        self, x_start: np.ndarray, jerk: np.ndarray, c_ik0: np.ndarray, tl: float
+    ) -> np.ndarray:
+        """(3,) IK CoM target ``tl`` into the period: reference increments plus DCM feedback."""
+        tr, stop = self.settings.tracking, self.settings.stop
+        h = self.mpc_settings.robot.com_height
+        x_ref = com_reference(x_start, jerk, self.stand, self.t_stand, tl)
+        p_world_com = np.array([*(x_ref[:, 0] + c_ik0), h])
+        if self.stand is not None:
+            gain = stop.dcm_gain * stop_fade(self.t_stand + tl, stop.full_gain_time, stop.dcm_fade)
+        else:
+            gain = tr.dcm_gain
+        if gain > 0.0 or self.dcm.gain > 0.0:
+            # Low-passed: the measured velocity's high-frequency content makes the feet creep
+            # on the floor (stick-slip) when fed back unfiltered.
+            p_world_com[:2] += self.dcm.update(self._dcm_error(x_ref), gain)
+        return p_world_com
+
+    def _feet_targets(
+        self, T_landed: dict[Side, np.ndarray], tl: float
+    ) -> tuple[dict[Side, np.ndarray], dict[Side, np.ndarray]]:
+        """Sole targets (x, y, yaw) and frames of the feet on the ground, ``tl`` in.
+
+        A landing error (measured minus planned pose) is blended into the new support's
+        target over the first period after the landing.
+        """
+        if not self.blend:  # the landed poses are frozen during the period
+            return self.landed, T_landed
+        w = min(1.0, tl / self.mpc_settings.sampling_time)
+        targets = {
+            side: pose - (1.0 - w) * self.blend[side] if side in self.blend else pose
+            for side, pose in self.landed.items()
+        }
+        return targets, {s: pose_matrix(p[0], p[1], 0.0, p[2]) for s, p in targets.items()}
+
+    def _swing_target(
+        self, swing: tuple[Side, SwingTrajectory], phase: int, tl: float
+    ) -> tuple[Side, np.ndarray]:
+        """The swing foot's (4, 4) target: lift-off ``double_support/2`` after the boundary."""
+        half_ds = 0.5 * self.settings.tracking.double_support
+        t_swing = phase * self.mpc_settings.sampling_time + tl - half_ds
+        return swing[0], swing[1].T_world_swing(min(max(t_swing, 0.0), self.swing_time))
+
+    def _solve(self, T_feet: dict[Side, np.ndarray], p_world_com: np.ndarray) -> None:
+        """One IK step; retried without velocity limits (a target moved too fast for them)."""
+        try:
+            self._ik_step(T_feet, p_world_com)
+        except SolverError:
+            try:
+                self.ik.solver.enable_velocity_limits(False)
+                self._ik_step(T_feet, p_world_com)
+            finally:
+                self.ik.solver.enable_velocity_limits(self.ik.settings.velocity_limits)
+
+    def _ik_step(self, T_feet: dict[Side, np.ndarray], p_world_com: np.ndarray) -> None:
+        T_left, T_right = T_feet[Side.LEFT], T_feet[Side.RIGHT]
+        yaw_trunk = mean_yaw(
+            math.atan2(T_left[1, 0], T_left[0, 0]), math.atan2(T_right[1, 0], T_right[0, 0])
+        )
+        self.q_target = self.ik.solve(T_left, T_right, p_world_com, yaw_trunk, self.dt)
+
+    def _step_physics(self, time_s: float) -> None:
+        """The physics steps of one IK step, servo targets ramped linearly (first-order hold)."""
+        model, data = self.world.model, self.world.data
+        n_phys = self.settings.tracking.physics_per_ik
+        q_from = data.ctrl.copy()
+        dq = self.q_target - q_from
+        for j in range(n_phys):
+            np.add(q_from, ((j + 1) / n_phys) * dq, out=data.ctrl)
+            if self.disturbance is not None:
+                self.disturbance(data, time_s - (n_phys - 1 - j) * model.opt.timestep)
+            mujoco.mj_step(model, data)
+            self.monitor.after_physics(data, time_s)
+        self.monitor.after_ik(data)
+
+    def _dcm_error(self, x_ref: np.ndarray) -> np.ndarray:
+        """Measured minus reference divergent component of motion ξ = c + ċ/ω [m], (2,)."""
+        model, data = self.world.model, self.world.data
+        mujoco.mj_subtreeVel(model, data)
+        omega = self.mpc_settings.robot.omega
+        xi = data.subtree_com[self.base, :2] + data.subtree_linvel[self.base, :2] / omega
+        return xi - (x_ref[:, 0] + x_ref[:, 1] / omega)
+
+    def _land(self, nxt: Footstep) -> Footstep:
+        """The swing sole's measured pose becomes the support; its error is blended in."""
+        measured = site_pose(self.world.data, self.sites[nxt.side])
+        planned = np.array([*nxt.position, nxt.yaw])
+        self.blend[nxt.side] = measured - planned
+        self.landed[nxt.side] = measured
+        self.support = Footstep(
+            measured[:2].copy(), float(measured[2]), nxt.side, (float(measured[2]),) * 2
+        )
+        return self.support
+
+    # -- before walking ----------------------------------------------------------------------
+    def _settle(self) -> dict[Side, np.ndarray]:
+        """Stand with the right sole centre at the origin, CoM lowered to h over it.
+
+        The right sole at the origin is the reduced runs' initial support. Returns the sole
+        poses (x, y, yaw) by side.
+        """
+        model, data = self.world.model, self.world.data
+        self.world.reset()
+        data.qpos[:2] -= data.site_xpos[self.sites[Side.RIGHT], :2]
+        mujoco.mj_forward(model, data)
+        self.ik.set_state(data.qpos[:7], data.qpos[self.qpos_idx])
+        self.ik.set_posture(data.qpos[self.qpos_idx])
+        feet = {s: site_pose(data, self.sites[s]) for s in talos.SIDES}
+        c0 = data.subtree_com[self.base].copy()
+        # Inside the right foot's CoM box (lateral [0, W], eq. 10) by a margin, so that the
+        # first QP is feasible from the measured state.
+        inward = feet[Side.LEFT][:2] - feet[Side.RIGHT][:2]
+        inward = self.settings.tracking.start_offset * inward / np.linalg.norm(inward)
+        c1 = np.array([*(feet[Side.RIGHT][:2] + inward), self.mpc_settings.robot.com_height])
+        T_feet = {s: pose_matrix(p[0], p[1], 0.0, p[2]) for s, p in feet.items()}
+        n = int(round(self.settle / self.dt))
+        for m in range(n):
+            phi = min(1.0, (m + 1) / (0.6 * n))  # move over 60 % of the time, then hold
+            s = phi**3 * (10.0 - 15.0 * phi + 6.0 * phi**2)
+            self._ik_step(T_feet, c0 + s * (c1 - c0))
+            data.ctrl[:] = self.q_target
+            for _ in range(self.settings.tracking.physics_per_ik):
+                mujoco.mj_step(model, data)
+            frame = Frame((m + 1) * self.dt - self.settle, data)
+            for observer in self.frame_observers:
+                observer(frame)
+        return feet
+
+
+def cpu_and_wall() -> tuple[float, float]:
+    """Process CPU time and wall time now [s], for real-time factors."""
+    return time.process_time(), time.perf_counter()
