@@ -19,7 +19,7 @@ import numpy as np
 import numpy.typing as npt
 
 from steprot.errors import ConfigError
-from steprot.mpc import pedestrians as fov  # the MPC's own field of view and prediction
+from steprot.geometry import field_of_view as fov  # the MPC's rule (compiled there)
 
 
 @dataclass(frozen=True)

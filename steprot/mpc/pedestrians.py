@@ -1,6 +1,7 @@
-"""Pedestrians for the collision constraints (13): field of view and prediction.
+"""Pedestrians for the collision constraints (13): field of view and prediction, compiled.
 
-The half-planes themselves are rows of the QP (:func:`steprot.mpc.rows.fill_pedestrian_rows`).
+The rule is :mod:`steprot.geometry.field_of_view`'s; the half-planes themselves are rows of
+the QP (:func:`steprot.mpc.rows.fill_pedestrian_rows`).
 """
 
 from __future__ import annotations
@@ -8,17 +9,6 @@ from __future__ import annotations
 import numpy as np
 
 from steprot.mpc import kernels
-
-
-def in_view(positions: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
-    """(K,) mask of the positions within ``radius`` of ``centre`` (the field of view) [m]."""
-    d = np.asarray(positions, dtype=float) - np.asarray(centre, dtype=float)
-    return d[:, 0] ** 2 + d[:, 1] ** 2 <= radius * radius
-
-
-def predict(positions: np.ndarray, velocities: np.ndarray, times: np.ndarray) -> np.ndarray:
-    """Constant-velocity prediction: (K, N, 2) positions after each of the (N,) times [m]."""
-    return positions[:, None, :] + np.asarray(times)[None, :, None] * velocities[:, None, :]
 
 
 def pedestrians_in_view(
@@ -30,8 +20,8 @@ def pedestrians_in_view(
 ) -> np.ndarray:
     """Pedestrians within the field of view, predicted at constant velocity.
 
-    The same rule as :func:`in_view` and :func:`predict`, in one compiled pass (this runs at
-    every MPC step).
+    The rule of :func:`steprot.geometry.field_of_view.in_view` and ``predict``, in one
+    compiled pass (this runs at every MPC step).
 
     Args:
         com: (2,) current CoM [m].
