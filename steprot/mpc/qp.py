@@ -15,7 +15,7 @@ want that form.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 
 import numpy as np
@@ -28,7 +28,22 @@ from steprot.mpc.objective import PhaseObjective
 from steprot.mpc.rows import RowTemplate, angles, fill_footstep_rows, fill_pedestrian_rows
 from steprot.mpc.settings import MPCSettings
 
-__all__ = ["QP", "Iterate", "IterateTrajectory", "Layout", "QPBuilder", "Support"]
+__all__ = ["QP", "BoundSource", "Iterate", "IterateTrajectory", "Layout", "QPBuilder", "Support"]
+
+
+@dataclass(frozen=True)
+class BoundSource:
+    """The bounds one source puts on some variables: ``lower <= z[columns] <= upper``.
+
+    Attributes:
+        columns: (k,) variable indices.
+        lower: (k,) lower bounds [m or rad], ``-inf`` where free.
+        upper: (k,) upper bounds [m or rad], ``+inf`` where free.
+    """
+
+    columns: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -47,6 +62,9 @@ class QP:
             ``"crossing"`` and ``"pedestrians"``; the yaw intervals are the bounds.
         hessian_factor: Upper-triangular ``R⁻¹`` with ``H = Rᵀ R``.
         n_constraints: Number of one-sided inequalities (finite bounds), the paper's count.
+        bounds: Where ``lb, ub`` come from: ``"intervals"``, the yaw intervals (19) [rad], and
+            ``"first_step"``, the first free step's box (step lock, retarget limit) on its
+            ``(x, y, θ)`` [m, m, rad]; ``lb, ub`` are their intersection.
     """
 
     H: np.ndarray
@@ -59,6 +77,7 @@ class QP:
     rows: dict[str, np.ndarray]
     hessian_factor: np.ndarray
     n_constraints: int
+    bounds: dict[str, BoundSource] = field(default_factory=dict)
 
     @property
     def n_variables(self) -> int:
@@ -152,6 +171,8 @@ class QPBuilder:
         self._yaw_columns = lay.yaw
         # (x, y, yaw) columns of the first free step, for its box (step lock, retarget).
         self._first_step_columns = [lay.step(0).start, lay.step(1).start, lay.yaw.start]
+        self._yaw_indices = np.arange(lay.yaw.start, lay.yaw.stop)  # for QP.bounds
+        self._first_step_indices = np.array(self._first_step_columns)
 
     def step_of_sample(self, phase: int) -> np.ndarray:
         """(N,) footstep index under each sample at a phase."""
@@ -233,8 +254,15 @@ class QPBuilder:
         lb[yaw] = intervals[:, 0]
         ub[yaw] = intervals[:, 1]
         n_bounds = 2 * j  # finite bounds: the yaw intervals
+        # Copies: the first step's box tightens lb, ub in place below.
+        bounds = {"intervals": BoundSource(self._yaw_indices, lb[yaw].copy(), ub[yaw].copy())}
         if first_step is not None:
             cols = self._first_step_columns
+            bounds["first_step"] = BoundSource(
+                self._first_step_indices,
+                np.array(first_step[0], dtype=float),
+                np.array(first_step[1], dtype=float),
+            )
             lb[cols] = np.maximum(lb[cols], first_step[0])
             ub[cols] = np.minimum(ub[cols], first_step[1])
             n_bounds = int(np.isfinite(lb).sum() + np.isfinite(ub).sum())
@@ -253,6 +281,7 @@ class QPBuilder:
             rows=rows,
             hessian_factor=factor,
             n_constraints=template.n_one_sided + n_ped + n_bounds,
+            bounds=bounds,
         )
 
     @staticmethod
