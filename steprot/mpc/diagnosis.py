@@ -63,9 +63,9 @@ class Diagnosis:
         status: What the QP is: ``INFEASIBLE`` (:attr:`relaxed` is then not empty),
             ``OPTIMAL`` (feasible after all: no cause) or ``FAILED`` (the elastic problem
             could not be solved: nothing is known).
-        relaxed: Family → how far the least relaxation moves its bounds, largest first:
-            [m], but [rad] for ``"intervals"``; ``"first_step"`` moves its yaw bound by the
-            amount over ``ℓ``. :func:`relax` applies it.
+        relaxed: Family → how far the least relaxation moves its bounds [m], but [rad] for
+            ``"intervals"``; ``"first_step"`` moves its yaw bound by the amount over ``ℓ``.
+            Largest first, a radian counting as ``ℓ`` metres. :func:`relax` applies it.
         sufficient: Families each of which, removed alone, leaves a feasible QP; ``None``
             when not tested.
         families: Every family the QP has.
@@ -131,39 +131,47 @@ def relax(qp: QP, amounts: Mapping[str, float], *, yaw_lever: float = YAW_LEVER)
             raise ConfigError(f"relaxation of {name!r} = {amount!r} must be >= 0", field=name)
     lower, upper = qp.lower.copy(), qp.upper.copy()
     keep = np.ones(qp.A.shape[0], dtype=bool)
-    for name, rows in qp.rows.items():
-        amount = amounts.get(name, 0.0)
-        keep[rows] = math.isfinite(amount)
-        lower[rows] -= amount
-        upper[rows] += amount
-    yaw = sources["intervals"].columns if "intervals" in sources else np.zeros(0, int)
+    for name in amounts.keys() & qp.rows.keys():
+        family, amount = qp.rows[name], amounts[name]
+        if math.isinf(amount):
+            keep[family] = False
+        else:
+            lower[family] -= amount
+            upper[family] += amount
+    yaw = set(sources["intervals"].columns.tolist()) if "intervals" in sources else set()
     kept: dict[str, BoundSource] = {}
     for name, src in sources.items():
         amount = amounts.get(name, 0.0)
-        if math.isfinite(amount):
+        if amount == 0.0:
+            kept[name] = src
+        elif math.isfinite(amount):
             # The intervals' amount is in radians already; another source's is in metres.
-            on_yaw = np.isin(src.columns, yaw)
-            k = 1.0 if name == "intervals" else np.where(on_yaw, 1.0 / yaw_lever, 1.0)
+            k = np.array([1.0 / yaw_lever if c in yaw else 1.0 for c in src.columns.tolist()])
+            if name == "intervals":
+                k[:] = 1.0
             kept[name] = BoundSource(src.columns, src.lower - k * amount, src.upper + k * amount)
     lb = np.full(qp.n_variables, -np.inf)
     ub = np.full(qp.n_variables, np.inf)
     for src in kept.values():
         lb[src.columns] = np.maximum(lb[src.columns], src.lower)
         ub[src.columns] = np.minimum(ub[src.columns], src.upper)
-    new_index = np.cumsum(keep) - 1
-    lower, upper = lower[keep], upper[keep]
+    if keep.all():
+        rows, A = qp.rows, qp.A
+    else:
+        new_index = np.cumsum(keep) - 1
+        rows = {name: new_index[r] for name, r in qp.rows.items() if keep[r].all()}
+        A, lower, upper = np.asfortranarray(qp.A[keep]), lower[keep], upper[keep]
+    finite = [int(np.count_nonzero(np.isfinite(v))) for v in (lower, upper, lb, ub)]
     return replace(
         qp,
-        A=np.asfortranarray(qp.A[keep]),
+        A=A,
         lower=lower,
         upper=upper,
         lb=lb,
         ub=ub,
-        rows={name: new_index[r] for name, r in qp.rows.items() if keep[r].all()},
+        rows=rows,
         bounds=kept if qp.bounds else {},
-        n_constraints=int(
-            sum(np.isfinite(v).sum() for v in (lower, upper, lb, ub))  # one-sided count
-        ),
+        n_constraints=sum(finite),  # one-sided inequalities, as QP.n_constraints counts
     )
 
 
