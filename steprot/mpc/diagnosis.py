@@ -16,10 +16,12 @@ A family is a key of :attr:`QP.rows` (``"cop"``, ``"com"``, ``"capture"``, ``"cr
   hard in nature, but the MPC chooses them (Δθ, the lock's samples): they are relaxable
   like the rows. qpmad needs a positive definite Hessian, so the objective adds ``1e-6``
   times the QP's own (among equal least relaxations: the plan the MPC prefers) and
-  ``1e-6 s_f² / 2`` (which splits a tie between families equally); the sum stays the
-  linear programme's minimum unless a plan ``Σ s / 1e-6`` worse in the MPC's objective
-  would need less relaxation (1e4 for 1 cm, where the MPC's objective is of order 1–100).
-  The elastic problem always has a solution: its failure is numerical, reported as such.
+  ``1e-6 s_f² / 2`` (which splits a tie between families equally). The sum stays the
+  linear programme's minimum unless a plan worse by ``Σ s / 1e-6`` in the MPC's objective
+  (1e4 for 1 cm) would need less relaxation; the relaxed plans of closed-loop QPs are within
+  20 of its unconstrained minimum, and on 505 of them the sum matched a linear-programme
+  solver's within 1e-12 m. The elastic problem always has a solution: a failure is
+  numerical, and reported as such.
 - **The families sufficient alone** (:attr:`Diagnosis.sufficient`): those whose removal
   leaves a feasible QP, one solve each. The least relaxation may share 2 cm between a step
   box and the CoP where removing the step box alone also works; a family in neither list
