@@ -19,9 +19,9 @@ A family is a key of :attr:`QP.rows` (``"cop"``, ``"com"``, ``"capture"``, ``"cr
   ``1e-6 s_f² / 2`` (which splits a tie between families equally). The sum stays the
   linear programme's minimum unless a plan worse by ``Σ s / 1e-6`` in the MPC's objective
   (1e4 for 1 cm) would need less relaxation; the relaxed plans of closed-loop QPs are within
-  20 of its unconstrained minimum, and on 505 of them the sum matched a linear-programme
-  solver's within 1e-12 m. The elastic problem always has a solution: a failure is
-  numerical, and reported as such.
+  20 of its unconstrained minimum, and on 919 of them the sum is a linear-programme
+  solver's minimum (HiGHS, unregularised) within 1e-6 m, median 2e-15 m. The elastic
+  problem always has a solution: a failure is numerical, and reported as such.
 - **The families sufficient alone** (:attr:`Diagnosis.sufficient`): those whose removal
   leaves a feasible QP, one solve each. The least relaxation may share 2 cm between a step
   box and the CoP where removing the step box alone also works; a family in neither list
