@@ -23,11 +23,12 @@ A family is a key of :attr:`QP.rows` (``"cop"``, ``"com"``, ``"capture"``, ``"cr
   solver's minimum (HiGHS, unregularised) within 1e-6 m, median 2e-15 m. The elastic
   problem always has a solution: a failure is numerical, and reported as such.
 - **The families sufficient alone** (:attr:`Diagnosis.sufficient`): those whose removal
-  leaves a feasible QP, one solve each. The least relaxation may share 2 cm between a step
-  box and the CoP where removing the step box alone also works; a family in neither list
-  takes no part. Only families with a row active in the elastic solution are tested: the
-  others can go without changing that solution, whose positive sum then proves the rest
-  infeasible.
+  leaves a feasible QP, one solve each. A step box too short for the speed is sufficient,
+  yet the least relaxation moves the CoP bound by 3 cm instead (a CoP that far out of the
+  foot decelerates the robot enough); a family in neither list is neither the cheapest to
+  relax nor enough to remove. Only families with a row active in the elastic solution are
+  tested: the others can go without changing that solution, whose positive sum then proves
+  the rest infeasible.
 
 A QP that is feasible after all (its solver failed for another reason, or it is infeasible by
 less than the tolerance) relaxes nothing, and :attr:`Diagnosis.status` says ``OPTIMAL``.
