@@ -204,6 +204,20 @@ def test_every_infeasible_qp_of_a_talos_crowd_walk_is_explained():
             _check_explains(qp, d)
 
 
+def test_an_elastic_failure_is_reported_not_raised(monkeypatch):
+    """A solver failure on the elastic problem (numerical: it always has a solution) says
+    that nothing is known, with the solver's message."""
+    import steprot.mpc.diagnosis as diagnosis
+    from steprot.mpc.solvers import QPResult
+
+    qp = _first_qp(WalkingMPC(MPCSettings()), _walking(0.9), 4)
+    failed = QPResult(QPStatus.FAILED, None, 0.0, "qpmad returned 2")
+    monkeypatch.setattr(diagnosis, "solve", lambda *args, **kwargs: failed)
+    d = diagnose(qp)
+    assert d.status is QPStatus.FAILED and d.causes == () and d.sufficient is None
+    assert str(d) == "no cause (failed: qpmad returned 2)"
+
+
 def test_bad_arguments_raise():
     qp = _first_qp(WalkingMPC(MPCSettings()), _walking(0.9), 4)
     with pytest.raises(ConfigError, match="unknown constraint family 'feet'; valid: cop"):
