@@ -9,9 +9,10 @@ from steprot.crowd import crowd_for
 from steprot.errors import ConfigError, SolverError
 from steprot.geometry.constraints import Side
 from steprot.mpc.controller import WalkingMPC
-from steprot.mpc.diagnosis import YAW_LEVER, diagnose, elastic_qp, families_of, relax, without
+from steprot.mpc.diagnosis import diagnose
 from steprot.mpc.layout import Iterate, Support
 from steprot.mpc.plan import Footstep, QPStatus
+from steprot.mpc.relaxation import YAW_LEVER, elastic_qp, families_of, relax, without
 from steprot.mpc.settings import MPCSettings, RobotParams
 from steprot.mpc.solvers import solve
 from steprot.scenario import load_scenario

@@ -36,26 +36,19 @@ less than the tolerance) relaxes nothing, and :attr:`Diagnosis.status` says ``OP
 
 from __future__ import annotations
 
-import math
 import time
-from collections.abc import Iterable, Mapping
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
-from steprot.errors import ConfigError
 from steprot.mpc.plan import QPStatus
-from steprot.mpc.qp import QP, BoundSource
+from steprot.mpc.qp import QP
+from steprot.mpc.relaxation import YAW_LEVER, elastic_qp, without
 from steprot.mpc.solvers import solve
 
-__all__ = ["YAW_LEVER", "Diagnosis", "diagnose", "elastic_qp", "families_of", "relax", "without"]
+__all__ = ["Diagnosis", "diagnose"]
 
-YAW_LEVER = 0.1
-"""Default ``ℓ`` [m/rad]: about half a foot's length."""
-_REGULARISATION = 1e-6  # weight of the QP's own objective in the elastic one
-_SLACK_REGULARISATION = 1e-6  # [1/m], weight of ½ s_f²
 _ACTIVE = 1e-7  # [m] a row of the elastic solution this close to its bound is active
-_BOUNDS = "bounds"  # the one bound source of a QP built without QP.bounds (columns in [m])
 
 
 @dataclass(frozen=True)
@@ -98,171 +91,6 @@ class Diagnosis:
         if self.sufficient is None:
             return f"relax {amounts}"
         return f"relax {amounts}; sufficient alone: {', '.join(self.sufficient) or 'none'}"
-
-
-def families_of(qp: QP) -> tuple[str, ...]:
-    """The QP's constraint families: the row families that have rows, then bound sources."""
-    names = [name for name, rows in qp.rows.items() if len(rows)]
-    for name, source in _sources(qp).items():
-        if np.isfinite(source.lower).any() or np.isfinite(source.upper).any():
-            names.append(name)
-    return tuple(names)
-
-
-def relax(qp: QP, amounts: Mapping[str, float], *, yaw_lever: float = YAW_LEVER) -> QP:
-    """The QP with the bounds of some families moved outwards.
-
-    Args:
-        qp: The problem.
-        amounts: Family → relaxation, in the units of :attr:`Diagnosis.relaxed`; ``inf``
-            deletes the family's rows and drops its bounds.
-        yaw_lever: ``ℓ`` [m/rad] by which ``"first_step"`` relaxes its yaw bound.
-
-    Returns:
-        The relaxed :class:`QP`; its ``rows`` index the rows it kept.
-
-    Raises:
-        ConfigError: An unknown family (the message lists the QP's) or a negative amount.
-    """
-    _check_lever(yaw_lever)
-    sources = _sources(qp)
-    for name, amount in amounts.items():
-        if name not in qp.rows and name not in sources:
-            valid = ", ".join([*qp.rows, *sources])
-            raise ConfigError(f"unknown constraint family {name!r}; valid: {valid}", field=name)
-        if not amount >= 0.0:
-            raise ConfigError(f"relaxation of {name!r} = {amount!r} must be >= 0", field=name)
-    lower, upper = qp.lower.copy(), qp.upper.copy()
-    keep = np.ones(qp.A.shape[0], dtype=bool)
-    for name in amounts.keys() & qp.rows.keys():
-        family, amount = qp.rows[name], amounts[name]
-        if math.isinf(amount):
-            keep[family] = False
-        else:
-            lower[family] -= amount
-            upper[family] += amount
-    yaw = set(sources["intervals"].columns.tolist()) if "intervals" in sources else set()
-    kept: dict[str, BoundSource] = {}
-    for name, src in sources.items():
-        amount = amounts.get(name, 0.0)
-        if amount == 0.0:
-            kept[name] = src
-        elif math.isfinite(amount):
-            # The intervals' amount is in radians already; another source's is in metres.
-            k = np.array([1.0 / yaw_lever if c in yaw else 1.0 for c in src.columns.tolist()])
-            if name == "intervals":
-                k[:] = 1.0
-            kept[name] = BoundSource(src.columns, src.lower - k * amount, src.upper + k * amount)
-    lb = np.full(qp.n_variables, -np.inf)
-    ub = np.full(qp.n_variables, np.inf)
-    for src in kept.values():
-        lb[src.columns] = np.maximum(lb[src.columns], src.lower)
-        ub[src.columns] = np.minimum(ub[src.columns], src.upper)
-    if keep.all():
-        rows, A = qp.rows, qp.A
-    else:
-        new_index = np.cumsum(keep) - 1
-        rows = {name: new_index[r] for name, r in qp.rows.items() if keep[r].all()}
-        A, lower, upper = np.asfortranarray(qp.A[keep]), lower[keep], upper[keep]
-    finite = [int(np.count_nonzero(np.isfinite(v))) for v in (lower, upper, lb, ub)]
-    return replace(
-        qp,
-        A=A,
-        lower=lower,
-        upper=upper,
-        lb=lb,
-        ub=ub,
-        rows=rows,
-        bounds=kept if qp.bounds else {},
-        n_constraints=sum(finite),  # one-sided inequalities, as QP.n_constraints counts
-    )
-
-
-def without(qp: QP, removed: Iterable[str]) -> QP:
-    """The QP without the rows and bounds of the ``removed`` families (see :func:`relax`)."""
-    return relax(qp, dict.fromkeys(removed, math.inf))
-
-
-def elastic_qp(qp: QP, *, yaw_lever: float = YAW_LEVER) -> tuple[QP, tuple[str, ...]]:
-    """The elastic problem of a QP: one slack per family, their sum minimised.
-
-    Over ``(z, s)``: ``min Σ_f s_f + ε (½ zᵀ H z + gᵀ z) + ε_s ½ |s|²`` subject to
-    ``lower_r - s_f <= A_r z <= upper_r + s_f`` for every row ``r`` of family ``f``,
-    ``lower_c - k_c s_b <= z_c <= upper_c + k_c s_b`` for every bounded column ``c`` of bound
-    source ``b`` (``k_c = 1/ℓ`` on a yaw, 1 otherwise) and ``s >= 0``. A two-sided row
-    becomes two one-sided rows, the slack entering them with opposite signs.
-
-    Args:
-        qp: The problem.
-        yaw_lever: ``ℓ`` [m/rad].
-
-    Returns:
-        The elastic :class:`QP` (``rows`` gives each family's rows; the last
-        ``len(names)`` variables are the slacks [m]) and the family of each slack.
-    """
-    _check_lever(yaw_lever)
-    names = families_of(qp)
-    n, nf = qp.n_variables, len(names)
-    sources = _sources(qp)
-    family = np.full(qp.A.shape[0], -1)  # (m,) slack of each row
-    for i, name in enumerate(names):
-        if name in qp.rows:
-            family[qp.rows[name]] = i
-    up = np.flatnonzero(np.isfinite(qp.upper) & (family >= 0))
-    down = np.flatnonzero(np.isfinite(qp.lower) & (family >= 0))
-    yaw = set(sources["intervals"].columns.tolist()) if "intervals" in sources else set()
-    bound_rows = [  # (slack, column, k_c, bound, +1 for an upper bound, -1 for a lower)
-        (i, c, 1.0 / yaw_lever if c in yaw else 1.0, value, sign)
-        for i, name in enumerate(names)
-        if name in sources
-        for c, lo, hi in zip(
-            sources[name].columns.tolist(),
-            sources[name].lower.tolist(),
-            sources[name].upper.tolist(),
-            strict=True,
-        )
-        for value, sign in ((hi, 1.0), (lo, -1.0))
-        if math.isfinite(value)
-    ]
-    nu, nd, nb = len(up), len(down), len(bound_rows)
-    A = np.zeros((nu + nd + nb, n + nf), order="F")  # qpmad reads it column-major
-    A[:nu, :n] = qp.A[up]
-    A[nu : nu + nd, :n] = qp.A[down]
-    A[np.arange(nu), n + family[up]] = -1.0
-    A[nu + np.arange(nd), n + family[down]] = 1.0
-    lower = np.full(nu + nd + nb, -np.inf)
-    upper = np.full(nu + nd + nb, np.inf)
-    upper[:nu] = qp.upper[up]
-    lower[nu : nu + nd] = qp.lower[down]
-    row_family = np.concatenate([family[up], family[down], np.zeros(nb, int)])
-    for r, (i, c, k, value, sign) in enumerate(bound_rows, start=nu + nd):
-        A[r, c] = 1.0
-        A[r, n + i] = -sign * k
-        (upper if sign > 0 else lower)[r] = value
-        row_family[r] = i
-    order = np.argsort(row_family, kind="stable")
-    split = np.cumsum(np.bincount(row_family, minlength=nf))[:-1]
-
-    eps, eps_s = _REGULARISATION, _SLACK_REGULARISATION
-    H = np.zeros((n + nf, n + nf))
-    H[:n, :n] = eps * qp.H
-    H[n:, n:] = eps_s * np.eye(nf)
-    factor = np.zeros((n + nf, n + nf))  # inverse Cholesky factor of H, still triangular
-    factor[:n, :n] = qp.hessian_factor / math.sqrt(eps)
-    factor[n:, n:] = np.eye(nf) / math.sqrt(eps_s)
-    elastic = QP(
-        H=H,
-        g=np.concatenate([eps * qp.g, np.ones(nf)]),
-        A=A,
-        lower=lower,
-        upper=upper,
-        lb=np.concatenate([np.full(n, -np.inf), np.zeros(nf)]),
-        ub=np.full(n + nf, np.inf),
-        rows=dict(zip(names, np.split(order, split), strict=True)),
-        hessian_factor=factor,
-        n_constraints=nu + nd + nb + nf,
-    )
-    return elastic, names
 
 
 def diagnose(
@@ -331,20 +159,3 @@ def _sufficient(
         if alone or solve(without(qp, [name]), solver).status is QPStatus.OPTIMAL:
             found.append(name)
     return tuple(found)
-
-
-def _sources(qp: QP) -> dict[str, BoundSource]:
-    """The QP's bound sources; one named ``"bounds"`` when the QP does not say."""
-    if qp.bounds:
-        return qp.bounds
-    cols = np.flatnonzero(np.isfinite(qp.lb) | np.isfinite(qp.ub))
-    return {_BOUNDS: BoundSource(cols, qp.lb[cols], qp.ub[cols])} if len(cols) else {}
-
-
-def _check_lever(yaw_lever: float) -> None:
-    if not (isinstance(yaw_lever, (int, float)) and math.isfinite(yaw_lever) and yaw_lever > 0):
-        raise ConfigError(
-            f"yaw_lever = {yaw_lever!r} is invalid: it must be a finite number > 0 [m/rad]",
-            field="yaw_lever",
-            value=yaw_lever,
-        )
