@@ -31,12 +31,19 @@ def _walking(speed: float) -> np.ndarray:
     return state
 
 
+def _keep_qps(mpc: WalkingMPC) -> list:
+    """Subscribe to the MPC's QPs: the list fills with (qp, solution or None) per QP."""
+    qps: list = []
+    mpc.qp_observers.append(lambda qp, result: qps.append((qp, result.x)))
+    return qps
+
+
 def _first_qp(mpc: WalkingMPC, state: np.ndarray, phase: int, **crowd):
     """The first QP of a cold MPC step from ``state`` on the right foot (ċ_ref: its speed)."""
-    mpc.keep_qps = True
+    qps = _keep_qps(mpc)
     mpc.reset()
     mpc.step(state, RIGHT_FOOT, phase, state[:, 1], **crowd)
-    return mpc.last_qps[0][0]
+    return qps[0][0]
 
 
 def _status(qp, solver: str = "qpmad") -> QPStatus:
@@ -133,12 +140,13 @@ def test_qp_bounds_name_their_sources():
     """``QP.bounds``: the yaw intervals and the first step's box, whose intersection is
     ``lb, ub``; without a box only the intervals."""
     mpc = WalkingMPC(MPCSettings(step_retarget=0.01))
-    mpc.keep_qps = True
+    qps = _keep_qps(mpc)
     mpc.step(_walking(0.3), RIGHT_FOOT, 0, (0.3, 0.0))
-    [(cold, _)] = mpc.last_qps
+    [(cold, _)] = qps
     assert set(cold.bounds) == {"intervals"}
+    qps.clear()
     mpc.step(_walking(0.3), RIGHT_FOOT, 1, (0.3, 0.0))
-    [(qp, _)] = mpc.last_qps
+    [(qp, _)] = qps
     assert set(qp.bounds) == {"intervals", "first_step"}
     lay = mpc.layout
     np.testing.assert_array_equal(qp.bounds["intervals"].columns, np.arange(40, 42))
@@ -154,10 +162,11 @@ def test_qp_bounds_name_their_sources():
     assert families_of(qp)[-2:] == ("intervals", "first_step")
     # Locked (the last 2 samples of a swing): the yaw is in both sources, each keeps its own.
     mpc = WalkingMPC(MPCSettings(step_lock=2))
-    mpc.keep_qps = True
+    qps = _keep_qps(mpc)
     for phase in range(7):
+        qps.clear()
         plan = mpc.step(_walking(0.3), RIGHT_FOOT, phase, (0.3, 0.0))
-    [(qp, _)] = mpc.last_qps
+    [(qp, _)] = qps
     intervals = qp.bounds["intervals"]
     assert (intervals.lower[0], intervals.upper[0]) == plan.footsteps[1].interval
     assert qp.bounds["first_step"].upper[2] - qp.bounds["first_step"].lower[2] < 1e-8
@@ -185,19 +194,14 @@ def test_every_infeasible_qp_of_a_talos_crowd_walk_is_explained():
     """The reduced closed loop with the Talos profile through crowd 0 of scenario A: every
     QP the MPC found infeasible has a diagnosis that explains it."""
 
-    class Recording(WalkingMPC):
-        def step(self, *args, **kwargs):
-            plan = super().step(*args, **kwargs)
-            self.seen.extend(qp for qp, x in self.last_qps if x is None)
-            return plan
-
     scenario = load_scenario("scenario_a")
-    mpc = Recording(talos_mpc())
-    mpc.keep_qps, mpc.seen = True, []
+    mpc = WalkingMPC(talos_mpc())
+    seen: list = []
+    mpc.qp_observers.append(lambda qp, result: seen.append(qp) if result.x is None else None)
     crowd = crowd_for(scenario.crowd, scenario.seed, 0)
     simulate(mpc, duration=8.0, crowd=crowd, stop_on_event=False)
-    assert len(mpc.seen) > 10
-    for k, qp in enumerate(mpc.seen):
+    assert len(seen) > 10
+    for k, qp in enumerate(seen):
         d = diagnose(qp)
         assert d.status is QPStatus.INFEASIBLE
         assert _status(without(qp, d.causes)) is QPStatus.OPTIMAL

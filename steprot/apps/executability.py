@@ -110,12 +110,10 @@ def sweep(args: argparse.Namespace) -> list[dict[str, Any]]:
 
 def plot(rows: list[dict[str, Any]], path: str | Path) -> Path:
     """Planned vs executed yaw change per step, pass/fail marked; margins below."""
-    import matplotlib
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, (ax, bx) = plt.subplots(1, 2, figsize=(9, 3.6), dpi=90)
+    fig = Figure(figsize=(9, 3.6), dpi=90)
+    ax, bx = fig.subplots(1, 2)
     for r in rows:
         style = dict(
             marker="o" if r["passed"] else "x", color="tab:green" if r["passed"] else "tab:red"
@@ -134,7 +132,7 @@ def plot(rows: list[dict[str, Any]], path: str | Path) -> Path:
     bx.axhline(0.0, color="k", lw=0.8)
     fig.tight_layout()
     fig.savefig(path)
-    plt.close(fig)
+
     return Path(path)
 
 

@@ -1,6 +1,7 @@
 """The paper's figures: Fig. 4 (footsteps in a crowd) and Fig. 5 (rates vs Δθ).
 
-Matplotlib runs headless (Agg) and figures come back as PNG bytes, written atomically by the
+Figures are drawn on matplotlib ``Figure`` objects, without pyplot, so importing this module
+never switches the user's backend; they come back as PNG bytes, written atomically by the
 caller.
 """
 
@@ -11,23 +12,20 @@ import math
 from collections.abc import Sequence
 
 import matplotlib
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle, Polygon
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-from matplotlib.patches import Polygon  # noqa: E402
-
-from steprot.campaign.summary import GroupSummary  # noqa: E402
-from steprot.geometry.constraints import Side  # noqa: E402
-from steprot.mpc.settings import MPCSettings  # noqa: E402
-from steprot.sim.reduced import ReducedRun  # noqa: E402
+from steprot.campaign.summary import GroupSummary
+from steprot.geometry.constraints import Side
+from steprot.mpc.settings import MPCSettings
+from steprot.sim.reduced import ReducedRun
 
 
 def _png(fig: Figure, dpi: int) -> bytes:
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=dpi)
-    plt.close(fig)
     return buffer.getvalue()
 
 
@@ -47,7 +45,8 @@ def fig5(groups: Sequence[GroupSummary], *, title: str = "", dpi: int = 110) -> 
         ("collision", "collision rate"),
         ("failure", "failure rate (non-previewed)"),
     )
-    fig, axes = plt.subplots(1, 3, figsize=(12, 3.8), constrained_layout=True)
+    fig = Figure(figsize=(12, 3.8), layout="constrained")
+    axes = fig.subplots(1, 3)
     lines = sorted({(g.method, g.iterations) for g in groups})
     styles = {"safe": "-", "sqp": "--"}
     markers = {"safe": "o", "sqp": "s"}
@@ -109,30 +108,11 @@ def fig4(
     Returns:
         PNG bytes.
     """
-    r = settings.robot
-    fig, ax = plt.subplots(figsize=(10, 5.6), constrained_layout=True)
-    peds = run.pedestrians  # (T + 1, K, 2)
-    for k in range(peds.shape[1]):
-        ax.plot(peds[:, k, 0], peds[:, k, 1], color="0.7", linewidth=0.8, zorder=1)
-        ax.plot(*peds[0, k], marker="x", color="0.5", markersize=4, zorder=1)
-    # Where everybody was every 4 s, in matching colours: who passed whom, and when.
-    every = max(1, int(round(4.0 / (run.times[1] - run.times[0])))) if len(run.times) > 1 else 1
-    marks = np.arange(0, len(run.times), every)
-    colours_t = plt.cm.viridis(np.linspace(0, 1, len(marks)))
-    for i, colour in zip(marks, colours_t, strict=True):
-        for k in range(peds.shape[1]):
-            ax.add_patch(
-                plt.Circle(
-                    tuple(peds[i, k]),
-                    pedestrian_radius,
-                    color=colour,
-                    alpha=0.4,
-                    zorder=2,
-                    linewidth=0,
-                )
-            )
-        ax.plot(*run.com[i], marker="o", color=colour, markeredgecolor="k", markersize=6, zorder=7)
+    fig = Figure(figsize=(10, 5.6), layout="constrained")
+    ax = fig.subplots()
+    _draw_crowd(ax, run, pedestrian_radius)
     colours = {Side.LEFT: "tab:blue", Side.RIGHT: "tab:red"}
+    r = settings.robot
     for step in run.steps:
         poly = _rectangle(step.position, step.yaw, r.foot_length, r.foot_width)
         ax.add_patch(
@@ -169,3 +149,28 @@ def fig4(
     if title:
         ax.set_title(title)
     return _png(fig, dpi)
+
+
+def _draw_crowd(ax: Axes, run: ReducedRun, pedestrian_radius: float) -> None:
+    """The pedestrians' paths, and where everybody was every 4 s in matching colours."""
+    peds = run.pedestrians  # (T + 1, K, 2)
+    for k in range(peds.shape[1]):
+        ax.plot(peds[:, k, 0], peds[:, k, 1], color="0.7", linewidth=0.8, zorder=1)
+        ax.plot(*peds[0, k], marker="x", color="0.5", markersize=4, zorder=1)
+    # Who passed whom, and when.
+    every = max(1, int(round(4.0 / (run.times[1] - run.times[0])))) if len(run.times) > 1 else 1
+    marks = np.arange(0, len(run.times), every)
+    colours_t = matplotlib.colormaps["viridis"](np.linspace(0, 1, len(marks)))
+    for i, colour in zip(marks, colours_t, strict=True):
+        for k in range(peds.shape[1]):
+            ax.add_patch(
+                Circle(
+                    tuple(peds[i, k]),
+                    pedestrian_radius,
+                    color=colour,
+                    alpha=0.4,
+                    zorder=2,
+                    linewidth=0,
+                )
+            )
+        ax.plot(*run.com[i], marker="o", color=colour, markeredgecolor="k", markersize=6, zorder=7)

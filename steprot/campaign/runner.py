@@ -106,12 +106,8 @@ def run_campaign(
             f"workers = {workers} is invalid: it must be >= 1", field="workers", value=workers
         )
     store = CampaignStore(out_dir, scenario)
-    done = store.open()
     keys = campaign_keys(scenario)
-    wanted = set(keys)
-    for stray in set(done) - wanted:  # only possible if records were copied in by hand
-        log.warning("ignoring the record of %s, not part of this campaign", stray.name)
-        del done[stray]
+    done = _finished(store, keys)
     pending = [
         k for k in keys if k not in done or (save_runs and not store.trajectory_path(k).exists())
     ]
@@ -146,12 +142,29 @@ def run_campaign(
         if close is not None:
             close()  # shuts the pool or cluster down now, also on an interruption
     records = tuple(done[k] for k in keys)
+    groups = _write_tables(store, scenario, records)
+    wall = time.perf_counter() - t0
+    log.info("%s: %d runs (%d executed) in %.1f s", scenario.name, len(records), len(tasks), wall)
+    return CampaignResult(Path(out_dir), records, groups, wall, len(tasks), resumed)
+
+
+def _finished(store: CampaignStore, keys: list[RunKey]) -> dict[RunKey, RunRecord]:
+    """The records already in the store that belong to this campaign."""
+    done = store.open()
+    for stray in set(done) - set(keys):  # only possible if records were copied in by hand
+        log.warning("ignoring the record of %s, not part of this campaign", stray.name)
+        del done[stray]
+    return done
+
+
+def _write_tables(
+    store: CampaignStore, scenario: Scenario, records: tuple[RunRecord, ...]
+) -> tuple[GroupSummary, ...]:
+    """runs.csv, timings.csv, summary.csv/.json and Fig. 5 of every record."""
     groups = tuple(summarise(records))
     store.write("runs.csv", csv_text(RESULT_COLUMNS, (r.row() for r in records)))
     store.write("timings.csv", csv_text(TIMING_COLUMNS, (r.row() for r in records)))
     store.write("summary.csv", csv_text(SUMMARY_COLUMNS, (g.row() for g in groups)))
     store.write("summary.json", json.dumps([g.row() for g in groups], indent=1) + "\n")
     store.write("fig5.png", fig5(groups, title=f"{scenario.name}: {len(records)} runs"))
-    wall = time.perf_counter() - t0
-    log.info("%s: %d runs (%d executed) in %.1f s", scenario.name, len(records), len(tasks), wall)
-    return CampaignResult(Path(out_dir), records, groups, wall, len(tasks), resumed)
+    return groups

@@ -220,56 +220,19 @@ class QPBuilder:
             The :class:`QP`.
         """
         st = self.settings
-        lay = self.layout
-        j = st.free_steps
-        sqp_point = iterate if st.method == "sqp" else None
         H, g, factor = self.objectives[phase].build(
             state, support.position, reference_velocity, iterate.yaws, heading_velocity
         )
         template = self.templates[(phase, support.side)]
-        n_foot = template.n_rows
+        A, lower, upper = self._constraint_rows(
+            template, state, support, intervals, iterate, pedestrians, guess
+        )
+        lb, ub, n_bounds, bounds = self._bounds(intervals, first_step)
         n_ped = pedestrians.shape[0] * st.horizon
-        total = n_foot + n_ped
-        A = np.zeros((total, lay.size), order="F")  # qpmad reads it column-major
-        lower = np.empty(total)
-        upper = np.empty(total)
-        angle = angles(st, support, intervals, iterate)
-        fill_footstep_rows(template, lay, A, lower, upper, angle, state, support, sqp_point)
-        if n_ped:
-            fill_pedestrian_rows(
-                self.pred,
-                lay,
-                A,
-                lower,
-                upper,
-                n_foot,
-                state,
-                pedestrians,
-                guess,
-                st.safety_distance,
-            )
-        lb = self._lb.copy()
-        ub = self._ub.copy()
-        yaw = self._yaw_columns
-        lb[yaw] = intervals[:, 0]
-        ub[yaw] = intervals[:, 1]
-        n_bounds = 2 * j  # finite bounds: the yaw intervals
-        # Copies: the first step's box tightens lb, ub in place below.
-        bounds = {"intervals": BoundSource(self._yaw_indices, lb[yaw].copy(), ub[yaw].copy())}
-        if first_step is not None:
-            cols = self._first_step_columns
-            bounds["first_step"] = BoundSource(
-                self._first_step_indices,
-                np.array(first_step[0], dtype=float),
-                np.array(first_step[1], dtype=float),
-            )
-            lb[cols] = np.maximum(lb[cols], first_step[0])
-            ub[cols] = np.minimum(ub[cols], first_step[1])
-            n_bounds = int(np.isfinite(lb).sum() + np.isfinite(ub).sum())
         key = (phase, support.side, n_ped)
         rows = self._rows_cache.get(key)
         if rows is None:
-            rows = self._rows_cache[key] = self._rows(template, n_ped, j)
+            rows = self._rows_cache[key] = self._rows(template, n_ped, st.free_steps)
         return QP(
             H=H,
             g=g,
@@ -283,6 +246,64 @@ class QPBuilder:
             n_constraints=template.n_one_sided + n_ped + n_bounds,
             bounds=bounds,
         )
+
+    def _constraint_rows(
+        self,
+        template: RowTemplate,
+        state: np.ndarray,
+        support: Support,
+        intervals: np.ndarray,
+        iterate: Iterate,
+        pedestrians: np.ndarray,
+        guess: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``A, lower, upper``: the template's footstep rows, then the pedestrian rows."""
+        st, lay = self.settings, self.layout
+        n_foot = template.n_rows
+        total = n_foot + pedestrians.shape[0] * st.horizon
+        A = np.zeros((total, lay.size), order="F")  # qpmad reads it column-major
+        lower = np.empty(total)
+        upper = np.empty(total)
+        angle = angles(st, support, intervals, iterate)
+        sqp_point = iterate if st.method == "sqp" else None
+        fill_footstep_rows(template, lay, A, lower, upper, angle, state, support, sqp_point)
+        if pedestrians.shape[0]:
+            fill_pedestrian_rows(
+                self.pred,
+                lay,
+                A,
+                lower,
+                upper,
+                n_foot,
+                state,
+                pedestrians,
+                guess,
+                st.safety_distance,
+            )
+        return A, lower, upper
+
+    def _bounds(
+        self,
+        intervals: np.ndarray,
+        first_step: tuple[npt.ArrayLike, npt.ArrayLike] | None,
+    ) -> tuple[np.ndarray, np.ndarray, int, dict[str, BoundSource]]:
+        """``lb, ub``, their number of finite sides and their sources (:attr:`QP.bounds`)."""
+        lb = self._lb.copy()
+        ub = self._ub.copy()
+        yaw = self._yaw_columns
+        lb[yaw] = intervals[:, 0]
+        ub[yaw] = intervals[:, 1]
+        n_bounds = 2 * self.settings.free_steps  # finite bounds: the yaw intervals
+        # Views of arrays that are made afresh at every step and never written to.
+        bounds = {"intervals": BoundSource(self._yaw_indices, intervals[:, 0], intervals[:, 1])}
+        if first_step is not None:
+            low, high = (np.asarray(v, dtype=float) for v in first_step)
+            bounds["first_step"] = BoundSource(self._first_step_indices, low, high)
+            cols = self._first_step_columns
+            lb[cols] = np.maximum(lb[cols], low)
+            ub[cols] = np.minimum(ub[cols], high)
+            n_bounds = int(np.isfinite(lb).sum() + np.isfinite(ub).sum())
+        return lb, ub, n_bounds, bounds
 
     @staticmethod
     def _rows(template: RowTemplate, n_ped: int, j: int) -> dict[str, np.ndarray]:

@@ -27,6 +27,7 @@ The fixed support foot's yaw is known, so its rows are exact in both methods.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -58,12 +59,85 @@ class RowTemplate:
     """
 
     def __init__(self, settings: MPCSettings, pred: Prediction, phase: int, support_side: int):
-        st, r = settings, settings.robot
-        n, j = st.horizon, st.free_steps
+        st = settings
+        self.n_ends = 2 if st.method == "safe" and st.dtheta > 0 else 1
+        layout = _Slots(st.horizon, st.free_steps, self.n_ends)
+        on = step_of_sample(phase, st.horizon, st.samples_per_step, st.free_steps)
+        sizes = _Sizes.of(st, support_side)
+        blocks = [
+            layout.points("cop", pred.cop_jerk, pred.cop_state, on, sizes.foot),
+            layout.points("com", pred.pos_jerk, pred.pos_state, on, sizes.com_box),
+            # The robot may ask the capture point to stop a margin inside the last foot.
+            layout.points(
+                "capture",
+                pred.capture_jerk[None, :],
+                pred.capture_state[None, :],
+                np.array([st.free_steps]),
+                sizes.capture,
+            ),
+            *layout.next_foot(sizes),
+        ]
+        self.family_rows: dict[str, np.ndarray] = {}
+        start = 0
+        for block in blocks:
+            self.family_rows[block.family] = np.arange(start, start + len(block.upper))
+            start += len(block.upper)
+        self.axis_map = np.vstack([b.axis_map for b in blocks])
+        self.state_rows = np.vstack([b.state_rows for b in blocks])
+        step_all = np.concatenate([b.step for b in blocks])
+        self.slot = np.concatenate([b.slot for b in blocks])
+        self.offset = np.concatenate([b.offset for b in blocks])
+        self.lower = np.concatenate([b.lower for b in blocks])
+        self.upper = np.concatenate([b.upper for b in blocks])
+        # Crossing rows take s_k as reference: fixed when k = 0. Point rows: when on s_0.
+        self.fixed = (step_all == 0).astype(float)
+        self.yaw_step = step_all
+        # State and support enter through one product: [state_rows, -fixed] @ [x0ᵀ; s_0].
+        self.affine = np.column_stack([self.state_rows, -self.fixed])  # (R, 4)
+        self.free_rows = np.nonzero(step_all > 0)[0]
+        self.n_rows = len(self.upper)
+        # One-sided rows a solver without two-sided rows needs (finite sides).
+        self.n_one_sided = int(np.isfinite(self.lower).sum() + np.isfinite(self.upper).sum())
+
+
+class _Block(NamedTuple):
+    """Rows of one family (see :class:`RowTemplate` for the meaning of each array)."""
+
+    family: str
+    axis_map: np.ndarray  # (R, N + J)
+    state_rows: np.ndarray  # (R, 3)
+    step: np.ndarray  # (R,) reference footstep
+    slot: np.ndarray  # (R,) angle slot
+    offset: np.ndarray  # (R,) [rad]
+    lower: np.ndarray  # (R,)
+    upper: np.ndarray  # (R,)
+
+
+class _Rect(NamedTuple):
+    """Half-length along a footstep and lateral bounds, per footstep (support first)."""
+
+    half_length: np.ndarray  # (J + 1,)
+    lateral_lo: np.ndarray  # (J + 1,)
+    lateral_hi: np.ndarray  # (J + 1,)
+
+
+class _Sizes(NamedTuple):
+    """The rectangles and distances of one method and support side."""
+
+    foot: _Rect  # CoP in the foot (6)/(8)
+    com_box: _Rect  # CoM box (10)/(11)
+    capture: _Rect  # terminal capture point (15)/(16)
+    distance: float  # leg-crossing distance: d of (5) (safe), the separation (SQP)
+    shrink: float  # cos(Δθ/2) on a free step's cosine upper bounds (safe), else 1
+    step_width: float  # largest lateral distance between consecutive feet [m], inf if none
+    step_forward: float  # largest forward offset along the previous foot [m]
+    step_backward: float  # largest backward offset [m]
+    sides: np.ndarray  # (J + 1,) +1 left, -1 right
+
+    @classmethod
+    def of(cls, st: MPCSettings, support_side: int) -> _Sizes:
+        r, j = st.robot, st.free_steps
         safe = st.method == "safe"
-        self.n_ends = 2 if safe and st.dtheta > 0 else 1
-        on = step_of_sample(phase, n, st.samples_per_step, j)
-        sides = support_side * (-1.0) ** np.arange(j + 1)
         if safe:
             foot_l, foot_w = st.reduced_foot
             box_w = st.reduced_stride_width
@@ -75,135 +149,107 @@ class RowTemplate:
         half_l = np.array([r.foot_length] + [foot_l] * j) / 2
         half_w = np.array([r.foot_width] + [foot_w] * j) / 2
         widths = np.array([r.stride_width] + [box_w] * j)
+        sides = support_side * (-1.0) ** np.arange(j + 1)
         inner = -sides > 0  # the CoM box is y' in [0, W] above a right foot, [-W, 0] a left
-        box_lo = np.where(inner, 0.0, -widths)
-        box_hi = np.where(inner, widths, 0.0)
-        half_len = np.full(j + 1, r.stride_length / 2)
-
-        # (family, axis map, state rows, footstep, angle slot, offset, lower, upper)
-        blocks: list[
-            tuple[
-                str,
-                np.ndarray,
-                np.ndarray,
-                np.ndarray,
-                np.ndarray,
-                np.ndarray,
-                np.ndarray,
-                np.ndarray,
-            ]
-        ] = []
-
-        def slots_of(step: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            """Repeat each entry per angle of its footstep; return (steps, slots)."""
-            reps = np.where(step == 0, 1, self.n_ends)
-            stp = np.repeat(step, reps)
-            e = np.concatenate([np.arange(k) for k in reps])
-            return stp, np.where(stp == 0, 0, 1 + (stp - 1) * self.n_ends + e)
-
-        def rect(
-            name: str,
-            jerk: np.ndarray,
-            state: np.ndarray,
-            step: np.ndarray,
-            hx: np.ndarray,
-            lo: np.ndarray,
-            hi: np.ndarray,
-        ) -> None:
-            # Point rows (jerk, state maps) on footstep `step`: length and width per angle.
-            idx = np.repeat(np.arange(len(step)), np.where(step == 0, 1, self.n_ends))
-            stp, slot = slots_of(step)
-            k = len(stp)
-            amap = np.zeros((k, n + j))
-            amap[:, :n] = jerk[idx]
-            free = stp > 0
-            amap[free, n + stp[free] - 1] = -1.0
-            blocks.append(
-                (
-                    name,
-                    np.tile(amap, (2, 1)),
-                    np.tile(state[idx], (2, 1)),
-                    np.tile(stp, 2),
-                    np.tile(slot, 2),
-                    np.repeat(_AXES, k),
-                    np.concatenate([-hx[stp], lo[stp]]),
-                    np.concatenate([hx[stp], hi[stp]]),
-                )
-            )
-
-        rect("cop", pred.cop_jerk, pred.cop_state, on, half_l, -half_w, half_w)
-        rect("com", pred.pos_jerk, pred.pos_state, on, half_len, box_lo, box_hi)
-        # The robot may ask the capture point to stop a margin inside the last foot.
-        cap_l = half_l - r.capture_margin
-        cap_w = half_w - r.capture_margin
-        rect(
-            "capture",
-            pred.capture_jerk[None, :],
-            pred.capture_state[None, :],
-            np.array([j]),
-            cap_l,
-            -cap_w,
-            cap_w,
+        box = _Rect(
+            np.full(j + 1, r.stride_length / 2),
+            np.where(inner, 0.0, -widths),
+            np.where(inner, widths, 0.0),
         )
-        # Leg crossing: q = s_{k+1}, reference s_k, for every angle of footstep k < J.
-        stp, slot = slots_of(np.arange(j))
+        cap_l, cap_w = half_l - r.capture_margin, half_w - r.capture_margin
+        return cls(
+            foot=_Rect(half_l, -half_w, half_w),
+            com_box=box,
+            capture=_Rect(cap_l, -cap_w, cap_w),
+            distance=dist,
+            shrink=math.cos(st.dtheta / 2) if safe else 1.0,
+            step_width=np.inf if r.step_width is None else r.step_width,
+            step_forward=np.inf if r.step_forward is None else r.step_forward,
+            step_backward=np.inf if r.step_backward is None else r.step_backward,
+            sides=sides,
+        )
+
+
+class _Slots:
+    """Which angles a row of a footstep uses: the support's yaw, or a free step's ends."""
+
+    def __init__(self, horizon: int, free_steps: int, n_ends: int):
+        self.n, self.j, self.n_ends = horizon, free_steps, n_ends
+
+    def expand(self, step: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Repeat each entry per angle of its footstep: (source index, steps, slots)."""
+        reps = np.where(step == 0, 1, self.n_ends)
+        index = np.repeat(np.arange(len(step)), reps)
+        stp = np.repeat(step, reps)
+        e = np.concatenate([np.arange(k) for k in reps])
+        return index, stp, np.where(stp == 0, 0, 1 + (stp - 1) * self.n_ends + e)
+
+    def points(
+        self, family: str, jerk: np.ndarray, state: np.ndarray, step: np.ndarray, rect: _Rect
+    ) -> _Block:
+        """A point (CoP, CoM, capture point) in a rectangle on footstep ``step``.
+
+        Its length and width rows, per angle of the footstep.
+        """
+        n, j = self.n, self.j
+        idx, stp, slot = self.expand(step)
+        k = len(stp)
+        amap = np.zeros((k, n + j))
+        amap[:, :n] = jerk[idx]
+        free = stp > 0
+        amap[free, n + stp[free] - 1] = -1.0
+        return _Block(
+            family,
+            np.tile(amap, (2, 1)),
+            np.tile(state[idx], (2, 1)),
+            np.tile(stp, 2),
+            np.tile(slot, 2),
+            np.repeat(_AXES, k),
+            np.concatenate([-rect.half_length[stp], rect.lateral_lo[stp]]),
+            np.concatenate([rect.half_length[stp], rect.lateral_hi[stp]]),
+        )
+
+    def next_foot(self, sizes: _Sizes) -> list[_Block]:
+        """Where foot k + 1 may go from foot k, for every angle of footstep k < J.
+
+        The leg crossing (2)/(4) and, when the robot has one, its step box.
+        """
+        n, j = self.n, self.j
+        _, stp, slot = self.expand(np.arange(j))
         amap = np.zeros((len(stp), n + j))
         amap[np.arange(len(stp)), n + stp] = 1.0  # + s_{k+1}
         free = stp > 0
         amap[np.nonzero(free)[0], n + stp[free] - 1] = -1.0  # - s_k
         # Upper bounds of a cosine in the yaw of a free step shrink by cos(Δθ/2) (safe).
-        shrink = np.where(stp > 0, math.cos(st.dtheta / 2) if safe else 1.0, 1.0)
-        far = np.inf if r.step_width is None else r.step_width
-        blocks.append(
-            (
+        shrink = np.where(stp > 0, sizes.shrink, 1.0)
+        zeros = np.zeros((len(stp), 3))
+        blocks = [
+            _Block(
                 "crossing",
                 amap,
-                np.zeros((len(stp), 3)),
+                zeros,
                 stp,
                 slot,
                 # The row's direction points away from the next foot's side: d(.)ᵀΔs <= -d.
-                np.where(sides[stp] > 0, np.pi / 2, -np.pi / 2),
-                -far * shrink,
-                np.full(len(stp), -dist),
+                np.where(sizes.sides[stp] > 0, np.pi / 2, -np.pi / 2),
+                -sizes.step_width * shrink,
+                np.full(len(stp), -sizes.distance),
             )
-        )
-        if r.step_forward is not None or r.step_backward is not None:
-            fwd = np.inf if r.step_forward is None else r.step_forward
-            back = np.inf if r.step_backward is None else r.step_backward
+        ]
+        if math.isfinite(sizes.step_forward) or math.isfinite(sizes.step_backward):
             blocks.append(
-                (
+                _Block(
                     "step",
                     amap,
-                    np.zeros((len(stp), 3)),
+                    zeros,
                     stp,
                     slot,
                     np.zeros(len(stp)),
-                    -back * shrink,
-                    fwd * shrink,
+                    -sizes.step_backward * shrink,
+                    sizes.step_forward * shrink,
                 )
             )
-
-        self.family_rows: dict[str, np.ndarray] = {}
-        start = 0
-        for name, amap, *_ in blocks:
-            self.family_rows[name] = np.arange(start, start + len(amap))
-            start += len(amap)
-        self.axis_map = np.vstack([b[1] for b in blocks])
-        self.state_rows = np.vstack([b[2] for b in blocks])
-        step_all = np.concatenate([b[3] for b in blocks])
-        self.slot = np.concatenate([b[4] for b in blocks])
-        self.offset = np.concatenate([b[5] for b in blocks])
-        self.lower = np.concatenate([b[6] for b in blocks])
-        self.upper = np.concatenate([b[7] for b in blocks])
-        # Crossing rows take s_k as reference: fixed when k = 0. Point rows: when on s_0.
-        self.fixed = (step_all == 0).astype(float)
-        self.yaw_step = step_all
-        # State and support enter through one product: [state_rows, -fixed] @ [x0ᵀ; s_0].
-        self.affine = np.column_stack([self.state_rows, -self.fixed])  # (R, 4)
-        self.free_rows = np.nonzero(step_all > 0)[0]
-        self.n_rows = len(self.upper)
-        # One-sided rows a solver without two-sided rows needs (finite sides).
-        self.n_one_sided = int(np.isfinite(self.lower).sum() + np.isfinite(self.upper).sum())
+        return blocks
 
 
 def angles(

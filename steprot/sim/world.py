@@ -109,6 +109,27 @@ def build_world_spec(
         if not value > 0.0:
             raise ConfigError(f"{name} must be > 0 m, got {value}", field=name, value=value)
     spec = talos.load_spec(robot_path)
+    _add_floor_and_lights(spec)
+    for k in range(n_pedestrians):
+        body = spec.worldbody.add_body(
+            name=f"pedestrian_{k}",
+            mocap=True,
+            pos=[*PARKED_XY, 0.5 * pedestrian_height],
+        )
+        body.add_geom(
+            name=f"pedestrian_{k}",
+            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+            size=[pedestrian_radius, 0.5 * pedestrian_height, 0.0],
+            contype=0,
+            conaffinity=0,
+            group=1,
+            rgba=[0.9, 0.45, 0.1, 0.8],
+        )
+    return spec
+
+
+def _add_floor_and_lights(spec: mujoco.MjSpec) -> None:
+    """The floor (the robot file has none: Menagerie habit, scenes add it), sky and lights."""
     # The robot file has no floor (Menagerie habit: scenes add it); add the world here.
     spec.worldbody.add_geom(
         name=FLOOR_GEOM,
@@ -152,22 +173,6 @@ def build_world_spec(
     sun = spec.worldbody.add_light(name="sun", pos=[0.0, 0.0, 5.0], dir=[0.3, 0.2, -1.0])
     sun.type = mujoco.mjtLightType.mjLIGHT_DIRECTIONAL
     sun.castshadow = False  # shadow acne on the floor with the small extent above
-    for k in range(n_pedestrians):
-        body = spec.worldbody.add_body(
-            name=f"pedestrian_{k}",
-            mocap=True,
-            pos=[*PARKED_XY, 0.5 * pedestrian_height],
-        )
-        body.add_geom(
-            name=f"pedestrian_{k}",
-            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-            size=[pedestrian_radius, 0.5 * pedestrian_height, 0.0],
-            contype=0,
-            conaffinity=0,
-            group=1,
-            rgba=[0.9, 0.45, 0.1, 0.8],
-        )
-    return spec
 
 
 def build_world(
