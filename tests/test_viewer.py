@@ -278,13 +278,12 @@ def test_live_view_in_browser(browser: Any, walk_runner: WalkRunner) -> None:
             nodes.box.visible = False
         time.sleep(0.5)
         hidden = render(client)
-        orange = (
-            (shown[..., 0] > 170)
-            & (shown[..., 1] > 60)
-            & (shown[..., 1] < 200)
-            & (shown[..., 2] < 100)
-        )
-        assert orange.sum() > 20  # planned footsteps, drawn (255, 140, 0)
+        # Planned footsteps are drawn (255, 140, 0), blended with the floor: count the pixels
+        # that hiding them changed and that have an orange hue (R > G > B, R well above B).
+        changed = np.linalg.norm(shown - hidden, axis=-1) > 30.0
+        r, g, b = shown[..., 0], shown[..., 1], shown[..., 2]
+        orange = changed & (r - b > 80.0) & (r >= g) & (g > b)
+        assert orange.sum() > 40, orange.sum()  # ~80 seen: two steps of ~10 x 7 px
         assert np.abs(shown - hidden).mean() > 1.0
     finally:
         page.close()

@@ -35,7 +35,7 @@ from steprot import __version__
 from steprot.campaign.execute import RunOutput
 from steprot.campaign.records import RunKey, RunRecord, format_value
 from steprot.errors import ConfigError
-from steprot.scenario import REPO_ROOT, Scenario
+from steprot.scenario import Scenario
 
 log = logging.getLogger(__name__)
 
@@ -82,16 +82,21 @@ def provenance() -> dict[str, Any]:
         "git_revision": "unknown",
         "git_dirty": None,
     }
+    # The revision of the source tree the package runs from, if it runs from a git clone
+    # (editable install); an installed wheel has none.
+    source = Path(__file__).resolve().parents[2]
+    if not (source / ".git").exists():
+        return info
     try:
         rev = subprocess.run(
-            ["git", "-C", str(REPO_ROOT), "rev-parse", "HEAD"],
+            ["git", "-C", str(source), "rev-parse", "HEAD"],
             capture_output=True,
             text=True,
             check=True,
             timeout=10,
         )
         status = subprocess.run(
-            ["git", "-C", str(REPO_ROOT), "status", "--porcelain", "--untracked-files=no"],
+            ["git", "-C", str(source), "status", "--porcelain", "--untracked-files=no"],
             capture_output=True,
             text=True,
             check=True,
@@ -100,7 +105,7 @@ def provenance() -> dict[str, Any]:
         info["git_revision"] = rev.stdout.strip()
         info["git_dirty"] = bool(status.stdout.strip())
     except (OSError, subprocess.SubprocessError):
-        log.info("no git revision available for %s", REPO_ROOT)
+        log.info("no git revision available for %s", source)
     return info
 
 

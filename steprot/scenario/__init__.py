@@ -56,7 +56,6 @@ uses them to validate.
 
 from steprot.scenario.config import Grid, Scenario
 from steprot.scenario.loader import (
-    REPO_ROOT,
     ROBOTS_DIR,
     SCENES_DIR,
     available_scenarios,
@@ -70,7 +69,6 @@ from steprot.scenario.values import PASSTHROUGH_TABLES
 
 __all__ = [
     "PASSTHROUGH_TABLES",
-    "REPO_ROOT",
     "ROBOTS_DIR",
     "SCENES_DIR",
     "Grid",

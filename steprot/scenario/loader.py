@@ -1,4 +1,4 @@
-"""Finding and reading scenario files and robot profiles (paths from the source tree)."""
+"""Finding and reading scenario files and robot profiles (the package's data folders)."""
 
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ from typing import Any
 from steprot.crowd import CrowdSpec
 from steprot.errors import ConfigError
 from steprot.mpc.settings import MPCSettings, RobotParams, Weights
+from steprot.resources import robots_dir, scenes_dir
 from steprot.scenario.config import Grid, Scenario
 from steprot.scenario.values import (
     CROWD_SCHEMA,
@@ -31,9 +32,8 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-REPO_ROOT = Path(__file__).resolve().parents[2]
-SCENES_DIR = REPO_ROOT / "scenes"
-ROBOTS_DIR = REPO_ROOT / "robots"
+SCENES_DIR = scenes_dir()
+ROBOTS_DIR = robots_dir()
 
 
 def available_scenarios() -> tuple[str, ...]:

@@ -21,10 +21,11 @@ import numpy as np
 
 from steprot.errors import FrameNotFound, SteprotError
 from steprot.geometry.constraints import Side
+from steprot.resources import robot_dir
 
 logger = logging.getLogger(__name__)
 
-ROBOT_DIR = Path(__file__).resolve().parents[2] / "robots" / "talos"
+ROBOT_DIR = robot_dir("talos")
 """Folder of the generated Talos model files (MJCF, Placo URDF, README)."""
 MJCF_PATH = ROBOT_DIR / "talos.xml"
 PLACO_URDF_PATH = ROBOT_DIR / "talos_placo.urdf"

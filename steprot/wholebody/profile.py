@@ -13,17 +13,23 @@ settings themselves come from a scenario's ``[walk]`` table
 from __future__ import annotations
 
 import dataclasses
+import sys
 from pathlib import Path
 from typing import Any
 
-import tomllib
+from steprot.resources import robot_dir
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
 
 from steprot.errors import ConfigError
 from steprot.mpc.settings import MPCSettings, RobotParams
 from steprot.scenario import load_robot_profile
 
 TALOS_PROFILE = "talos"
-WHOLEBODY_FILE = Path(__file__).resolve().parents[2] / "robots" / TALOS_PROFILE / "wholebody.toml"
+WHOLEBODY_FILE = robot_dir(TALOS_PROFILE) / "wholebody.toml"
 """Whole-body MPC overrides of the Talos profile (``[robot]``, ``[mpc]``)."""
 
 

@@ -1,0 +1,1 @@
+"""Robot models and profiles, installed as ``steprot.robots`` (see ``steprot.resources``)."""

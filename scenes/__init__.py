@@ -1,0 +1,1 @@
+"""Scenario files, installed as ``steprot.scenes`` (see ``steprot.resources``)."""
