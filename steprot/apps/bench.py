@@ -29,6 +29,7 @@ from steprot.mpc.qp import QP
 from steprot.mpc.registry import available_solvers, check_solver
 from steprot.mpc.settings import MPCSettings
 from steprot.mpc.solvers import solve
+from steprot.options import integer, number
 from steprot.sim.reduced import ReducedPlant
 
 REFERENCE_SOLVER = "quadprog"  # all rows, no screening
@@ -268,25 +269,32 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="NAME",
         help=f"solvers to time (default: all installed: {', '.join(available_solvers())})",
     )
-    parser.add_argument("--seed", type=int, default=0, help="seed of the crowds (default 0)")
+    parser.add_argument(
+        "--seed", type=integer(low=0), default=0, help="seed of the crowds (default 0)"
+    )
     parser.add_argument(
         "--sequences",
-        type=int,
+        type=integer(low=1),
         default=3,
         help="warm closed-loop sequences, one crowd each (default 3)",
     )
     parser.add_argument(
-        "--duration", type=float, default=8.0, help="length of each sequence [s] (default 8)"
+        "--duration",
+        type=number(low=0.0, strict=True, unit="s"),
+        default=8.0,
+        help="length of each sequence [s] (default 8)",
     )
     parser.add_argument(
-        "--repeats", type=int, default=3, help="passes over the instances (default 3)"
+        "--repeats", type=integer(low=1), default=3, help="passes over the instances (default 3)"
     )
     parser.add_argument("--method", choices=["safe", "sqp"], default="safe")
-    parser.add_argument("--dtheta", type=float, default=30.0, help="Δθ [deg] (default 30)")
-    parser.add_argument("--iterations", type=int, default=1, help="Newton iterations I")
+    parser.add_argument(
+        "--dtheta", type=number(low=0.0, unit="deg"), default=30.0, help="Δθ [deg] (default 30)"
+    )
+    parser.add_argument("--iterations", type=integer(low=1), default=1, help="Newton iterations I")
     parser.add_argument(
         "--screening",
-        type=float,
+        type=number(low=0.0, strict=True, unit="m"),
         default=None,
         metavar="SLACK",
         help="working-set screening: first solve with the rows within SLACK [m] of active at "
@@ -300,11 +308,6 @@ def run(args: argparse.Namespace) -> int:
     solvers = args.solvers or list(available_solvers())
     for name in solvers:
         check_solver(name)
-    for name, value in (("--sequences", args.sequences), ("--repeats", args.repeats)):
-        if value < 1:
-            from steprot.errors import ConfigError
-
-            raise ConfigError(f"{name} = {value} must be >= 1", field=name, value=value)
     result = run_bench(
         solvers=solvers,
         seed=args.seed,

@@ -20,6 +20,8 @@ from typing import Any
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+from steprot.options import integer, number  # noqa: E402
+
 HIP_YAW = ("leg_left_1_joint", "leg_right_1_joint")
 
 
@@ -33,14 +35,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--dtheta",
-        type=float,
+        type=number(low=0.0, unit="deg"),
         nargs="+",
         default=[0.0, 15.0, 30.0, 45.0],
         help="Δθ values [deg] (default: 0 15 30 45)",
     )
-    parser.add_argument("--speed", type=float, default=0.3, help="reference speed [m/s]")
-    parser.add_argument("--duration", type=float, default=8.0, help="walk per case [s]")
-    parser.add_argument("--crowds", type=int, default=2, help="crowd cases per Δθ")
+    parser.add_argument(
+        "--speed", type=number(low=0.0, unit="m/s"), default=0.3, help="reference speed [m/s]"
+    )
+    parser.add_argument(
+        "--duration",
+        type=number(low=0.0, strict=True, unit="s"),
+        default=8.0,
+        help="walk per case [s]",
+    )
+    parser.add_argument("--crowds", type=integer(low=0), default=2, help="crowd cases per Δθ")
     parser.add_argument("--png", default="executability.png", help="figure path")
     parser.add_argument("--json", action="store_true", help="print the rows as JSON")
 

@@ -136,9 +136,13 @@ def _cases(args: argparse.Namespace) -> list[tuple[str, Any]]:
     if args.iterations is not None:
         mpc_changes["iterations"] = args.iterations
     if mpc_changes:
-        scenario = dataclasses.replace(
-            scenario, mpc=dataclasses.replace(scenario.mpc, **mpc_changes)
-        )
+        try:
+            scenario = dataclasses.replace(
+                scenario, mpc=dataclasses.replace(scenario.mpc, **mpc_changes)
+            )
+        except ConfigError as e:
+            option = {"dtheta": "--dtheta", "iterations": "--iterations"}.get(e.field or "")
+            raise ConfigError(f"{option or '--' + str(e.field)}: {e}", field=e.field) from e
     profile = None if args.robot_profile == "scenario" else args.robot_profile
     ids = _crowd_ids(args.crowd, scenario.crowd_count, scenario.name)
     cases = []

@@ -25,6 +25,7 @@ from steprot.campaign.records import RunKey
 from steprot.campaign.runner import CampaignResult, run_campaign
 from steprot.campaign.store import CampaignStore
 from steprot.errors import ConfigError
+from steprot.options import integer
 from steprot.scenario import Scenario, available_scenarios, load_scenario
 
 log = logging.getLogger(__name__)
@@ -47,21 +48,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--crowds",
-        type=int,
+        type=integer(low=1),
         default=None,
         metavar="K",
         help="number of stored crowds (default: the scenario's crowd.count)",
     )
     parser.add_argument(
         "--seed",
-        type=int,
+        type=integer(low=0),
         default=None,
         metavar="S",
         help="campaign seed (default: the scenario's seed)",
     )
     parser.add_argument(
         "--workers",
-        type=int,
+        type=integer(low=1),
         default=None,
         metavar="W",
         help="worker processes (default: every core)",
@@ -85,7 +86,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--plot-crowd",
-        type=int,
+        type=integer(low=0),
         default=None,
         metavar="ID",
         help="crowd of the Fig. 4 run (default: the first that completed the "
@@ -101,18 +102,8 @@ def _scenario(args: argparse.Namespace) -> Scenario:
     scenario = load_scenario(args.scenario)
     changes: dict[str, Any] = {}
     if args.crowds is not None:
-        if args.crowds < 1:
-            raise ConfigError(
-                f"--crowds {args.crowds} is invalid: it must be >= 1",
-                field="crowds",
-                value=args.crowds,
-            )
         changes["crowd_count"] = args.crowds
     if args.seed is not None:
-        if args.seed < 0:
-            raise ConfigError(
-                f"--seed {args.seed} is invalid: it must be >= 0", field="seed", value=args.seed
-            )
         changes["seed"] = args.seed
     return dataclasses.replace(scenario, **changes) if changes else scenario
 
@@ -148,6 +139,13 @@ def run(args: argparse.Namespace) -> int:
     """Run ``steprot experiment``."""
     scenario = _scenario(args)
     out = args.out if args.out is not None else Path("results") / scenario.name
+    if out.exists() and not out.is_dir():
+        raise ConfigError(
+            f"--out {out} is a file, not a directory: give a directory for the campaign's "
+            "results (it is created if missing)",
+            field="out",
+            value=str(out),
+        )
     result = run_campaign(
         scenario,
         out,

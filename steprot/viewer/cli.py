@@ -13,6 +13,7 @@ import dataclasses
 import sys
 from typing import Any
 
+from steprot.options import integer, number
 from steprot.viewer import require_viewer
 from steprot.viewer.server import ViewerSettings
 
@@ -28,9 +29,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--html", metavar="OUT.html", help="write a standalone playback page instead of serving"
     )
     parser.add_argument("--host", default="127.0.0.1", help="interface (default: 127.0.0.1)")
-    parser.add_argument("--port", type=int, default=8080, help="port (default: 8080)")
     parser.add_argument(
-        "--fps", type=float, default=20.0, help="timeline / export frame rate [Hz] (default: 20)"
+        "--port", type=integer(low=1, high=65535), default=8080, help="port (default: 8080)"
+    )
+    parser.add_argument(
+        "--fps",
+        type=number(low=0.0, strict=True, high=240.0, unit="Hz"),
+        default=20.0,
+        help="timeline / export frame rate [Hz] (default: 20)",
     )
     parser.add_argument(
         "--lite", action="store_true", help="no environment map or shadows (software WebGL)"
