@@ -42,7 +42,7 @@ class ServoGains:
     gripper: float
 
 
-# Actuation variants are files (Menagerie habit). DESIGN §4: kp 30000 on legs and torso is
+# Actuation variants are files (Menagerie habit). kp 30000 on legs and torso is
 # what single-support gaits needed; arms and head only hold their pose.
 VARIANTS: dict[str, ServoGains] = {
     "talos.xml": ServoGains(legs=30000.0, torso=30000.0, arms=2000.0, head=300.0, gripper=100.0),

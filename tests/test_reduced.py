@@ -1,4 +1,4 @@
-"""The reduced closed-loop simulation (issue 3, item 2)."""
+"""The reduced closed-loop simulation."""
 
 from __future__ import annotations
 

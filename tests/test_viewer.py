@@ -1,4 +1,4 @@
-"""The browser viewer (issue 5): data layer without a browser, then a real Chromium.
+"""The browser viewer: data layer without a browser, then a real Chromium.
 
 The browser tests drive Debian's /usr/bin/chromium with Playwright (never
 ``playwright install``); SwiftShader renders WebGL, so the environment map and shadows are

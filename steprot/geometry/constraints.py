@@ -7,7 +7,7 @@ replacements (4), (8), (11) and (16) only depend on the two ends of a rotation i
 ``(theta_lo, theta_hi)`` and are linear in the positions. A point satisfying a safe
 constraint satisfies the original one for every yaw in the interval.
 
-Conventions (see DESIGN.md §2):
+Conventions (docs/design.md, "Constraints"):
 - ``side`` is +1 for a left foot and -1 for a right foot (:class:`Side`).
 - The leg-crossing normal ``n_j`` points, in foot j's frame, to the side where foot j+1 goes:
   ``(0, +1)`` after a right foot, ``(0, -1)`` after a left foot, i.e. ``(0, -side_j)``.

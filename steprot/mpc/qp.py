@@ -319,7 +319,7 @@ class QPBuilder:
         ``v̄ = (1 - β) (c_now - c_past) / (2 S τ) + β ċ_ref`` with ``β =``
         :attr:`Weights.heading_reference` and ``c_past`` the CoM ``2 S`` samples ago. Over a
         full cycle the lateral sway of the gait cancels whatever its phase. Choices measured
-        to fail on a straight walk (DESIGN.md §2 warns of them): the instantaneous velocity
+        to fail on a straight walk (docs/design.md, "Objective"): the instantaneous velocity
         of (17) makes the yaw follow the sway (±5°); windows reaching into the plan lean
         towards the last foot, where the plan always stops (yaw rocking -14°/+1°); the past
         cycle alone is neutrally stable, so the start's lateral transient left a steady 1°

@@ -1,6 +1,6 @@
 """Fixed step timing: which footstep supports the robot at each sample of the horizon.
 
-Convention (DESIGN.md §1, as in Herdt et al.): the sample at a switching instant belongs to
+Convention (docs/design.md, "Step timing"; as in Herdt et al.): the sample at a switching instant belongs to
 the **new** foot. With ``S`` samples per step and the current step entered ``phase`` samples
 ago (``0 <= phase < S``), sample ``i`` of the horizon (``i = 1..N``, the state after ``i``
 jerks) lies on footstep ``floor((phase + i) / S)``: footstep 0 is the current, fixed support

@@ -4,7 +4,7 @@ A :class:`Monitor` is fed the MuJoCo state after every physics step (contacts) a
 step (planar footprints, joint margins, actuator forces). Nothing here raises on a failed
 check: failures are counted and turned into the outcome of the walk.
 
-Foot crossing is any of (DESIGN §4, issue 4):
+Foot crossing is any of:
 
 - a contact between the two sole boxes (MuJoCo),
 - the sole rectangles overlapping in the ground plane (MuJoCo misses an overlap when the

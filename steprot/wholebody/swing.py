@@ -6,7 +6,7 @@ velocity and acceleration at lift-off and touch-down), the height follows
 so the foot leaves the floor before it moves sideways. The planar path bows away from the
 stance foot by ``bow`` at mid-swing so that the swing sole's footprint clears the stance sole
 in the plane, not only in 3D (MuJoCo can miss an overlap when the lifted sole passes over the
-other, DESIGN §4). Pure numpy.
+other). Pure numpy.
 """
 
 from __future__ import annotations
