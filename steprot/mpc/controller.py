@@ -6,7 +6,7 @@ import logging
 import time
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -28,9 +28,11 @@ QPObserver = Callable[[QP, QPResult], None]
 _LOCK_BAND = 1e-9  # [m, rad] half-width of a locked variable's bounds
 
 
-@dataclass(frozen=True)
-class _Problem:
-    """The inputs of one MPC step, shared by its Newton iterations."""
+class _Problem(NamedTuple):
+    """The inputs of one MPC step, shared by its Newton iterations.
+
+    A named tuple: it is made at every step, inside the timed build.
+    """
 
     phase: int
     state: np.ndarray  # (2, 3)
@@ -147,11 +149,9 @@ class WalkingMPC:
         Returns:
             The :class:`Plan`.
         """
-        t0 = time.perf_counter()
-        problem = self._problem(
+        problem, prep = self._problem(
             state, support, phase, reference_velocity, pedestrian_positions, pedestrian_velocities
         )
-        prep = time.perf_counter() - t0  # shared by the iterations' build times
         iterate, intervals = problem.iterate, problem.intervals
         reports: list[IterateReport] = []
         solution: Iterate | None = None
@@ -190,8 +190,14 @@ class WalkingMPC:
         reference_velocity: npt.ArrayLike,
         pedestrian_positions: npt.ArrayLike | None,
         pedestrian_velocities: npt.ArrayLike | None,
-    ) -> _Problem:
-        """What every Newton iteration of this step shares: inputs, warm start, crowd."""
+    ) -> tuple[_Problem, float]:
+        """What every Newton iteration of this step shares: inputs, warm start, crowd.
+
+        Returns:
+            The problem and the time spent preparing what the QPs are built from (rotation
+            intervals, step box, pedestrians in view, heading) [s], shared by the
+            iterations' build times.
+        """
         st = self.settings
         # Contiguous float arrays: the types the compiled row loops are loaded for.
         x0 = np.ascontiguousarray(state, dtype=float).reshape(2, 3)
@@ -217,21 +223,16 @@ class WalkingMPC:
         past = self._past_com
         past_com = past[0] if len(past) == past.maxlen else None
         past.append(x0[:, 0].copy())
+        t0 = time.perf_counter()
         intervals = self._intervals(sup.yaw, iterate.yaws)
-        return _Problem(
-            phase=phase,
-            state=x0,
-            support=sup,
-            reference=vref,
-            iterate=iterate,
-            warm=warm,
-            intervals=intervals,
-            first_step=self._first_step_box(phase, iterate, intervals[0]) if warm else None,
-            pedestrians=pedestrians_in_view(
-                x0[:, 0], peds, vels, self._sample_times, st.fov_radius
-            ),
-            heading=self.builder.heading_velocity(x0, past_com, vref),  # iterate-independent
+        first_step = self._first_step_box(phase, iterate, intervals[0]) if warm else None
+        in_view = pedestrians_in_view(x0[:, 0], peds, vels, self._sample_times, st.fov_radius)
+        heading = self.builder.heading_velocity(x0, past_com, vref)  # iterate-independent
+        prep = time.perf_counter() - t0
+        problem = _Problem(
+            phase, x0, sup, vref, iterate, warm, intervals, first_step, in_view, heading
         )
+        return problem, prep
 
     def _newton_iteration(
         self,

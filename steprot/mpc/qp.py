@@ -15,8 +15,9 @@ want that form.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from functools import cached_property
+from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -31,9 +32,16 @@ from steprot.mpc.settings import MPCSettings
 __all__ = ["QP", "BoundSource", "Iterate", "IterateTrajectory", "Layout", "QPBuilder", "Support"]
 
 
-@dataclass(frozen=True)
-class BoundSource:
+BoundInputs = tuple[
+    np.ndarray, np.ndarray, np.ndarray, "tuple[npt.ArrayLike, npt.ArrayLike] | None"
+]
+"""What :attr:`QP.bounds` is made from: yaw columns, intervals (J, 2), first-step columns, box."""
+
+
+class BoundSource(NamedTuple):
     """The bounds one source puts on some variables: ``lower <= z[columns] <= upper``.
+
+    A named tuple: two are made at every build, which a frozen dataclass makes slower.
 
     Attributes:
         columns: (k,) variable indices.
@@ -62,9 +70,14 @@ class QP:
             ``"crossing"`` and ``"pedestrians"``; the yaw intervals are the bounds.
         hessian_factor: Upper-triangular ``R⁻¹`` with ``H = Rᵀ R``.
         n_constraints: Number of one-sided inequalities (finite bounds), the paper's count.
-        bounds: Where ``lb, ub`` come from: ``"intervals"``, the yaw intervals (19) [rad], and
-            ``"first_step"``, the first free step's box (step lock, retarget limit) on its
-            ``(x, y, θ)`` [m, m, rad]; ``lb, ub`` are their intersection.
+        bound_sources: Where ``lb, ub`` come from, given explicitly (a relaxed QP); see
+            :attr:`bounds`.
+        bound_inputs: What :attr:`bounds` is made from when first asked (a built QP: making
+            it at every build would cost the MPC's hot path for the rare infeasible QP).
+
+    :attr:`bounds` names the sources of ``lb, ub``: ``"intervals"``, the yaw intervals (19)
+    [rad], and ``"first_step"``, the first free step's box (step lock, retarget limit) on its
+    ``(x, y, θ)`` [m, m, rad]; ``lb, ub`` are their intersection.
     """
 
     H: np.ndarray
@@ -77,7 +90,24 @@ class QP:
     rows: dict[str, np.ndarray]
     hessian_factor: np.ndarray
     n_constraints: int
-    bounds: dict[str, BoundSource] = field(default_factory=dict)
+    bound_sources: dict[str, BoundSource] | None = None
+    bound_inputs: BoundInputs | None = None
+
+    @cached_property
+    def bounds(self) -> dict[str, BoundSource]:
+        """Where ``lb, ub`` come from (see the class docstring), made when first asked."""
+        if self.bound_sources is not None:
+            return self.bound_sources
+        if self.bound_inputs is None:
+            return {}
+        yaw_columns, intervals, first_columns, first_step = self.bound_inputs
+        sources = {"intervals": BoundSource(yaw_columns, intervals[:, 0], intervals[:, 1])}
+        if first_step is not None:
+            low = np.asarray(first_step[0], dtype=float)
+            sources["first_step"] = BoundSource(
+                first_columns, low, np.asarray(first_step[1], dtype=float)
+            )
+        return sources
 
     @property
     def n_variables(self) -> int:
@@ -227,7 +257,7 @@ class QPBuilder:
         A, lower, upper = self._constraint_rows(
             template, state, support, intervals, iterate, pedestrians, guess
         )
-        lb, ub, n_bounds, bounds = self._bounds(intervals, first_step)
+        lb, ub, n_bounds = self._bounds(intervals, first_step)
         n_ped = pedestrians.shape[0] * st.horizon
         key = (phase, support.side, n_ped)
         rows = self._rows_cache.get(key)
@@ -244,7 +274,7 @@ class QPBuilder:
             rows=rows,
             hessian_factor=factor,
             n_constraints=template.n_one_sided + n_ped + n_bounds,
-            bounds=bounds,
+            bound_inputs=(self._yaw_indices, intervals, self._first_step_indices, first_step),
         )
 
     def _constraint_rows(
@@ -286,24 +316,20 @@ class QPBuilder:
         self,
         intervals: np.ndarray,
         first_step: tuple[npt.ArrayLike, npt.ArrayLike] | None,
-    ) -> tuple[np.ndarray, np.ndarray, int, dict[str, BoundSource]]:
-        """``lb, ub``, their number of finite sides and their sources (:attr:`QP.bounds`)."""
+    ) -> tuple[np.ndarray, np.ndarray, int]:
+        """``lb, ub`` and their number of finite sides."""
         lb = self._lb.copy()
         ub = self._ub.copy()
         yaw = self._yaw_columns
         lb[yaw] = intervals[:, 0]
         ub[yaw] = intervals[:, 1]
         n_bounds = 2 * self.settings.free_steps  # finite bounds: the yaw intervals
-        # Views of arrays that are made afresh at every step and never written to.
-        bounds = {"intervals": BoundSource(self._yaw_indices, intervals[:, 0], intervals[:, 1])}
         if first_step is not None:
-            low, high = (np.asarray(v, dtype=float) for v in first_step)
-            bounds["first_step"] = BoundSource(self._first_step_indices, low, high)
             cols = self._first_step_columns
-            lb[cols] = np.maximum(lb[cols], low)
-            ub[cols] = np.minimum(ub[cols], high)
+            lb[cols] = np.maximum(lb[cols], first_step[0])
+            ub[cols] = np.minimum(ub[cols], first_step[1])
             n_bounds = int(np.isfinite(lb).sum() + np.isfinite(ub).sum())
-        return lb, ub, n_bounds, bounds
+        return lb, ub, n_bounds
 
     @staticmethod
     def _rows(template: RowTemplate, n_ped: int, j: int) -> dict[str, np.ndarray]:

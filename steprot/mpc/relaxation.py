@@ -101,7 +101,7 @@ def relax(qp: QP, amounts: Mapping[str, float], *, yaw_lever: float = YAW_LEVER)
         lb=lb,
         ub=ub,
         rows=rows,
-        bounds=kept if qp.bounds else {},
+        bound_sources=kept if qp.bounds else {},
         n_constraints=sum(finite),  # one-sided inequalities, as QP.n_constraints counts
     )
 

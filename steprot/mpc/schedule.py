@@ -1,11 +1,12 @@
 """Fixed step timing: which footstep supports the robot at each sample of the horizon.
 
-Convention (docs/design.md, "Step timing"; as in Herdt et al.): the sample at a switching instant belongs to
-the **new** foot. With ``S`` samples per step and the current step entered ``phase`` samples
-ago (``0 <= phase < S``), sample ``i`` of the horizon (``i = 1..N``, the state after ``i``
-jerks) lies on footstep ``floor((phase + i) / S)``: footstep 0 is the current, fixed support
-foot and footsteps ``1..J`` are free. Samples past the ``J``-th free step stay on it (the last
-free step is held to the end of the horizon, which keeps the decision vector at ``J`` steps).
+Convention (as in Herdt et al.; docs/design.md, "Step timing"): the sample at a switching
+instant belongs to the **new** foot. With ``S`` samples per step and the current step entered
+``phase`` samples ago (``0 <= phase < S``), sample ``i`` of the horizon (``i = 1..N``, the
+state after ``i`` jerks) lies on footstep ``floor((phase + i) / S)``: footstep 0 is the
+current, fixed support foot and footsteps ``1..J`` are free. Samples past the ``J``-th free
+step stay on it (the last free step is held to the end of the horizon, which keeps the decision
+vector at ``J`` steps).
 """
 
 from __future__ import annotations

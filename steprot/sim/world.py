@@ -1,9 +1,10 @@
 """The MuJoCo world: floor, Talos and K pedestrians as mocap cylinders.
 
 Composed in code with ``mujoco.MjSpec`` (a scene file that ``<include>``s the robot would break
-the mesh paths, docs/design.md "Talos in MuJoCo"). The pedestrians are mocap bodies moved from outside, e.g. from the
-crowd model's positions; this module knows nothing about the crowd model. They are visual only
-(no contact): a collision with a pedestrian is a distance test on the CoM, as in the paper.
+the mesh paths, docs/design.md "Talos in MuJoCo"). The pedestrians are mocap bodies moved
+from outside, e.g. from the crowd model's positions; this module knows nothing about the
+crowd model. They are visual only (no contact): a collision with a pedestrian is a distance
+test on the CoM, as in the paper.
 """
 
 from __future__ import annotations
