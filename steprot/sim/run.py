@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
-from typing import Protocol
 
 import numpy as np
 
@@ -17,19 +16,6 @@ class Outcome(str, enum.Enum):
     COMPLETED = "completed"
     COLLISION = "collision"
     FAILURE = "failure"
-
-
-class Crowd(Protocol):
-    """What the simulation needs of a crowd: positions over time and constant velocities."""
-
-    @property
-    def velocities(self) -> np.ndarray:
-        """(K, 2) velocities [m/s]."""
-        ...
-
-    def positions(self, time_s: float) -> np.ndarray:
-        """(K, 2) positions at a time [m]."""
-        ...
 
 
 @dataclass(frozen=True)

@@ -4,9 +4,7 @@ Two formats are read:
 
 - a whole-body log of ``steprot walk --log`` (:mod:`steprot.wholebody.log`): Talos' qpos
   at the IK rate, the MPC's plan (support, two steps, CoM preview) every 0.1 s. Sizes, Δθ,
-  D, R and the intervals of the planned steps are read from the log; older logs without
-  them are drawn with the Talos profile's sizes and the default Δθ, D and R, and without
-  the planned steps' extreme rotations;
+  D, R and the intervals of the planned steps are read from the log;
 - a reduced run of ``steprot experiment --save-runs`` (:mod:`steprot.campaign.trajectory`,
   ``format = "steprot-run/1"``): the robot is its CoM point, with its footsteps.
 """
@@ -26,6 +24,16 @@ from steprot.viewer.frames import FootView, RobotPose, SceneFrame, SceneGeometry
 
 REDUCED_FORMAT = "steprot-run/1"
 WALK_KEYS = ("t", "qpos", "com", "mpc_t", "mpc_footsteps", "mpc_com", "pedestrians")
+SETTINGS_KEYS = (
+    "method",
+    "dtheta",
+    "safety_distance",
+    "fov_radius",
+    "foot_size",
+    "reduced_foot_size",
+    "stride_size",
+    "com_height",
+)
 
 
 def _foot(row: np.ndarray, interval: np.ndarray | None = None) -> FootView:
@@ -135,13 +143,17 @@ def _reduced_geometry(a: dict[str, np.ndarray]) -> SceneGeometry:
     )
 
 
-def _walk_geometry(a: dict[str, np.ndarray]) -> SceneGeometry:
-    if "foot_size" in a:  # logs that carry their settings (steprot.wholebody.log)
-        return _reduced_geometry(a)
-    from steprot.mpc.settings import MPCSettings
-    from steprot.wholebody.profile import talos_robot
-
-    return SceneGeometry.from_settings(MPCSettings(robot=talos_robot()))
+def _walk_geometry(a: dict[str, np.ndarray], path: Path) -> SceneGeometry:
+    """The sizes a walk log carries (the same keys as a reduced run)."""
+    missing = [k for k in SETTINGS_KEYS if k not in a]
+    if missing:
+        raise ConfigError(
+            f"walk log {path} has no {', '.join(missing)}: it predates logs that carry their "
+            "settings; record it again with `steprot walk --log RUN.npz`",
+            field="run",
+            value=str(path),
+        )
+    return _reduced_geometry(a)
 
 
 def load_recording(path: str | Path, *, geometry: SceneGeometry | None = None) -> Recording:
@@ -184,7 +196,11 @@ def load_recording(path: str | Path, *, geometry: SceneGeometry | None = None) -
         if len(arrays["mpc_t"]) == 0:
             raise ConfigError(f"walk log {path} holds no MPC step", field="run", value=str(path))
         rec = Recording(
-            "walk", geometry or _walk_geometry(arrays), np.asarray(arrays["t"], float), arrays, path
+            "walk",
+            geometry or _walk_geometry(arrays, path),
+            np.asarray(arrays["t"], float),
+            arrays,
+            path,
         )
     else:
         raise ConfigError(
