@@ -187,9 +187,9 @@ class _Run:
         self.observers, self.collision_tolerance = observers, collision_tolerance
         mpc.reset()
         reference.reset()
+        self.support = plant.start()
         for observer in observers:
             observer.on_start(st)
-        self.support = plant.start()
         self.phase = 0
         self.velocities = None if crowd is None else np.asarray(crowd.velocities, dtype=float)
         self.tally = _Tally([np.array(plant.com(), dtype=float)])
@@ -231,6 +231,7 @@ class _Run:
         tick = Tick(
             k,
             t,
+            t1,
             state,
             self.support,
             self.phase,

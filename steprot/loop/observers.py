@@ -1,8 +1,8 @@
 """Observers: what the loop tells the outside world (logs, saved runs, viewers, progress).
 
 An observer subscribes to the loop instead of being called from inside a plant: the loop
-calls :meth:`Observer.on_start` once, :meth:`Observer.on_tick` after every MPC period and
-:meth:`Observer.on_end` with the result. Override what you need.
+calls :meth:`Observer.on_start` once (the plant at its initial state), :meth:`Observer.on_tick`
+after every MPC period and :meth:`Observer.on_end` with the result. Override what you need.
 """
 
 from __future__ import annotations
@@ -28,6 +28,7 @@ class Tick:
     Attributes:
         index: Period number (0 first).
         time: Start of the period [s].
+        end: End of the period [s].
         state: (2, 3) CoM state the MPC was given.
         support: Support foot the MPC was given.
         phase: Samples elapsed in the support phase.
@@ -42,6 +43,7 @@ class Tick:
 
     index: int
     time: float
+    end: float
     state: np.ndarray
     support: Footstep
     phase: int

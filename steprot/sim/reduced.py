@@ -38,7 +38,16 @@ from steprot.geometry.constraints import (
     leg_crossing_margin,
     rectangle_margin,
 )
-from steprot.loop import Advance, Command, Event, Reference, as_reference, run_loop
+from steprot.loop import (
+    Advance,
+    Command,
+    Event,
+    Observer,
+    Reference,
+    Tick,
+    as_reference,
+    run_loop,
+)
 from steprot.mpc.controller import WalkingMPC
 from steprot.mpc.model import capture_point, cop, integrate
 from steprot.mpc.plan import Footstep
@@ -55,6 +64,7 @@ __all__ = [
     "Outcome",
     "ReducedPlant",
     "ReducedRun",
+    "TrajectoryRecorder",
     "simulate",
 ]
 
@@ -85,7 +95,6 @@ class ReducedPlant:
 
     def start(self) -> Footstep:
         """At rest over the initial support; the trajectory record starts."""
-        r = self.settings.robot
         self.x = np.zeros((2, 3))
         self.x[:, 0] = self.initial_com
         support = self.initial_support or Footstep(self.x[:, 0].copy(), 0.0, Side.RIGHT, (0.0, 0.0))
@@ -96,10 +105,8 @@ class ReducedPlant:
         ]
         self.resting = False
         self.capture = np.zeros(2)
-        self.times = [0.0]
-        self.states = [self.x.copy()]
-        self.cops = [cop(self.x, r.com_height, r.gravity)]
-        self.support_index = [0]
+        robot = self.settings.robot
+        self.cop = cop(self.x, robot.com_height, robot.gravity)
         self.max_violation = 0.0
         return support
 
@@ -130,11 +137,7 @@ class ReducedPlant:
         if command.at_boundary and nxt is not None:
             landed = Footstep(nxt.position.copy(), nxt.yaw, nxt.side, (nxt.yaw, nxt.yaw), 0)
             self.steps.append(ExecutedStep(landed.position, landed.yaw, landed.side, t1))
-        p = cop(self.x, r.com_height, r.gravity)
-        self.times.append(t1)
-        self.states.append(self.x.copy())
-        self.cops.append(p)
-        self.support_index.append(len(self.steps) - 1)
+        self.cop = p = cop(self.x, r.com_height, r.gravity)
         viol, what = _true_violation(
             st, self.x, p, self.steps, landed=landed is not None, resting=self.resting
         )
@@ -143,6 +146,39 @@ class ReducedPlant:
         if viol > self.violation_tolerance:
             event = Event("failure", t1, f"t={t1:.1f} s: {what} violated by {viol:.3g} m")
         return Advance(landed=landed, event=event)
+
+
+class TrajectoryRecorder(Observer):
+    """Records the reduced plant's executed samples: times, states, CoP, support foot.
+
+    Subscribe it to the loop that drives ``plant``; it reads the plant after every period.
+
+    Args:
+        plant: The plant it records.
+    """
+
+    def __init__(self, plant: ReducedPlant):
+        self.plant = plant
+        self.times: list[float] = []
+        self.states: list[np.ndarray] = []
+        self.cops: list[np.ndarray] = []
+        self.support_index: list[int] = []
+
+    def on_start(self, settings: MPCSettings) -> None:
+        """The initial sample (the plant is at its initial state)."""
+        self.times, self.states, self.cops, self.support_index = [], [], [], []
+        self._record(0.0)
+
+    def on_tick(self, tick: Tick) -> None:
+        """The sample at the end of the period."""
+        self._record(tick.end)
+
+    def _record(self, time_s: float) -> None:
+        plant = self.plant
+        self.times.append(time_s)
+        self.states.append(plant.x.copy())
+        self.cops.append(plant.cop)
+        self.support_index.append(len(plant.steps) - 1)
 
 
 def simulate(
@@ -180,16 +216,18 @@ def simulate(
         initial_support=initial_support,
         violation_tolerance=violation_tolerance,
     )
+    record = TrajectoryRecorder(plant)
     loop = run_loop(
         mpc,
         plant,
         duration=duration,
         reference=as_reference(reference_velocity),
         crowd=crowd,
+        observers=[record],
         stop_on_event=stop_on_event,
         collision_tolerance=violation_tolerance,
     )
-    times = np.array(plant.times)
+    times = np.array(record.times)
     if crowd is None:
         pedestrians = np.zeros((len(times), 0, 2))
     else:
@@ -199,9 +237,9 @@ def simulate(
         outcome=outcome,
         end_time=times[-1],
         times=times,
-        states=np.array(plant.states),
-        cop=np.array(plant.cops),
-        support=np.array(plant.support_index),
+        states=np.array(record.states),
+        cop=np.array(record.cops),
+        support=np.array(record.support_index),
         steps=tuple(plant.steps),
         pedestrians=pedestrians,
         n_qps=loop.n_qps,
