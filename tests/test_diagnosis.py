@@ -233,3 +233,18 @@ def test_bad_arguments_raise():
         diagnose(qp, yaw_lever=0.0)
     with pytest.raises(SolverError, match="not available"):
         diagnose(qp, solver="no-such-solver")
+
+
+def test_the_mpc_reports_why_a_step_is_infeasible():
+    """With a pedestrian on the CoM the step's report names the pedestrian half-planes; the
+    diagnosis is off when asked, and a feasible step has no cause."""
+    state = _walking(0.3)
+    blocking = {"pedestrian_positions": [[0.0, 0.05]], "pedestrian_velocities": [[0.0, 0.0]]}
+    plan = WalkingMPC(MPCSettings()).step(state, RIGHT_FOOT, 0, (0.3, 0.0), **blocking)
+    assert not plan.feasible
+    assert "pedestrians" in plan.causes and plan.iterates[-1].diagnosis_time > 0.0
+    quiet = WalkingMPC(MPCSettings(diagnose=False)).step(
+        state, RIGHT_FOOT, 0, (0.3, 0.0), **blocking
+    )
+    assert not quiet.feasible and quiet.causes == ()
+    assert WalkingMPC(MPCSettings()).step(state, RIGHT_FOOT, 0, (0.3, 0.0)).causes == ()

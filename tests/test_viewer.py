@@ -348,3 +348,32 @@ def test_live_controls_rebuild_the_walk(walk_runner: WalkRunner) -> None:
         viewer.close()
         thread.join(10.0)
     assert not thread.is_alive()
+
+
+def test_infeasibility_causes_reach_the_log_and_the_scene(
+    walk_runner: WalkRunner, tmp_path: Path
+) -> None:
+    """A pedestrian standing 0.6 m ahead: every QP is infeasible, the log says why, a replay
+    frame carries it, and the scene shows it above the robot (and hides it when feasible)."""
+    from steprot.crowd import Crowd
+    from steprot.viewer.scene import WalkScene
+    from steprot.viewer.server import start_server, stop_server
+
+    blocked = dataclasses.replace(
+        crowd_case(0.8), crowd=Crowd(np.array([[0.6, 0.05]]), np.zeros((1, 2)))
+    )
+    log = WalkLog()
+    result = walk_runner.run(blocked, observers=[log], frame_observers=[log])
+    assert result.infeasible_qps == result.qps and result.infeasible_causes["pedestrians"] >= 1
+    rec = load_recording(log.save(tmp_path / "blocked.npz", result))
+    frame = rec.frame(len(rec.times) - 1)
+    assert "pedestrians" in frame.infeasible_causes
+    server = start_server(ViewerSettings(port=0, environment_map=False, shadows=False))
+    try:
+        scene = WalkScene(server, rec.geometry, full_robot=False)
+        scene.update(frame)
+        assert scene.causes.visible and "pedestrians" in scene.causes.text
+        scene.update(dataclasses.replace(frame, infeasible_causes=()))
+        assert not scene.causes.visible
+    finally:
+        stop_server(server)

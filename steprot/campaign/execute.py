@@ -8,13 +8,14 @@ Trajectories are returned to the caller, which alone writes files.
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 from dataclasses import dataclass
 
 import numpy as np
 
-from steprot.campaign.records import RunKey, RunRecord
+from steprot.campaign.records import RunKey, RunRecord, format_causes
 from steprot.campaign.trajectory import Trajectory, trajectory_of
 from steprot.crowd import crowd_for
 from steprot.mpc.controller import WalkingMPC
@@ -108,11 +109,13 @@ def execute_run(task: RunTask) -> RunOutput:
         end_time_s=float(run.end_time),
         n_qps=int(run.n_qps),
         n_infeasible=int(run.n_infeasible),
+        infeasible_causes=format_causes(run.infeasible_causes),
         max_violation_m=float(run.max_violation),
         max_plan_violation_m=float(np.max(plan_viol)) if plan_viol.size else 0.0,
         n_violating_plans=int(np.sum(plan_viol > task.scenario.violation_tolerance)),
         min_pedestrian_distance_m=float(run.min_pedestrian_distance),
         n_steps=len(run.steps),
+        max_abs_yaw_deg=math.degrees(run.max_abs_yaw),
         fallback_at_end=bool(run.fallback_at_end),
         event=run.event,
         median_iteration_ms=float(np.median(times_ms)) if times_ms.size else 0.0,

@@ -24,11 +24,13 @@ RESULT_COLUMNS: tuple[str, ...] = (
     "end_time_s",
     "n_qps",
     "n_infeasible",
+    "infeasible_causes",
     "max_violation_m",
     "max_plan_violation_m",
     "n_violating_plans",
     "min_pedestrian_distance_m",
     "n_steps",
+    "max_abs_yaw_deg",
     "fallback_at_end",
     "event",
 )
@@ -77,6 +79,10 @@ class RunRecord:
         end_time_s: Time of the last executed sample [s].
         n_qps: QPs solved (every Newton iteration).
         n_infeasible: Infeasible QPs.
+        infeasible_causes: Why they were infeasible: ``family:count`` pairs separated by
+            spaces, most frequent first (each infeasible QP counts once for every constraint
+            family its least relaxation relaxes, :mod:`steprot.mpc.diagnosis`); empty when
+            every QP was feasible.
         max_violation_m: Largest true nonlinear-constraint violation executed [m].
         max_plan_violation_m: Largest true-constraint violation of any MPC plan over its
             whole horizon [m]: what the linearisation leaves behind, executed or not.
@@ -84,6 +90,8 @@ class RunRecord:
             scenario's tolerance.
         min_pedestrian_distance_m: Smallest CoM-to-pedestrian distance [m] (inf: no crowd).
         n_steps: Footsteps stood on, the initial one included.
+        max_abs_yaw_deg: Largest |yaw| of a landed foot relative to the initial one [deg]:
+            how much the feet turned.
         fallback_at_end: Executing a fallback plan (or resting) at the end: a collision then
             was previewed.
         event: What ended the run early, empty when completed.
@@ -98,11 +106,13 @@ class RunRecord:
     end_time_s: float
     n_qps: int
     n_infeasible: int
+    infeasible_causes: str
     max_violation_m: float
     max_plan_violation_m: float
     n_violating_plans: int
     min_pedestrian_distance_m: float
     n_steps: int
+    max_abs_yaw_deg: float
     fallback_at_end: bool
     event: str
     median_iteration_ms: float
@@ -153,3 +163,13 @@ def format_value(value: Any) -> str:
     if isinstance(value, float):
         return repr(value)
     return str(value)
+
+
+def format_causes(causes: dict[str, int]) -> str:
+    """``{"pedestrians": 12, "crossing": 3}`` as ``"pedestrians:12 crossing:3"``."""
+    return " ".join(f"{name}:{count}" for name, count in causes.items())
+
+
+def parse_causes(text: str) -> dict[str, int]:
+    """Inverse of :func:`format_causes`."""
+    return {name: int(count) for name, count in (item.split(":") for item in text.split())}

@@ -19,6 +19,7 @@ event of any kind (a failure, a collision) when asked to.
 from __future__ import annotations
 
 import math
+from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -79,6 +80,9 @@ class LoopResult:
         landings: The feet that landed, in order.
         on_fallback_at_end: An older plan was being executed at the end (the last QPs were
             infeasible): a collision then was previewed.
+        infeasible_causes: Constraint family → infeasible QPs whose least relaxation relaxed
+            it (:mod:`steprot.mpc.diagnosis`), most frequent first.
+        initial_support: The support foot the plant started on.
     """
 
     ticks: int
@@ -95,11 +99,21 @@ class LoopResult:
     com_path: np.ndarray
     landings: tuple[Landing, ...]
     on_fallback_at_end: bool
+    infeasible_causes: dict[str, int] = field(default_factory=dict)
+    initial_support: Footstep | None = None
 
     @property
     def infeasible_rate(self) -> float:
         """Infeasible QPs over all QPs."""
         return self.n_infeasible / self.n_qps if self.n_qps else 0.0
+
+    @property
+    def max_abs_yaw(self) -> float:
+        """Largest |yaw| of a landed foot relative to the initial support's [rad]."""
+        start = 0.0 if self.initial_support is None else self.initial_support.yaw
+        return max(
+            (abs(float(wrap_angle(g.landed.yaw - start))) for g in self.landings), default=0.0
+        )
 
 
 @dataclass
@@ -113,12 +127,15 @@ class _Tally:
     close: set[int] = field(default_factory=set)
     landings: list[Landing] = field(default_factory=list)
     event: Event | None = None
+    causes: Counter[str] = field(default_factory=Counter)
 
     def count(self, plan: Plan) -> None:
         self.n_qps += len(plan.iterates)
         self.n_infeasible += sum(it.status is not QPStatus.OPTIMAL for it in plan.iterates)
         self.iteration_times.extend(it.build_time + it.solve_time for it in plan.iterates)
         self.plan_violations.append(plan.max_violation if plan.feasible else math.nan)
+        for it in plan.iterates:
+            self.causes.update(it.causes)
 
 
 def run_loop(
@@ -187,7 +204,7 @@ class _Run:
         self.observers, self.collision_tolerance = observers, collision_tolerance
         mpc.reset()
         reference.reset()
-        self.support = plant.start()
+        self.support = self.initial_support = plant.start()
         for observer in observers:
             observer.on_start(st)
         self.phase = 0
@@ -269,6 +286,8 @@ class _Run:
             com_path=np.array(tally.com_path),
             landings=tuple(tally.landings),
             on_fallback_at_end=self.execution.on_fallback,
+            infeasible_causes=dict(tally.causes.most_common()),
+            initial_support=self.initial_support,
         )
 
 

@@ -12,6 +12,7 @@ import numpy as np
 import numpy.typing as npt
 
 from steprot.geometry.constraints import Side
+from steprot.mpc.diagnosis import diagnose
 from steprot.mpc.layout import Iterate, Support
 from steprot.mpc.model import cop as cop_of
 from steprot.mpc.pedestrians import pedestrians_in_view
@@ -278,8 +279,15 @@ class WalkingMPC:
         for observer in self.qp_observers:
             observer(qp, result)
         if result.status is not QPStatus.OPTIMAL or result.x is None:
+            causes, diagnosis_time = self._diagnose(qp, result.status)
             report = IterateReport(
-                result.status, build_time, result.solve_time, qp.n_constraints, None
+                result.status,
+                build_time,
+                result.solve_time,
+                qp.n_constraints,
+                None,
+                causes,
+                diagnosis_time,
             )
             return report, intervals, None
         found = Iterate.from_vector(result.x, self.layout)
@@ -288,6 +296,13 @@ class WalkingMPC:
             QPStatus.OPTIMAL, build_time, result.solve_time, qp.n_constraints, violations
         )
         return report, intervals, found
+
+    def _diagnose(self, qp: QP, status: QPStatus) -> tuple[tuple[str, ...], float]:
+        """The families an infeasible QP's least relaxation relaxes, and the time it took."""
+        if not self.settings.diagnose or status is not QPStatus.INFEASIBLE:
+            return (), 0.0
+        found = diagnose(qp, solver=self.settings.solver, sufficiency=False)
+        return found.causes, found.diagnosis_time
 
     def _first_step_box(
         self, phase: int, warm: Iterate, interval: np.ndarray

@@ -79,6 +79,10 @@ class IterateReport:
         n_constraints: Number of inequality rows.
         violations: True nonlinear constraint violations of the iterate (``None`` when the QP
             gave no solution).
+        causes: For an infeasible QP, the constraint families its least relaxation relaxes,
+            largest first (:mod:`steprot.mpc.diagnosis`); empty otherwise or when not
+            diagnosed.
+        diagnosis_time: Time spent diagnosing it [s] (not part of ``build_time``).
     """
 
     status: QPStatus
@@ -86,6 +90,8 @@ class IterateReport:
     solve_time: float
     n_constraints: int
     violations: Violations | None
+    causes: tuple[str, ...] = ()
+    diagnosis_time: float = 0.0
 
     @property
     def max_violation(self) -> float:
@@ -138,6 +144,11 @@ class Plan:
             if report.violations is not None:
                 return report.violations.max
         return float("nan")
+
+    @property
+    def causes(self) -> tuple[str, ...]:
+        """Why the last iterate's QP was infeasible (its families, largest first), or ``()``."""
+        return self.iterates[-1].causes if self.iterates else ()
 
     @property
     def build_time(self) -> float:

@@ -207,6 +207,9 @@ class MPCSettings:
         step_retarget: Largest move of each coordinate (x, y: a box) of the swinging foot's
             planned position from one MPC step to the next once its swing has started [m];
             ``None`` (the paper) lets the MPC move it anywhere at any time.
+        diagnose: Diagnose every infeasible QP (:func:`steprot.mpc.diagnosis.diagnose`, the
+            least relaxation only: ≈ 0.7 ms, against ≈ 0.1 ms for a solve); the families it
+            relaxes are the iterate report's ``causes``.
         screening: Rows whose slack at the warm start exceeds this [m] are left out of the
             first solve and added back if the solution violates them (the result is the
             full QP's optimum, see :func:`steprot.mpc.solvers.solve`); ``None`` (the default)
@@ -226,6 +229,7 @@ class MPCSettings:
     fov_radius: float = 4.0
     weights: Weights = field(default_factory=Weights)
     screening: float | None = None
+    diagnose: bool = True
     step_lock: int = 0
     step_retarget: float | None = None
 

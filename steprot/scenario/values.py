@@ -38,6 +38,13 @@ def as_int(key: str, value: Any) -> int:
     return value
 
 
+def as_bool(key: str, value: Any) -> bool:
+    """A boolean (``true`` / ``false``)."""
+    if not isinstance(value, bool):
+        raise _fail(key, value, "true or false")
+    return value
+
+
 def as_str(key: str, value: Any) -> str:
     """A string."""
     if not isinstance(value, str):
@@ -140,6 +147,7 @@ MPC_SCHEMA: dict[str, Check] = {
     "safety_distance": as_float,
     "fov_radius": as_float,
     "screening": as_optional_float,
+    "diagnose": as_bool,
     "step_lock": as_int,
     "step_retarget": as_optional_float,
     "weights": as_table,

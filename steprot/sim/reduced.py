@@ -250,6 +250,8 @@ def simulate(
         plan_violations=loop.plan_violations,
         event="" if loop.event is None else loop.event.message,
         fallback_at_end=loop.on_fallback_at_end,
+        infeasible_causes=loop.infeasible_causes,
+        max_abs_yaw=loop.max_abs_yaw,
     )
 
 

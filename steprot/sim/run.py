@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -58,6 +58,9 @@ class ReducedRun:
         event: Description of the failure or collision, empty when completed.
         fallback_at_end: Whether the robot was executing a fallback plan (the last QPs were
             infeasible) or resting at the last sample: a collision then was previewed.
+        infeasible_causes: Constraint family → infeasible QPs whose least relaxation relaxed
+            it, most frequent first.
+        max_abs_yaw: Largest |yaw| of a landed foot relative to the initial one's [rad].
     """
 
     outcome: Outcome
@@ -76,6 +79,8 @@ class ReducedRun:
     plan_violations: np.ndarray
     event: str = ""
     fallback_at_end: bool = False
+    infeasible_causes: dict[str, int] = field(default_factory=dict)
+    max_abs_yaw: float = 0.0
 
     @property
     def com(self) -> np.ndarray:

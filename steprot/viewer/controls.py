@@ -146,9 +146,11 @@ class Controls:
             ms = [1e3 * (it.build_time + it.solve_time) for it in plan.iterates]
             self.mpc_time.value = " / ".join(f"{m:.1f}" for m in ms)
             bad = sum(it.status is not QPStatus.OPTIMAL for it in plan.iterates)
+            causes = f" ({', '.join(plan.causes)})" if plan.causes else ""
             self.qp_status.value = (
                 ", ".join(it.status.value for it in plan.iterates)
-                + ("" if plan.feasible else " (executing the last feasible plan)")
+                + causes
+                + ("" if plan.feasible else "; executing the last feasible plan")
                 + (f" [{bad} not optimal]" if bad else "")
             )
         parts = []

@@ -117,6 +117,8 @@ class SceneFrame:
         com_preview: Planned CoM over the horizon [m], shape (N + 1, 2), or ``None``.
         cop_preview: Planned CoP over the horizon [m], shape (N + 1, 2), or ``None``.
         com_trail: CoM path walked so far [m], shape (P, 2), or ``None``.
+        infeasible_causes: When the latest MPC step was infeasible, the constraint families
+            that made it so (:mod:`steprot.mpc.diagnosis`); empty otherwise.
     """
 
     time: float
@@ -129,6 +131,7 @@ class SceneFrame:
     com_preview: np.ndarray | None = None
     cop_preview: np.ndarray | None = None
     com_trail: np.ndarray | None = None
+    infeasible_causes: tuple[str, ...] = ()
 
 
 def foot_views(plan: Plan) -> tuple[FootView, tuple[FootView, ...]]:

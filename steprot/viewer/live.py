@@ -239,6 +239,7 @@ class LiveViewer(Observer):
                 com_preview=None if plan is None else plan.com,
                 cop_preview=None if plan is None else plan.cop,
                 com_trail=self._trail_array,
+                infeasible_causes=() if plan is None else plan.causes,
             )
         )
         self._rate_window = [(w, s) for w, s in self._rate_window if now - w < 2.0]

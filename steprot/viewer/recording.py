@@ -109,6 +109,7 @@ def _walk_frame(rec: Recording, i: int) -> SceneFrame:
         executed=tuple(executed),
         com_preview=a["mpc_com"][m],
         com_trail=trail,
+        infeasible_causes=tuple(str(a["mpc_causes"][m]).split()) if "mpc_causes" in a else (),
     )
 
 

@@ -130,6 +130,10 @@ class WalkScene:
                 "/fov", circle(g.fov_radius, z=Z_LINE), (60, 160, 255), thickness=0.02
             )
         )
+        # Why the MPC is executing an older plan: above the robot, hidden while it is feasible.
+        self.causes = self._add(
+            scene.add_label("/mpc/infeasible", "", visible=False, anchor="bottom-center")
+        )
         self.pedestrians: list[Any] = []
         self.steps: list[_FootNodes] = []
         self.executed: list[tuple[Any, FootView | None]] = []
@@ -268,6 +272,7 @@ class WalkScene:
                 self.robot.position, self.robot.wxyz = position, wxyz
                 self.urdf.update_cfg(self._qmap.configuration(frame.robot.qpos))
             self.com.position = tuple(float(v) for v in frame.com)
+            self._show_causes(frame)
             self.fov.position = (float(frame.com[0]), float(frame.com[1]), 0.0)
             k = len(frame.pedestrians)
             while len(self.pedestrians) < k:
@@ -291,6 +296,19 @@ class WalkScene:
                 ("/trail", frame.com_trail),
             ):
                 self._update_line(name, points)
+
+    def _show_causes(self, frame: SceneFrame) -> None:
+        """The label above the robot: the families that made the latest QP infeasible."""
+        text = (
+            "QP infeasible: " + ", ".join(frame.infeasible_causes)
+            if frame.infeasible_causes
+            else ""
+        )
+        if text != self.causes.text:
+            self.causes.text = text
+        self.causes.visible = bool(text)
+        if text:
+            self.causes.position = (float(frame.com[0]), float(frame.com[1]), 2.0)
 
     def _update_line(self, name: str, points: np.ndarray | None) -> None:
         if self._drawn_lines.get(name) is points:  # previews change at the MPC rate only

@@ -20,6 +20,7 @@ name                shape          content
 ``mpc_footsteps``   (M, 3, 4)      plan's support, step 1, step 2 (x, y, yaw, side ±1)
 ``mpc_intervals``   (M, 3, 2)      rotation interval (θ_lo, θ_hi) of each of them, eq. (19)
 ``mpc_com``         (M, N+1, 2)    planned CoM over the horizon [m]
+``mpc_causes``      (M,)           why an infeasible QP was (families, space-separated; "")
 ``pedestrians``     (M, K, 2)      pedestrian positions [m]
 ``step_t``          (S,)           step boundary when each foot became the support [s]
 ``step_side``       (S,)           +1 left, -1 right
@@ -90,6 +91,7 @@ class WalkLog(Observer):
             )
         }
         self._ids: tuple[list[int], int] | None = None  # sole sites, base body
+        self._causes: list[str] = []
         self._settings: dict[str, np.ndarray] = {}
 
     def on_start(self, settings: MPCSettings) -> None:
@@ -146,6 +148,7 @@ class WalkLog(Observer):
         plan = tick.plan
         feet = [[*f.position, f.yaw, float(int(f.side))] for f in plan.footsteps]
         intervals = [list(f.interval) for f in plan.footsteps]
+        self._causes.append(" ".join(plan.causes))
         for key, value in (
             ("mpc_t", tick.time),
             ("mpc_state", tick.state),
@@ -163,6 +166,7 @@ class WalkLog(Observer):
         out.update(self._settings)
         if "mpc_feasible" in out:
             out["mpc_feasible"] = out["mpc_feasible"].astype(bool)
+        out["mpc_causes"] = np.array(self._causes, dtype=str)
         steps = () if result is None else result.steps
         out["step_t"] = np.array([s.time for s in steps])
         out["step_side"] = np.array([int(s.side) for s in steps], dtype=int)

@@ -87,6 +87,9 @@ class WalkResult:
         min_pedestrian_distance_m: Smallest CoM-to-pedestrian distance [m] (inf: none).
         infeasible_qps: MPC QPs without a solution.
         qps: All MPC QPs.
+        infeasible_causes: Constraint family → infeasible QPs whose least relaxation relaxed
+            it (:mod:`steprot.mpc.diagnosis`), most frequent first.
+        max_abs_yaw: Largest |yaw| of a landed foot relative to the start heading [rad].
         tightest_joint: Joint that came closest to a position limit.
         joint_margin_rad: Its smallest margin [rad].
         saturation: Actuator name -> share of IK steps at the force limit (only > 0).
@@ -126,6 +129,8 @@ class WalkResult:
     cpu_realtime_factor: float = math.nan
     step_position_tolerance: float = 0.02
     step_yaw_tolerance: float = math.radians(2.0)
+    infeasible_causes: dict[str, int] = field(default_factory=dict)
+    max_abs_yaw: float = 0.0
 
     @property
     def max_yaw_change(self) -> float:
@@ -171,8 +176,9 @@ class WalkResult:
             max_step_position_error_m=self.max_step_position_error,
             max_step_yaw_error_deg=math.degrees(self.max_step_yaw_error),
             joint_margin_deg=math.degrees(self.joint_margin_rad),
+            max_abs_yaw_deg=math.degrees(self.max_abs_yaw),
             step_yaw_tolerance_deg=math.degrees(self.step_yaw_tolerance),
             mpc_iteration_ms=list(self.mpc_iteration_ms),
         )
-        del d["joint_margin_rad"], d["step_yaw_tolerance"]
+        del d["joint_margin_rad"], d["step_yaw_tolerance"], d["max_abs_yaw"]
         return d

@@ -246,4 +246,6 @@ def walk_result(
         cpu_realtime_factor=(walked + settle) / cpu,
         step_position_tolerance=checks.step_position_tolerance,
         step_yaw_tolerance=checks.step_yaw_tolerance,
+        infeasible_causes=loop.infeasible_causes,
+        max_abs_yaw=loop.max_abs_yaw,
     )
