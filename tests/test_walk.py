@@ -300,3 +300,27 @@ def test_converging_stop_brings_the_capture_point_back() -> None:
     b = StopTrajectory(inside, p, p, omega=w, capture_time=1.0, glide_time=1.5, convergence=2.0)
     for t in (0.1, 0.5, 0.9, 1.5):
         np.testing.assert_allclose(a.state(t), b.state(t), atol=1e-9)
+
+
+def test_walk_all_crowds_json(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    """``steprot walk --crowd all --json``: one run per crowd, their count and a summary."""
+    import json
+
+    from steprot.cli import main
+
+    scene = (load_scenario("scenario_a").source or "").read_text()  # type: ignore[union-attr]
+    scene = scene.replace("count = 25", "count = 2").replace("duration = 20.0", "duration = 0.8")
+    path = tmp_path / "two.toml"
+    path.write_text(scene)
+    assert main(["walk", str(path), "--crowd", "all", "--workers", "1", "--quiet", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["total"] == 2 and [r["crowd"] for r in out["runs"]] == [0, 1]
+    assert out["passed"] == sum(r["passed"] for r in out["runs"])
+    summary = out["summary"]
+    assert summary["runs"] == 2 and summary["falls"] == 0
+    for key in ("max_abs_yaw_deg", "infeasible_causes", "stops", "standing_s"):
+        assert key in out["runs"][0]
+    assert 0.0 <= summary["collision_free_share"] <= 1.0
+    assert summary["median_distance_m"] == pytest.approx(
+        float(np.median([r["distance_m"] for r in out["runs"]]))
+    )

@@ -101,7 +101,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--video", metavar="OUT.mp4", help="record an offscreen video")
     parser.add_argument("--snapshot", metavar="OUT.png", help="save the last video frame")
     parser.add_argument("--log", metavar="RUN.npz", help="save the time series")
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument(
+        "--json",
+        action="store_true",
+        help="print one JSON object (several crowds: {runs, passed, total, summary})",
+    )
+    parser.add_argument(
+        "--workers",
+        type=integer(low=1),
+        default=None,
+        metavar="W",
+        help="processes walking crowds in parallel (default: every core, for several crowds)",
+    )
+    parser.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDR",
+        help="walk the crowds on Dask: 'local' (a LocalCluster of W workers) or tcp://HOST:PORT",
+    )
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.add_argument(
         "--check",
         action="store_true",
@@ -182,10 +200,7 @@ def _crowd_ids(option: str, count: int, scenario: str) -> list[int | None]:
     return [int(option)]
 
 
-def _print_summary(label: str, summary: dict[str, Any]) -> None:
-    print(
-        f"== {label}: {summary['outcome']}" + (f" ({summary['event']})" if summary["event"] else "")
-    )
+def _print_details(summary: dict[str, Any]) -> None:
     for key in SUMMARY_KEYS[2:]:
         value = summary[key]
         if isinstance(value, float):
@@ -199,51 +214,92 @@ def _print_summary(label: str, summary: dict[str, Any]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``steprot walk``; returns the exit status."""
+    cases = _cases(args)
+    if args.viewer:
+        from steprot.viewer.cli import run_live
+
+        return run_live(args, cases[0][1])
+    if len(cases) == 1:
+        summaries = [_walk_one(args, *cases[0])]
+    else:
+        summaries = _walk_many(args, cases)
+    safety = cases[0][1].mpc.safety_distance
+    if args.json:
+        out: Any = summaries[0]
+        if len(summaries) > 1:
+            from steprot.apps.crowds import crowd_summary
+
+            out = {
+                "runs": summaries,
+                "passed": sum(bool(s["passed"]) for s in summaries),
+                "total": len(summaries),
+                "summary": crowd_summary(summaries),
+            }
+        print(json.dumps(out, default=float))
+    elif len(summaries) == 1:
+        from steprot.apps.crowds import describe_walk
+
+        print(describe_walk(summaries[0], safety_distance=safety))
+        _print_details(summaries[0])
+    else:
+        from steprot.apps.crowds import crowd_summary, describe_batch
+
+        for s in summaries:
+            verdict = "passed" if s["passed"] else f"FAILED ({s['event'] or 'checks'})"
+            print(
+                f"{s['case']:>9}: {s['steps']:2d} steps, {s['distance_m']:5.2f} m, feet "
+                f"{s['max_abs_yaw_deg']:3.0f}°, {s['infeasible_qps']:3d}/{s['qps']} infeasible, "
+                f"{s['pedestrian_collisions']} within D, {s['standing_s']:4.1f} s standing: "
+                f"{verdict}"
+            )
+        print(describe_batch(crowd_summary(summaries)))
+    return 1 if args.check and not all(bool(s["passed"]) for s in summaries) else 0
+
+
+def _walk_one(args: argparse.Namespace, label: str, case: Any) -> dict[str, Any]:
+    """One walk in this process, with its log and video when asked."""
     from steprot.wholebody.log import WalkLog
     from steprot.wholebody.session import WalkRunner
     from steprot.wholebody.video import VideoRecorder
 
-    if args.viewer:
-        from steprot.viewer.cli import run_live
-
-        return run_live(args, _cases(args)[0][1])
     runner = WalkRunner()
-    summaries = []
-    for n, (label, case) in enumerate(_cases(args)):
-        log = WalkLog() if args.log and n == 0 else None
-        video = (
-            VideoRecorder(runner.world(case).model, args.video) if args.video and n == 0 else None
+    log = WalkLog() if args.log else None
+    video = VideoRecorder(runner.world(case).model, args.video) if args.video else None
+    frame_observers = [o for o in (log, video) if o is not None]
+    try:
+        result = runner.run(case, observers=[log] if log else [], frame_observers=frame_observers)
+    finally:
+        if video is not None:
+            if args.snapshot:
+                video.snapshot(args.snapshot)
+            video.close()
+    if log is not None:
+        log.save(args.log, result)
+    return {"case": label, "crowd": _crowd_of(label), **result.summary()}
+
+
+def _walk_many(args: argparse.Namespace, cases: list[tuple[str, Any]]) -> list[dict[str, Any]]:
+    """Several walks on a process pool (or Dask), with a progress bar on stderr."""
+    from tqdm import tqdm
+
+    from steprot.apps.crowds import WalkTask, walk_all
+
+    if args.log or args.video:
+        raise ConfigError(
+            "--log and --video record one walk: choose one crowd with --crowd N",
+            field="crowd",
+            value=args.crowd,
         )
-        frame_observers = [o for o in (log, video) if o is not None]
-        try:
-            result = runner.run(
-                case, observers=[log] if log else [], frame_observers=frame_observers
-            )
-        finally:
-            if video is not None:
-                if args.snapshot:
-                    video.snapshot(args.snapshot)
-                video.close()
-        if log is not None:
-            log.save(args.log, result)
-        summary = {"case": label, **result.summary()}
-        summaries.append(summary)
-        if not args.json:
-            _print_summary(label, summary)
-    if args.json:
-        out: Any = (
-            summaries[0]
-            if len(summaries) == 1
-            else {
-                "runs": summaries,
-                "passed": sum(bool(s["passed"]) for s in summaries),
-                "total": len(summaries),
-            }
+    tasks = [WalkTask(label, _crowd_of(label), case) for label, case in cases]
+    workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
+    with tqdm(total=len(tasks), unit="walk", disable=args.quiet, dynamic_ncols=True) as bar:
+        return walk_all(
+            tasks, workers=workers, scheduler=args.scheduler, on_result=lambda _: bar.update()
         )
-        print(json.dumps(out, default=float))
-    elif len(summaries) > 1:
-        print(f"passed {sum(bool(s['passed']) for s in summaries)} of {len(summaries)}")
-    return 1 if args.check and not all(bool(s["passed"]) for s in summaries) else 0
+
+
+def _crowd_of(label: str) -> int | None:
+    return int(label.split()[-1]) if label.startswith("crowd ") else None
 
 
 if __name__ == "__main__":  # pragma: no cover

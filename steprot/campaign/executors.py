@@ -1,9 +1,10 @@
 """Where runs execute: in this process, a local process pool, or a Dask cluster.
 
-Every backend calls the same pure :func:`~steprot.campaign.execute.execute_run` and yields
-outputs as they complete; the caller stores them and sorts the tables, so the backend and the
-worker count never change a result. Dask (the ``[cluster]`` extra) is imported only when asked
-for; remote workers need steprot installed at the same version.
+Every backend calls the same pure function on each task (a campaign's
+:func:`~steprot.campaign.execute.execute_run`, or the whole-body walk of ``steprot walk --crowd
+all``) and yields outputs as they complete; the caller stores them and sorts the tables, so
+the backend and the worker count never change a result. Dask (the ``[cluster]`` extra) is
+imported only when asked for; remote workers need steprot installed at the same version.
 """
 
 from __future__ import annotations
@@ -11,20 +12,23 @@ from __future__ import annotations
 import logging
 import multiprocessing
 import pickle
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
-from typing import Any
+from typing import Any, TypeVar
 
-from steprot.campaign.execute import RunOutput, RunTask, execute_run
 from steprot.errors import ConfigError
 
 log = logging.getLogger(__name__)
 
+T = TypeVar("T")
+R = TypeVar("R")
 
-def run_local(tasks: Sequence[RunTask], workers: int) -> Iterator[RunOutput]:
+
+def run_local(fn: Callable[[T], R], tasks: Sequence[T], workers: int) -> Iterator[R]:
     """Execute tasks on this machine.
 
     Args:
+        fn: What to run on each task (picklable: a module-level function).
         tasks: The runs, submitted in this order.
         workers: Processes; 1 runs them in this process, one after the other.
 
@@ -33,7 +37,7 @@ def run_local(tasks: Sequence[RunTask], workers: int) -> Iterator[RunOutput]:
     """
     if workers <= 1 or len(tasks) <= 1:
         for task in tasks:
-            yield execute_run(task)
+            yield fn(task)
         return
     # Fail here, not in the pool's feeder thread (where a pickling error can hang the pool).
     pickle.dumps(tasks[0])
@@ -41,17 +45,18 @@ def run_local(tasks: Sequence[RunTask], workers: int) -> Iterator[RunOutput]:
     context = multiprocessing.get_context("spawn")
     pool = ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=context)
     try:
-        futures: list[Future[RunOutput]] = [pool.submit(execute_run, t) for t in tasks]
+        futures: list[Future[R]] = [pool.submit(fn, t) for t in tasks]
         for future in as_completed(futures):
             yield future.result()
     finally:  # on interruption, drop what has not started and wait for the rest
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-def run_dask(tasks: Sequence[RunTask], scheduler: Any, workers: int) -> Iterator[RunOutput]:
+def run_dask(fn: Callable[[T], R], tasks: Sequence[T], scheduler: Any, workers: int) -> Iterator[R]:
     """Execute tasks on a Dask distributed cluster.
 
     Args:
+        fn: What to run on each task (picklable).
         tasks: The runs, submitted in this order.
         scheduler: ``"local"`` to start a LocalCluster of ``workers`` single-threaded
             processes, an address such as ``"tcp://host:8786"``, or a ``distributed.Client``.
@@ -97,7 +102,7 @@ def run_dask(tasks: Sequence[RunTask], scheduler: Any, workers: int) -> Iterator
             value=str(scheduler),
         ) from e
     log.info("running %d tasks on %s", len(tasks), client)
-    futures = [client.submit(execute_run, t, pure=False) for t in tasks]
+    futures = [client.submit(fn, t, pure=False) for t in tasks]
     try:
         for future in dask_completed(futures):
             yield future.result()

@@ -19,7 +19,7 @@ from typing import Any
 
 from tqdm import tqdm
 
-from steprot.campaign.execute import RunTask
+from steprot.campaign.execute import RunTask, execute_run
 from steprot.campaign.executors import run_dask, run_local
 from steprot.campaign.figures import fig5
 from steprot.campaign.records import RESULT_COLUMNS, TIMING_COLUMNS, RunKey, RunRecord
@@ -119,7 +119,9 @@ def run_campaign(
         RunTask(scenario, k, save_runs) for k in sorted(pending, key=lambda k: (-k.iterations, k))
     ]
     outputs = (
-        run_local(tasks, n_workers) if scheduler is None else run_dask(tasks, scheduler, n_workers)
+        run_local(execute_run, tasks, n_workers)
+        if scheduler is None
+        else run_dask(execute_run, tasks, scheduler, n_workers)
     )
     bar = tqdm(
         total=len(keys),

@@ -120,6 +120,8 @@ class TalosPlant:
         self.swing_time = mpc_settings.step_duration - tr.double_support
         self.monitor = Monitor(model, settings.checks)
         self.ik_ms: list[float] = []
+        self.stops = 0  # stops on both feet
+        self.standing_time = 0.0  # [s] spent in them
 
     # -- the Plant protocol ------------------------------------------------------------------
     def start(self) -> Footstep:
@@ -130,6 +132,7 @@ class TalosPlant:
         data = self.world.data
         self.monitor = Monitor(self.world.model, self.settings.checks)
         self.ik_ms = []
+        self.stops, self.standing_time = 0, 0.0
         right = self.landed[Side.RIGHT]
         self.support = Footstep(
             right[:2].copy(), float(right[2]), Side.RIGHT, (float(right[2]),) * 2
@@ -174,6 +177,7 @@ class TalosPlant:
             return Advance(holding=self.stopping, event=event)
         if self.stopping:  # the MPC resumes from the last foot as from a walk's start
             self.t_stand += self.mpc_settings.sampling_time
+            self.standing_time += self.mpc_settings.sampling_time
             return Advance(holding=True)
         if command.at_boundary and nxt is not None:
             return Advance(landed=self._land(nxt))
@@ -198,6 +202,7 @@ class TalosPlant:
                 x_start, self.landed, self.support, r.omega, self.settings
             )
             self.t_stand = 0.0
+            self.stops += 1
         if self.stand is not None:
             x_start = self.stand.state(self.t_stand)
         x_end = com_reference(x_start, command.jerk, self.stand, self.t_stand, tau)

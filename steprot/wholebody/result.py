@@ -90,6 +90,8 @@ class WalkResult:
         infeasible_causes: Constraint family → infeasible QPs whose least relaxation relaxed
             it (:mod:`steprot.mpc.diagnosis`), most frequent first.
         max_abs_yaw: Largest |yaw| of a landed foot relative to the start heading [rad].
+        stops: Times the robot stopped on both feet (its executed plan had no step left).
+        standing_s: Time spent standing in those stops [s].
         tightest_joint: Joint that came closest to a position limit.
         joint_margin_rad: Its smallest margin [rad].
         saturation: Actuator name -> share of IK steps at the force limit (only > 0).
@@ -131,6 +133,8 @@ class WalkResult:
     step_yaw_tolerance: float = math.radians(2.0)
     infeasible_causes: dict[str, int] = field(default_factory=dict)
     max_abs_yaw: float = 0.0
+    stops: int = 0
+    standing_s: float = 0.0
 
     @property
     def max_yaw_change(self) -> float:

@@ -248,4 +248,6 @@ def walk_result(
         step_yaw_tolerance=checks.step_yaw_tolerance,
         infeasible_causes=loop.infeasible_causes,
         max_abs_yaw=loop.max_abs_yaw,
+        stops=plant.stops,
+        standing_s=round(plant.standing_time, 9),
     )

@@ -1,0 +1,184 @@
+"""Whole-body walks through many crowds, in parallel, and what they add up to.
+
+``steprot walk --crowd all`` runs one :class:`WalkTask` per stored crowd on a process pool or
+a Dask cluster (the executors of :mod:`steprot.campaign.executors`); each worker process keeps
+its compiled worlds and its Placo robot between walks. Every walk is a pure function of its
+task, so the worker count never changes a result. :func:`crowd_summary` gives the figures a
+user looks at: falls, crossings, collision-free runs, infeasible QPs, distance, rotation used,
+landing errors.
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+import threading
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from steprot.wholebody.session import WalkCase, WalkRunner
+
+
+@dataclass(frozen=True)
+class WalkTask:
+    """One walk of a batch.
+
+    Attributes:
+        label: How the walk is named in the output (``"crowd 3"``, ``"no crowd"``).
+        crowd: Stored crowd index, or ``None``.
+        case: The walk.
+    """
+
+    label: str
+    crowd: int | None
+    case: WalkCase
+
+
+# One runner (compiled worlds, Placo robot) per worker thread: an in-process Dask cluster runs
+# several workers as threads of one process, and a runner is not thread-safe.
+_runners = threading.local()
+
+
+def walk_task(task: WalkTask) -> dict[str, Any]:
+    """Walk one task; its JSON summary with ``case`` and ``crowd``."""
+    runner = getattr(_runners, "runner", None)
+    if runner is None:
+        runner = _runners.runner = WalkRunner()
+    result = runner.run(task.case)
+    return {"case": task.label, "crowd": task.crowd, **result.summary()}
+
+
+def walk_all(
+    tasks: Sequence[WalkTask],
+    *,
+    workers: int = 1,
+    scheduler: Any = None,
+    on_result: Callable[[dict[str, Any]], None] | None = None,
+) -> list[dict[str, Any]]:
+    """Run every task; the summaries in the tasks' order.
+
+    Args:
+        tasks: The walks.
+        workers: Processes (or LocalCluster workers); 1 walks in this process.
+        scheduler: ``None`` for the local pool, ``"local"`` or an address for Dask.
+        on_result: Called with each summary as it arrives (a progress bar).
+
+    Raises:
+        ConfigError: Dask is missing or its scheduler cannot be reached.
+    """
+    from steprot.campaign.executors import run_dask, run_local
+
+    outputs = (
+        run_local(walk_task, tasks, workers)
+        if scheduler is None
+        else run_dask(walk_task, tasks, scheduler, workers)
+    )
+    by_label: dict[str, dict[str, Any]] = {}
+    try:
+        for summary in outputs:
+            by_label[summary["case"]] = summary
+            if on_result is not None:
+                on_result(summary)
+    finally:
+        close = getattr(outputs, "close", None)
+        if close is not None:
+            close()  # shut the pool or cluster down now, also on an interruption
+    return [by_label[t.label] for t in tasks]
+
+
+def _median(values: Iterable[float]) -> float:
+    finite = [v for v in values if math.isfinite(v)]
+    return statistics.median(finite) if finite else math.nan
+
+
+def crowd_summary(runs: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """What a batch of walks adds up to (the ``summary`` of ``walk --crowd all --json``).
+
+    Keys: ``runs``, ``passed``, ``falls`` (walks that fell), ``foot_crossings`` (crossing
+    events over all walks) and ``walks_with_crossings``, ``collision_free_share`` (walks with
+    no pedestrian within ``D``), ``median_infeasible_share`` (infeasible QPs over QPs, the
+    median walk), ``median_distance_m`` (CoM start to end), ``median_max_abs_yaw_deg``
+    (rotation used), ``worst_step_position_error_m``, ``worst_step_yaw_error_deg``,
+    ``median_stops``, ``median_standing_s``, ``median_cpu_realtime_factor`` and
+    ``infeasible_causes`` (each constraint family's infeasible QPs, summed).
+    """
+    n = len(runs)
+    causes: dict[str, int] = {}
+    for r in runs:
+        for name, count in r.get("infeasible_causes", {}).items():
+            causes[name] = causes.get(name, 0) + count
+    return {
+        "runs": n,
+        "passed": sum(bool(r["passed"]) for r in runs),
+        "falls": sum(bool(r["fell"]) for r in runs),
+        "foot_crossings": sum(int(r["foot_crossings"]) for r in runs),
+        "walks_with_crossings": sum(int(r["foot_crossings"]) > 0 for r in runs),
+        "collision_free_share": (
+            sum(int(r["pedestrian_collisions"]) == 0 for r in runs) / n if n else math.nan
+        ),
+        "median_infeasible_share": _median(
+            r["infeasible_qps"] / r["qps"] if r["qps"] else 0.0 for r in runs
+        ),
+        "median_distance_m": _median(r["distance_m"] for r in runs),
+        "median_max_abs_yaw_deg": _median(r["max_abs_yaw_deg"] for r in runs),
+        "worst_step_position_error_m": max(
+            (r["max_step_position_error_m"] for r in runs), default=0.0
+        ),
+        "worst_step_yaw_error_deg": max((r["max_step_yaw_error_deg"] for r in runs), default=0.0),
+        "median_stops": _median(r["stops"] for r in runs),
+        "median_standing_s": _median(r["standing_s"] for r in runs),
+        "median_cpu_realtime_factor": _median(r["cpu_realtime_factor"] for r in runs),
+        "infeasible_causes": dict(sorted(causes.items(), key=lambda kv: -kv[1])),
+    }
+
+
+def describe_walk(summary: dict[str, Any], *, safety_distance: float) -> str:
+    """A walk's summary in words (what ``steprot walk`` prints first)."""
+    s = summary
+    qps, infeasible = int(s["qps"]), int(s["infeasible_qps"])
+    causes = ", ".join(f"{k} {v}" for k, v in s["infeasible_causes"].items())
+    lines = [
+        f"Talos walked {s['duration']:.1f} s ({s['case']}): {s['steps']} steps, "
+        f"{s['distance_m']:.2f} m from the start ({s['path_length_m']:.2f} m of path); its "
+        f"feet turned up to {s['max_abs_yaw_deg']:.0f}° from the start heading.",
+        f"It stopped on both feet {s['stops']} time{'s' * (s['stops'] != 1)} "
+        f"({s['standing_s']:.1f} s standing); {infeasible} of {qps} QPs were infeasible"
+        + (f" ({causes})." if causes else "."),
+    ]
+    if math.isfinite(s["min_pedestrian_distance_m"]):
+        collided = int(s["pedestrian_collisions"])
+        lines.append(
+            f"Closest pedestrian {s['min_pedestrian_distance_m']:.2f} m; "
+            + (
+                f"{collided} pedestrian{'s' * (collided != 1)} came within D = "
+                f"{safety_distance:g} m."
+                if collided
+                else f"nobody came within D = {safety_distance:g} m."
+            )
+        )
+    verdict = "passed" if s["passed"] else "FAILED"
+    lines.append(
+        f"Checks: {'a fall' if s['fell'] else 'no fall'}, {s['foot_crossings']} foot "
+        f"crossings, landings within {1e3 * s['max_step_position_error_m']:.1f} mm / "
+        f"{s['max_step_yaw_error_deg']:.2f}° -> {verdict}"
+        + (f" ({s['event']})" if s["event"] else "")
+        + "."
+    )
+    return "\n".join(lines)
+
+
+def describe_batch(summary: dict[str, Any]) -> str:
+    """A batch's :func:`crowd_summary` in words."""
+    s = summary
+    causes = ", ".join(f"{k} {v}" for k, v in list(s["infeasible_causes"].items())[:4])
+    return (
+        f"{s['passed']} of {s['runs']} walks passed: {s['falls']} falls, "
+        f"{s['walks_with_crossings']} with foot crossings; "
+        f"{100 * s['collision_free_share']:.0f} % without a pedestrian within D; median "
+        f"{s['median_distance_m']:.2f} m walked, feet turned {s['median_max_abs_yaw_deg']:.0f}°, "
+        f"{100 * s['median_infeasible_share']:.0f} % infeasible QPs"
+        + (f" ({causes})" if causes else "")
+        + f", {s['median_standing_s']:.1f} s standing; worst landing "
+        f"{1e3 * s['worst_step_position_error_m']:.1f} mm / {s['worst_step_yaw_error_deg']:.2f}°."
+    )
