@@ -24,7 +24,7 @@ from steprot.wholebody.settings import WalkSettings  # noqa: E402
 class Curve(Reference):
     """0.3 m/s forward; after 1.6 s the heading turns left at 10°/s."""
 
-    def velocity(self, time_s: float, p_world_com: np.ndarray) -> np.ndarray:
+    def velocity(self, time_s: float, p_world_com: np.ndarray, heading: float) -> np.ndarray:
         heading = math.radians(10.0) * max(0.0, time_s - 1.6)
         return 0.3 * np.array([math.cos(heading), math.sin(heading)])
 

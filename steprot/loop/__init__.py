@@ -9,7 +9,15 @@ from steprot.loop.execution import Command, Execution
 from steprot.loop.loop import Landing, LoopResult, run_loop
 from steprot.loop.observers import Observer, Tick
 from steprot.loop.plant import Advance, Event, Plant
-from steprot.loop.reference import Constant, OfTime, Reference, Turning, as_reference
+from steprot.loop.reference import (
+    Constant,
+    Limited,
+    OfTime,
+    Reference,
+    ReferenceLimits,
+    Turning,
+    as_reference,
+)
 
 __all__ = [
     "Advance",
@@ -18,11 +26,13 @@ __all__ = [
     "Event",
     "Execution",
     "Landing",
+    "Limited",
     "LoopResult",
     "Observer",
     "OfTime",
     "Plant",
     "Reference",
+    "ReferenceLimits",
     "Tick",
     "Turning",
     "as_reference",

@@ -222,7 +222,7 @@ class _Run:
         t, t1 = round(k * st.sampling_time, 9), round((k + 1) * st.sampling_time, 9)
         state = self.plant.observe()
         peds = np.zeros((0, 2)) if self.crowd is None else self.crowd.positions(t)
-        vref = np.asarray(self.reference.velocity(t, state[:, 0]), dtype=float)
+        vref = np.asarray(self.reference.velocity(t, state[:, 0], self.support.yaw), dtype=float)
         plan = self.mpc.step(
             state,
             self.support,

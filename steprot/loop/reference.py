@@ -1,15 +1,17 @@
 """The reference velocity ``ċ_ref`` of a walk: one type for every plant and every app.
 
 The closed loop asks its :class:`Reference` once per MPC step for the velocity at that time,
-showing it the robot's CoM (a reference that walks to a point needs it). Three kinds cover
-the command line and the viewer: :class:`Constant`, :class:`Turning` (a constant speed whose
-heading turns at a rate) and :class:`OfTime` (any function of time). :func:`as_reference`
-turns a constant or a function into one.
+showing it the robot's CoM and heading (a reference that walks to a point needs them). Three
+kinds cover the command line and the viewer: :class:`Constant`, :class:`Turning` (a constant
+speed whose heading turns at a rate) and :class:`OfTime` (any function of time).
+:func:`as_reference` turns a constant or a function into one. :class:`Limited` keeps any
+reference within what a robot can walk (:class:`ReferenceLimits`).
 """
 
 from __future__ import annotations
 
 import abc
+import logging
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -19,6 +21,10 @@ import numpy.typing as npt
 
 from steprot.errors import ConfigError
 
+log = logging.getLogger(__name__)
+
+_NOTICE_LAG = math.radians(10.0)  # a direction lagging more than this is worth a notice
+
 
 class Reference(abc.ABC):
     """``ċ_ref`` over a walk [m/s], asked once per MPC step."""
@@ -27,12 +33,13 @@ class Reference(abc.ABC):
         """Forget what an earlier walk left (called by the loop before it starts)."""
 
     @abc.abstractmethod
-    def velocity(self, time_s: float, p_world_com: np.ndarray) -> np.ndarray:
+    def velocity(self, time_s: float, p_world_com: np.ndarray, heading: float) -> np.ndarray:
         """The (2,) world-frame reference velocity at a time [m/s].
 
         Args:
             time_s: Time since the walk started [s].
             p_world_com: (2,) the robot's CoM as the MPC sees it now [m].
+            heading: The robot's heading, its support foot's yaw [rad].
         """
 
 
@@ -56,7 +63,7 @@ class Constant(Reference):
             )
         object.__setattr__(self, "value", v)
 
-    def velocity(self, time_s: float, p_world_com: np.ndarray) -> np.ndarray:
+    def velocity(self, time_s: float, p_world_com: np.ndarray, heading: float) -> np.ndarray:
         """The constant (2,) velocity [m/s]."""
         return self.value
 
@@ -96,7 +103,7 @@ class Turning(Reference):
                     value=getattr(self, name),
                 )
 
-    def velocity(self, time_s: float, p_world_com: np.ndarray) -> np.ndarray:
+    def velocity(self, time_s: float, p_world_com: np.ndarray, heading: float) -> np.ndarray:
         """``speed (cos ψ, sin ψ)`` with ψ the heading reached at ``time_s`` [m/s]."""
         done = min(max(time_s - self.start, 0.0) * self.rate, abs(self.turn))
         psi = self.heading + math.copysign(done, self.turn)
@@ -113,9 +120,122 @@ class OfTime(Reference):
 
     function: Callable[[float], npt.ArrayLike]
 
-    def velocity(self, time_s: float, p_world_com: np.ndarray) -> np.ndarray:
+    def velocity(self, time_s: float, p_world_com: np.ndarray, heading: float) -> np.ndarray:
         """The function's (2,) value at ``time_s`` [m/s]."""
         return np.asarray(self.function(time_s), dtype=float)
+
+
+@dataclass(frozen=True)
+class ReferenceLimits:
+    """What a robot can walk: speeds by direction in its heading frame, and a turning rate.
+
+    A velocity ``(u, v)`` in the robot's frame (``u`` along its heading) is within the limits
+    when ``(u / u_max)² + (v / lateral)² <= 1``, ``u_max`` being ``forward`` for ``u >= 0``
+    and ``backward`` otherwise: an ellipse on each side.
+
+    Attributes:
+        forward: Largest forward speed [m/s].
+        backward: Largest backward speed [m/s].
+        lateral: Largest sideways speed [m/s].
+        turn_rate: Largest rate of the reference's direction [rad/s].
+    """
+
+    forward: float
+    backward: float
+    lateral: float
+    turn_rate: float
+
+    def __post_init__(self) -> None:
+        for name in ("forward", "backward", "lateral", "turn_rate"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
+                raise ConfigError(
+                    f"ReferenceLimits.{name} = {value!r} is invalid: it must be a number > 0",
+                    field=name,
+                    value=value,
+                )
+
+    def scale(self, velocity: np.ndarray, heading: float) -> float:
+        """The factor in (0, 1] that brings a world velocity within the limits."""
+        c, s = math.cos(heading), math.sin(heading)
+        u = c * velocity[0] + s * velocity[1]
+        v = -s * velocity[0] + c * velocity[1]
+        along = self.forward if u >= 0.0 else self.backward
+        size = math.hypot(u / along, v / self.lateral)
+        return 1.0 if size <= 1.0 else 1.0 / size
+
+    def describe(self) -> str:
+        """The limits in words, for a notice."""
+        return (
+            f"{self.forward:.2f} m/s forward, {self.lateral:.2f} sideways, {self.backward:.2f} "
+            f"backward, turning at {math.degrees(self.turn_rate):.1f}°/s"
+        )
+
+
+class Limited(Reference):
+    """A reference kept within what the robot walks (:class:`ReferenceLimits`).
+
+    The direction of the velocity follows the wrapped reference's at most at ``turn_rate``
+    (a reversal becomes a turn, not a backward walk), then its norm is cut to the limit of
+    that direction in the robot's frame. The first time the speed is cut (by more than 1 %)
+    or the direction lags the asked one by more than 10°, a warning says to what (once per
+    walk).
+
+    Args:
+        reference: The reference to limit.
+        limits: The robot's limits.
+        sampling_time: Time between two calls (the MPC period) [s].
+        robot: The robot's name, for the notice.
+    """
+
+    def __init__(
+        self,
+        reference: Reference,
+        limits: ReferenceLimits,
+        *,
+        sampling_time: float,
+        robot: str = "the robot",
+    ):
+        self.reference, self.limits = reference, limits
+        self.sampling_time, self.robot = sampling_time, robot
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the direction followed so far (a new walk)."""
+        self.reference.reset()
+        self._direction: float | None = None
+        self.noticed = False
+
+    def velocity(self, time_s: float, p_world_com: np.ndarray, heading: float) -> np.ndarray:
+        """The wrapped reference's velocity, turned and cut to the limits [m/s]."""
+        asked = np.asarray(self.reference.velocity(time_s, p_world_com, heading), dtype=float)
+        speed = float(np.hypot(asked[0], asked[1]))
+        if speed < 1e-9:
+            return asked
+        wanted = math.atan2(asked[1], asked[0])
+        if self._direction is None:
+            self._direction = heading
+        step = self.limits.turn_rate * self.sampling_time
+        turn = math.remainder(wanted - self._direction, math.tau)
+        if abs(turn) <= step:  # within the turning rate: the asked velocity itself
+            self._direction, out = wanted, asked
+        else:
+            self._direction += math.copysign(step, turn)
+            out = speed * np.array([math.cos(self._direction), math.sin(self._direction)])
+        scale = self.limits.scale(out, heading)
+        if scale < 1.0:
+            out = scale * out
+        lag = abs(math.remainder(wanted - self._direction, math.tau))
+        if not self.noticed and (scale < 0.99 or lag > _NOTICE_LAG):
+            self.noticed = True
+            log.warning(
+                "the reference %.2f m/s at %.0f° is beyond what %s walks: it is limited to %s",
+                speed,
+                math.degrees(wanted),
+                self.robot,
+                self.limits.describe(),
+            )
+        return out
 
 
 def as_reference(value: Reference | Callable[[float], npt.ArrayLike] | npt.ArrayLike) -> Reference:

@@ -172,8 +172,8 @@ class _SliderReference(Reference):
     def reset(self) -> None:
         self.base.reset()
 
-    def velocity(self, time_s: float, p_world_com: np.ndarray) -> np.ndarray:
-        v = np.asarray(self.base.velocity(time_s, p_world_com), dtype=float)
+    def velocity(self, time_s: float, p_world_com: np.ndarray, heading: float) -> np.ndarray:
+        v = np.asarray(self.base.velocity(time_s, p_world_com, heading), dtype=float)
         n = float(np.linalg.norm(v))
         heading = math.atan2(v[1], v[0]) if n > 1e-9 else 0.0
         psi = heading + math.radians(float(self.controls.ref_heading.value))

@@ -13,6 +13,7 @@ settings themselves come from a scenario's ``[walk]`` table
 from __future__ import annotations
 
 import dataclasses
+import math
 import sys
 from pathlib import Path
 from typing import Any
@@ -25,29 +26,34 @@ else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
 from steprot.errors import ConfigError
+from steprot.loop import ReferenceLimits
 from steprot.mpc.settings import MPCSettings, RobotParams
 from steprot.scenario import load_robot_profile
 
 TALOS_PROFILE = "talos"
 WHOLEBODY_FILE = robot_dir(TALOS_PROFILE) / "wholebody.toml"
-"""Whole-body MPC overrides of the Talos profile (``[robot]``, ``[mpc]``)."""
+"""Whole-body MPC overrides of the Talos profile (``[robot]``, ``[mpc]``) and the reference
+limits of the walk (``[reference]``)."""
+_REFERENCE_KEYS = {"forward", "backward", "lateral"}
 
 
 def _overrides(path: Path = WHOLEBODY_FILE) -> dict[str, dict[str, Any]]:
-    """The ``[robot]`` and ``[mpc]`` tables of ``wholebody.toml``, keys checked."""
+    """The ``[robot]``, ``[mpc]`` and ``[reference]`` tables of ``wholebody.toml``, checked."""
     if not path.is_file():
-        return {"robot": {}, "mpc": {}}
+        return {"robot": {}, "mpc": {}, "reference": {}}
     with path.open("rb") as f:
         data = tomllib.load(f)
     valid = {
         "robot": {f.name for f in dataclasses.fields(RobotParams)},
         "mpc": {f.name for f in dataclasses.fields(MPCSettings)} - {"robot", "weights"},
+        "reference": _REFERENCE_KEYS,
     }
     out: dict[str, dict[str, Any]] = {}
     tables = sorted(set(data) - set(valid))
     if tables:
         raise ConfigError(
-            f"{path}: unknown table [{tables[0]}]; valid: [robot], [mpc]", field=tables[0]
+            f"{path}: unknown table [{tables[0]}]; valid: [robot], [mpc], [reference]",
+            field=tables[0],
         )
     for table, names in valid.items():
         values = dict(data.get(table, {}))
@@ -89,3 +95,29 @@ def talos_mpc(base: MPCSettings | None = None) -> MPCSettings:
     base = base or MPCSettings()
     robot = talos_robot(base.robot if base.robot.name == TALOS_PROFILE else None)
     return dataclasses.replace(base, robot=robot, **_overrides()["mpc"])
+
+
+def reference_limits(settings: MPCSettings, path: Path = WHOLEBODY_FILE) -> ReferenceLimits:
+    """What the whole-body Talos walks: the ``[reference]`` speeds of ``wholebody.toml``.
+
+    The direction of the reference turns at most as fast as the feet can, ``Δθ/2`` per step.
+
+    Args:
+        settings: The walk's MPC settings (Δθ, step duration).
+        path: The whole-body file.
+
+    Raises:
+        ConfigError: A missing or bad ``[reference]`` speed.
+    """
+    table = _overrides(path)["reference"]
+    missing = sorted(_REFERENCE_KEYS - set(table))
+    if missing:
+        raise ConfigError(
+            f"{path}: [reference] needs {', '.join(missing)} [m/s]", field=f"reference.{missing[0]}"
+        )
+    # Δθ = 0: the feet do not turn; the reference may still turn, slowly (5°/step).
+    per_step = max(0.5 * settings.dtheta, math.radians(5.0))
+    try:
+        return ReferenceLimits(**table, turn_rate=per_step / settings.step_duration)
+    except ConfigError as e:
+        raise ConfigError(f"{path}: reference.{e.field}: {e}", field=f"reference.{e.field}") from e

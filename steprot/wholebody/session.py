@@ -18,7 +18,7 @@ import numpy as np
 
 from steprot.crowd import Crowd, crowd_for
 from steprot.errors import ConfigError
-from steprot.loop import LoopResult, Observer, Reference, Turning, run_loop
+from steprot.loop import Limited, LoopResult, Observer, Reference, Turning, run_loop
 from steprot.mpc.controller import WalkingMPC
 from steprot.mpc.settings import MPCSettings
 from steprot.scenario import Scenario
@@ -26,7 +26,7 @@ from steprot.sim import talos
 from steprot.sim.world import World, build_world
 from steprot.wholebody.ik import WholeBodyIK
 from steprot.wholebody.plant import Disturbance, FrameObserver, TalosPlant
-from steprot.wholebody.profile import talos_mpc
+from steprot.wholebody.profile import reference_limits, talos_mpc
 from steprot.wholebody.result import LandedStep, WalkOutcome, WalkResult
 from steprot.wholebody.settings import WalkSettings, walk_settings
 
@@ -168,12 +168,18 @@ class WalkRunner:
             frame_observers=frame_observers,
         )
         mpc = WalkingMPC(case.mpc)
+        limited = Limited(
+            case.reference() if reference is None else reference,
+            reference_limits(case.mpc),
+            sampling_time=case.mpc.sampling_time,
+            robot="Talos",
+        )
         cpu0, wall0 = time.process_time(), time.perf_counter()
         loop = run_loop(
             mpc,
             plant,
             duration=case.duration,
-            reference=case.reference() if reference is None else reference,
+            reference=limited,
             crowd=case.crowd,
             observers=observers,
         )
