@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from steprot.errors import ConfigError
 from steprot.geometry.constraints import (
     Side,
     com_box_margin,
@@ -501,3 +502,33 @@ def test_capture_margin_keeps_the_terminal_capture_point_inside():
         )
     assert margins[0.03] >= 0.03 - TOL
     assert margins[0.0] < 0.03  # without it the plan does use the edge zone
+
+
+def test_soft_pedestrian_fallback_keeps_balance_first():
+    """A pedestrian walking head-on 1.5 m ahead: every QP is infeasible; the fallback
+    ``soft_pedestrians`` gives an executable plan that satisfies every true balance and
+    footstep constraint and steps out of the pedestrian's line, where the paper's fallback
+    has nothing new to execute."""
+    state = np.zeros((2, 3))
+    state[1, 0] = 0.05
+    support = Footstep(np.zeros(2), 0.0, Side.RIGHT, (0.0, 0.0))
+    crowd = {"pedestrian_positions": [[1.5, 0.1]], "pedestrian_velocities": [[-0.5, 0.0]]}
+    paper = WalkingMPC(MPCSettings()).step(state, support, 0, (0.5, 0.0), **crowd)
+    assert not paper.feasible and not paper.executable
+    mpc = WalkingMPC(MPCSettings(fallback="soft_pedestrians"))
+    soft = mpc.step(state, support, 0, (0.5, 0.0), **crowd)
+    assert not soft.feasible and soft.relaxed and soft.executable
+    assert soft.iterates[-1].status is QPStatus.INFEASIBLE  # the hard QP, as it was
+    from steprot.mpc.layout import Iterate, Support
+
+    it = Iterate(
+        soft.jerk,
+        np.array([f.position for f in soft.footsteps[1:]]),
+        np.array([f.yaw for f in soft.footsteps[1:]]),
+    )
+    sup = Support(support.position, support.yaw, int(support.side))
+    assert mpc.violations(state, sup, it, 0).max <= TOL  # balance and footsteps hold
+    # Out of the pedestrian's line (y = 0.1): the CoM starts 5 cm from it.
+    assert abs(soft.com[-1, 1] - 0.1) > 0.3
+    with pytest.raises(ConfigError, match="MPCSettings.fallback = 'dodge' is unknown; valid"):
+        MPCSettings(fallback="dodge")

@@ -64,8 +64,8 @@ class Execution:
         self.offset = 0
 
     def update(self, plan: Plan) -> None:
-        """Take a feasible plan; after an infeasible one, move one sample into the old plan."""
-        if plan.feasible:
+        """Take an executable plan (feasible, or relaxed); else move one sample into the old."""
+        if plan.executable:
             self.plan, self.offset = plan, 0
         else:
             self.offset += 1

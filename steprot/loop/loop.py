@@ -83,6 +83,7 @@ class LoopResult:
         infeasible_causes: Constraint family → infeasible QPs whose least relaxation relaxed
             it (:mod:`steprot.mpc.diagnosis`), most frequent first.
         initial_support: The support foot the plant started on.
+        relaxed_plans: MPC steps that executed a relaxed plan (soft pedestrian half-planes).
     """
 
     ticks: int
@@ -101,6 +102,7 @@ class LoopResult:
     on_fallback_at_end: bool
     infeasible_causes: dict[str, int] = field(default_factory=dict)
     initial_support: Footstep | None = None
+    relaxed_plans: int = 0
 
     @property
     def infeasible_rate(self) -> float:
@@ -128,12 +130,14 @@ class _Tally:
     landings: list[Landing] = field(default_factory=list)
     event: Event | None = None
     causes: Counter[str] = field(default_factory=Counter)
+    relaxed: int = 0
 
     def count(self, plan: Plan) -> None:
         self.n_qps += len(plan.iterates)
         self.n_infeasible += sum(it.status is not QPStatus.OPTIMAL for it in plan.iterates)
         self.iteration_times.extend(it.build_time + it.solve_time for it in plan.iterates)
         self.plan_violations.append(plan.max_violation if plan.feasible else math.nan)
+        self.relaxed += plan.relaxed
         for it in plan.iterates:
             self.causes.update(it.causes)
 
@@ -288,6 +292,7 @@ class _Run:
             on_fallback_at_end=self.execution.on_fallback,
             infeasible_causes=dict(tally.causes.most_common()),
             initial_support=self.initial_support,
+            relaxed_plans=tally.relaxed,
         )
 
 

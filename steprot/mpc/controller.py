@@ -18,6 +18,7 @@ from steprot.mpc.model import cop as cop_of
 from steprot.mpc.pedestrians import pedestrians_in_view
 from steprot.mpc.plan import Footstep, IterateReport, Plan, QPStatus, Violations
 from steprot.mpc.qp import QP, QPBuilder
+from steprot.mpc.relaxation import soften_pedestrians
 from steprot.mpc.schedule import step_start_sample
 from steprot.mpc.settings import MPCSettings
 from steprot.mpc.solvers import QPResult, solve
@@ -164,6 +165,10 @@ class WalkingMPC:
                 break
             iterate = solution = found
             plan_intervals = intervals
+        relaxed = False
+        if solution is None and self.settings.fallback == "soft_pedestrians":
+            solution = self._soft_solution()
+            relaxed, plan_intervals = solution is not None, intervals
         if solution is not None:
             self._previous = (phase, solution, 0)
             plan_iterate = solution
@@ -180,7 +185,8 @@ class WalkingMPC:
             plan_iterate,
             plan_intervals,
             reports,
-            solution is not None,
+            solution is not None and not relaxed,
+            relaxed,
         )
 
     def _problem(
@@ -260,7 +266,7 @@ class WalkingMPC:
             guess = self.builder.com(x0, iterate)
         else:  # first call: extrapolate the CoM at the reference velocity (docs/design.md)
             guess = x0[:, 0] + self._sample_times[:, None] * problem.reference
-        qp = self.builder.build(
+        qp = self._last_qp = self.builder.build(
             problem.phase,
             x0,
             problem.support,
@@ -296,6 +302,16 @@ class WalkingMPC:
             QPStatus.OPTIMAL, build_time, result.solve_time, qp.n_constraints, violations
         )
         return report, intervals, found
+
+    def _soft_solution(self) -> Iterate | None:
+        """The last QP with its pedestrian half-planes soft (balance kept hard), solved."""
+        soft, k = soften_pedestrians(self._last_qp, self.settings.horizon)
+        if not k:  # infeasible without any pedestrian: nothing to soften
+            return None
+        result = solve(soft, self.settings.solver)
+        if result.status is not QPStatus.OPTIMAL or result.x is None:
+            return None
+        return Iterate.from_vector(result.x[: self.layout.size], self.layout)
 
     def _diagnose(self, qp: QP, status: QPStatus) -> tuple[tuple[str, ...], float]:
         """The families an infeasible QP's least relaxation relaxes, and the time it took."""
@@ -356,6 +372,7 @@ class WalkingMPC:
         intervals: np.ndarray,
         reports: list[IterateReport],
         feasible: bool,
+        relaxed: bool = False,
     ) -> Plan:
         st = self.settings
         traj = self.builder.trajectory(state, iterate)
@@ -395,6 +412,7 @@ class WalkingMPC:
             sample_step=self.builder.step_of_sample(phase).copy(),
             iterates=tuple(reports),
             feasible=feasible,
+            relaxed=relaxed,
         )
 
 

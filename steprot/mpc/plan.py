@@ -114,7 +114,10 @@ class Plan:
         sample_step: Footstep index under samples 1..N, shape (N,).
         iterates: One report per Newton iteration that ran.
         feasible: Whether at least one iterate gave a solution. When False, ``jerk`` and
-            ``footsteps`` are the warm start and must not be executed.
+            ``footsteps`` are the warm start and must not be executed, unless ``relaxed``.
+        relaxed: No QP was feasible, and the plan is the solution of the last one with its
+            pedestrian half-planes soft (every balance constraint kept): the fallback
+            ``"soft_pedestrians"`` of :class:`~steprot.mpc.settings.MPCSettings`.
     """
 
     time: float
@@ -126,6 +129,12 @@ class Plan:
     sample_step: np.ndarray
     iterates: tuple[IterateReport, ...]
     feasible: bool
+    relaxed: bool = False
+
+    @property
+    def executable(self) -> bool:
+        """Whether the robot may execute this plan (feasible, or relaxed)."""
+        return self.feasible or self.relaxed
 
     @property
     def com(self) -> np.ndarray:

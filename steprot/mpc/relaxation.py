@@ -208,3 +208,53 @@ def _check_lever(yaw_lever: float) -> None:
             field="yaw_lever",
             value=yaw_lever,
         )
+
+
+def soften_pedestrians(
+    qp: QP, horizon: int, *, weight: float = 1e3, quadratic: float = 1e3
+) -> tuple[QP, int]:
+    """The QP with its pedestrian half-planes (13) made soft, every other row kept hard.
+
+    One slack ``s_k >= 0`` per pedestrian in view relaxes its ``horizon`` rows,
+    ``A_r z - s_k <= upper_r``: how far the plan may come inside that pedestrian's safety
+    distance [m]. The objective is the QP's plus ``weight Σ s_k + quadratic ½ Σ s_k²``.
+    Balance (CoP, CoM box, capture point), leg crossing, the step limits and the bounds stay
+    as they are: a plan of this QP keeps the robot balanced and gets as far from the crowd
+    as that allows.
+
+    Args:
+        qp: A walking QP (its ``"pedestrians"`` rows one-sided, ``horizon`` per pedestrian).
+        horizon: The MPC's samples ``N``.
+        weight: Cost of a metre of intrusion [1/m].
+        quadratic: Cost of its square [1/m²] (> 0: qpmad needs a positive definite Hessian).
+
+    Returns:
+        The soft QP (its last ``K`` variables the slacks) and ``K``.
+    """
+    rows = qp.rows.get("pedestrians", np.zeros(0, int))
+    k = len(rows) // horizon
+    if k == 0:
+        return qp, 0
+    n = qp.n_variables
+    A = np.zeros((qp.A.shape[0], n + k), order="F")
+    A[:, :n] = qp.A
+    A[rows, n + np.arange(len(rows)) // horizon] = -1.0
+    H = np.zeros((n + k, n + k))
+    H[:n, :n] = qp.H
+    H[n:, n:] = quadratic * np.eye(k)
+    factor = np.zeros((n + k, n + k))
+    factor[:n, :n] = qp.hessian_factor
+    factor[n:, n:] = np.eye(k) / math.sqrt(quadratic)
+    soft = QP(
+        H=H,
+        g=np.concatenate([qp.g, np.full(k, weight)]),
+        A=A,
+        lower=qp.lower,
+        upper=qp.upper,
+        lb=np.concatenate([qp.lb, np.zeros(k)]),
+        ub=np.concatenate([qp.ub, np.full(k, np.inf)]),
+        rows=qp.rows,
+        hessian_factor=factor,
+        n_constraints=qp.n_constraints + k,
+    )
+    return soft, k

@@ -15,6 +15,7 @@ from steprot.mpc.registry import check_solver
 
 Method = Literal["safe", "sqp"]
 METHODS: tuple[str, ...] = ("safe", "sqp")
+FALLBACKS: tuple[str, ...] = ("last_plan", "soft_pedestrians")
 
 
 def _require_positive(obj: object, *names: str) -> None:
@@ -207,6 +208,11 @@ class MPCSettings:
         step_retarget: Largest move of each coordinate (x, y: a box) of the swinging foot's
             planned position from one MPC step to the next once its swing has started [m];
             ``None`` (the paper) lets the MPC move it anywhere at any time.
+        fallback: What a step whose QPs are all infeasible gives the robot: ``"last_plan"``
+            (the paper: nothing new; the robot keeps executing its last feasible plan, which
+            stops it) or ``"soft_pedestrians"`` (the last QP solved again with its pedestrian
+            half-planes soft and every balance constraint hard: a plan that keeps balance
+            first and gets as far from the crowd as that allows; :attr:`Plan.relaxed`).
         diagnose: Diagnose every infeasible QP (:func:`steprot.mpc.diagnosis.diagnose`, the
             least relaxation only: ≈ 0.7 ms, against ≈ 0.1 ms for a solve); the families it
             relaxes are the iterate report's ``causes``.
@@ -229,6 +235,7 @@ class MPCSettings:
     fov_radius: float = 4.0
     weights: Weights = field(default_factory=Weights)
     screening: float | None = None
+    fallback: str = "last_plan"
     diagnose: bool = True
     step_lock: int = 0
     step_retarget: float | None = None
@@ -263,6 +270,13 @@ class MPCSettings:
                 f"free step would never be under a sample; use horizon >= {needed}",
                 field="horizon",
                 value=self.horizon,
+            )
+        if self.fallback not in FALLBACKS:
+            raise ConfigError(
+                f"MPCSettings.fallback = {self.fallback!r} is unknown; valid: "
+                f"{', '.join(FALLBACKS)}",
+                field="fallback",
+                value=self.fallback,
             )
         if self.method not in METHODS:
             raise ConfigError(

@@ -148,6 +148,7 @@ MPC_SCHEMA: dict[str, Check] = {
     "fov_radius": as_float,
     "screening": as_optional_float,
     "diagnose": as_bool,
+    "fallback": as_str,
     "step_lock": as_int,
     "step_retarget": as_optional_float,
     "weights": as_table,

@@ -90,6 +90,7 @@ class WalkResult:
         infeasible_causes: Constraint family → infeasible QPs whose least relaxation relaxed
             it (:mod:`steprot.mpc.diagnosis`), most frequent first.
         max_abs_yaw: Largest |yaw| of a landed foot relative to the start heading [rad].
+        relaxed_plans: MPC steps that executed a relaxed plan (fallback ``soft_pedestrians``).
         stops: Times the robot stopped on both feet (its executed plan had no step left).
         standing_s: Time spent standing in those stops [s].
         tightest_joint: Joint that came closest to a position limit.
@@ -133,6 +134,7 @@ class WalkResult:
     step_yaw_tolerance: float = math.radians(2.0)
     infeasible_causes: dict[str, int] = field(default_factory=dict)
     max_abs_yaw: float = 0.0
+    relaxed_plans: int = 0
     stops: int = 0
     standing_s: float = 0.0
 

@@ -254,6 +254,7 @@ def walk_result(
         step_yaw_tolerance=checks.step_yaw_tolerance,
         infeasible_causes=loop.infeasible_causes,
         max_abs_yaw=loop.max_abs_yaw,
+        relaxed_plans=loop.relaxed_plans,
         stops=plant.stops,
         standing_s=round(plant.standing_time, 9),
     )
