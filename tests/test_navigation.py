@@ -182,11 +182,12 @@ def test_pass_through_and_the_registry():
 
 
 def test_settings_follow_the_mpc():
-    box = RobotParams(step_forward=0.35, step_backward=0.10, step_width=0.30)
+    box = RobotParams(foot_separation=0.20, step_forward=0.35, step_backward=0.10, step_width=0.30)
     mpc = MPCSettings(robot=box, safety_distance=1.2)
     s = SamplingSettings.for_mpc(mpc, horizon=6.0)
     assert s.backward_speed == pytest.approx(0.10 / 0.8)
     assert s.forward_speed == SamplingSettings().forward_speed  # 0.35 / 0.8 is more
+    assert s.lateral_speed == pytest.approx((0.30 - 0.20) / 1.6)
     assert s.safety_distance == 1.2 and s.horizon == 6.0
     slow_turn = dataclasses.replace(mpc, dtheta=math.radians(15))
     assert SamplingSettings.for_mpc(slow_turn).turn_rate == pytest.approx(math.radians(7.5) / 0.8)

@@ -100,7 +100,7 @@ class SamplingSettings:
     cycle_lag: float = 1.2
     cycle: float = 1.6
     collision_weight: float = 4.0
-    intrusion_weight: float = 1.0
+    intrusion_weight: float = 2.0
     progress_weight: float = 1.0
     switch_weight: float = 0.1
     switch_threshold: float = 0.05
@@ -161,9 +161,10 @@ class SamplingSettings:
     def for_mpc(cls, mpc: MPCSettings, **overrides: Any) -> SamplingSettings:
         """Settings matched to an MPC: its ``D``, its ``β`` and its step box.
 
-        The backward and forward speeds are capped by the step box (a foot lands at most
-        ``step_backward`` behind the previous one per step); the turn rate stays the
-        measured default (``Δθ/2`` per step is its upper bound).
+        The speeds are capped by the step box: a foot lands at most ``step_backward``
+        behind or ``step_forward`` ahead of the previous one per step, and a sideways walk
+        gains at most ``step_width`` minus the feet separation every other step. The turn
+        rate is the measured default unless ``Δθ/2`` per step is less.
 
         Args:
             mpc: The MPC the navigator feeds.
@@ -183,6 +184,9 @@ class SamplingSettings:
             values["backward_speed"] = min(cls.backward_speed, r.step_backward / step)
         if r.step_forward is not None:
             values["forward_speed"] = min(cls.forward_speed, r.step_forward / step)
+        if r.step_width is not None:  # sideways, every other step widens the stance
+            lateral = (r.step_width - r.separation) / (2.0 * step)
+            values["lateral_speed"] = max(1e-3, min(cls.lateral_speed, lateral))
         values.update(overrides)
         return cls(**values)
 
