@@ -35,8 +35,6 @@ class SamplingNavigator:
         # Candidate grid relative to the desired direction: offset 0 comes first.
         self._offsets = wrap_angle(2.0 * np.pi * np.arange(st.headings) / st.headings)  # (H,)
         self._shares = np.asarray(st.speed_shares, dtype=float)  # (S,)
-        # The candidate equal to the desired velocity: offset 0, the share nearest 1.
-        self._desired_index = int(np.argmin(np.abs(self._shares - 1.0)))
         self._history: deque[tuple[float, np.ndarray]] = deque()
         self._choice: int | None = None  # committed candidate, None while passing through
 
@@ -99,16 +97,16 @@ class SamplingNavigator:
         if not seen.any() or float(np.hypot(want[0], want[1])) < 1e-9:
             self._choice = None
             return want.copy()
-        refs = self.candidates(want)  # (C, 2)
-        roll = self.motion.rollout(p, v_mean, float(heading), refs, self.times)
         future = peds[seen][None] + self.times[:, None, None] * vels[seen][None]  # (T, K, 2)
-        gap = roll.positions[:, :, None, :] - future[None]  # (C, T, K, 2)
-        dist = np.sqrt(np.einsum("ctkd,ctkd->ctk", gap, gap)).min(axis=2)  # (C, T)
         margin = st.clearance_margin + (st.release_margin if self.engaged else 0.0)
-        if dist[self._desired_index].min() >= st.safety_distance + margin:
+        # The desired velocity alone first: when its path is clear nothing else is needed.
+        _, dist = self._predict(p, v_mean, float(heading), want[None], future)
+        if dist[0].min() >= st.safety_distance + margin:
             self._choice = None
             return want.copy()
-        cost = self.costs(dist, roll.positions[:, -1] - p, want, refs)
+        refs = self.candidates(want)  # (C, 2)
+        positions, dist = self._predict(p, v_mean, float(heading), refs, future)
+        cost = self.costs(dist, positions[:, -1] - p, want, refs)
         best = int(np.argmin(cost))
         prev = self._choice
         if prev is not None and cost[prev] <= cost[best] + st.switch_threshold:
@@ -153,6 +151,27 @@ class SamplingNavigator:
             + st.progress_weight * shortfall
             + st.switch_weight * turn
         )
+
+    def _predict(
+        self,
+        p: np.ndarray,
+        v_mean: np.ndarray,
+        heading: float,
+        refs: np.ndarray,
+        future: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Predicted CoM (C, T, 2) [m] and distance to the nearest pedestrian (C, T) [m].
+
+        Args:
+            p: (2,) CoM now [m].
+            v_mean: (2,) CoM velocity over the last gait cycle [m/s].
+            heading: Feet yaw now [rad].
+            refs: (C, 2) references, each held over the horizon [m/s].
+            future: (T, K, 2) seen pedestrians at the prediction times [m].
+        """
+        positions = self.motion.rollout(p, v_mean, heading, refs, self.times).positions
+        gap = positions[:, :, None, :] - future[None]  # (C, T, K, 2)
+        return positions, np.sqrt(np.einsum("ctkd,ctkd->ctk", gap, gap)).min(axis=2)
 
     def _mean_velocity(
         self, time_s: float, p_world_com: np.ndarray, v_world_com: np.ndarray

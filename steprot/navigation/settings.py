@@ -2,7 +2,7 @@
 
 Every default is explained in :mod:`steprot.navigation` (the module docstring); the motion
 model's numbers were fitted to the MPC's own closed loop without a crowd (Table I and the
-Talos profiles alike, 5 s predictions, mean error 7–9 cm).
+Talos profiles alike, 5 s predictions, mean error 7–10 cm).
 """
 
 from __future__ import annotations
