@@ -87,6 +87,7 @@ class SamplingNavigator:
             clear.
         """
         st = self.settings
+        heading = float(heading)
         p = np.asarray(p_world_com, dtype=float).reshape(2)
         want = np.asarray(desired, dtype=float).reshape(2)
         v_mean = self._mean_velocity(float(time_s), p, np.asarray(v_world_com, dtype=float))
@@ -99,13 +100,20 @@ class SamplingNavigator:
             return want.copy()
         future = peds[seen][None] + self.times[:, None, None] * vels[seen][None]  # (T, K, 2)
         margin = st.clearance_margin + (st.release_margin if self.engaged else 0.0)
-        # The desired velocity alone first: when its path is clear nothing else is needed.
-        _, dist = self._predict(p, v_mean, float(heading), want[None], future)
-        if dist[0].min() >= st.safety_distance + margin:
+        refs = self.candidates(want)  # (C, 2)
+        if self.engaged:  # the desired velocity is rolled out last, with the candidates
+            positions, dist = self._predict(p, v_mean, heading, np.vstack([refs, want]), future)
+            clear = dist[-1].min() >= st.safety_distance + margin
+            positions, dist = positions[:-1], dist[:-1]
+        else:  # the desired velocity alone first: when clear, nothing else is needed
+            clear = self._predict(p, v_mean, heading, want[None], future)[1].min() >= (
+                st.safety_distance + margin
+            )
+            if not clear:
+                positions, dist = self._predict(p, v_mean, heading, refs, future)
+        if clear:
             self._choice = None
             return want.copy()
-        refs = self.candidates(want)  # (C, 2)
-        positions, dist = self._predict(p, v_mean, float(heading), refs, future)
         cost = self.costs(dist, positions[:, -1] - p, want, refs)
         best = int(np.argmin(cost))
         prev = self._choice
