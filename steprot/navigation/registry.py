@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
+from types import MappingProxyType
 from typing import Any, Protocol
 
 import numpy as np
@@ -90,7 +91,9 @@ def _sampling(mpc: MPCSettings | None, **options: Any) -> Navigator:
     return SamplingNavigator(settings)
 
 
-NAVIGATORS: Mapping[str, Callable[..., Navigator]] = {"none": _none, "sampling": _sampling}
+NAVIGATORS: Mapping[str, Callable[..., Navigator]] = MappingProxyType(
+    {"none": _none, "sampling": _sampling}
+)
 """Navigator factories by name: ``factory(mpc_settings_or_None, **settings)``."""
 
 

@@ -7,7 +7,6 @@ Talos profiles alike, 5 s predictions, mean error 7–10 cm).
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass, fields
 from typing import Any
@@ -189,10 +188,6 @@ class SamplingSettings:
             values["lateral_speed"] = max(1e-3, min(cls.lateral_speed, lateral))
         values.update(overrides)
         return cls(**values)
-
-    def replace(self, **changes: Any) -> SamplingSettings:
-        """A copy with some fields changed (validated)."""
-        return dataclasses.replace(self, **changes)
 
     @property
     def motion(self) -> MotionModel:
