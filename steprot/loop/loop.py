@@ -3,7 +3,10 @@
 Every MPC period ``τ`` (:func:`run_loop`):
 
 1. the plant is observed (:meth:`Plant.observe`): the CoM state the MPC starts from;
-2. the reference is asked for ``ċ_ref`` at this time;
+2. the reference is asked for the desired velocity at this time, and the navigator, when
+   there is one (:mod:`steprot.navigation`), turns it into the ``ċ_ref`` given to the MPC,
+   seeing the whole crowd; a robot's :class:`~steprot.loop.reference.ReferenceLimits` cut
+   its speed;
 3. the MPC plans from that state, the support foot and the step phase, seeing the crowd;
 4. the plan is executed (:class:`~steprot.loop.execution.Execution`): a feasible plan from
    its start, else the last feasible one, one sample further;
@@ -31,9 +34,10 @@ from steprot.geometry.rotation import wrap_angle
 from steprot.loop.execution import Command, Execution
 from steprot.loop.observers import Observer, Tick
 from steprot.loop.plant import Advance, Event, Plant
-from steprot.loop.reference import Reference
+from steprot.loop.reference import Reference, ReferenceLimits
 from steprot.mpc.controller import WalkingMPC
 from steprot.mpc.plan import Footstep, Plan, QPStatus
+from steprot.navigation import Navigator
 
 
 @dataclass(frozen=True)
@@ -149,6 +153,8 @@ def run_loop(
     duration: float,
     reference: Reference,
     crowd: Crowd | None = None,
+    navigator: Navigator | None = None,
+    speed_limits: ReferenceLimits | None = None,
     observers: Sequence[Observer] = (),
     stop_on_event: bool = False,
     collision_tolerance: float = 0.0,
@@ -161,6 +167,9 @@ def run_loop(
         duration: Time to run [s] (whole MPC periods, at least one).
         reference: The reference velocity (reset here).
         crowd: Pedestrians, or ``None``.
+        navigator: Chooses ``ċ_ref`` from the desired velocity and the crowd (reset here);
+            ``None`` hands the MPC the desired velocity.
+        speed_limits: The robot's speeds by direction; the navigator's choice is cut to them.
         observers: Told of the start, every period and the end.
         stop_on_event: End at the first event of any kind (failure, collision).
         collision_tolerance: A CoM closer than ``D`` minus this to a pedestrian is a
@@ -180,6 +189,9 @@ def run_loop(
             value=duration,
         )
     run = _Run(mpc, plant, reference, crowd, observers, collision_tolerance)
+    run.navigator, run.speed_limits = navigator, speed_limits
+    if navigator is not None:
+        navigator.reset()
     for k in range(int(round(duration / tau))):
         event = run.tick(k)
         if event is not None and (event.terminal or stop_on_event):
@@ -218,6 +230,8 @@ class _Run:
         self.t = self.t1 = 0.0
         self.ticks = 0
         self.stopped_by: Event | None = None
+        self.navigator: Navigator | None = None
+        self.speed_limits: ReferenceLimits | None = None
 
     def tick(self, k: int) -> Event | None:
         """One MPC period (module docstring); returns its event, if any."""
@@ -226,7 +240,8 @@ class _Run:
         t, t1 = round(k * st.sampling_time, 9), round((k + 1) * st.sampling_time, 9)
         state = self.plant.observe()
         peds = np.zeros((0, 2)) if self.crowd is None else self.crowd.positions(t)
-        vref = np.asarray(self.reference.velocity(t, state[:, 0], self.support.yaw), dtype=float)
+        desired = np.asarray(self.reference.velocity(t, state[:, 0], self.support.yaw), dtype=float)
+        vref = self._navigate(t, state, desired)
         plan = self.mpc.step(
             state,
             self.support,
@@ -257,6 +272,7 @@ class _Run:
             self.support,
             self.phase,
             vref,
+            desired,
             peds,
             velocities,
             plan,
@@ -271,6 +287,24 @@ class _Run:
         for observer in self.observers:
             observer.on_tick(tick)
         return event
+
+    def _navigate(self, time_s: float, state: np.ndarray, desired: np.ndarray) -> np.ndarray:
+        """``ċ_ref`` for the MPC: the navigator's choice (seeing the whole crowd), capped."""
+        if self.navigator is None:
+            return desired
+        crowd = self.crowd
+        peds = np.zeros((0, 2)) if crowd is None else crowd.positions(time_s)
+        vels = np.zeros((0, 2)) if self.velocities is None else self.velocities
+        heading = self.support.yaw
+        chosen = np.asarray(
+            self.navigator.reference(
+                time_s, state[:, 0], state[:, 1], heading, peds, vels, desired
+            ),
+            dtype=float,
+        )
+        if self.speed_limits is not None:
+            chosen = self.speed_limits.scale(chosen, heading) * chosen
+        return chosen
 
     def result(self) -> LoopResult:
         """What the loop counted so far."""

@@ -33,6 +33,8 @@ class Tick:
         support: Support foot the MPC was given.
         phase: Samples elapsed in the support phase.
         reference: (2,) reference velocity given to the MPC [m/s].
+        desired: (2,) the desired velocity (the user's reference) [m/s]; it differs from
+            ``reference`` where a navigator chose another one.
         pedestrians: (K, 2) pedestrian positions at ``time`` [m].
         pedestrian_velocities: (K, 2) their velocities [m/s].
         plan: The MPC's plan.
@@ -48,6 +50,7 @@ class Tick:
     support: Footstep
     phase: int
     reference: np.ndarray
+    desired: np.ndarray
     pedestrians: np.ndarray
     pedestrian_velocities: np.ndarray
     plan: Plan
