@@ -22,6 +22,14 @@ stance box's edge nearest the next foot. The MPC cannot plan such steps with the
 but the region then says what the legs can do with the CoM as near as it can be to where
 the MPC would put it.
 
+**Swing.** The swing to a step must be reachable too: the walker's swing (minimum-jerk
+travel, 5 cm sin² lift) moves the foot out faster than the CoM, which accelerates as a
+pendulum from the stance sole; lifting a foot that is out to the side steepens the leg. Each
+step is therefore also checked at a few phases of the swing from the side-by-side stand
+pose, with the CoM of a first step from standing (:func:`check_step`): in MuJoCo, lateral
+steps beyond ≈ 0.55 m from rest ran the swing ankle roll into its limit mid-swing, while
+their touchdown poses were reached with room to spare.
+
 **Sweep.** Rays from a point inside the region, per relative yaw: the target steps outward
 until a check fails, then bisects (:func:`sweep`). Rays towards the stance foot stop at the
 lateral line ``y = separation``: the leg-crossing constraint (4), with ``d`` of (5), keeps
@@ -59,10 +67,36 @@ logger = logging.getLogger(__name__)
 KNEES = ("leg_left_4_joint", "leg_right_4_joint")
 
 
-def _pose(x: float, y: float, yaw: float) -> np.ndarray:
-    """Flat foot frame on the floor: translation (x, y, 0) [m], yaw [rad], shape (4, 4)."""
+def _pose(x: float, y: float, yaw: float, z: float = 0.0) -> np.ndarray:
+    """Flat foot frame: translation (x, y, z) [m], yaw [rad], shape (4, 4)."""
     c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([[c, -s, 0.0, x], [s, c, 0.0, y], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
+    return np.array([[c, -s, 0.0, x], [s, c, 0.0, y], [0.0, 0.0, 1.0, z], [0.0, 0.0, 0.0, 1.0]])
+
+
+def swing_poses(
+    start: npt.ArrayLike, end: npt.ArrayLike, phases: npt.ArrayLike, lift_height: float
+) -> np.ndarray:
+    """Swing-foot poses of the walker's profile at phases of the swing, straight path.
+
+    The profile of :class:`steprot.wholebody.swing.SwingTrajectory` (kept in step with it
+    by a test): minimum-jerk travel and yaw ``s(φ) = 10φ³ − 15φ⁴ + 6φ⁵``, height
+    ``lift_height sin²(πφ)``.
+
+    Args:
+        start: Lift-off (x, y, yaw) [m, m, rad].
+        end: Touch-down (x, y, yaw).
+        phases: Fractions of the swing time φ in [0, 1], (K,).
+        lift_height: Sole height at mid-swing [m].
+
+    Returns:
+        (K, 4) poses (x, y, z, yaw).
+    """
+    a, b = np.asarray(start, dtype=float), np.asarray(end, dtype=float)
+    phi = np.clip(np.asarray(phases, dtype=float), 0.0, 1.0)[:, None]
+    s = phi**3 * (10.0 - 15.0 * phi + 6.0 * phi**2)
+    xy_yaw = a + s * (b - a)  # (K, 3); yaws within ±30 deg: no wrapping needed
+    z = lift_height * np.sin(np.pi * phi) ** 2
+    return np.hstack([xy_yaw[:, :2], z, xy_yaw[:, 2:]])
 
 
 def _clip(polygon: np.ndarray, normal: np.ndarray, offset: float) -> np.ndarray:
@@ -275,10 +309,10 @@ class ReachProbe:
             raise SteprotError(f"the nominal pose at h = {com_height} m is not reached: {check}")
         self._q_nominal = np.array(self.ik.robot.state.q)
 
-    def _solve(self, foot: np.ndarray, com: np.ndarray) -> None:
+    def _solve(self, foot: np.ndarray, com: np.ndarray, lift: float = 0.0) -> None:
         try:
             self.ik.solve(
-                _pose(*foot),
+                _pose(float(foot[0]), float(foot[1]), float(foot[2]), lift),
                 _pose(0.0, 0.0, 0.0),
                 np.array([com[0], com[1], self.com_height]),
                 0.5 * float(foot[2]),
@@ -287,9 +321,13 @@ class ReachProbe:
         except SolverError:
             pass  # a failed QP leaves the state where it was: the residuals will show it
 
-    def _check(self, foot: np.ndarray, com: np.ndarray) -> ReachCheck:
+    def _check(self, foot: np.ndarray, com: np.ndarray, lift: float = 0.0) -> ReachCheck:
         cr, ik = self.criteria, self.ik
-        res = ik.errors(_pose(*foot), _pose(0.0, 0.0, 0.0), [*com, self.com_height])
+        res = ik.errors(
+            _pose(float(foot[0]), float(foot[1]), float(foot[2]), lift),
+            _pose(0.0, 0.0, 0.0),
+            [*com, self.com_height],
+        )
         R_trunk = np.asarray(ik.robot.get_T_world_frame(talos.TRUNK_FRAME))[:3, :3]
         R_target = _pose(0.0, 0.0, 0.5 * float(foot[2]))[:3, :3]
         cos_trunk = 0.5 * (np.trace(R_target.T @ R_trunk) - 1.0)
@@ -315,12 +353,13 @@ class ReachProbe:
             not limit, limit, res.max_foot_position, res.com_position, joint, float(margins[tight])
         )
 
-    def check(self, target: npt.ArrayLike, com: npt.ArrayLike) -> ReachCheck:
+    def check(self, target: npt.ArrayLike, com: npt.ArrayLike, *, lift: float = 0.0) -> ReachCheck:
         """Whether the IK reaches the left foot at ``target`` with the CoM at ``com``.
 
         Args:
             target: Left foot (x, y, yaw) in the right foot's frame [m, m, rad].
             com: Horizontal CoM (x, y) in that frame [m] (at :attr:`com_height`).
+            lift: Height of the left sole above the floor [m] (a swing pose).
 
         Returns:
             The check of the pose the IK converged to from the nominal pose.
@@ -335,8 +374,8 @@ class ReachProbe:
             foot_s = self.nominal_foot + s * (foot - self.nominal_foot)
             com_s = self.nominal_com + s * (c - self.nominal_com)
             for _ in range(cr.iterations * (2 if stage == cr.stages else 1)):
-                self._solve(foot_s, com_s)
-        return self._check(foot, c)
+                self._solve(foot_s, com_s, s * lift)
+        return self._check(foot, c, lift)
 
 
 @dataclass(frozen=True)
@@ -349,6 +388,11 @@ class SweepSettings:
         stride_width: CoM box ``W`` [m].
         separation: Inner lateral line ``y = separation`` the rays stop at [m] (the feet
             spacing of the leg-crossing constraint at Δθ = 0).
+        swing_time: Single-support time of a step [s] (the walker's 0.8 s step minus its
+            0.1 s double support).
+        lift_height: Swing sole height at mid-swing [m] (the walker's).
+        swing_phases: Fractions of the swing at which the swing pose is checked.
+        gravity: [m/s²], for the pendulum's CoM during the swing.
         yaws: Relative yaws of the next foot the reach is measured at [rad].
         directions: Number of rays, evenly spaced in angle.
         origin: Where the rays start, inside the region [m] (x, y).
@@ -361,6 +405,10 @@ class SweepSettings:
     stride_length: float = 0.30
     stride_width: float = 0.30
     separation: float = 0.20
+    swing_time: float = 0.7
+    lift_height: float = 0.05
+    swing_phases: tuple[float, ...] = (0.4, 0.55, 0.7, 0.85)
+    gravity: float = 9.81
     yaws: tuple[float, ...] = tuple(math.radians(7.5 * k) for k in range(-4, 5))
     directions: int = 48
     origin: tuple[float, float] = (0.0, 0.30)
@@ -448,6 +496,19 @@ class ReachSweep:
         rays = self._around(list(shortest.values()))
         return np.array([r.point for r in rays]), rays
 
+    def within(self, yaw: float) -> ReachSweep:
+        """The same sweep restricted to relative yaws ``|Δψ| ≤ yaw`` [rad]."""
+        yaws = tuple(y for y in self.settings.yaws if abs(y) <= yaw + 1e-12)
+        if not yaws:
+            raise ConfigError(
+                f"no yaw of the sweep is within ±{math.degrees(yaw):g} deg; measured: "
+                f"{[round(math.degrees(y), 3) for y in self.settings.yaws]}",
+                field="yaw",
+                value=yaw,
+            )
+        rays = tuple(r for r in self.rays if abs(r.yaw) <= yaw + 1e-12)
+        return ReachSweep(dataclasses.replace(self.settings, yaws=yaws), self.criteria, rays)
+
     def save(self, path: str | Path) -> Path:
         """Write the sweep to an ``.npz`` file (rays as arrays, settings as JSON)."""
         p = Path(path)
@@ -474,7 +535,9 @@ class ReachSweep:
         try:
             with np.load(Path(path)) as f:
                 st = json.loads(str(f["settings"]))
-                st["yaws"], st["origin"] = tuple(st["yaws"]), tuple(st["origin"])
+                for key in ("yaws", "origin", "swing_phases"):
+                    if key in st:
+                        st[key] = tuple(st[key])
                 columns = (f["origin"], f["angle"], f["yaw"], f["radius"], f["limit"], f["com"])
                 rays = tuple(
                     ReachRay(
@@ -496,22 +559,39 @@ class ReachSweep:
 def check_step(
     probe: ReachProbe, target: npt.ArrayLike, settings: SweepSettings
 ) -> tuple[bool, str, np.ndarray]:
-    """Whether the next foot pose is reached with every touchdown CoM.
+    """Whether the next foot pose is reached at touchdown and along the swing to it.
+
+    At touchdown, with every CoM of :func:`touchdown_coms`. Along the swing, the walker's
+    swing profile (:func:`swing_poses`) from the stand pose's foot (side by side), with the
+    CoM of a first step from standing: the pendulum from rest with the CoP at the stance
+    sole centre, ``c(t) = c_td cosh(ωt) / cosh(ωT)``, ``c_td`` the touchdown CoMs' centre.
+    That is where the CoM lags the swing foot most: measured in MuJoCo, lateral steps
+    beyond ≈ 0.55 m fail there (the swing ankle roll), not at touchdown.
 
     Args:
         probe: The IK probe.
         target: Next foot (x, y, yaw) in the stance frame [m, m, rad].
-        settings: CoM box sizes of the sweep.
+        settings: CoM boxes and swing of the sweep.
 
     Returns:
-        ``(reached, limit, com)``: the first failing CoM's limit and position (NaN if none).
+        ``(reached, limit, com)``: the first failing check's limit (prefixed ``"swing "``
+        along the swing) and CoM (NaN if none failed).
     """
+    st = settings
     t = np.asarray(target, dtype=float)
-    coms = touchdown_coms(t[:2], float(t[2]), settings.stride_length, settings.stride_width)
+    coms = touchdown_coms(t[:2], float(t[2]), st.stride_length, st.stride_width)
     for com in coms:
         result = probe.check(t, com)
         if not result.reached:
             return False, result.limit, com
+    omega = math.sqrt(st.gravity / probe.com_height)
+    c_td = coms.mean(axis=0)
+    poses = swing_poses(probe.nominal_foot, t, st.swing_phases, st.lift_height)
+    for phase, pose in zip(st.swing_phases, poses, strict=True):
+        com = c_td * math.cosh(omega * phase * st.swing_time) / math.cosh(omega * st.swing_time)
+        result = probe.check(pose[[0, 1, 3]], com, lift=float(pose[2]))
+        if not result.reached:
+            return False, f"swing {result.limit}", com
     return True, "", np.full(2, np.nan)
 
 
