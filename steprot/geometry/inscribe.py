@@ -14,6 +14,10 @@ side, see :mod:`steprot.geometry.region`). It is maximal, not maximum:
 3. Drop vertices, the one whose removal loses the least area first (dropping a vertex of a
    convex polygon leaves a polygon inside it), keeping the line's two and ``b ≥ 0``.
 4. Grow the remaining edges again, and drop again if an edge became redundant.
+5. Move single vertices outwards, or add one on an edge, while the polygon stays convex,
+   inside, with the line's vertices on it and ``b ≥ 0`` (a hill climb on the area, from
+   the polygons of 3 and 4, the larger kept): fixed normals cannot turn an edge that a
+   dent stopped, so the balloon leaves corners beside dents unused.
 
 Pure numpy/scipy.
 """
@@ -138,6 +142,56 @@ def _reduce(vertices: np.ndarray, separation: float, max_vertices: int) -> np.nd
     return v
 
 
+def _area(v: np.ndarray) -> float:
+    return 0.5 * float(np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1]))
+
+
+def _valid(v: np.ndarray, outside: np.ndarray, separation: float) -> bool:
+    """Strictly convex, CCW, outer edges with ``b ≥ 0``, no outside cell in it."""
+    d = np.roll(v, -1, axis=0) - v
+    dn = np.roll(d, -1, axis=0)
+    if np.any(d[:, 0] * dn[:, 1] - d[:, 1] * dn[:, 0] <= 1e-9):
+        return False
+    n, b = _edges(v)
+    if np.any((b < 0.0) & (np.abs(n[:, 1] + 1.0) > _ON_LINE)):
+        return False
+    return not np.any(np.all(outside @ n.T <= b, axis=1))
+
+
+def _refine(v: np.ndarray, raster: _Raster, separation: float, max_vertices: int) -> np.ndarray:
+    """Hill climb on the area: move one vertex by a step, or add one on an edge (pushed out).
+
+    Each round takes the valid trial that adds the most area.
+    """
+    outside = raster.cells[~raster.allowed]
+    moves = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+    for step in (0.02, 0.01, 0.005, 0.002):
+        improved = True
+        while improved:
+            improved = False
+            on_line = np.abs(v[:, 1] - separation) < _ON_LINE
+            trials = []
+            for k in range(len(v)):
+                for move in moves[:2] if on_line[k] else moves:  # line vertices stay on it
+                    trial = v.copy()
+                    trial[k] += step * move
+                    trials.append(trial)
+            if len(v) < max_vertices:
+                n, _ = _edges(v)
+                for k in np.flatnonzero(np.abs(n[:, 1] + 1.0) > _ON_LINE):
+                    mid = 0.5 * (v[k] + v[(k + 1) % len(v)]) + step * n[k]
+                    trials.append(np.insert(v, k + 1, mid, axis=0))
+            # The best move of all: the first one found makes the result depend on the order.
+            trials.sort(key=_area, reverse=True)
+            for trial in trials:
+                if _area(trial) <= _area(v) + 1e-9:
+                    break
+                if _valid(trial, outside, separation):
+                    v, improved = trial, True
+                    break
+    return v
+
+
 def inscribed_polygon(
     boundary: npt.ArrayLike,
     *,
@@ -178,8 +232,11 @@ def inscribed_polygon(
     if not np.all(raster.allowed[np.all(raster.cells @ n.T <= b0, axis=1)]):
         raise ValueError(f"the seed {o.tolist()} is not {margin} m inside the measured polygon")
     b = _grow(raster, n, b0, resolution)
-    v = _reduce(_vertices(n, b, separation, o), separation, max_vertices)
-    n2, b2 = _edges(v)
+    reduced = _reduce(_vertices(n, b, separation, o), separation, max_vertices)
+    n2, b2 = _edges(reduced)
     outer = np.abs(n2[:, 1] + 1.0) > _ON_LINE  # all but the line
     b2 = _grow(raster, n2[outer], b2[outer], 0.5 * resolution)
-    return _reduce(_vertices(n2[outer], b2, separation, o), separation, max_vertices)
+    regrown = _reduce(_vertices(n2[outer], b2, separation, o), separation, max_vertices)
+    # The hill climb ends in a local optimum: start it from both, keep the larger.
+    refined = [_refine(v, raster, separation, max_vertices) for v in (reduced, regrown)]
+    return max(refined, key=_area)
