@@ -42,6 +42,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument(
         "--sweep", type=Path, default=None, help=".npz sweep: loaded if it exists, else saved"
     )
+    parser.add_argument(
+        "--fit-yaw-deg",
+        type=float,
+        default=None,
+        help="fit to the sweep's yaws within ± this only [deg] (default: all of them)",
+    )
     return parser.parse_args(argv)
 
 
@@ -77,8 +83,11 @@ def header(sw: ReachSweep, margin: float) -> str:
             f"the CoM within {1e3 * cr.com_position:g} mm, the trunk within "
             f"{math.degrees(cr.trunk_angle):g} deg, every leg joint >= {cr.joint_margin} rad "
             "from its limits",
-            f"and the knees bent >= {cr.knee_bend} rad. Reach measured along "
-            f"{st.directions + 2} rays at relative yaws",
+            f"and the knees bent >= {cr.knee_bend} rad; and along the swing to it (walker's",
+            f"profile, {st.swing_time} s, {100 * st.lift_height:g} cm lift, from the side-by-side "
+            "stand pose) with the CoM",
+            "of a first step from standing (pendulum from rest, CoP at the stance sole centre).",
+            f"Reach measured along {st.directions + 2} rays at relative yaws",
             f"{yaws} deg; the polygon keeps {margin} m from the shortest reach over these",
             f"yaws. Its inner edge y = {st.separation} m is the leg-crossing constraint (imposed",
             "separately, with d of eq. 5); every other edge n.q <= b has b >= 0, so it is safe",
@@ -161,6 +170,8 @@ def main(argv: list[str] | None = None) -> int:
         sw = sweep(probe, settings)
         if args.sweep is not None:
             sw.save(args.sweep)
+    if args.fit_yaw_deg is not None:
+        sw = sw.within(math.radians(args.fit_yaw_deg))
     region = fit_region(sw, margin=args.margin, max_vertices=args.max_vertices)
     toml_path = args.out_dir / "step_region.toml"
     st = sw.settings
@@ -169,6 +180,9 @@ def main(argv: list[str] | None = None) -> int:
         "stride_length": st.stride_length,
         "stride_width": st.stride_width,
         "separation": st.separation,
+        "swing_time": st.swing_time,
+        "lift_height": st.lift_height,
+        "swing_phases": list(st.swing_phases),
         "margin": args.margin,
         "yaws_deg": [round(math.degrees(y), 4) for y in st.yaws],
         "rays_per_yaw": st.directions + 2,

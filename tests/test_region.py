@@ -326,6 +326,17 @@ def test_touchdown_coms_lie_in_both_com_boxes(target: tuple[float, float], yaw: 
     assert np.all((local[:, 1] <= 1e-9) & (local[:, 1] >= -0.3 - 1e-9))
 
 
+def test_swing_poses_follow_the_walkers_swing() -> None:
+    """The sweep's swing check uses the walker's swing profile (straight path)."""
+    from steprot.wholebody.reachability import swing_poses
+    from steprot.wholebody.swing import SwingTrajectory
+
+    start, end = np.array([0.0, 0.17, 0.0]), np.array([0.3, 0.45, 0.4])
+    phases = np.linspace(0.0, 1.0, 11)
+    walker, _ = SwingTrajectory(start, end, 0.7, 0.05).sample(0.7 * phases)
+    np.testing.assert_allclose(swing_poses(start, end, phases, 0.05), walker, atol=1e-12)
+
+
 def test_touchdown_coms_of_a_long_step_are_on_the_stance_box_edge() -> None:
     from steprot.wholebody.reachability import touchdown_coms
 
@@ -337,8 +348,8 @@ def test_touchdown_coms_of_a_long_step_are_on_the_stance_box_edge() -> None:
 
 
 def test_the_ik_reaches_every_vertex_and_not_beyond(region: StepRegion) -> None:
-    """The file matches the robot: each vertex is reached (every touchdown CoM, the yaw
-    range's ends and 0), a point 5 cm past the measured lateral reach is not."""
+    """The file matches the robot: each vertex is reached (every touchdown CoM and the
+    swing, at the yaw range's ends and 0), a step 0.6 m to the side from rest is not."""
     from steprot.wholebody.reachability import ReachProbe, SweepSettings, check_step
 
     probe = ReachProbe()
@@ -347,5 +358,5 @@ def test_the_ik_reaches_every_vertex_and_not_beyond(region: StepRegion) -> None:
         for yaw in (region.yaw_range[0], 0.0, region.yaw_range[1]):
             reached, limit, com = check_step(probe, [*vertex, yaw], settings)
             assert reached, (vertex, yaw, limit, com)
-    reached, limit, _ = check_step(probe, [0.0, 0.73, 0.0], settings)
-    assert not reached and limit
+    reached, limit, _ = check_step(probe, [0.0, 0.6, 0.0], settings)
+    assert not reached and limit.startswith("swing")
