@@ -28,7 +28,10 @@ pendulum from the stance sole; lifting a foot that is out to the side steepens t
 step is therefore also checked at a few phases of the swing from the side-by-side stand
 pose, with the CoM of a first step from standing (:func:`check_step`): in MuJoCo, lateral
 steps beyond ≈ 0.55 m from rest ran the swing ankle roll into its limit mid-swing, while
-their touchdown poses were reached with room to spare.
+their touchdown poses were reached with room to spare. And the other foot must be able to
+leave: after a wide step, lifting the trailing foot while the CoM moves over the new foot
+ran the trailing ankle roll into its limit; each step is checked at the start of that next
+swing too.
 
 **Sweep.** Rays from a point inside the region, per relative yaw: the target steps outward
 until a check fails, then bisects (:func:`sweep`). Rays towards the stance foot stop at the
@@ -392,6 +395,9 @@ class SweepSettings:
             0.1 s double support).
         lift_height: Swing sole height at mid-swing [m] (the walker's).
         swing_phases: Fractions of the swing at which the swing pose is checked.
+        double_support: Time both feet are down at a step switch [s] (the walker's).
+        liftoff_phases: Fractions of the next swing at which the trailing foot's lift-off
+            is checked.
         gravity: [m/s²], for the pendulum's CoM during the swing.
         yaws: Relative yaws of the next foot the reach is measured at [rad].
         directions: Number of rays, evenly spaced in angle.
@@ -408,6 +414,8 @@ class SweepSettings:
     swing_time: float = 0.7
     lift_height: float = 0.05
     swing_phases: tuple[float, ...] = (0.4, 0.55, 0.7, 0.85)
+    double_support: float = 0.1
+    liftoff_phases: tuple[float, ...] = (0.15, 0.3)
     gravity: float = 9.81
     yaws: tuple[float, ...] = tuple(math.radians(7.5 * k) for k in range(-4, 5))
     directions: int = 48
@@ -535,7 +543,7 @@ class ReachSweep:
         try:
             with np.load(Path(path)) as f:
                 st = json.loads(str(f["settings"]))
-                for key in ("yaws", "origin", "swing_phases"):
+                for key in ("yaws", "origin", "swing_phases", "liftoff_phases"):
                     if key in st:
                         st[key] = tuple(st[key])
                 columns = (f["origin"], f["angle"], f["yaw"], f["radius"], f["limit"], f["com"])
@@ -559,23 +567,28 @@ class ReachSweep:
 def check_step(
     probe: ReachProbe, target: npt.ArrayLike, settings: SweepSettings
 ) -> tuple[bool, str, np.ndarray]:
-    """Whether the next foot pose is reached at touchdown and along the swing to it.
+    """Whether the next foot can land at a pose, swing there, and the other foot leave.
 
     At touchdown, with every CoM of :func:`touchdown_coms`. Along the swing, the walker's
     swing profile (:func:`swing_poses`) from the stand pose's foot (side by side), with the
     CoM of a first step from standing: the pendulum from rest with the CoP at the stance
     sole centre, ``c(t) = c_td cosh(ωt) / cosh(ωT)``, ``c_td`` the touchdown CoMs' centre.
     That is where the CoM lags the swing foot most: measured in MuJoCo, lateral steps
-    beyond ≈ 0.55 m fail there (the swing ankle roll), not at touchdown.
+    beyond ≈ 0.55 m fail there (the swing ankle roll), not at touchdown. At lift-off of
+    the next swing: the trailing (old stance) foot seen from the new one, mirrored into
+    this frame, lifted at the start of its swing, while the CoM moves from ``c_td`` over
+    the new foot as in a stop on it (``c_td e^{−ωt}``, the capture point on the new sole)
+    and the trailing foot swings in beside it; in MuJoCo the trailing ankle roll reached
+    its limit there after 0.48 m side steps.
 
     Args:
         probe: The IK probe.
         target: Next foot (x, y, yaw) in the stance frame [m, m, rad].
-        settings: CoM boxes and swing of the sweep.
+        settings: CoM boxes, swing and double support of the sweep.
 
     Returns:
         ``(reached, limit, com)``: the first failing check's limit (prefixed ``"swing "``
-        along the swing) and CoM (NaN if none failed).
+        along the swing, ``"lift-off "`` at the next lift-off) and CoM (NaN if none).
     """
     st = settings
     t = np.asarray(target, dtype=float)
@@ -592,6 +605,18 @@ def check_step(
         result = probe.check(pose[[0, 1, 3]], com, lift=float(pose[2]))
         if not result.reached:
             return False, f"swing {result.limit}", com
+    # The old stance foot and the CoM in the new foot's frame, mirrored (y -> -y): the new
+    # foot becomes a right stance foot at the origin, the old one a left foot with yaw Δψ.
+    c, s = math.cos(t[2]), math.sin(t[2])
+    to_new = np.array([[c, s], [s, -c]])  # mirror @ R(Δψ)ᵀ
+    back, c_back = to_new @ -t[:2], to_new @ (c_td - t[:2])
+    # Its swing closes beside the new foot (the stand pose), as when stopping on it.
+    poses = swing_poses([*back, t[2]], probe.nominal_foot, st.liftoff_phases, st.lift_height)
+    for phase, pose in zip(st.liftoff_phases, poses, strict=True):
+        com = c_back * math.exp(-omega * (st.double_support + phase * st.swing_time))
+        result = probe.check(pose[[0, 1, 3]], com, lift=float(pose[2]))
+        if not result.reached:
+            return False, f"lift-off {result.limit}", com
     return True, "", np.full(2, np.nan)
 
 
