@@ -31,6 +31,7 @@ import numpy.typing as npt
 from scipy.spatial import ConvexHull, HalfspaceIntersection
 
 _ON_LINE = 1e-9  # [m]
+_MIN_TURN = math.sin(math.radians(1.0))  # a vertex turning less is dropped: files round it
 
 
 def _inside_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
@@ -147,10 +148,13 @@ def _area(v: np.ndarray) -> float:
 
 
 def _valid(v: np.ndarray, outside: np.ndarray, separation: float) -> bool:
-    """Strictly convex, CCW, outer edges with ``b ≥ 0``, no outside cell in it."""
+    """Convex with every turn >= 1°, CCW, outer edges with ``b ≥ 0``, no outside cell in it."""
     d = np.roll(v, -1, axis=0) - v
     dn = np.roll(d, -1, axis=0)
-    if np.any(d[:, 0] * dn[:, 1] - d[:, 1] * dn[:, 0] <= 1e-9):
+    turn = (d[:, 0] * dn[:, 1] - d[:, 1] * dn[:, 0]) / (
+        np.linalg.norm(d, axis=1) * np.linalg.norm(dn, axis=1)
+    )
+    if np.any(turn < _MIN_TURN):
         return False
     n, b = _edges(v)
     if np.any((b < 0.0) & (np.abs(n[:, 1] + 1.0) > _ON_LINE)):
