@@ -39,10 +39,9 @@ lateral line ``y = separation``: the leg-crossing constraint (4), with ``d`` of 
 the feet apart, not the region.
 
 **Fit.** :func:`fit_region` takes the measured reach (the smallest radius over the yaws),
-erodes it by a margin, grows a convex polygon with many fixed edge normals inside it, keeps
-at most ``max_vertices`` vertices (dropping a vertex of a convex polygon shrinks it, so it
-stays inside) and re-grows the remaining edges; every outer edge keeps ``b ≥ 0``
-(:mod:`steprot.geometry.region`).
+erodes it by a margin and fits a convex polygon with at most ``max_vertices`` vertices
+inside it, every outer edge with ``b ≥ 0`` (:mod:`steprot.geometry.inscribe`,
+:mod:`steprot.geometry.region`).
 """
 
 from __future__ import annotations
@@ -206,7 +205,7 @@ class ReachCriteria:
             the servos' tracking error (≈ 1e-3 rad at kp 30000) and the feedback; the
             polygon's margin in position adds more.
         knee_bend: Smallest knee angle [rad] (0 is straight: near it the leg is singular and
-            steps oscillate and stop short, DESIGN §6).
+            steps oscillate and stop short).
         stages: The target moves from the nominal pose in this many equal stages.
         iterations: IK iterations per stage; the last stage gets twice as many.
     """
