@@ -532,3 +532,43 @@ def test_soft_pedestrian_fallback_keeps_balance_first():
     assert abs(soft.com[-1, 1] - 0.1) > 0.3
     with pytest.raises(ConfigError, match="MPCSettings.fallback = 'dodge' is unknown; valid"):
         MPCSettings(fallback="dodge")
+
+
+def test_step_region_rows_are_safe_and_bind():
+    """With Talos' derived step region the safe iterates keep every next foot inside the true
+    (rotated, mirrored) region for their actual yaws; a fast sideways reference drives the
+    lateral step to the region's edge, past where the leg crossing alone would stop it."""
+    from steprot.geometry.region import step_region_margin
+    from steprot.wholebody.profile import talos_mpc
+
+    settings = talos_mpc()
+    region = settings.robot.step_region
+    assert region is not None
+    rng = np.random.default_rng(17)
+    mpc = WalkingMPC(settings)
+    checked = 0
+    for _ in range(40):
+        state, support, phase, peds, vels = _random_instance(rng, mpc)
+        mpc.reset()
+        plan = mpc.step(
+            state, support, phase, (0.4, 0.2), pedestrian_positions=peds, pedestrian_velocities=vels
+        )
+        if not plan.feasible:
+            continue
+        feet = plan.footsteps
+        for prev, nxt in zip(feet[:-1], feet[1:], strict=True):
+            margin = step_region_margin(
+                nxt.position, prev.position, prev.yaw, int(prev.side), region
+            )
+            assert margin >= -TOL
+        assert plan.iterates[-1].violations.step <= TOL
+        checked += 1
+    assert checked >= 10  # random cold starts: the effective sole makes many infeasible
+    # Walking sideways to the left as fast as asked: the left steps reach the outer edge.
+    support = Footstep(np.zeros(2), 0.0, Side.RIGHT, (0.0, 0.0))
+    state = np.zeros((2, 3))
+    state[1, 0] = 0.05
+    plan = WalkingMPC(settings).step(state, support, 0, (0.0, 2.0))
+    left = plan.footsteps[1]  # from the fixed support: the exact region, not shrunk
+    assert left.position[1] > 0.30  # beyond the old box's 0.30 m
+    assert left.position[1] == pytest.approx(region.vertices[:, 1].max(), abs=1e-6)

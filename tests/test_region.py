@@ -70,10 +70,10 @@ def test_region_contains_todays_steps(region: StepRegion, q: tuple[float, float]
 
 
 def test_region_is_wider_than_the_step_box(region: StepRegion) -> None:
-    """The point of the region: backward and sideways steps the box forbids."""
-    robot = load_robot_profile("talos")
-    assert region.contains((-2.0 * robot["step_backward"], 0.25))
-    assert region.contains((0.0, robot["step_width"] + 0.1))
+    """The point of the region: backward and sideways steps the hand-tuned step box it
+    replaced (backward 0.10 m, lateral 0.30 m) forbade."""
+    assert region.contains((-0.20, 0.25))
+    assert region.contains((0.0, 0.40))
     assert not region.contains((0.0, 0.19))  # the leg-crossing side is not in it
 
 

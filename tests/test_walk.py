@@ -178,30 +178,31 @@ def test_walk_case_is_reproducible(walk_runner: WalkRunner) -> None:
     )
 
 
-def test_talos_profile_has_step_box_and_lock() -> None:
+def test_talos_profile_has_its_step_region_and_lock() -> None:
     mpc = talos_mpc()
     assert mpc.step_lock >= 1
     assert mpc.step_retarget is not None and 0.0 < mpc.step_retarget <= 0.05  # wholebody.toml
-    assert mpc.robot.step_box
+    region = mpc.robot.step_region
+    assert region is not None and not mpc.robot.step_box  # the derived region, not a box
+    assert region.inner_distance == pytest.approx(mpc.robot.separation)
     assert mpc.robot.foot_length < talos.SOLE.length  # effective sole inside the real one
     # The walk's feedback is on by default (docs/wholebody.md).
     assert TrackingSettings().dcm_gain > 0.0 and StopSettings().dcm_gain > 0.0
 
 
 def test_talos_profile_reads_the_robot_profile() -> None:
+    from steprot.geometry.region import load_step_region
+    from steprot.resources import robot_dir
     from steprot.scenario import load_robot_profile, scenario_from_mapping
 
-    profile = load_robot_profile("talos")  # the step box is a robot (scenario) setting
-    assert {"step_forward", "step_backward", "step_width"} <= set(profile)
-    robot = talos_mpc().robot
-    assert (robot.step_forward, robot.step_backward, robot.step_width) == (
-        profile["step_forward"],
-        profile["step_backward"],
-        profile["step_width"],
-    )
+    profile = load_robot_profile("talos")  # the region is a robot (scenario) setting
+    assert profile["step_region"] == load_step_region(robot_dir("talos") / "step_region.toml")
+    assert talos_mpc().robot.step_region == profile["step_region"]
     # A scenario on the Talos profile keeps its own robot values in the whole-body walk.
     scenario = scenario_from_mapping({"robot": {"profile": "talos", "step_width": 0.25}})
     assert talos_mpc(scenario.mpc).robot.step_width == 0.25
+    again = scenario_from_mapping(scenario.to_dict())
+    assert again.mpc.robot.step_region == scenario.mpc.robot.step_region
 
 
 def test_walk_log_carries_its_settings(walk_runner: WalkRunner, tmp_path) -> None:  # type: ignore[no-untyped-def]

@@ -60,7 +60,7 @@ def _edges(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return normals, np.einsum("ij,ij->i", normals, vertices)
 
 
-@dataclass(frozen=True, eq=False)  # eq=False: arrays do not compare to one bool
+@dataclass(frozen=True, eq=False)  # compared and hashed by value below (arrays cannot be)
 class StepRegion:
     """Convex region of the next foot's centre in the stance foot's frame.
 
@@ -158,6 +158,16 @@ class StepRegion:
                 field="vertices",
                 value=v,
             )
+
+    def _key(self) -> tuple[object, ...]:
+        return (tuple(map(tuple, self.vertices.tolist())), self.yaw_range, self.stance)
+
+    def __eq__(self, other: object) -> bool:
+        """Equal regions have the same vertices, yaw range and stance foot."""
+        return isinstance(other, StepRegion) and self._key() == other._key()
+
+    def __hash__(self) -> int:
+        return hash(self._key())
 
     def _inner_mask(self, normals: np.ndarray) -> np.ndarray:
         towards = np.array([0.0, float(self.stance)])  # right stance: the foot is at -y

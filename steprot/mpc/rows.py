@@ -31,6 +31,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from steprot.geometry.constraints import Side
 from steprot.mpc import kernels
 from steprot.mpc.layout import Iterate, Layout, Support
 from steprot.mpc.model import Prediction
@@ -132,6 +133,8 @@ class _Sizes(NamedTuple):
     step_width: float  # largest lateral distance between consecutive feet [m], inf if none
     step_forward: float  # largest forward offset along the previous foot [m]
     step_backward: float  # largest backward offset [m]
+    region_angles: np.ndarray  # (E,) outer edge normals' angles, right previous foot [rad]
+    region_offsets: np.ndarray  # (E,) their offsets b_e >= 0 [m]
     sides: np.ndarray  # (J + 1,) +1 left, -1 right
 
     @classmethod
@@ -157,6 +160,10 @@ class _Sizes(NamedTuple):
             np.where(inner, widths, 0.0),
         )
         cap_l, cap_w = half_l - r.capture_margin, half_w - r.capture_margin
+        angles, offsets = np.zeros(0), np.zeros(0)
+        if r.step_region is not None:
+            normals, offsets = r.step_region.for_stance(Side.RIGHT).halfplanes()
+            angles = np.arctan2(normals[:, 1], normals[:, 0])
         return cls(
             foot=_Rect(half_l, -half_w, half_w),
             com_box=box,
@@ -166,6 +173,8 @@ class _Sizes(NamedTuple):
             step_width=np.inf if r.step_width is None else r.step_width,
             step_forward=np.inf if r.step_forward is None else r.step_forward,
             step_backward=np.inf if r.step_backward is None else r.step_backward,
+            region_angles=angles,
+            region_offsets=offsets,
             sides=sides,
         )
 
@@ -249,7 +258,33 @@ class _Slots:
                     sizes.step_forward * shrink,
                 )
             )
+        if len(sizes.region_angles):
+            blocks.append(self._region_block(sizes, amap, stp, slot, shrink))
         return blocks
+
+    @staticmethod
+    def _region_block(
+        sizes: _Sizes, amap: np.ndarray, stp: np.ndarray, slot: np.ndarray, shrink: np.ndarray
+    ) -> _Block:
+        """The step region's outer edges ``n_eᵀ R(θ_k)ᵀ (s_{k+1} − s_k) <= b_e``.
+
+        Each at every angle of footstep k: the direction ``R(θ_k) n_e`` is the angle
+        ``θ_k + φ_e`` after a right foot, ``θ_k − φ_e`` after a left one (the mirrored
+        region).
+        """
+        e = len(sizes.region_angles)
+        k = len(stp)
+        mirror = np.where(sizes.sides[stp] > 0, -1.0, 1.0)  # (k,) left previous foot: mirror
+        return _Block(
+            "step",
+            np.tile(amap, (e, 1)),
+            np.zeros((e * k, 3)),
+            np.tile(stp, e),
+            np.tile(slot, e),
+            (sizes.region_angles[:, None] * mirror[None, :]).ravel(),
+            np.full(e * k, -np.inf),
+            (sizes.region_offsets[:, None] * shrink[None, :]).ravel(),
+        )
 
 
 def angles(

@@ -11,6 +11,7 @@ from typing import Literal
 
 from steprot.errors import ConfigError
 from steprot.geometry.constraints import adapted_distance, check_interval, reduced_sizes
+from steprot.geometry.region import StepRegion
 from steprot.mpc.registry import check_solver
 
 Method = Literal["safe", "sqp"]
@@ -54,6 +55,10 @@ class RobotParams:
         capture_margin: Distance the terminal capture point (15)/(16) keeps inside the last
             foot's edges [m]; 0 in the paper. A full robot stopping with its capture point on
             the heel edge tips over it.
+        step_region: Where the next foot may land in the previous foot's frame, a convex
+            polygon (:class:`~steprot.geometry.region.StepRegion`, for a right previous
+            foot, mirrored for a left one); ``None``: no such limit (the paper). Its inner
+            edge is the leg crossing (2)/(4); the others are safe at both interval ends.
     """
 
     name: str = "paper"
@@ -68,6 +73,7 @@ class RobotParams:
     step_backward: float | None = None
     step_width: float | None = None
     capture_margin: float = 0.0
+    step_region: StepRegion | None = None
 
     def __post_init__(self) -> None:
         _require_positive(
@@ -123,6 +129,11 @@ class RobotParams:
                 field="step_width",
                 value=self.step_width,
             )
+
+    @property
+    def step_limits(self) -> bool:
+        """Whether the next foot is limited beyond the leg crossing (a box or a region)."""
+        return self.step_box or self.step_region is not None
 
     @property
     def step_box(self) -> bool:
@@ -286,6 +297,16 @@ class MPCSettings:
                 value=self.method,
             )
         check_interval(self.dtheta, self.robot.foot_length, self.robot.foot_width)
+        region = self.robot.step_region
+        if region is not None and self.dtheta > max(abs(a) for a in region.yaw_range) + 1e-9:
+            raise ConfigError(
+                f"MPCSettings.dtheta = {math.degrees(self.dtheta):.4g} deg exceeds the yaw range "
+                f"the robot's step region was measured for (±"
+                f"{math.degrees(max(abs(a) for a in region.yaw_range)):.4g} deg): consecutive "
+                "feet may turn by Δθ; choose a smaller dtheta or derive the region further",
+                field="dtheta",
+                value=self.dtheta,
+            )
         check_solver(self.solver)
 
     @property

@@ -11,7 +11,10 @@ import math
 from dataclasses import dataclass, fields
 from typing import Any
 
+import numpy as np
+
 from steprot.errors import ConfigError
+from steprot.geometry.constraints import Side
 from steprot.mpc.settings import MPCSettings
 from steprot.navigation.motion import MotionModel
 
@@ -160,9 +163,9 @@ class SamplingSettings:
     def for_mpc(cls, mpc: MPCSettings, **overrides: Any) -> SamplingSettings:
         """Settings matched to an MPC: its ``D``, its ``β`` and its step box.
 
-        The speeds are capped by the step box: a foot lands at most ``step_backward``
-        behind or ``step_forward`` ahead of the previous one per step, and a sideways walk
-        gains at most ``step_width`` minus the feet separation every other step. The turn
+        The speeds are capped by the step box or the step region: a foot lands at most that
+        far behind or ahead of the previous one per step, and a sideways walk gains at most
+        the lateral reach minus the feet separation every other step. The turn
         rate is the measured default unless ``Δθ/2`` per step is less.
 
         Args:
@@ -179,12 +182,21 @@ class SamplingSettings:
             "heading_reference": mpc.weights.heading_reference,
             "turn_rate": min(cls.turn_rate, 0.5 * mpc.dtheta / step),
         }
+        values["backward_speed"] = cls.backward_speed
+        values["forward_speed"] = cls.forward_speed
         if r.step_backward is not None:
             values["backward_speed"] = min(cls.backward_speed, r.step_backward / step)
         if r.step_forward is not None:
             values["forward_speed"] = min(cls.forward_speed, r.step_forward / step)
-        if r.step_width is not None:  # sideways, every other step widens the stance
-            lateral = (r.step_width - r.separation) / (2.0 * step)
+        width = r.step_width
+        if r.step_region is not None:  # its reach, as far as the box's would be
+            reach = r.step_region.for_stance(Side.RIGHT).vertices
+            back, fwd, side = -reach[:, 0].min(), reach[:, 0].max(), reach[:, 1].max()
+            values["backward_speed"] = min(values.get("backward_speed", np.inf), back / step)
+            values["forward_speed"] = min(values.get("forward_speed", np.inf), fwd / step)
+            width = side if width is None else min(width, side)
+        if width is not None:  # sideways, every other step widens the stance
+            lateral = (width - r.separation) / (2.0 * step)
             values["lateral_speed"] = max(1e-3, min(cls.lateral_speed, lateral))
         values.update(overrides)
         return cls(**values)

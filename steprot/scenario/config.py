@@ -12,6 +12,7 @@ from typing import Any
 
 from steprot.crowd import CrowdSpec
 from steprot.errors import ConfigError
+from steprot.geometry.constraints import Side
 from steprot.mpc.settings import METHODS, MPCSettings
 
 
@@ -153,9 +154,15 @@ class Scenario:
             **{
                 f.name: getattr(r, f.name)
                 for f in dataclasses.fields(r)
-                if getattr(r, f.name) is not None
+                if getattr(r, f.name) is not None and f.name != "step_region"
             },
         }
+        if r.step_region is not None:  # inline, so that the dict alone gives the scenario back
+            region = r.step_region.for_stance(Side.RIGHT)
+            robot["step_region"] = {
+                "vertices": region.vertices.tolist(),
+                "yaw_range_deg": [round(math.degrees(a), 9) for a in region.yaw_range],
+            }
         # Every MPCSettings field (so that a new one is recorded, and checked on resume);
         # TOML has no null: None is omitted, except screening, which writes false.
         mpc: dict[str, Any] = {"dtheta_deg": round(math.degrees(st.dtheta), 9)}

@@ -11,6 +11,7 @@ from typing import Any
 
 from steprot.crowd import CrowdSpec
 from steprot.errors import ConfigError
+from steprot.geometry.region import load_step_region
 from steprot.mpc.settings import MPCSettings, RobotParams, Weights
 from steprot.resources import robots_dir, scenes_dir
 from steprot.scenario.config import Grid, Scenario
@@ -71,6 +72,14 @@ def load_robot_profile(name: str) -> dict[str, Any]:
         )
     values = parse_table("robot", data["robot"], ROBOT_SCHEMA)
     values.setdefault("name", name)
+    return _resolve_region(values, path.parent)
+
+
+def _resolve_region(values: dict[str, Any], folder: Path) -> dict[str, Any]:
+    """A ``step_region`` given as a file name, read from ``folder`` (absolute names too)."""
+    region = values.get("step_region")
+    if isinstance(region, str):
+        values["step_region"] = load_step_region(folder / region)
     return values
 
 
@@ -125,6 +134,7 @@ def scenario_from_mapping(
     """
     top = parse_table("", data, TOP_SCHEMA)
     robot_kw = parse_table("robot", top.get("robot", {}), {"profile": as_str, **ROBOT_SCHEMA})
+    robot_kw = _resolve_region(robot_kw, source.parent if source is not None else Path.cwd())
     profile = robot_kw.pop("profile", "paper")
     robot = build_config("robot", RobotParams, {**load_robot_profile(profile), **robot_kw})
 

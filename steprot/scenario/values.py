@@ -12,6 +12,7 @@ from collections.abc import Callable, Mapping
 from typing import Any
 
 from steprot.errors import ConfigError
+from steprot.geometry.region import StepRegion, step_region_from_mapping
 from steprot.mpc.settings import Weights
 
 PASSTHROUGH_TABLES: tuple[str, ...] = ("walk",)
@@ -80,6 +81,15 @@ def as_optional_float(key: str, value: Any) -> float | None:
     return as_float(key, value)
 
 
+def as_step_region(key: str, value: Any) -> StepRegion | str:
+    """A stepping region: a file name (resolved by the loader) or an inline table."""
+    if isinstance(value, StepRegion | str):
+        return value
+    if isinstance(value, Mapping):
+        return step_region_from_mapping({"region": value}, source=key)
+    raise _fail(key, value, "a step region file name or a table {vertices, yaw_range_deg}")
+
+
 def as_table(key: str, value: Any) -> dict[str, Any]:
     """A table (TOML mapping), as a dict."""
     if not isinstance(value, Mapping):
@@ -134,6 +144,7 @@ ROBOT_SCHEMA: dict[str, Check] = {
     "step_backward": as_float,
     "step_width": as_float,
     "capture_margin": as_float,
+    "step_region": as_step_region,
 }
 MPC_SCHEMA: dict[str, Check] = {
     "sampling_time": as_float,

@@ -59,6 +59,7 @@ import numpy.typing as npt
 from scipy.optimize import linprog
 
 from steprot.errors import ConfigError, SolverError, SteprotError
+from steprot.geometry.constraints import Side
 from steprot.geometry.inscribe import inscribed_polygon
 from steprot.geometry.region import StepRegion
 from steprot.sim import talos
@@ -298,9 +299,9 @@ class ReachProbe:
         self.ik.set_posture(qpos)
         # Shift the base so that the right sole centre is at the origin.
         base = self.ik.free_joint_qpos()
-        base[:2] -= self.ik.T_world_foot("right")[:2, 3]
+        base[:2] -= self.ik.T_world_foot(Side.RIGHT)[:2, 3]
         self.ik.set_free_joint_qpos(base)
-        left = self.ik.T_world_foot("left")[:2, 3]
+        left = self.ik.T_world_foot(Side.LEFT)[:2, 3]
         self.nominal_foot = np.array([left[0], left[1], 0.0])
         """The stand pose's left foot (x, y, yaw) the stages start from [m, m, rad]."""
         self.nominal_com = np.array([0.0, 0.5 * left[1]])
