@@ -88,6 +88,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=15.0,
         help="heading change per 0.8 s step while turning [deg] (default: 15)",
     )
+    parser.add_argument(
+        "--navigation",
+        metavar="NAME",
+        help="navigator choosing the MPC's reference from the crowd: none, sampling "
+        "(default: the scenario's [navigation] table, else none)",
+    )
     parser.add_argument("--method", choices=("safe", "sqp"), help="MPC constraints")
     parser.add_argument(
         "--dtheta", type=number(low=0.0, unit="deg"), help="rotation interval Δθ [deg]"
@@ -174,10 +180,33 @@ def _cases(args: argparse.Namespace) -> list[tuple[str, Any]]:
             changes["duration"] = args.duration
         if args.speed is not None:
             changes["speed"] = args.speed
+        if args.navigation is not None:
+            changes["navigation"] = _navigation(args.navigation, case.navigation, case.mpc)
         cases.append(
             (f"crowd {i}" if i is not None else "no crowd", dataclasses.replace(case, **changes))
         )
     return cases
+
+
+def _navigation(name: str, table: Any, mpc: Any) -> dict[str, Any]:
+    """The ``[navigation]`` table ``--navigation NAME`` asks for.
+
+    The scenario's settings are kept when it names the same navigator.
+
+    Raises:
+        ConfigError: An unknown navigator (the valid ones are listed).
+    """
+    from steprot.navigation import NAVIGATORS, navigator_from_table
+
+    if name not in NAVIGATORS:
+        raise ConfigError(
+            f"--navigation {name!r} is unknown; valid: {', '.join(NAVIGATORS)}",
+            field="navigation",
+            value=name,
+        )
+    chosen = dict(table) if table.get("name") == name else {"name": name}
+    navigator_from_table(chosen, mpc=mpc)
+    return chosen
 
 
 def _crowd_ids(option: str, count: int, scenario: str) -> list[int | None]:

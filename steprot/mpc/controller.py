@@ -327,18 +327,21 @@ class WalkingMPC:
 
         The step lock holds it for the last ``step_lock`` samples before touchdown (bounds
         ±1e-9, not a degenerate lb = ub); before that, ``step_retarget`` lets each coordinate
-        of its position (a box, per axis) move by at most that much per MPC step once the
-        swing has started (phase ≥ 1). The held yaw is clipped into the step's rotation
-        ``interval`` (θ_lo, θ_hi): after infeasible calls across a step switch the interval is
-        centred on the measured support yaw, and the old yaw may lie outside it.
+        of its position (a box, per axis) and ``step_retarget_yaw`` its yaw move by at most
+        that much per MPC step once the swing has started (phase ≥ 1). The held yaw is
+        clipped into the step's rotation ``interval`` (θ_lo, θ_hi): after infeasible calls
+        across a step switch the interval is centred on the measured support yaw, and the
+        old yaw may lie outside it.
         """
         st = self.settings
         yaw = min(max(float(warm.yaws[0]), float(interval[0])), float(interval[1]))
         last = np.array([*warm.steps[0], yaw])
         if st.samples_per_step - phase <= st.step_lock:
             return last - _LOCK_BAND, last + _LOCK_BAND
-        if st.step_retarget is not None and phase >= 1:
-            reach = np.array([st.step_retarget, st.step_retarget, np.inf])
+        if phase >= 1 and (st.step_retarget is not None or st.step_retarget_yaw is not None):
+            move = np.inf if st.step_retarget is None else st.step_retarget
+            turn = np.inf if st.step_retarget_yaw is None else st.step_retarget_yaw
+            reach = np.array([move, move, turn])
             return last - reach, last + reach
         return None
 

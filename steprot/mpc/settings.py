@@ -219,6 +219,9 @@ class MPCSettings:
         step_retarget: Largest move of each coordinate (x, y: a box) of the swinging foot's
             planned position from one MPC step to the next once its swing has started [m];
             ``None`` (the paper) lets the MPC move it anywhere at any time.
+        step_retarget_yaw: Likewise for its yaw [rad] per MPC step; ``None``: free within its
+            rotation interval (a heading change of the reference can then flip it from one
+            end of the interval to the other in mid-swing).
         fallback: What a step whose QPs are all infeasible gives the robot: ``"last_plan"``
             (the paper: nothing new; the robot keeps executing its last feasible plan, which
             stops it) or ``"soft_pedestrians"`` (the last QP solved again with its pedestrian
@@ -250,10 +253,11 @@ class MPCSettings:
     diagnose: bool = True
     step_lock: int = 0
     step_retarget: float | None = None
+    step_retarget_yaw: float | None = None
 
     def __post_init__(self) -> None:
         _require_positive(self, "sampling_time", "safety_distance", "fov_radius")
-        for name in ("screening", "step_retarget"):
+        for name in ("screening", "step_retarget", "step_retarget_yaw"):
             if getattr(self, name) is not None:
                 _require_positive(self, name)
         if not (isinstance(self.step_lock, int) and 0 <= self.step_lock < self.samples_per_step):

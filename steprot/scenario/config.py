@@ -14,6 +14,7 @@ from steprot.crowd import CrowdSpec
 from steprot.errors import ConfigError
 from steprot.geometry.constraints import Side
 from steprot.mpc.settings import METHODS, MPCSettings
+from steprot.navigation import navigator_from_table
 
 
 @dataclass(frozen=True)
@@ -120,6 +121,12 @@ class Scenario:
                 field="violation_tolerance",
                 value=self.violation_tolerance,
             )
+        try:
+            navigator_from_table(self.extras.get("navigation"), mpc=self.mpc)
+        except ConfigError as e:
+            raise ConfigError(
+                f"navigation.{e.field}: {e}", field=f"navigation.{e.field}", value=e.value
+            ) from e
         for method, dtheta_deg, iterations in self.grid.points():
             try:
                 self.settings_for(method, dtheta_deg, iterations)
@@ -130,6 +137,11 @@ class Scenario:
                     field="grid.dtheta_deg" if e.field == "dtheta" else f"grid.{e.field}",
                     value=e.value,
                 ) from e
+
+    @property
+    def navigation(self) -> Mapping[str, Any]:
+        """The raw ``[navigation]`` table (empty: none), checked when the scenario is made."""
+        return MappingProxyType(dict(self.extras.get("navigation", {})))
 
     @property
     def walk(self) -> Mapping[str, Any]:

@@ -15,7 +15,7 @@ from steprot.errors import ConfigError
 from steprot.geometry.region import StepRegion, step_region_from_mapping
 from steprot.mpc.settings import Weights
 
-PASSTHROUGH_TABLES: tuple[str, ...] = ("walk",)
+PASSTHROUGH_TABLES: tuple[str, ...] = ("walk", "navigation")
 """Tables kept raw in :attr:`Scenario.extras`; register a new one by adding its name."""
 
 Check = Callable[[str, Any], Any]
@@ -162,6 +162,7 @@ MPC_SCHEMA: dict[str, Check] = {
     "fallback": as_str,
     "step_lock": as_int,
     "step_retarget": as_optional_float,
+    "step_retarget_yaw": as_optional_float,
     "weights": as_table,
 }
 WEIGHTS_SCHEMA: dict[str, Check] = {f.name: as_float for f in dataclasses.fields(Weights)}

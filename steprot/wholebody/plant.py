@@ -39,6 +39,7 @@ import numpy as np
 from steprot.crowd import Crowd
 from steprot.errors import SolverError
 from steprot.geometry.constraints import Side
+from steprot.geometry.rotation import wrap_angle
 from steprot.loop import Advance, Command, Event
 from steprot.mpc.model import cop
 from steprot.mpc.plan import Footstep
@@ -50,7 +51,7 @@ from steprot.wholebody.feedback import DcmFeedback, stop_fade
 from steprot.wholebody.ik import WholeBodyIK
 from steprot.wholebody.settings import WalkSettings
 from steprot.wholebody.stand import StopTrajectory, com_reference, stop_on_both_feet
-from steprot.wholebody.swing import SwingTrajectory, mean_yaw, pose_matrix, swing_to
+from steprot.wholebody.swing import Swing, mean_yaw, pose_matrix, swing_to
 
 Disturbance = Callable[[mujoco.MjData, float], None]
 """Called before every physics step with ``(data, t)``, e.g. to push the robot."""
@@ -144,6 +145,7 @@ class TalosPlant:
         self.p_cop = data.subtree_com[self.base, :2].copy()  # the executed plan's CoP now
         self.x_nominal: np.ndarray | None = None  # the executed plan's state now
         self.dcm = DcmFeedback(self.dt, self.settings.tracking.dcm_filter)
+        self.current_swing: tuple[Side, Swing] | None = None
         return self.support
 
     def observe(self) -> np.ndarray:
@@ -166,7 +168,7 @@ class TalosPlant:
     def advance(self, command: Command, start: float, end: float) -> Advance:
         """One MPC period of the command: setup, 25 IK steps of 2 physics steps, landing."""
         x_start, jerk, nxt = self._begin_period(command)
-        swing = None if nxt is None else swing_to(nxt, self.landed, self.swing_time, self.settings)
+        swing = self._swing(nxt, command.phase)
         event = self._track(x_start, jerk, swing, command.phase, start)
         self.blend = {}
         if self.crowd is not None and not self.frame_observers:
@@ -213,7 +215,7 @@ class TalosPlant:
         self,
         x_start: np.ndarray,
         jerk: np.ndarray,
-        swing: tuple[Side, SwingTrajectory] | None,
+        swing: tuple[Side, Swing] | None,
         phase: int,
         start: float,
     ) -> Event | None:
@@ -285,8 +287,27 @@ class TalosPlant:
         }
         return targets, {s: pose_matrix(p[0], p[1], 0.0, p[2]) for s, p in targets.items()}
 
+    def _swing(self, nxt: Footstep | None, phase: int) -> tuple[Side, Swing] | None:
+        """The swing to the plan's next footstep this period.
+
+        Made from the landed pose at the step's start; when the plan moves the footstep
+        later, the swing so far is retargeted from the time it is at, so the foot's target
+        never jumps (:class:`~steprot.wholebody.swing.Retargeted`).
+        """
+        if nxt is None:
+            self.current_swing = None
+            return None
+        end = np.array([*nxt.position, nxt.yaw])
+        now = phase * self.mpc_settings.sampling_time - 0.5 * self.settings.tracking.double_support
+        current = self.current_swing
+        if current is None or current[0] is not nxt.side or now <= 0.0:
+            self.current_swing = swing_to(nxt, self.landed, self.swing_time, self.settings)
+        elif np.abs(current[1].end - end).max() > 1e-12:
+            self.current_swing = (nxt.side, current[1].retarget(end, now))
+        return self.current_swing
+
     def _swing_target(
-        self, swing: tuple[Side, SwingTrajectory], phase: int, tl: float
+        self, swing: tuple[Side, Swing], phase: int, tl: float
     ) -> tuple[Side, np.ndarray]:
         """The swing foot's (4, 4) target: lift-off ``double_support/2`` after the boundary."""
         half_ds = 0.5 * self.settings.tracking.double_support
@@ -337,8 +358,13 @@ class TalosPlant:
         """The swing sole's measured pose becomes the support; its error is blended in."""
         measured = site_pose(self.world.data, self.sites[nxt.side])
         planned = np.array([*nxt.position, nxt.yaw])
+        # The measured yaw within π of the plan's: the MPC's yaws are continuous (a walk that
+        # turns past ±180° keeps counting), MuJoCo's are wrapped; a 2π jump would spin the
+        # blended target once around and shift the rotation intervals.
+        measured[2] = planned[2] + float(wrap_angle(measured[2] - planned[2]))
         self.blend[nxt.side] = measured - planned
         self.landed[nxt.side] = measured
+        self.current_swing = None
         self.support = Footstep(
             measured[:2].copy(), float(measured[2]), nxt.side, (float(measured[2]),) * 2
         )

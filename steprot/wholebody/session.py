@@ -11,8 +11,9 @@ from __future__ import annotations
 import logging
 import math
 import time
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -21,6 +22,7 @@ from steprot.errors import ConfigError
 from steprot.loop import Limited, LoopResult, Observer, Reference, Turning, run_loop
 from steprot.mpc.controller import WalkingMPC
 from steprot.mpc.settings import MPCSettings
+from steprot.navigation import navigator_from_table
 from steprot.scenario import Scenario
 from steprot.sim import talos
 from steprot.sim.world import World, build_world
@@ -47,6 +49,8 @@ class WalkCase:
         crowd: Pedestrians, or ``None``.
         pedestrian_radius: Cylinder radius [m].
         pedestrian_height: Cylinder height [m].
+        navigation: The navigator, as a scenario's ``[navigation]`` table (``name`` and
+            settings; :func:`steprot.navigation.navigator_from_table`); empty: none.
     """
 
     mpc: MPCSettings
@@ -58,6 +62,7 @@ class WalkCase:
     crowd: Crowd | None = None
     pedestrian_radius: float = 0.25
     pedestrian_height: float = 1.7
+    navigation: Mapping[str, Any] = field(default_factory=dict)
 
     def reference(self) -> Reference:
         """The reference velocity: ``speed``, its heading turning by ``turn`` at ``turn_rate``.
@@ -109,6 +114,7 @@ def case_from_scenario(
         crowd=crowd,
         pedestrian_radius=scenario.crowd.radius,
         pedestrian_height=scenario.crowd.height,
+        navigation=dict(scenario.navigation),
     )
 
 
@@ -181,6 +187,8 @@ class WalkRunner:
             duration=case.duration,
             reference=limited,
             crowd=case.crowd,
+            navigator=navigator_from_table(case.navigation, mpc=case.mpc),
+            speed_limits=limited.limits,
             observers=observers,
         )
         cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0

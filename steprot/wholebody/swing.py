@@ -143,10 +143,14 @@ class SwingTrajectory:
         return pose, velocity
 
     def T_world_swing(self, t: float) -> np.ndarray:
-        """Swing-foot frame (sole centre on the sole plane) at time ``t`` [s], shape (4, 4).
+        """Swing-foot frame (sole centre on the sole plane) at time ``t`` [s], shape (4, 4)."""
+        return pose_matrix(*self.pose_at(t))
 
-        The pose of :meth:`sample` in scalar arithmetic: this runs at the IK rate, where
-        numpy's per-call overhead on (4,) arrays costs more than the arithmetic.
+    def pose_at(self, t: float) -> tuple[float, float, float, float]:
+        """``(x, y, z, yaw)`` of :meth:`sample` at one time [s].
+
+        In scalar arithmetic: this runs at the IK rate, where numpy's per-call overhead on
+        (4,) arrays costs more than the arithmetic.
         """
         phase = min(max(t / self.duration, 0.0), 1.0)
         s = phase**3 * (10.0 - 15.0 * phase + 6.0 * phase**2)
@@ -154,7 +158,14 @@ class SwingTrajectory:
         x0, y0, yaw0 = self._start_xyyaw
         dx, dy, lx, ly, dyaw = self._geometry
         z = self.lift_height * math.sin(math.pi * phase) ** 2
-        return pose_matrix(x0 + s * dx + bump * lx, y0 + s * dy + bump * ly, z, yaw0 + s * dyaw)
+        return x0 + s * dx + bump * lx, y0 + s * dy + bump * ly, z, yaw0 + s * dyaw
+
+    def retarget(self, end: npt.ArrayLike, t0: float) -> Retargeted:
+        """The same swing sent to another touch-down pose from time ``t0`` on.
+
+        See :class:`Retargeted`.
+        """
+        return Retargeted(self, np.asarray(end, dtype=float) - self.end, t0)
 
     @property
     def _start_xyyaw(self) -> tuple[float, float, float]:
@@ -171,6 +182,46 @@ class SwingTrajectory:
             float(lateral[1]),
             self.delta_yaw,
         )
+
+
+class Retargeted:
+    """A swing whose touch-down pose changed in mid-swing, without a jump of the foot.
+
+    The target moves from the old path to the new end with a minimum-jerk blend over the
+    swing's remaining time: ``pose(t) = base(t) + change · h((t − t0)/(T − t0))``, ``h``
+    rising from 0 to 1 with zero velocity at both ends. Rebuilding the swing from the
+    lift-off pose instead moves the foot's target at once by ``s(t)`` times the change
+    (90 % of it late in the swing), which the servos cannot follow: the foot then lands off.
+
+    Args:
+        base: The swing so far.
+        change: ``(dx, dy, dyaw)`` of the new touch-down pose from the base's [m, m, rad].
+        t0: Time of the change, since lift-off [s].
+    """
+
+    def __init__(self, base: SwingTrajectory | Retargeted, change: np.ndarray, t0: float):
+        self.base = base
+        self.change = (float(change[0]), float(change[1]), float(change[2]))
+        self.duration: float = float(base.duration)
+        self.t0 = min(max(t0, 0.0), self.duration)
+        self.end: np.ndarray = np.asarray(base.end, dtype=float) + np.asarray(change, dtype=float)
+
+    def pose_at(self, t: float) -> tuple[float, float, float, float]:
+        """``(x, y, z, yaw)`` at time ``t`` since lift-off [s]."""
+        x, y, z, yaw = self.base.pose_at(t)
+        rest = self.duration - self.t0
+        u = 1.0 if rest <= 1e-9 else min(max((t - self.t0) / rest, 0.0), 1.0)
+        h = u**3 * (10.0 - 15.0 * u + 6.0 * u**2)
+        dx, dy, dyaw = self.change
+        return x + h * dx, y + h * dy, z, yaw + h * dyaw
+
+    def T_world_swing(self, t: float) -> np.ndarray:
+        """Swing-foot frame at time ``t`` [s], shape (4, 4)."""
+        return pose_matrix(*self.pose_at(t))
+
+    def retarget(self, end: npt.ArrayLike, t0: float) -> Retargeted:
+        """Sent to another touch-down pose again, from ``t0`` on."""
+        return Retargeted(self, np.asarray(end, dtype=float) - self.end, t0)
 
 
 def min_planar_gap(
@@ -246,6 +297,10 @@ def outward_bow(
         mid = 0.5 * (lo + hi)
         lo, hi = (lo, mid) if gap(mid) >= clearance else (mid, hi)
     return sign * hi
+
+
+Swing = SwingTrajectory | Retargeted
+"""A swing the walker can follow: planned from lift-off, or retargeted since."""
 
 
 def swing_to(
