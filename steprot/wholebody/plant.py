@@ -53,6 +53,8 @@ from steprot.wholebody.settings import WalkSettings
 from steprot.wholebody.stand import StopTrajectory, com_reference, stop_on_both_feet
 from steprot.wholebody.swing import Swing, mean_yaw, pose_matrix, swing_to
 
+_SLIP_LIMIT = math.radians(5.0)  # [rad] largest stance-sole yaw slip compensated
+
 Disturbance = Callable[[mujoco.MjData, float], None]
 """Called before every physics step with ``(data, t)``, e.g. to push the robot."""
 
@@ -227,6 +229,7 @@ class TalosPlant:
         c_ik0 = self.ik.p_world_com()[:2] - x_start[:, 0]
         c_ik0 -= self.dcm.offset
         T_landed = {s: pose_matrix(p[0], p[1], 0.0, p[2]) for s, p in self.landed.items()}
+        T_slip = None if swing is None else self._slip(swing[0].other)
         for m in range(self.n_ik):
             tl = (m + 1) * self.dt
             p_world_com = self._com_target(x_start, jerk, c_ik0, tl)
@@ -234,7 +237,10 @@ class TalosPlant:
             T_swing = None
             if swing is not None:
                 T_swing = self._swing_target(swing, phase, tl)
-                T_feet = {**T_feet, swing[0]: T_swing[1]}
+                T_feet = {
+                    **T_feet,
+                    swing[0]: T_slip @ T_swing[1] if T_slip is not None else T_swing[1],
+                }
             try:
                 self._solve(T_feet, p_world_com)
             except SolverError as e:
@@ -251,6 +257,35 @@ class TalosPlant:
             if self.monitor.fell:
                 return None
         return None
+
+    def _slip(self, stance: Side) -> np.ndarray | None:
+        """Where the IK's world is, seen from the stance sole that turned since it landed.
+
+        The IK keeps the stance foot at its landed pose (a hard task) while the real sole
+        may turn on the floor under the swing leg's reaction (3° in a 30° swing, measured);
+        the IK's solution then puts the swing foot off its world target by that much. The
+        swing target is turned about the stance sole by the yaw the sole has slipped, so
+        that it lands where the plan put it. Only a flat sole's yaw counts (a sole rolling on
+        an edge moves its frame without slipping), at most ``_SLIP_LIMIT``.
+        """
+        data, site = self.world.data, self.sites[stance]
+        if data.site_xpos[site, 2] > 0.003 or data.site_xmat[site, 8] < math.cos(math.radians(2.0)):
+            return None
+        slip = float(wrap_angle(site_pose(data, site)[2] - self.landed[stance][2]))
+        if abs(slip) < 1e-4:
+            return None
+        slip = max(-_SLIP_LIMIT, min(_SLIP_LIMIT, slip))
+        x, y = self.landed[stance][:2]
+        # T = Trans(s) Rot(-slip) Trans(-s): the IK's world turned back about the stance sole.
+        c, s = math.cos(-slip), math.sin(-slip)
+        return np.array(
+            [
+                [c, -s, 0.0, x - c * x + s * y],
+                [s, c, 0.0, y - s * x - c * y],
+                [0.0, 0.0, 1.0, 0.0],
+                [0.0, 0.0, 0.0, 1.0],
+            ]
+        )
 
     def _com_target(
         self, x_start: np.ndarray, jerk: np.ndarray, c_ik0: np.ndarray, tl: float
