@@ -170,3 +170,19 @@ def test_rectangle_gap() -> None:
     assert rectangle_gap([0, 0, 0], [0, 0.05, 0], length=0.2, width=0.1) == pytest.approx(-0.05)
     rotated = rectangle_gap([0, 0, 0], [0, 0.2, np.pi / 2], length=0.2, width=0.1)
     assert rotated == pytest.approx(0.2 - 0.05 - 0.1)
+
+
+def test_landing_overlaps_counts_rotated_feet_at_the_leg_crossing_distance() -> None:
+    """Feet w apart (what (2) allows) and turned by Δψ overlap by (l/2) sin Δψ − (w/2)(1 − cos Δψ);
+    at the distance d of (5) they do not."""
+    from steprot.geometry.footprints import landing_overlaps
+
+    turn = math.radians(15.0)
+    walk = [(0.0, 0.0, 0.0), (0.0, W_FOOT, turn), (0.3, 0.0, 0.0)]
+    count, deepest = landing_overlaps(walk, length=L_FOOT, width=W_FOOT, tolerance=1e-6)
+    assert count == 1
+    expected = 0.5 * L_FOOT * math.sin(turn) - 0.5 * W_FOOT * (1 - math.cos(turn))
+    assert deepest == pytest.approx(expected, rel=1e-9)
+    d = adapted_distance(turn, L_FOOT, W_FOOT)
+    apart = [(0.0, 0.0, 0.0), (0.0, d, turn)]
+    assert landing_overlaps(apart, length=L_FOOT, width=W_FOOT, tolerance=1e-6)[0] == 0

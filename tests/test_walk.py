@@ -325,3 +325,20 @@ def test_walk_all_crowds_json(tmp_path, capsys) -> None:  # type: ignore[no-unty
     assert summary["median_distance_m"] == pytest.approx(
         float(np.median([r["distance_m"] for r in out["runs"]]))
     )
+
+
+def test_walk_footprint_overlaps_use_the_landing_definition(walk_runner: WalkRunner) -> None:
+    """The walk's footprint overlaps are the reduced runs' definition on the landed soles."""
+    from steprot.geometry.footprints import landing_overlaps
+
+    result = walk_runner.run(case(3.2, 0.3, turn=math.radians(45.0)))
+    start = (0.0, 0.0, 0.0)  # the right sole, moved to the origin before walking
+    poses = [start] + [tuple(s.measured) for s in result.steps]
+    count, deepest = landing_overlaps(
+        poses, length=talos.SOLE.length, width=talos.SOLE.width, tolerance=1e-6
+    )
+    assert (result.footprint_overlaps, result.max_footprint_overlap_m) == (
+        count,
+        pytest.approx(deepest, abs=2e-3),
+    )
+    assert result.footprint_overlaps == 0 and result.passed

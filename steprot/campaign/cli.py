@@ -25,6 +25,7 @@ from steprot.campaign.records import RunKey
 from steprot.campaign.runner import CampaignResult, run_campaign
 from steprot.campaign.store import CampaignStore
 from steprot.errors import ConfigError
+from steprot.navigation import NAVIGATORS
 from steprot.options import integer
 from steprot.scenario import Scenario, available_scenarios, load_scenario
 
@@ -75,6 +76,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "tcp://HOST:PORT joins a running scheduler (needs steprot[cluster])",
     )
     parser.add_argument(
+        "--navigation",
+        metavar="NAME",
+        default=None,
+        help="also run the grid with this navigator (e.g. sampling): its runs are extra rows "
+        "beside the paper's (navigation none); 'none' runs only the paper's (default: the "
+        "scenario's [grid] navigation)",
+    )
+    parser.add_argument(
         "--save-runs",
         action="store_true",
         help="save every run's trajectory under DIR/trajectories/*.npz",
@@ -105,6 +114,15 @@ def _scenario(args: argparse.Namespace) -> Scenario:
         changes["crowd_count"] = args.crowds
     if args.seed is not None:
         changes["seed"] = args.seed
+    if args.navigation is not None:
+        if args.navigation not in NAVIGATORS:
+            raise ConfigError(
+                f"--navigation {args.navigation!r} is unknown; valid: {', '.join(NAVIGATORS)}",
+                field="navigation",
+                value=args.navigation,
+            )
+        names = ("none",) if args.navigation == "none" else ("none", args.navigation)
+        changes["grid"] = dataclasses.replace(scenario.grid, navigation=names)
     return dataclasses.replace(scenario, **changes) if changes else scenario
 
 
@@ -168,10 +186,11 @@ def run(args: argparse.Namespace) -> int:
         )
         for g in result.summary:
             print(
-                f"  {g.method:4s} Δθ={g.dtheta_deg:4g}° I={g.iterations}: infeasible "
-                f"{100 * g.infeasible_iteration_rate:5.2f} %, collisions "
-                f"{100 * g.collision_rate:5.1f} %, failures {100 * g.failure_rate:5.1f} % "
-                f"(n={g.n})",
+                f"  {g.method:4s} Δθ={g.dtheta_deg:4g}° I={g.iterations}"
+                + ("" if g.navigation == "none" else f" {g.navigation}")
+                + f": infeasible {100 * g.infeasible_iteration_rate:5.2f} %, collisions "
+                f"{100 * g.collision_rate:5.1f} %, failures {100 * g.failure_rate:5.1f} %, "
+                f"footprint overlaps {100 * g.footprint_overlap_rate:5.1f} % (n={g.n})",
                 file=sys.stderr,
             )
     return 0

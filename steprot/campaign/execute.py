@@ -85,6 +85,7 @@ def simulate_run(scenario: Scenario, key: RunKey) -> ReducedRun:
         reference_velocity=scenario.reference_velocity,
         crowd=crowd,
         violation_tolerance=scenario.violation_tolerance,
+        navigator=scenario.navigator(key.navigation, settings),
     )
 
 
@@ -116,6 +117,8 @@ def execute_run(task: RunTask) -> RunOutput:
         min_pedestrian_distance_m=float(run.min_pedestrian_distance),
         n_steps=len(run.steps),
         max_abs_yaw_deg=math.degrees(run.max_abs_yaw),
+        footprint_overlaps=int(run.footprint_overlaps),
+        max_footprint_overlap_m=float(run.max_footprint_overlap),
         fallback_at_end=bool(run.fallback_at_end),
         event=run.event,
         median_iteration_ms=float(np.median(times_ms)) if times_ms.size else 0.0,
@@ -128,5 +131,7 @@ def execute_run(task: RunTask) -> RunOutput:
             task.key.method, task.key.dtheta_deg, task.key.iterations
         )
         crowd = crowd_for(task.scenario.crowd, task.scenario.seed, task.key.crowd_id)
-        trajectory = trajectory_of(run, settings, crowd.velocities)
+        trajectory = trajectory_of(
+            run, settings, crowd.velocities, violation_tolerance=task.scenario.violation_tolerance
+        )
     return RunOutput(record, trajectory)

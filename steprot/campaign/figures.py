@@ -30,7 +30,10 @@ def _png(fig: Figure, dpi: int) -> bytes:
 
 
 def fig5(groups: Sequence[GroupSummary], *, title: str = "", dpi: int = 110) -> bytes:
-    """Fig. 5: infeasible iterations, collision and failure rates vs Δθ, a line per (method, I).
+    """Fig. 5: infeasible iterations, collision, failure and footprint-overlap rates vs Δθ.
+
+    A line per (method, I), dotted for a navigator's runs; the fourth panel is not in the
+    paper (:mod:`steprot.campaign.summary`).
 
     Args:
         groups: Summary rows.
@@ -44,16 +47,18 @@ def fig5(groups: Sequence[GroupSummary], *, title: str = "", dpi: int = 110) -> 
         ("infeasible_iteration", "infeasible iterations"),
         ("collision", "collision rate"),
         ("failure", "failure rate (non-previewed)"),
+        ("footprint_overlap", "runs with footprint overlaps"),
     )
-    fig = Figure(figsize=(12, 3.8), layout="constrained")
-    axes = fig.subplots(1, 3)
-    lines = sorted({(g.method, g.iterations) for g in groups})
+    fig = Figure(figsize=(15, 3.8), layout="constrained")
+    axes = fig.subplots(1, 4)
+    lines = sorted({(g.navigation != "none", g.navigation, g.method, g.iterations) for g in groups})
     styles = {"safe": "-", "sqp": "--"}
     markers = {"safe": "o", "sqp": "s"}
     for ax, (name, label) in zip(axes, panels, strict=True):
-        for method, iterations in lines:
+        for _, navigation, method, iterations in lines:
+            line = (navigation, method, iterations)
             rows = sorted(
-                (g for g in groups if (g.method, g.iterations) == (method, iterations)),
+                (g for g in groups if (g.navigation, g.method, g.iterations) == line),
                 key=lambda g: g.dtheta_deg,
             )
             x = np.array([g.dtheta_deg for g in rows])
@@ -61,16 +66,17 @@ def fig5(groups: Sequence[GroupSummary], *, title: str = "", dpi: int = 110) -> 
             lo = np.array([getattr(g, f"{name}_ci_low") for g in rows])
             hi = np.array([getattr(g, f"{name}_ci_high") for g in rows])
             shift = (iterations - 3) * 0.6 + (0.25 if method == "sqp" else -0.25)
+            nav = "" if navigation == "none" else f", {navigation}"
             ax.errorbar(
                 x + shift,
                 100 * y,
                 yerr=100 * np.vstack([y - lo, hi - y]),
-                linestyle=styles.get(method, "-"),
+                linestyle=styles.get(method, "-") if navigation == "none" else ":",
                 marker=markers.get(method, "o"),
                 markersize=4,
                 capsize=2,
                 linewidth=1.2,
-                label=f"{method}, I = {iterations}",
+                label=f"{method}, I = {iterations}{nav}",
             )
         ax.set_xlabel("Δθ [deg]")
         ax.set_ylabel(f"{label} [%]")

@@ -16,7 +16,7 @@ from typing import Any
 
 from steprot.errors import ConfigError
 
-KEY_COLUMNS: tuple[str, ...] = ("method", "dtheta_deg", "iterations", "crowd_id")
+KEY_COLUMNS: tuple[str, ...] = ("method", "dtheta_deg", "iterations", "crowd_id", "navigation")
 RESULT_COLUMNS: tuple[str, ...] = (
     *KEY_COLUMNS,
     "seed",
@@ -31,6 +31,8 @@ RESULT_COLUMNS: tuple[str, ...] = (
     "min_pedestrian_distance_m",
     "n_steps",
     "max_abs_yaw_deg",
+    "footprint_overlaps",
+    "max_footprint_overlap_m",
     "fallback_at_end",
     "event",
 )
@@ -42,30 +44,48 @@ TIMING_COLUMNS: tuple[str, ...] = (
 )
 
 
-@dataclass(frozen=True, order=True)
+@dataclass(frozen=True)
 class RunKey:
     """One point of the campaign: a grid point on one stored crowd.
 
-    The dataclass order (method, Δθ, I, crowd) is the canonical row order of every table.
+    :meth:`order` is the canonical row order of every table: the paper's runs (no
+    navigation) by (method, Δθ, I, crowd), then those of each navigator likewise.
 
     Attributes:
         method: ``"safe"`` or ``"sqp"``.
         dtheta_deg: Rotation interval Δθ [deg].
         iterations: Newton iterations I.
         crowd_id: Index of the stored crowd.
+        navigation: The navigator choosing the reference (``"none"``: the paper's runs).
     """
 
     method: str
     dtheta_deg: float
     iterations: int
     crowd_id: int
+    navigation: str = "none"
+
+    def order(self) -> tuple[Any, ...]:
+        """Sort key of the canonical row order."""
+        return (
+            self.navigation != "none",
+            self.navigation,
+            self.method,
+            self.dtheta_deg,
+            self.iterations,
+            self.crowd_id,
+        )
 
     @property
     def name(self) -> str:
-        """File-name-safe identifier, e.g. ``sqp-dtheta15-I3-crowd07``."""
-        return (
+        """File-name-safe identifier, e.g. ``sqp-dtheta15-I3-crowd07``.
+
+        A navigator's run has its name appended (``...-crowd07-sampling``).
+        """
+        base = (
             f"{self.method}-dtheta{self.dtheta_deg:g}-I{self.iterations}-crowd{self.crowd_id:02d}"
         )
+        return base if self.navigation == "none" else f"{base}-{self.navigation}"
 
 
 @dataclass(frozen=True)
@@ -90,6 +110,9 @@ class RunRecord:
             scenario's tolerance.
         min_pedestrian_distance_m: Smallest CoM-to-pedestrian distance [m] (inf: no crowd).
         n_steps: Footsteps stood on, the initial one included.
+        footprint_overlaps: Landings whose real (rotated) sole intersects the previous foot's
+            by more than the scenario's violation tolerance (not part of the paper's label).
+        max_footprint_overlap_m: The deepest such intersection [m].
         max_abs_yaw_deg: Largest |yaw| of a landed foot relative to the initial one [deg]:
             how much the feet turned.
         fallback_at_end: Executing a fallback plan (or resting) at the end: a collision then
@@ -113,6 +136,8 @@ class RunRecord:
     min_pedestrian_distance_m: float
     n_steps: int
     max_abs_yaw_deg: float
+    footprint_overlaps: int
+    max_footprint_overlap_m: float
     fallback_at_end: bool
     event: str
     median_iteration_ms: float

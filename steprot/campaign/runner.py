@@ -61,11 +61,15 @@ class CampaignResult:
 
 
 def campaign_keys(scenario: Scenario) -> list[RunKey]:
-    """Every run of a scenario's campaign, in canonical order."""
+    """Every run of a scenario's campaign, in canonical order (:meth:`RunKey.order`)."""
     return sorted(
-        RunKey(m, d, i, c)
-        for m, d, i in scenario.grid.points()
-        for c in range(scenario.crowd_count)
+        (
+            RunKey(m, d, i, c, navigation)
+            for m, d, i in scenario.grid.points()
+            for navigation in scenario.grid.navigation
+            for c in range(scenario.crowd_count)
+        ),
+        key=RunKey.order,
     )
 
 
@@ -116,7 +120,8 @@ def run_campaign(
         log.info("resuming %s: %d of %d runs already done", out_dir, resumed, len(keys))
     # Longest first (more Newton iterations) for a balanced pool; order never changes results.
     tasks = [
-        RunTask(scenario, k, save_runs) for k in sorted(pending, key=lambda k: (-k.iterations, k))
+        RunTask(scenario, k, save_runs)
+        for k in sorted(pending, key=lambda k: (-k.iterations, k.order()))
     ]
     outputs = (
         run_local(execute_run, tasks, n_workers)

@@ -1,8 +1,11 @@
-"""The Fig. 5 quantities per (method, Δθ, I), with 95 % Wilson score intervals.
+"""The Fig. 5 quantities per (method, Δθ, I, navigation), with 95 % Wilson score intervals.
 
 - infeasible-iteration rate: infeasible QPs / all QPs, pooled over the group's runs;
 - collision rate: runs that ended with the CoM within D of a pedestrian / runs;
-- failure rate: runs that ended on a violated true constraint / runs.
+- failure rate: runs that ended on a violated true constraint / runs;
+- footprint-overlap rate: runs with at least one landing whose real sole intersects the
+  previous foot's / runs (not part of the paper's label: a kinematic failure for a real
+  robot that the paper's constraints (2) allow and the safe distance (5) rules out).
 
 The Wilson interval treats its trials as independent. That holds for runs (distinct crowds),
 not for the QPs of one run (consecutive QPs are correlated), so the interval of the
@@ -58,6 +61,7 @@ class GroupSummary:
         method: ``"safe"`` or ``"sqp"``.
         dtheta_deg: Δθ [deg].
         iterations: I.
+        navigation: The navigator (``"none"``: the paper's runs).
         n: Runs.
         n_qps: QPs over the runs.
         n_infeasible: Infeasible QPs.
@@ -74,11 +78,16 @@ class GroupSummary:
         plan_violation_runs: Runs in which some MPC plan (not necessarily its executed
             part) violated a true constraint beyond the tolerance.
         plan_violation_rate: ``plan_violation_runs / n``.
+        footprint_overlap_runs: Runs with at least one footprint overlap.
+        footprint_overlap_rate: ``footprint_overlap_runs / n``.
+        footprint_overlap_ci_low, footprint_overlap_ci_high: Its 95 % interval.
+        max_footprint_overlap_m: The deepest overlap over the runs [m].
     """
 
     method: str
     dtheta_deg: float
     iterations: int
+    navigation: str
     n: int
     n_qps: int
     n_infeasible: int
@@ -97,6 +106,11 @@ class GroupSummary:
     completed: int
     plan_violation_runs: int
     plan_violation_rate: float
+    footprint_overlap_runs: int
+    footprint_overlap_rate: float
+    footprint_overlap_ci_low: float
+    footprint_overlap_ci_high: float
+    max_footprint_overlap_m: float
 
     def row(self) -> dict[str, Any]:
         """Every column by name."""
@@ -107,7 +121,7 @@ SUMMARY_COLUMNS: tuple[str, ...] = tuple(GroupSummary.__dataclass_fields__)
 
 
 def summarise(records: Iterable[RunRecord]) -> list[GroupSummary]:
-    """Group run records by (method, Δθ, I), in canonical order.
+    """Group run records by (method, Δθ, I, navigation), the paper's groups first.
 
     Args:
         records: Run records, in any order.
@@ -115,11 +129,14 @@ def summarise(records: Iterable[RunRecord]) -> list[GroupSummary]:
     Returns:
         One :class:`GroupSummary` per grid point present.
     """
-    groups: dict[tuple[str, float, int], list[RunRecord]] = {}
+    groups: dict[tuple[bool, str, str, float, int], list[RunRecord]] = {}
     for r in records:
-        groups.setdefault((r.key.method, r.key.dtheta_deg, r.key.iterations), []).append(r)
+        k = r.key
+        groups.setdefault(
+            (k.navigation != "none", k.navigation, k.method, k.dtheta_deg, k.iterations), []
+        ).append(r)
     out = []
-    for (method, dtheta, iterations), runs in sorted(groups.items()):
+    for (_, navigation, method, dtheta, iterations), runs in sorted(groups.items()):
         n = len(runs)
         n_qps = sum(r.n_qps for r in runs)
         n_inf = sum(r.n_infeasible for r in runs)
@@ -128,11 +145,14 @@ def summarise(records: Iterable[RunRecord]) -> list[GroupSummary]:
         inf_ci = wilson_interval(n_inf, n_qps)
         coll_ci = wilson_interval(len(coll), n)
         fail_ci = wilson_interval(fails, n)
+        overlaps = sum(r.footprint_overlaps > 0 for r in runs)
+        overlap_ci = wilson_interval(overlaps, n)
         out.append(
             GroupSummary(
                 method=method,
                 dtheta_deg=dtheta,
                 iterations=iterations,
+                navigation=navigation,
                 n=n,
                 n_qps=n_qps,
                 n_infeasible=n_inf,
@@ -151,6 +171,11 @@ def summarise(records: Iterable[RunRecord]) -> list[GroupSummary]:
                 completed=sum(r.outcome == "completed" for r in runs),
                 plan_violation_runs=sum(r.n_violating_plans > 0 for r in runs),
                 plan_violation_rate=sum(r.n_violating_plans > 0 for r in runs) / n,
+                footprint_overlap_runs=overlaps,
+                footprint_overlap_rate=overlaps / n,
+                footprint_overlap_ci_low=overlap_ci[0],
+                footprint_overlap_ci_high=overlap_ci[1],
+                max_footprint_overlap_m=max(r.max_footprint_overlap_m for r in runs),
             )
         )
     return out
@@ -163,16 +188,19 @@ def json_summary(groups: Iterable[GroupSummary]) -> list[dict[str, Any]]:
             "method": g.method,
             "dtheta_deg": g.dtheta_deg,
             "iterations": g.iterations,
+            "navigation": g.navigation,
             "n": g.n,
             "infeasible_iteration_rate": g.infeasible_iteration_rate,
             "collision_rate": g.collision_rate,
             "failure_rate": g.failure_rate,
+            "footprint_overlap_rate": g.footprint_overlap_rate,
             "infeasible_iteration_ci": [
                 g.infeasible_iteration_ci_low,
                 g.infeasible_iteration_ci_high,
             ],
             "collision_ci": [g.collision_ci_low, g.collision_ci_high],
             "failure_ci": [g.failure_ci_low, g.failure_ci_high],
+            "footprint_overlap_ci": [g.footprint_overlap_ci_low, g.footprint_overlap_ci_high],
         }
         for g in groups
     ]

@@ -11,6 +11,18 @@ Arrays (``T + 1`` executed samples, ``S`` footsteps, ``K`` pedestrians)::
     support                  (T+1,)    row of `footsteps` supporting each sample
     footsteps                (S, 5)    x [m], y [m], yaw [rad], side (+1 left, -1 right),
                                        start time [s]
+    step_intervals           (S, 2)    rotation interval (θ_lo, θ_hi) each footstep's yaw was
+                                       chosen in, in the plan that landed it (eq. 19) [rad];
+                                       the initial foot's is (yaw, yaw)
+    resting                  (T+1,)    the sample rests over the capture point (the executed
+                                       plan used up; checked against (15), see below)
+    fallback                 (T+1,)    the sample was executed from an older plan (the MPC
+                                       steps since it was made were infeasible); resting too
+    plan_offset              (T+1,)    samples into its plan the period ending at the sample
+                                       started (0: the plan of that MPC step)
+    footprint_overlaps       ()        landings whose real sole intersects the previous one's
+                                       by more than violation_tolerance
+    max_footprint_overlap    ()        the deepest such intersection [m]
     pedestrians              (T+1, K, 2) pedestrian positions [m]
     pedestrian_velocities    (K, 2)    their constant velocities [m/s]
     foot_size                (2,)      real sole l, w [m] (eq. 6)
@@ -23,14 +35,22 @@ Arrays (``T + 1`` executed samples, ``S`` footsteps, ``K`` pedestrians)::
     safety_distance          ()        D [m]
     fov_radius               ()        R [m]
     sampling_time            ()        τ [s]
+    samples_per_step         ()        S, samples per step
+    violation_tolerance      ()        round-off tolerance of the labels [m]
     method, dtheta, iterations ()      "safe"/"sqp", Δθ [rad], I
     outcome, event           ()        how the run ended
 
-Which constraints to re-check: at every sample, the CoP in the rotated support foot
-(``|R(θ)ᵀ(p - s)| <= (l/2, w/2)``) and the CoM in its box (along the foot ``|x'| <= L/2``,
-towards the other foot ``0 <= -side·y' <= W``); at each landing, leg crossing
+How the labels are re-derived, up to ``violation_tolerance``: at every *walking* sample
+(``resting`` false), the CoP in the rotated support foot (``|R(θ)ᵀ(p - s)| <= (l/2, w/2)``)
+and the CoM in its box (along the foot ``|x'| <= L/2``, towards the other foot
+``0 <= -side·y' <= W``); at every *resting* sample only the CoP (held on the capture point)
+in the rotated support foot, eq. (15) — the box (10) bounds a walking robot and the rest
+point may lie outside it; at each landing, leg crossing
 ``-side_j · (R(θ_j)ᵀ(s_{j+1} - s_j))_y >= foot_separation``; at every sample,
-``‖c - m_k‖ >= D``.
+``‖c - m_k‖ >= D``. Each landed yaw lies in its ``step_intervals`` row (a property of the MPC,
+not part of a label). The first violated sample labels
+the run (a failure before a collision at the same sample). Footprint overlaps (real soles,
+consecutive footsteps) are counted, not part of the label.
 """
 
 from __future__ import annotations
@@ -75,7 +95,11 @@ class Trajectory:
 
 
 def trajectory_of(
-    run: ReducedRun, settings: MPCSettings, pedestrian_velocities: np.ndarray
+    run: ReducedRun,
+    settings: MPCSettings,
+    pedestrian_velocities: np.ndarray,
+    *,
+    violation_tolerance: float,
 ) -> Trajectory:
     """Collect the saved-run arrays of a reduced run.
 
@@ -83,6 +107,7 @@ def trajectory_of(
         run: The executed run.
         settings: The MPC settings it ran with.
         pedestrian_velocities: (K, 2) the crowd's constant velocities [m/s].
+        violation_tolerance: The tolerance its labels were given with [m].
 
     Returns:
         The :class:`Trajectory`.
@@ -102,6 +127,12 @@ def trajectory_of(
         "cop": run.cop,
         "support": run.support.astype(np.int64),
         "footsteps": steps,
+        "step_intervals": np.array([s.interval for s in run.steps], dtype=float).reshape(-1, 2),
+        "resting": run.resting,
+        "fallback": run.fallback,
+        "plan_offset": run.plan_offset,
+        "footprint_overlaps": np.array(run.footprint_overlaps),
+        "max_footprint_overlap": np.array(run.max_footprint_overlap),
         "pedestrians": run.pedestrians,
         "pedestrian_velocities": velocities,
         "foot_size": np.array([r.foot_length, r.foot_width]),
@@ -115,6 +146,8 @@ def trajectory_of(
         "safety_distance": np.array(settings.safety_distance),
         "fov_radius": np.array(settings.fov_radius),
         "sampling_time": np.array(settings.sampling_time),
+        "samples_per_step": np.array(settings.samples_per_step),
+        "violation_tolerance": np.array(violation_tolerance),
         "method": np.array(settings.method),
         "dtheta": np.array(settings.dtheta),
         "iterations": np.array(settings.iterations),

@@ -71,3 +71,30 @@ def overlap_depth(
     The smallest penetration along the separating axes, ``max(0, -rectangle_gap)``.
     """
     return max(0.0, -rectangle_gap(pose_a, pose_b, length=length, width=width))
+
+
+def landing_overlaps(
+    poses: npt.ArrayLike, *, length: float, width: float, tolerance: float
+) -> tuple[int, float]:
+    """Footprint overlaps of a walk: consecutive footsteps whose real soles intersect.
+
+    Leg crossing (2) keeps consecutive centres ``w`` apart along the previous foot's
+    normal whatever the yaws; rotated feet still overlap by
+    ``(l/2) sin Δψ − (w/2)(1 − cos Δψ)`` at that distance, which the distance ``d`` of (5)
+    exists to prevent. The one definition of the reduced runs and the whole-body walks.
+
+    Args:
+        poses: (S, 3) footsteps in the order they were stood on, ``(x, y, yaw)`` as landed.
+        length: Real sole length [m].
+        width: Real sole width [m].
+        tolerance: Depth counted as round-off [m].
+
+    Returns:
+        The landings that overlap their predecessor by more than ``tolerance``, and the
+        deepest overlap [m] (0 if none).
+    """
+    p = np.asarray(poses, dtype=float).reshape(-1, 3)
+    depths = [
+        overlap_depth(a, b, length=length, width=width) for a, b in zip(p[:-1], p[1:], strict=True)
+    ]
+    return sum(d > tolerance for d in depths), max(depths, default=0.0)

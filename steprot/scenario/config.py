@@ -14,7 +14,7 @@ from steprot.crowd import CrowdSpec
 from steprot.errors import ConfigError
 from steprot.geometry.constraints import Side
 from steprot.mpc.settings import METHODS, MPCSettings
-from steprot.navigation import navigator_from_table
+from steprot.navigation import NAVIGATORS, Navigator, navigator_from_table
 
 
 @dataclass(frozen=True)
@@ -25,14 +25,18 @@ class Grid:
         methods: ``"safe"`` and/or ``"sqp"``.
         dtheta_deg: Rotation interval lengths Δθ [deg] (degrees: these label the tables).
         iterations: Newton iteration counts I.
+        navigation: Navigators the grid is run with: ``"none"`` (the paper) and any
+            registered one (:data:`steprot.navigation.NAVIGATORS`), whose runs are extra
+            rows beside the paper's.
     """
 
     methods: tuple[str, ...] = ("safe",)
     dtheta_deg: tuple[float, ...] = (30.0,)
     iterations: tuple[int, ...] = (1,)
+    navigation: tuple[str, ...] = ("none",)
 
     def __post_init__(self) -> None:
-        for name in ("methods", "dtheta_deg", "iterations"):
+        for name in ("methods", "dtheta_deg", "iterations", "navigation"):
             if not getattr(self, name):
                 raise ConfigError(
                     f"Grid.{name} is empty: give at least one value",
@@ -46,6 +50,14 @@ class Grid:
                     f"methods: {', '.join(METHODS)}",
                     field="methods",
                     value=m,
+                )
+        for name in self.navigation:
+            if name not in NAVIGATORS:
+                raise ConfigError(
+                    f"Grid.navigation contains unknown navigator {name!r}; valid: "
+                    f"{', '.join(NAVIGATORS)}",
+                    field="navigation",
+                    value=name,
                 )
         for i in self.iterations:
             if i < 1:
@@ -143,6 +155,22 @@ class Scenario:
         """The raw ``[navigation]`` table (empty: none), checked when the scenario is made."""
         return MappingProxyType(dict(self.extras.get("navigation", {})))
 
+    def navigator(self, name: str, settings: MPCSettings) -> Navigator | None:
+        """A fresh navigator ``name`` for an MPC (``None`` for ``"none"``).
+
+        With the ``[navigation]`` table's settings when the table names it, the
+        navigator's defaults otherwise.
+
+        Raises:
+            ConfigError: An unknown navigator.
+        """
+        if name == "none":
+            return None
+        table = dict(self.navigation)
+        if table.get("name") != name:
+            table = {"name": name}
+        return navigator_from_table(table, mpc=settings)
+
     @property
     def walk(self) -> Mapping[str, Any]:
         """The raw ``[walk]`` table (empty if absent), validated by the whole-body layer."""
@@ -207,6 +235,7 @@ class Scenario:
                 "methods": list(self.grid.methods),
                 "dtheta_deg": list(self.grid.dtheta_deg),
                 "iterations": list(self.grid.iterations),
+                "navigation": list(self.grid.navigation),
             },
             **{k: _plain(v) for k, v in self.extras.items()},
         }

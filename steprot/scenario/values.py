@@ -177,6 +177,7 @@ CROWD_SCHEMA: dict[str, Check] = {
     "count": as_int,
 }
 GRID_SCHEMA: dict[str, Check] = {
+    "navigation": list_of(as_str),
     "methods": list_of(as_str),
     "dtheta_deg": list_of(as_float),
     "iterations": list_of(as_int),

@@ -27,6 +27,7 @@ the real rotated foot -- instead of (6) and (10).
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -38,6 +39,7 @@ from steprot.geometry.constraints import (
     leg_crossing_margin,
     rectangle_margin,
 )
+from steprot.geometry.footprints import landing_overlaps
 from steprot.loop import (
     Advance,
     Command,
@@ -51,7 +53,8 @@ from steprot.loop import (
 from steprot.mpc.controller import WalkingMPC
 from steprot.mpc.model import capture_point, cop, integrate
 from steprot.mpc.plan import Footstep
-from steprot.mpc.settings import MPCSettings
+from steprot.mpc.settings import MPCSettings, RobotParams
+from steprot.navigation import Navigator
 from steprot.sim.run import ExecutedStep, Outcome, ReducedRun
 
 VIOLATION_TOLERANCE = 1e-6
@@ -98,9 +101,10 @@ class ReducedPlant:
         self.x = np.zeros((2, 3))
         self.x[:, 0] = self.initial_com
         support = self.initial_support or Footstep(self.x[:, 0].copy(), 0.0, Side.RIGHT, (0.0, 0.0))
+        yaw = float(support.yaw)
         self.steps = [
             ExecutedStep(
-                np.asarray(support.position, float), float(support.yaw), Side(support.side), 0.0
+                np.asarray(support.position, float), yaw, Side(support.side), 0.0, (yaw, yaw)
             )
         ]
         self.resting = False
@@ -136,7 +140,8 @@ class ReducedPlant:
         nxt = command.next_step
         if command.at_boundary and nxt is not None:
             landed = Footstep(nxt.position.copy(), nxt.yaw, nxt.side, (nxt.yaw, nxt.yaw), 0)
-            self.steps.append(ExecutedStep(landed.position, landed.yaw, landed.side, t1))
+            step = ExecutedStep(landed.position, landed.yaw, landed.side, t1, nxt.interval)
+            self.steps.append(step)
         self.cop = p = cop(self.x, r.com_height, r.gravity)
         viol, what = _true_violation(
             st, self.x, p, self.steps, landed=landed is not None, resting=self.resting
@@ -159,26 +164,36 @@ class TrajectoryRecorder(Observer):
 
     def __init__(self, plant: ReducedPlant):
         self.plant = plant
+        self._clear()
+
+    def _clear(self) -> None:
         self.times: list[float] = []
         self.states: list[np.ndarray] = []
         self.cops: list[np.ndarray] = []
         self.support_index: list[int] = []
+        self.resting: list[bool] = []
+        self.fallback: list[bool] = []
+        self.plan_offset: list[int] = []
 
     def on_start(self, settings: MPCSettings) -> None:
         """The initial sample (the plant is at its initial state)."""
-        self.times, self.states, self.cops, self.support_index = [], [], [], []
-        self._record(0.0)
+        self._clear()
+        self._record(0.0, 0, fallback=False)
 
     def on_tick(self, tick: Tick) -> None:
         """The sample at the end of the period."""
-        self._record(tick.end)
+        command = tick.command
+        self._record(tick.end, command.offset, fallback=command.plan is None or command.offset > 0)
 
-    def _record(self, time_s: float) -> None:
+    def _record(self, time_s: float, offset: int, *, fallback: bool) -> None:
         plant = self.plant
         self.times.append(time_s)
         self.states.append(plant.x.copy())
         self.cops.append(plant.cop)
         self.support_index.append(len(plant.steps) - 1)
+        self.resting.append(plant.resting)
+        self.fallback.append(fallback)
+        self.plan_offset.append(offset)
 
 
 def simulate(
@@ -191,6 +206,7 @@ def simulate(
     initial_support: Footstep | None = None,
     stop_on_event: bool = True,
     violation_tolerance: float = VIOLATION_TOLERANCE,
+    navigator: Navigator | None = None,
 ) -> ReducedRun:
     """Run the MPC in closed loop on the reduced model.
 
@@ -206,6 +222,8 @@ def simulate(
         stop_on_event: End the run at the first failure or collision.
         violation_tolerance: Violation of a true constraint, or intrusion into a
             pedestrian's safety distance, tolerated as round-off [m].
+        navigator: Chooses the reference given to the MPC from the crowd
+            (:mod:`steprot.navigation`); ``None`` gives it the reference itself.
 
     Returns:
         The :class:`ReducedRun`.
@@ -223,6 +241,7 @@ def simulate(
         duration=duration,
         reference=as_reference(reference_velocity),
         crowd=crowd,
+        navigator=navigator,
         observers=[record],
         stop_on_event=stop_on_event,
         collision_tolerance=violation_tolerance,
@@ -252,7 +271,24 @@ def simulate(
         fallback_at_end=loop.on_fallback_at_end,
         infeasible_causes=loop.infeasible_causes,
         max_abs_yaw=loop.max_abs_yaw,
+        resting=np.array(record.resting, dtype=bool),
+        fallback=np.array(record.fallback, dtype=bool),
+        plan_offset=np.array(record.plan_offset, dtype=np.int64),
+        **_footprint_overlaps(plant.steps, mpc.settings.robot, violation_tolerance),
     )
+
+
+def _footprint_overlaps(
+    steps: list[ExecutedStep], robot: RobotParams, tolerance: float
+) -> dict[str, Any]:
+    """The run's footprint overlaps (:func:`steprot.geometry.footprints.landing_overlaps`)."""
+    count, deepest = landing_overlaps(
+        [(*s.position, s.yaw) for s in steps],
+        length=robot.foot_length,
+        width=robot.foot_width,
+        tolerance=tolerance,
+    )
+    return {"footprint_overlaps": count, "max_footprint_overlap": deepest}
 
 
 def _come_to_rest(x: np.ndarray, capture: np.ndarray, omega: float, tau: float) -> np.ndarray:

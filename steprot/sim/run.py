@@ -27,12 +27,15 @@ class ExecutedStep:
         yaw: [rad].
         side: Which foot.
         start_time: When it became the support [s].
+        interval: The rotation interval ``(θ_lo, θ_hi)`` its yaw was chosen in, in the plan
+            that landed it (eq. 19) [rad]; both ends equal the yaw for the initial foot.
     """
 
     position: np.ndarray
     yaw: float
     side: Side
     start_time: float
+    interval: tuple[float, float] = (0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -61,6 +64,15 @@ class ReducedRun:
         infeasible_causes: Constraint family → infeasible QPs whose least relaxation relaxed
             it, most frequent first.
         max_abs_yaw: Largest |yaw| of a landed foot relative to the initial one's [rad].
+        resting: (T + 1,) whether each sample rests over the capture point (the executed
+            plan used up); sample 0 is False.
+        fallback: (T + 1,) whether each sample was executed from an older plan (the MPC
+            steps since it was made were infeasible), resting included; sample 0 is False.
+        plan_offset: (T + 1,) samples into its plan the period ending at each sample
+            started (0: the plan of that MPC step); 0 for sample 0.
+        footprint_overlaps: Landings whose real (rotated) sole intersects the previous
+            foot's by more than the violation tolerance.
+        max_footprint_overlap: The deepest such intersection [m] (0 if none).
     """
 
     outcome: Outcome
@@ -81,6 +93,11 @@ class ReducedRun:
     fallback_at_end: bool = False
     infeasible_causes: dict[str, int] = field(default_factory=dict)
     max_abs_yaw: float = 0.0
+    resting: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
+    fallback: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
+    plan_offset: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
+    footprint_overlaps: int = 0
+    max_footprint_overlap: float = 0.0
 
     @property
     def com(self) -> np.ndarray:

@@ -114,15 +114,18 @@ def _walk_frame(rec: Recording, i: int) -> SceneFrame:
 
 
 def _reduced_frame(rec: Recording, i: int) -> SceneFrame:
+    """The CoM, the feet stood on so far and, with its rotation interval, the next one."""
     a, g = rec.arrays, rec.geometry
     support = int(a["support"][i])
-    steps = [_foot(row) for row in a["footsteps"]]
+    spans = a["step_intervals"] if "step_intervals" in a else [None] * len(a["footsteps"])
+    steps = [_foot(row, span) for row, span in zip(a["footsteps"], spans, strict=True)]
     com = np.array([*a["com"][i], g.com_height])
     return SceneFrame(
         time=float(rec.times[i]),
         com=com,
         pedestrians=a["pedestrians"][i],
         support=steps[support] if steps else None,
+        planned=tuple(steps[support + 1 : support + 2]),
         executed=tuple(steps[: support + 1]),
         cop_preview=a["cop"][max(0, i - 8) : i + 1],
         com_trail=a["com"][: i + 1],

@@ -79,7 +79,12 @@ class WalkResult:
         fell: The robot fell (CoM low or a non-foot geom on the floor).
         foot_crossings: Crossing events: sole contact, footprint overlap or wrong side.
         foot_contacts: Sole-to-sole contact events (MuJoCo).
-        footprint_overlaps: Footprint overlap events in the ground plane.
+        planar_overlaps: Events of the two soles' footprints overlapping in the ground plane,
+            checked at every IK step (the swing foot passing over the other included).
+        footprint_overlaps: Landings whose real sole, as landed, intersects the previous
+            foot's (:func:`steprot.geometry.footprints.landing_overlaps`, the reduced runs'
+            definition).
+        max_footprint_overlap_m: The deepest such intersection [m].
         wrong_side: Events of a foot on the wrong side of the other.
         min_foot_gap_m: Smallest footprint gap between the soles over the walk [m].
         pedestrian_collisions: Pedestrians whose distance to the CoM fell below the MPC's
@@ -115,7 +120,9 @@ class WalkResult:
     fell: bool
     foot_crossings: int
     foot_contacts: int
+    planar_overlaps: int
     footprint_overlaps: int
+    max_footprint_overlap_m: float
     wrong_side: int
     min_foot_gap_m: float
     pedestrian_collisions: int

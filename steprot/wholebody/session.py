@@ -19,12 +19,14 @@ import numpy as np
 
 from steprot.crowd import Crowd, crowd_for
 from steprot.errors import ConfigError
+from steprot.geometry.footprints import landing_overlaps
 from steprot.loop import Limited, LoopResult, Observer, Reference, Turning, run_loop
 from steprot.mpc.controller import WalkingMPC
 from steprot.mpc.settings import MPCSettings
 from steprot.navigation import navigator_from_table
 from steprot.scenario import Scenario
 from steprot.sim import talos
+from steprot.sim.reduced import VIOLATION_TOLERANCE
 from steprot.sim.world import World, build_world
 from steprot.wholebody.ik import WholeBodyIK
 from steprot.wholebody.plant import Disturbance, FrameObserver, TalosPlant
@@ -227,6 +229,12 @@ def walk_result(
     outcome = WalkOutcome.COMPLETED if stopped is None else WalkOutcome(stopped.kind)
     path = loop.com_path
     monitor = plant.monitor
+    start = loop.initial_support
+    feet = [] if start is None else [(*start.position, start.yaw)]
+    feet += [(*g.landed.position, g.landed.yaw) for g in loop.landings]
+    overlaps, deepest = landing_overlaps(
+        feet, length=talos.SOLE.length, width=talos.SOLE.width, tolerance=VIOLATION_TOLERANCE
+    )
     joint, margin = monitor.tightest_joint()
     iter_ms = 1e3 * loop.iteration_times
     checks = settings.checks
@@ -240,7 +248,9 @@ def walk_result(
         fell=monitor.fell,
         foot_crossings=monitor.foot_crossings,
         foot_contacts=monitor.sole_contact.count,
-        footprint_overlaps=monitor.overlap.count,
+        planar_overlaps=monitor.overlap.count,
+        footprint_overlaps=overlaps,
+        max_footprint_overlap_m=deepest,
         wrong_side=monitor.wrong_side.count,
         min_foot_gap_m=float(monitor.min_gap),
         pedestrian_collisions=len(loop.close_pedestrians),
