@@ -157,6 +157,15 @@ def describe_walk(summary: dict[str, Any], *, safety_distance: float) -> str:
                 else f"nobody came within D = {safety_distance:g} m."
             )
         )
+    for seg in s.get("script", []):
+        start = "-" if seg["start_s"] is None else f"{seg['start_s']:.1f}"
+        end = "..." if seg["end_s"] is None else f"{seg['end_s']:.1f} s"
+        where = ""
+        if seg["final_position"] is not None:
+            x, y = seg["final_position"]
+            where = f", at ({x:.2f}, {y:.2f}) m heading {seg['final_heading_deg']:.0f}°"
+        state = "reached" if seg["reached"] else "NOT reached"
+        lines.append(f"  script[{seg['index']}] {seg['kind']:5s} {start}-{end}: {state}{where}")
     verdict = "passed" if s["passed"] else "FAILED"
     lines.append(
         f"Checks: {'a fall' if s['fell'] else 'no fall'}, {s['foot_crossings']} foot "

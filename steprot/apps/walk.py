@@ -2,7 +2,9 @@
 
 ``walk`` runs one scenario (default ``scenario_a``) on the full robot and prints a summary
 (``--json``: one JSON object); ``--check`` makes the exit status non-zero when a check fails
-(fall, foot crossing, IK failure, landed step beyond tolerance), for CI gates.
+(fall, foot crossing, IK failure, landed step beyond tolerance, a script's ``goto`` not
+reached), for CI gates. ``--script FILE`` walks a script of segments
+(:mod:`steprot.loop.script`).
 """
 
 from __future__ import annotations
@@ -91,6 +93,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="heading change per 0.8 s step while turning [deg] (default: 15)",
     )
     parser.add_argument(
+        "--script",
+        metavar="FILE",
+        help="walk a script: a TOML file of [[script]] segments (walk, turn, goto, stand; "
+        "see docs/scripts.md), replacing the scenario's reference; the walk ends once it "
+        "has run (default duration: long enough for it)",
+    )
+    parser.add_argument(
         "--navigation",
         metavar="NAME",
         help="navigator choosing the MPC's reference from the crowd: none, sampling "
@@ -131,7 +140,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--check",
         action="store_true",
-        help="exit 1 when a check fails (fall, crossing, landed-step error)",
+        help="exit 1 when a check fails (fall, crossing, landed-step error, goto not reached)",
     )
     parser.add_argument(
         "--viewer",
@@ -148,6 +157,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _cases(args: argparse.Namespace) -> list[tuple[str, Any]]:
+    from steprot.loop.script import load_script
     from steprot.scenario import load_scenario
     from steprot.wholebody.session import case_from_scenario
 
@@ -171,6 +181,7 @@ def _cases(args: argparse.Namespace) -> list[tuple[str, Any]]:
             raise ConfigError(f"{option or '--' + str(e.field)}: {e}", field=e.field) from e
     profile = None if args.robot_profile == "scenario" else args.robot_profile
     ids = _crowd_ids(args.crowd, scenario.crowd_count, scenario.name)
+    script = None if args.script is None else load_script(args.script)
     cases = []
     for i in ids:
         case = case_from_scenario(scenario, crowd_id=i, robot_profile=profile)
@@ -178,6 +189,15 @@ def _cases(args: argparse.Namespace) -> list[tuple[str, Any]]:
             "turn": math.radians(args.turn),
             "turn_rate": math.radians(args.turn_rate) / 0.8,
         }
+        if script is not None:
+            changes["script"] = script.segments
+            changes["duration"] = script.expected_duration()
+        if (script is not None or case.script) and (args.speed is not None or args.turn):
+            raise ConfigError(
+                "--speed and --turn do not apply to a scripted walk: "
+                "write the speeds and turns in the script's segments",
+                field="script",
+            )
         if args.duration is not None:
             changes["duration"] = args.duration
         if args.speed is not None:

@@ -82,7 +82,7 @@ def simulate_run(scenario: Scenario, key: RunKey) -> ReducedRun:
     return simulate(
         controller_for(settings),
         duration=scenario.duration,
-        reference_velocity=scenario.reference_velocity,
+        reference_velocity=scenario.script or scenario.reference_velocity,
         crowd=crowd,
         violation_tolerance=scenario.violation_tolerance,
         navigator=scenario.navigator(key.navigation, settings),

@@ -2,7 +2,9 @@
 
 :func:`run_loop` drives any :class:`Plant` with the walking MPC: observe, plan, execute the
 newest feasible plan (or the last one), advance the plant one MPC period, move the gait
-clock, measure the crowd and tell the :class:`Observer` s.
+clock, measure the crowd and tell the :class:`Observer` s. What the walk is asked to do is
+one :class:`Reference`: a constant velocity, a turn, a function of time, or a
+:class:`Script` of walk, turn, goto and stand segments.
 """
 
 from steprot.loop.execution import Command, Execution
@@ -14,9 +16,20 @@ from steprot.loop.reference import (
     Limited,
     OfTime,
     Reference,
+    ReferenceCommand,
     ReferenceLimits,
     Turning,
     as_reference,
+)
+from steprot.loop.script import (
+    GoTo,
+    Script,
+    SegmentReport,
+    Stand,
+    Turn,
+    Walk,
+    load_script,
+    script_from_tables,
 )
 
 __all__ = [
@@ -31,8 +44,17 @@ __all__ = [
     "Observer",
     "OfTime",
     "Plant",
+    "GoTo",
     "Reference",
+    "ReferenceCommand",
     "ReferenceLimits",
+    "Script",
+    "SegmentReport",
+    "Stand",
+    "Turn",
+    "Walk",
+    "load_script",
+    "script_from_tables",
     "Tick",
     "Turning",
     "as_reference",

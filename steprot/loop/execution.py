@@ -32,6 +32,11 @@ class Command:
         next_step: The footstep the plan lands at the next step boundary; ``None`` when it
             lands none before its horizon ends.
         at_boundary: The period ends at a step boundary.
+        stop: The reference asks the robot to come to rest and stand (a ``stand`` segment
+            of a script, the MPC given no velocity): the plant comes to rest as soon as it
+            can (the reduced model: its capture point in the support foot; Talos: at once,
+            on both feet), lands no foot meanwhile, and walks the next plan once it is no
+            longer asked to stand.
     """
 
     plan: Plan | None
@@ -42,6 +47,7 @@ class Command:
     exhausted: bool
     next_step: Footstep | None
     at_boundary: bool
+    stop: bool = False
 
     @property
     def fresh(self) -> bool:
@@ -75,13 +81,16 @@ class Execution:
         """Whether an older plan is being executed (the latest MPC steps were infeasible)."""
         return self.plan is not None and self.offset > 0
 
-    def command(self, phase: int) -> Command:
-        """What to execute over the next period, starting ``phase`` samples into a step."""
+    def command(self, phase: int, *, stop: bool = False) -> Command:
+        """What to execute over the next period, starting ``phase`` samples into a step.
+
+        With ``stop`` the robot is asked to stand (see :attr:`Command.stop`).
+        """
         plan, offset, horizon = self.plan, self.offset, self.horizon
         at_boundary = phase + 1 == self.samples_per_step
         if plan is None or offset >= horizon:  # nothing left to execute
             state = None if plan is None else plan.states[-1]
-            return Command(plan, offset, phase, state, np.zeros(2), True, None, at_boundary)
+            return Command(plan, offset, phase, state, np.zeros(2), True, None, at_boundary, stop)
         return Command(
             plan,
             offset,
@@ -91,6 +100,7 @@ class Execution:
             False,
             self._next_step(plan, offset, phase),
             at_boundary,
+            stop,
         )
 
     def _next_step(self, plan: Plan, offset: int, phase: int) -> Footstep | None:

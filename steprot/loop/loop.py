@@ -197,6 +197,8 @@ def run_loop(
         if event is not None and (event.terminal or stop_on_event):
             run.stopped_by = event
             break
+        if reference.finished:  # a script that has run all its segments
+            break
     result = run.result()
     for observer in observers:
         observer.on_end(result)
@@ -240,7 +242,8 @@ class _Run:
         t, t1 = round(k * st.sampling_time, 9), round((k + 1) * st.sampling_time, 9)
         state = self.plant.observe()
         peds = np.zeros((0, 2)) if self.crowd is None else self.crowd.positions(t)
-        desired = np.asarray(self.reference.velocity(t, state[:, 0], self.support.yaw), dtype=float)
+        asked = self.reference.command(t, state[:, 0], self.support.yaw)
+        desired = np.asarray(asked.velocity, dtype=float)
         vref = self._navigate(t, state, desired)
         plan = self.mpc.step(
             state,
@@ -250,10 +253,11 @@ class _Run:
             pedestrian_positions=peds,
             pedestrian_velocities=self.velocities,
             time_s=t,
+            heading=asked.heading,
         )
         tally.count(plan)
         self.execution.update(plan)
-        command = self.execution.command(self.phase)
+        command = self.execution.command(self.phase, stop=asked.stand)
         advance = self.plant.advance(command, t, t1)
         com = np.array(self.plant.com(), dtype=float)
         tally.com_path.append(com)

@@ -15,6 +15,7 @@ import logging
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -26,11 +27,35 @@ log = logging.getLogger(__name__)
 _NOTICE_LAG = math.radians(10.0)  # a direction lagging more than this is worth a notice
 
 
+class ReferenceCommand(NamedTuple):
+    """What a reference asks of the walk for one MPC step.
+
+    Attributes:
+        velocity: (2,) world-frame reference velocity [m/s].
+        heading: A yaw the feet should turn to [rad] (turning in place), or ``None`` (the
+            feet align with the motion).
+        stand: Come to rest and stand (on both feet, for a full robot) instead of walking.
+    """
+
+    velocity: np.ndarray
+    heading: float | None = None
+    stand: bool = False
+
+
 class Reference(abc.ABC):
     """``ċ_ref`` over a walk [m/s], asked once per MPC step."""
 
     def reset(self) -> None:  # noqa: B027 - most references keep no state
         """Forget what an earlier walk left (called by the loop before it starts)."""
+
+    @property
+    def finished(self) -> bool:
+        """Whether the walk is over (a script whose segments have all run): the loop stops."""
+        return False
+
+    def command(self, time_s: float, p_world_com: np.ndarray, heading: float) -> ReferenceCommand:
+        """What to do now: by default walk at :meth:`velocity` (see :class:`ReferenceCommand`)."""
+        return ReferenceCommand(self.velocity(time_s, p_world_com, heading))
 
     @abc.abstractmethod
     def velocity(self, time_s: float, p_world_com: np.ndarray, heading: float) -> np.ndarray:
@@ -206,9 +231,22 @@ class Limited(Reference):
         self._direction: float | None = None
         self.noticed = False
 
+    @property
+    def finished(self) -> bool:
+        """Whether the wrapped reference is over."""
+        return self.reference.finished
+
+    def command(self, time_s: float, p_world_com: np.ndarray, heading: float) -> ReferenceCommand:
+        """The wrapped reference's command, its velocity limited (heading and stand kept)."""
+        wrapped = self.reference.command(time_s, p_world_com, heading)
+        return wrapped._replace(velocity=self._limit(wrapped.velocity, heading))
+
     def velocity(self, time_s: float, p_world_com: np.ndarray, heading: float) -> np.ndarray:
         """The wrapped reference's velocity, turned and cut to the limits [m/s]."""
-        asked = np.asarray(self.reference.velocity(time_s, p_world_com, heading), dtype=float)
+        return self.command(time_s, p_world_com, heading).velocity
+
+    def _limit(self, velocity: np.ndarray, heading: float) -> np.ndarray:
+        asked = np.asarray(velocity, dtype=float)
         speed = float(np.hypot(asked[0], asked[1]))
         if speed < 1e-9:
             return asked

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import math
 import time
 from collections import deque
 from collections.abc import Callable
@@ -12,6 +13,7 @@ import numpy as np
 import numpy.typing as npt
 
 from steprot.geometry.constraints import Side
+from steprot.geometry.rotation import wrap_angle
 from steprot.mpc.diagnosis import diagnose
 from steprot.mpc.layout import Iterate, Support
 from steprot.mpc.model import cop as cop_of
@@ -28,6 +30,8 @@ log = logging.getLogger(__name__)
 QPObserver = Callable[[QP, QPResult], None]
 
 _LOCK_BAND = 1e-9  # [m, rad] half-width of a locked variable's bounds
+_TURNING_SPEED = 0.3  # [m/s] the alignment's strength for a heading target (turn in place)
+_TURN_AHEAD = math.pi / 4  # [rad] farthest a heading target is aimed ahead of the support
 
 
 class _Problem(NamedTuple):
@@ -132,6 +136,7 @@ class WalkingMPC:
         pedestrian_positions: npt.ArrayLike | None = None,
         pedestrian_velocities: npt.ArrayLike | None = None,
         time_s: float = 0.0,
+        heading: float | None = None,
     ) -> Plan:
         """Run the I Newton iterations of one MPC step.
 
@@ -147,12 +152,20 @@ class WalkingMPC:
                 view count.
             pedestrian_velocities: (K, 2) their constant velocities [m/s].
             time_s: Time of ``state`` [s], recorded in the plan.
+            heading: A yaw the feet should turn to [rad] (e.g. to turn in place, where the
+                velocity gives none); ``None``: the feet align with the motion (17).
 
         Returns:
             The :class:`Plan`.
         """
         problem, prep = self._problem(
-            state, support, phase, reference_velocity, pedestrian_positions, pedestrian_velocities
+            state,
+            support,
+            phase,
+            reference_velocity,
+            pedestrian_positions,
+            pedestrian_velocities,
+            heading,
         )
         iterate, intervals = problem.iterate, problem.intervals
         reports: list[IterateReport] = []
@@ -197,6 +210,7 @@ class WalkingMPC:
         reference_velocity: npt.ArrayLike,
         pedestrian_positions: npt.ArrayLike | None,
         pedestrian_velocities: npt.ArrayLike | None,
+        heading_target: float | None = None,
     ) -> tuple[_Problem, float]:
         """What every Newton iteration of this step shares: inputs, warm start, crowd.
 
@@ -234,7 +248,15 @@ class WalkingMPC:
         intervals = self._intervals(sup.yaw, iterate.yaws)
         first_step = self._first_step_box(phase, iterate, intervals[0]) if warm else None
         in_view = pedestrians_in_view(x0[:, 0], peds, vels, self._sample_times, st.fov_radius)
-        heading = self.builder.heading_velocity(x0, past_com, vref)  # iterate-independent
+        if heading_target is None:
+            heading = self.builder.heading_velocity(x0, past_com, vref)  # iterate-independent
+        else:  # the feet turn to it as they would to a walk at least this fast
+            # The alignment residual sin(φ - θ) also vanishes facing away (φ + π): a target
+            # more than 90° off would turn the feet the wrong way; aim at most 45° ahead.
+            ahead = float(wrap_angle(heading_target - sup.yaw))
+            aim = sup.yaw + max(-_TURN_AHEAD, min(_TURN_AHEAD, ahead))
+            speed = max(float(np.hypot(vref[0], vref[1])), _TURNING_SPEED)
+            heading = speed * np.array([np.cos(aim), np.sin(aim)])
         prep = time.perf_counter() - t0
         problem = _Problem(
             phase, x0, sup, vref, iterate, warm, intervals, first_step, in_view, heading

@@ -51,9 +51,10 @@ A scenario holds every parameter of a crowd experiment (paper §V, Tables I–II
 Every key is optional except none: omitted keys take the paper's defaults. Unknown keys
 and tables are rejected with a :class:`~steprot.errors.ConfigError` naming the key (as
 ``table.key``) and listing the valid ones; so are bad values, with the key that held them.
-Tables named in :data:`PASSTHROUGH_TABLES` (``walk``, the whole-body walk) are not
-interpreted here: they are handed over raw in :attr:`Scenario.extras` for the layer that
-uses them to validate.
+Tables named in :data:`PASSTHROUGH_TABLES` (``walk``, the whole-body walk; ``navigation``;
+``[[script]]``, a scripted walk, :mod:`steprot.loop.script`) are handed over raw in
+:attr:`Scenario.extras` for the layer that uses them; ``navigation`` and ``script`` are
+checked when the scenario is made.
 """
 
 from steprot.scenario.config import Grid, Scenario

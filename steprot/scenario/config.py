@@ -13,6 +13,7 @@ from typing import Any
 from steprot.crowd import CrowdSpec
 from steprot.errors import ConfigError
 from steprot.geometry.constraints import Side
+from steprot.loop.script import Script, script_from_tables
 from steprot.mpc.settings import METHODS, MPCSettings
 from steprot.navigation import NAVIGATORS, Navigator, navigator_from_table
 
@@ -107,7 +108,7 @@ class Scenario:
     violation_tolerance: float = 1e-6
     robot_profile: str = "paper"
     description: str = ""
-    extras: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    extras: Mapping[str, Any] = field(default_factory=dict)
     source: Path | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
@@ -133,6 +134,8 @@ class Scenario:
                 field="violation_tolerance",
                 value=self.violation_tolerance,
             )
+        if "script" in self.extras:
+            script_from_tables(self.extras["script"])
         try:
             navigator_from_table(self.extras.get("navigation"), mpc=self.mpc)
         except ConfigError as e:
@@ -170,6 +173,15 @@ class Scenario:
         if table.get("name") != name:
             table = {"name": name}
         return navigator_from_table(table, mpc=settings)
+
+    @property
+    def script(self) -> Script | None:
+        """A fresh :class:`~steprot.loop.script.Script` of the ``[[script]]`` tables, if any.
+
+        Scripts keep the state of a walk: each run takes its own.
+        """
+        tables = self.extras.get("script")
+        return None if tables is None else script_from_tables(tables)
 
     @property
     def walk(self) -> Mapping[str, Any]:

@@ -15,8 +15,9 @@ from steprot.errors import ConfigError
 from steprot.geometry.region import StepRegion, step_region_from_mapping
 from steprot.mpc.settings import Weights
 
-PASSTHROUGH_TABLES: tuple[str, ...] = ("walk", "navigation")
-"""Tables kept raw in :attr:`Scenario.extras`; register a new one by adding its name."""
+PASSTHROUGH_TABLES: tuple[str, ...] = ("walk", "navigation", "script")
+"""Tables kept raw in :attr:`Scenario.extras`; register a new one by adding its name
+(``script`` is an array of tables, ``[[script]]``)."""
 
 Check = Callable[[str, Any], Any]
 
@@ -58,6 +59,13 @@ def as_pair(key: str, value: Any) -> tuple[float, float]:
     if not isinstance(value, (list, tuple)) or len(value) != 2:
         raise _fail(key, value, "a list of two numbers")
     return as_float(key, value[0]), as_float(key, value[1])
+
+
+def as_tables(key: str, value: Any) -> list[Mapping[str, Any]]:
+    """A non-empty array of tables (``[[key]]``)."""
+    if not isinstance(value, list) or not value or not all(isinstance(v, Mapping) for v in value):
+        raise _fail(key, value, f"a non-empty array of tables [[{key}]]")
+    return value
 
 
 def list_of(check: Check) -> Check:
@@ -128,7 +136,8 @@ def build_config(
     except ConfigError as e:
         name = (renamed or {}).get(e.field or "", e.field or "")
         key = ".".join(part for part in (path, name) if part)
-        raise ConfigError(f"{key}: {e}", field=key, value=e.value) from e
+        message = str(e) if str(e).startswith(key) else f"{key}: {e}"  # named once
+        raise ConfigError(message, field=key, value=e.value) from e
 
 
 ROBOT_SCHEMA: dict[str, Check] = {
@@ -194,4 +203,5 @@ TOP_SCHEMA: dict[str, Check] = {
     "crowd": as_table,
     "grid": as_table,
     **{name: as_table for name in PASSTHROUGH_TABLES},
+    "script": lambda key, value: as_tables(key, value),
 }

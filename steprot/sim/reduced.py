@@ -3,8 +3,9 @@
 This is the paper's test bed (§V), driven by the shared loop (:func:`steprot.loop.run_loop`):
 each period the MPC is solved from the true state and the executed plan's jerk is
 integrated exactly; at a step boundary the plan's next footstep becomes the support foot.
-When the executed plan is used up (the QPs stayed infeasible for a whole horizon) the robot
-stands on its last foot with the CoP held on its capture point ``ξ``, where the CoM
+When the executed plan is used up (the QPs stayed infeasible for a whole horizon), or the
+reference asks it to stand (a script's ``stand``) and its capture point is in its support
+foot, the robot stands on its last foot with the CoP held on its capture point ``ξ``, where the CoM
 converges exactly as the linear inverted pendulum says: ``c(t) = ξ + (c₀ - ξ) e^{-ωt}``
 (no jump of the CoM).
 
@@ -50,6 +51,7 @@ from steprot.loop import (
     as_reference,
     run_loop,
 )
+from steprot.loop.script import Script
 from steprot.mpc.controller import WalkingMPC
 from steprot.mpc.model import capture_point, cop, integrate
 from steprot.mpc.plan import Footstep
@@ -126,19 +128,27 @@ class ReducedPlant:
         """Integrate the command's jerk over τ (or rest), land at a boundary, check (6)/(10)/(2)."""
         st = self.settings
         r, tau = st.robot, st.sampling_time
-        if command.fresh:
+        if command.fresh and not command.stop:
             self.resting = False
-        if not command.exhausted:
+        if command.stop and not self.resting and command.plan is not None:
+            # Asked to stand: the MPC, given no velocity, slows down; the robot comes to rest
+            # as soon as it can do so on its support foot (the capture point in it, (15)).
+            xi = capture_point(self.x, r.com_height, r.gravity)
+            foot = self.steps[-1]
+            if rectangle_margin(xi, foot.position, foot.yaw, r.foot_length, r.foot_width) >= 0:
+                self.capture, self.resting = xi, True
+        if self.resting:
+            self.x = _come_to_rest(self.x, self.capture, r.omega, tau)
+        elif not command.exhausted:
             self.x = integrate(self.x, command.jerk, tau)
-        elif command.plan is not None:  # used up: rest over its capture point (module doc)
-            if not self.resting:
-                self.capture = capture_point(self.x, r.com_height, r.gravity)
-                self.resting = True
+        elif command.plan is not None:  # used up: rest over the capture point (module doc)
+            self.capture = capture_point(self.x, r.com_height, r.gravity)
+            self.resting = True
             self.x = _come_to_rest(self.x, self.capture, r.omega, tau)
         t1 = end
         landed = None
         nxt = command.next_step
-        if command.at_boundary and nxt is not None:
+        if command.at_boundary and nxt is not None and not self.resting:
             landed = Footstep(nxt.position.copy(), nxt.yaw, nxt.side, (nxt.yaw, nxt.yaw), 0)
             step = ExecutedStep(landed.position, landed.yaw, landed.side, t1, nxt.interval)
             self.steps.append(step)
@@ -213,8 +223,9 @@ def simulate(
     Args:
         mpc: The controller (reset before the run).
         duration: Simulated time [s].
-        reference_velocity: ``ċ_ref``: a :class:`~steprot.loop.Reference`, a constant (2,)
-            [m/s] or a function of time.
+        reference_velocity: ``ċ_ref``: a :class:`~steprot.loop.Reference` (a
+            :class:`~steprot.loop.Script` included: the run then ends once it is finished),
+            a constant (2,) [m/s] or a function of time.
         crowd: Pedestrians, or ``None``.
         initial_com: CoM position at rest at t = 0 [m].
         initial_support: Support foot at t = 0; defaults to a right foot with yaw 0 under
@@ -235,11 +246,12 @@ def simulate(
         violation_tolerance=violation_tolerance,
     )
     record = TrajectoryRecorder(plant)
+    reference = as_reference(reference_velocity)
     loop = run_loop(
         mpc,
         plant,
         duration=duration,
-        reference=as_reference(reference_velocity),
+        reference=reference,
         crowd=crowd,
         navigator=navigator,
         observers=[record],
@@ -275,6 +287,7 @@ def simulate(
         fallback=np.array(record.fallback, dtype=bool),
         plan_offset=np.array(record.plan_offset, dtype=np.int64),
         **_footprint_overlaps(plant.steps, mpc.settings.robot, violation_tolerance),
+        script=tuple(reference.report()) if isinstance(reference, Script) else (),
     )
 
 

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from steprot.geometry.constraints import Side
+from steprot.loop.script import SegmentReport
 
 
 class Outcome(str, enum.Enum):
@@ -73,6 +74,8 @@ class ReducedRun:
         footprint_overlaps: Landings whose real (rotated) sole intersects the previous
             foot's by more than the violation tolerance.
         max_footprint_overlap: The deepest such intersection [m] (0 if none).
+        script: How each segment went, when the reference was a
+            :class:`~steprot.loop.script.Script` (empty otherwise).
     """
 
     outcome: Outcome
@@ -98,6 +101,7 @@ class ReducedRun:
     plan_offset: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
     footprint_overlaps: int = 0
     max_footprint_overlap: float = 0.0
+    script: tuple[SegmentReport, ...] = ()
 
     @property
     def com(self) -> np.ndarray:

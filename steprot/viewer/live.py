@@ -5,8 +5,9 @@ its own threads and only set values this loop reads. The viewer observes the wal
 loop tells it every MPC step (the latest plan), the plant every IK step (a frame), and the
 frame callback is where the walk is paced (speed), held (pause, single step), drawn (at
 ``ViewerSettings.update_rate``) and interrupted (restart, stop). The reference velocity is
-read from the sliders every MPC step, so they act at once; a changed method, Δθ, I or seed
-rebuilds the walk.
+read from the sliders every MPC step, so they act at once (a scripted walk,
+``steprot walk square_walk --viewer``, runs its script instead); a changed method, Δθ, I or
+seed rebuilds the walk.
 """
 
 from __future__ import annotations
@@ -147,9 +148,11 @@ class LiveViewer(Observer):
             f"{math.degrees(case.mpc.dtheta):.0f}°, I = "
             f"{case.mpc.iterations})"
         )
+        # A scripted walk runs as written; otherwise the sliders set the speed and heading.
+        reference = case.reference() if case.script else self.controls.reference(case.reference())
         result = self.runner.run(
             case,
-            reference=self.controls.reference(case.reference()),
+            reference=reference,
             observers=[self],
             frame_observers=[self._on_frame],
         )

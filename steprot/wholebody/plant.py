@@ -195,11 +195,11 @@ class TalosPlant:
         then glides to rest over the last foot (:mod:`steprot.wholebody.stand`).
         """
         r, tau = self.mpc_settings.robot, self.mpc_settings.sampling_time
-        if command.fresh:
+        if command.fresh and not command.stop:
             self.stopping, self.stand = False, None
         x_start = self.x_mpc if command.state is None else command.state
         nxt = command.next_step
-        self.stopping = self.stopping or nxt is None
+        self.stopping = self.stopping or nxt is None or command.stop
         nxt = None if self.stopping else nxt
         if self.stopping and self.stand is None:
             self.stand = stop_on_both_feet(

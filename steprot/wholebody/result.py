@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from steprot.geometry.constraints import Side
+from steprot.loop.script import SegmentReport
 
 if TYPE_CHECKING:
     from steprot.loop import Landing
@@ -109,6 +110,7 @@ class WalkResult:
             (``time.process_time``; what the loop costs on one core, whatever else runs).
         step_position_tolerance: Tolerance the landed steps were judged with [m].
         step_yaw_tolerance: Yaw tolerance [rad].
+        script: How each segment of a scripted walk went (empty: not scripted).
     """
 
     outcome: WalkOutcome
@@ -144,6 +146,12 @@ class WalkResult:
     relaxed_plans: int = 0
     stops: int = 0
     standing_s: float = 0.0
+    script: tuple[SegmentReport, ...] = ()
+
+    @property
+    def goals_reached(self) -> bool:
+        """Every ``goto`` of the script reached within its tolerance (true unscripted)."""
+        return all(s.reached for s in self.script if s.kind == "goto")
 
     @property
     def max_yaw_change(self) -> float:
@@ -170,17 +178,18 @@ class WalkResult:
 
     @property
     def passed(self) -> bool:
-        """No fall, no crossing, no IK failure, every landed step within tolerance."""
+        """No fall, crossing or IK failure; landed steps within tolerance; gotos reached."""
         return (
             self.outcome is WalkOutcome.COMPLETED
             and not self.fell
             and self.foot_crossings == 0
             and self.steps_within_tolerance
+            and self.goals_reached
         )
 
     def summary(self) -> dict[str, object]:
         """JSON-ready summary (angles in degrees, times in ms)."""
-        d = {k: v for k, v in asdict(self).items() if k not in ("steps", "outcome")}
+        d = {k: v for k, v in asdict(self).items() if k not in ("steps", "outcome", "script")}
         d.update(
             outcome=self.outcome.value,
             passed=self.passed,
@@ -193,5 +202,7 @@ class WalkResult:
             step_yaw_tolerance_deg=math.degrees(self.step_yaw_tolerance),
             mpc_iteration_ms=list(self.mpc_iteration_ms),
         )
+        if self.script:
+            d["script"] = [segment.to_json() for segment in self.script]
         del d["joint_margin_rad"], d["step_yaw_tolerance"], d["max_abs_yaw"]
         return d

@@ -8,6 +8,7 @@ the Placo robot is reused.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import time
@@ -20,7 +21,8 @@ import numpy as np
 from steprot.crowd import Crowd, crowd_for
 from steprot.errors import ConfigError
 from steprot.geometry.footprints import landing_overlaps
-from steprot.loop import Limited, LoopResult, Observer, Reference, Turning, run_loop
+from steprot.loop import Limited, LoopResult, Observer, Reference, Script, Turning, run_loop
+from steprot.loop.script import Segment
 from steprot.mpc.controller import WalkingMPC
 from steprot.mpc.settings import MPCSettings
 from steprot.navigation import navigator_from_table
@@ -53,6 +55,9 @@ class WalkCase:
         pedestrian_height: Cylinder height [m].
         navigation: The navigator, as a scenario's ``[navigation]`` table (``name`` and
             settings; :func:`steprot.navigation.navigator_from_table`); empty: none.
+        script: Segments of a scripted walk (:mod:`steprot.loop.script`); when given they
+            replace ``speed`` and ``turn``, and the walk ends once they have all run (or
+            after ``duration``).
     """
 
     mpc: MPCSettings
@@ -65,13 +70,18 @@ class WalkCase:
     pedestrian_radius: float = 0.25
     pedestrian_height: float = 1.7
     navigation: Mapping[str, Any] = field(default_factory=dict)
+    script: tuple[Segment, ...] = ()
 
     def reference(self) -> Reference:
-        """The reference velocity: ``speed``, its heading turning by ``turn`` at ``turn_rate``.
+        """A fresh reference: the script's segments, or ``speed`` turning by ``turn``.
+
+        Without a script, the heading of ``speed`` turns by ``turn`` at ``turn_rate``.
 
         Raises:
             ConfigError: A negative speed or a non-positive turn rate.
         """
+        if self.script:
+            return Script(self.script)
         return Turning(self.speed, self.turn, self.turn_rate)
 
 
@@ -108,6 +118,7 @@ def case_from_scenario(
             )
         crowd = crowd_for(scenario.crowd, scenario.seed, crowd_id)
     speed = float(np.linalg.norm(scenario.reference_velocity))
+    script = scenario.script
     return WalkCase(
         mpc=mpc,
         walk=walk_settings(scenario.walk),
@@ -117,6 +128,7 @@ def case_from_scenario(
         pedestrian_radius=scenario.crowd.radius,
         pedestrian_height=scenario.crowd.height,
         navigation=dict(scenario.navigation),
+        script=() if script is None else script.segments,
     )
 
 
@@ -176,8 +188,9 @@ class WalkRunner:
             frame_observers=frame_observers,
         )
         mpc = WalkingMPC(case.mpc)
+        asked = case.reference() if reference is None else reference
         limited = Limited(
-            case.reference() if reference is None else reference,
+            asked,
             reference_limits(case.mpc),
             sampling_time=case.mpc.sampling_time,
             robot="Talos",
@@ -195,6 +208,8 @@ class WalkRunner:
         )
         cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
         result = walk_result(loop, plant, case.walk, wall=wall, cpu=cpu, settle=settle)
+        if isinstance(asked, Script):
+            result = dataclasses.replace(result, script=tuple(asked.report()))
         logger.info(
             "walk %s after %.1f s: %d steps, %.2f m",
             result.outcome.value,
