@@ -202,7 +202,9 @@ class Limited(Reference):
 
     The direction of the velocity follows the wrapped reference's at most at ``turn_rate``
     (a reversal becomes a turn, not a backward walk), then its norm is cut to the limit of
-    that direction in the robot's frame. The first time the speed is cut (by more than 1 %)
+    that direction in the robot's frame. A command that says where the feet face (a
+    script's side step or turn, :class:`ReferenceCommand` ``heading``) keeps its direction:
+    only its norm is cut. The first time the speed is cut (by more than 1 %)
     or the direction lags the asked one by more than 10°, a warning says to what (once per
     walk).
 
@@ -239,7 +241,17 @@ class Limited(Reference):
     def command(self, time_s: float, p_world_com: np.ndarray, heading: float) -> ReferenceCommand:
         """The wrapped reference's command, its velocity limited (heading and stand kept)."""
         wrapped = self.reference.command(time_s, p_world_com, heading)
-        return wrapped._replace(velocity=self._limit(wrapped.velocity, heading))
+        if wrapped.heading is None:
+            return wrapped._replace(velocity=self._limit(wrapped.velocity, heading))
+        # The feet are told where to face (a side step, a turn on the spot): the velocity's
+        # direction is not the feet's, only its size is limited.
+        asked = np.asarray(wrapped.velocity, dtype=float)
+        if float(np.hypot(asked[0], asked[1])) < 1e-9:
+            return wrapped
+        self._direction = math.atan2(asked[1], asked[0])
+        scale = self.limits.scale(asked, heading)
+        self._notice(asked, self._direction, scale, lag=0.0)
+        return wrapped._replace(velocity=min(scale, 1.0) * asked)
 
     def velocity(self, time_s: float, p_world_com: np.ndarray, heading: float) -> np.ndarray:
         """The wrapped reference's velocity, turned and cut to the limits [m/s]."""
@@ -264,16 +276,19 @@ class Limited(Reference):
         if scale < 1.0:
             out = scale * out
         lag = abs(math.remainder(wanted - self._direction, math.tau))
+        self._notice(asked, wanted, scale, lag)
+        return out
+
+    def _notice(self, asked: np.ndarray, wanted: float, scale: float, lag: float) -> None:
         if not self.noticed and (scale < 0.99 or lag > _NOTICE_LAG):
             self.noticed = True
             log.warning(
                 "the reference %.2f m/s at %.0f° is beyond what %s walks: it is limited to %s",
-                speed,
+                float(np.hypot(asked[0], asked[1])),
                 math.degrees(wanted),
                 self.robot,
                 self.limits.describe(),
             )
-        return out
 
 
 def as_reference(value: Reference | Callable[[float], npt.ArrayLike] | npt.ArrayLike) -> Reference:

@@ -231,6 +231,7 @@ class Script(Reference):
         self._heading: float | None = None  # the reference heading [rad]
         self._turn_from = 0.0
         self._turned_at: float | None = None
+        self._aimed = False
         self._last: tuple[float, np.ndarray, float] = (0.0, np.zeros(2), 0.0)
         self._ends: list[tuple[float, tuple[float, float], float, bool]] = []
         self._starts: list[float] = []
@@ -271,6 +272,7 @@ class Script(Reference):
         self._starts.append(time_s)
         self._turn_from = float(self._heading or 0.0)
         self._turned_at = None
+        self._aimed = False
 
     def _frame(self, velocity: tuple[float, float]) -> np.ndarray:
         psi = float(self._heading or 0.0)
@@ -287,7 +289,8 @@ class Script(Reference):
         if isinstance(seg, Walk):
             self._heading = self._turn_from + seg.turn_rate * elapsed
             done = elapsed >= seg.duration - 1e-9
-            return done, True, ReferenceCommand(self._frame(seg.velocity))
+            # The feet face the reference heading, whichever way the velocity goes.
+            return done, True, ReferenceCommand(self._frame(seg.velocity), self._heading)
         if isinstance(seg, Turn):
             turned = min(abs(seg.angle), seg.rate * elapsed)
             self._heading = self._turn_from + math.copysign(turned, seg.angle)
@@ -303,15 +306,16 @@ class Script(Reference):
         if distance <= seg.tolerance:
             return True, True, ReferenceCommand(np.zeros(2))
         direction = math.atan2(to_go[1], to_go[0])
-        self._heading = direction
-        off = math.remainder(direction - heading, math.tau)
+        if distance > _GOTO_AIM or not self._aimed:
+            self._heading, self._aimed = direction, True
+        aim = direction if self._heading is None else self._heading
+        off = math.remainder(aim - heading, math.tau)
         # Facing away (a corner), turn towards it on the spot first, then speed up as the
         # feet come round, so as not to swing wide; slow down over the last half metre so
         # as to stop near the target, not past it. Close to it, the CoM's sway swings the
-        # direction: the feet are no longer aimed.
+        # direction: the feet keep the last aim.
         turned = max(0.0, math.cos(off) - math.cos(_GOTO_TURN)) / (1.0 - math.cos(_GOTO_TURN))
         speed = seg.speed * min(1.0, max(0.3, distance / 0.5)) * turned
-        aim = direction if distance > _GOTO_AIM else None
         return False, False, ReferenceCommand(speed * to_go / distance, aim)
 
     def report(self) -> list[SegmentReport]:

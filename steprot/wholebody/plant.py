@@ -199,7 +199,9 @@ class TalosPlant:
             self.stopping, self.stand = False, None
         x_start = self.x_mpc if command.state is None else command.state
         nxt = command.next_step
-        self.stopping = self.stopping or nxt is None or command.stop
+        # Asked to stand, a foot in the air lands first: the stop starts at a step's start.
+        asked = command.stop and (command.phase == 0 or nxt is None)
+        self.stopping = self.stopping or nxt is None or asked
         nxt = None if self.stopping else nxt
         if self.stopping and self.stand is None:
             self.stand = stop_on_both_feet(
