@@ -12,6 +12,7 @@ import pytest
 from steprot.crowd import crowd_for
 from steprot.errors import ConfigError
 from steprot.geometry.constraints import Side
+from steprot.loop import Script, Turn, Walk
 from steprot.scenario import load_scenario
 from steprot.sim import talos
 from steprot.sim.world import World
@@ -342,3 +343,57 @@ def test_walk_footprint_overlaps_use_the_landing_definition(walk_runner: WalkRun
         pytest.approx(deepest, abs=2e-3),
     )
     assert result.footprint_overlaps == 0 and result.passed
+
+
+@pytest.mark.parametrize(
+    ("name", "segments"),
+    [
+        ("1 m/s sideways", [Walk(4.0, (0.0, 1.0))]),
+        ("1 m/s backward", [Walk(4.0, (-1.0, 0.0))]),
+        ("2 m/s forward", [Walk(4.0, (2.0, 0.0))]),
+        ("180° turn at 1000°/s", [Turn(math.pi, rate=math.radians(1000.0))]),
+        ("walk spinning at 1000°/s", [Walk(4.0, (0.5, 0.0), turn_rate=math.radians(1000.0))]),
+    ],
+)
+def test_no_reference_makes_talos_fall(walk_runner: WalkRunner, name: str, segments) -> None:  # type: ignore[no-untyped-def]
+    """References beyond what Talos walks are limited (robots/talos/wholebody.toml)."""
+    script = Script(segments)
+    result = walk_runner.run(case(script.expected_duration(), 0.0, script=tuple(segments)))
+    assert_clean(result)
+    assert result.passed, name
+    if name.startswith("180"):
+        (turn,) = result.script
+        assert turn.reached and abs(abs(turn.final_heading_deg) - 180.0) <= 5.0  # type: ignore[operator]
+
+
+def test_constant_reference_beyond_the_limits_does_not_fall(walk_runner: WalkRunner) -> None:
+    """The issue's ``--speed 5``: it fell at 2.7 s before the limits."""
+    result = walk_runner.run(case(5.0, 5.0))
+    assert_clean(result)
+    assert result.passed and result.distance_m > 1.0
+
+
+def test_crossing_pedestrian_walk_lands_inside_the_region(walk_runner: WalkRunner) -> None:
+    """One pedestrian crosses the path; navigation and MPC get round it on Talos's region."""
+    from steprot.crowd import Crowd
+    from steprot.geometry.region import step_region_margin
+
+    crowd = Crowd(np.array([[2.0, -2.0]]), np.array([[0.0, 0.8]]))  # crosses at ~2.5 s
+    result = walk_runner.run(case(8.0, 0.5, crowd=crowd, navigation={"name": "sampling"}))
+    assert_clean(result)
+    assert result.passed and result.pedestrian_collisions == 0
+    assert result.max_abs_yaw > math.radians(5.0)  # it turned to get round
+    region = talos_mpc().robot.step_region
+    assert region is not None
+    lo, hi = region.yaw_range
+    poses = [np.array([0.0, 0.0, 0.0])] + [s.measured for s in result.steps]
+    sides = [Side.RIGHT] + [s.side for s in result.steps]
+    for k, step in enumerate(result.steps):
+        stance, side = poses[k], int(sides[k])
+        for pose, tolerance in ((step.planned, 1e-6), (step.measured, 0.02)):
+            margin = step_region_margin(pose[:2], stance[:2], stance[2], side, region, inner=True)
+            assert margin >= -tolerance, (k, pose, margin)
+        relative = math.remainder(step.planned[2] - stance[2], math.tau) * (
+            -1.0 if side > 0 else 1.0
+        )
+        assert lo - 1e-6 <= relative <= hi + 1e-6

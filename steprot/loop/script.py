@@ -5,8 +5,8 @@ A :class:`Script` is a sequence of small frozen segments:
 - :class:`Walk` — ``duration`` [s] at ``velocity = (forward, left)`` [m/s] in the robot's
   current heading frame, the heading turning at ``turn_rate`` [rad/s] meanwhile;
 - :class:`Turn` — the heading turned by ``angle`` [rad] (left positive) at ``rate``, in place
-  or while walking at ``velocity``; it ends once the feet face the new heading (within 3°)
-  or 2 s after the reference got there;
+  or while walking at ``velocity``; it ends once the feet face the new heading (within 3°,
+  reached), or when, the reference there, they have come no closer for 2 s (not reached);
 - :class:`GoTo` — walk to ``target`` [m, world frame] at ``speed``, facing the direction of
   travel, until the CoM is within ``tolerance``; more than 45° off that direction (at a
   corner) the robot turns on the spot, speeding up as its feet come round, and it slows
@@ -56,7 +56,7 @@ else:  # pragma: no cover - Python 3.10
 DEFAULT_TURN_RATE = math.radians(15.0) / 0.8
 """Heading rate of a turn when none is given [rad/s]: Δθ/2 per 0.8 s step at Δθ = 30°."""
 _FACING = math.radians(3.0)  # [rad] a turn ends once the feet face its heading this closely
-_TURN_GRACE = 2.0  # [s] ... or this long after the reference heading got there
+_TURN_GRACE = 2.0  # [s] ... or once the feet have come no closer to it for this long
 _GOTO_TURN = math.radians(45.0)  # [rad] a goto this far off its direction turns on the spot
 _GOTO_AIM = 0.3  # [m] a goto aims the feet at its target until this close
 REST = 2.0
@@ -272,6 +272,7 @@ class Script(Reference):
         self._starts.append(time_s)
         self._turn_from = float(self._heading or 0.0)
         self._turned_at = None
+        self._closest = math.inf
         self._aimed = False
 
     def _frame(self, velocity: tuple[float, float]) -> np.ndarray:
@@ -294,9 +295,11 @@ class Script(Reference):
         if isinstance(seg, Turn):
             turned = min(abs(seg.angle), seg.rate * elapsed)
             self._heading = self._turn_from + math.copysign(turned, seg.angle)
-            if turned >= abs(seg.angle) and self._turned_at is None:
-                self._turned_at = time_s
-            facing = abs(math.remainder(heading - self._heading, math.tau)) <= _FACING
+            error = abs(math.remainder(heading - self._heading, math.tau))
+            if turned >= abs(seg.angle):  # the reference is there: is the robot coming?
+                if self._turned_at is None or error < self._closest - math.radians(1.0):
+                    self._turned_at, self._closest = time_s, error
+            facing = error <= _FACING
             late = self._turned_at is not None and time_s - self._turned_at >= _TURN_GRACE
             done = self._turned_at is not None and (facing or late)
             command = ReferenceCommand(self._frame(seg.velocity), float(self._heading))
@@ -354,7 +357,7 @@ class Script(Reference):
                     position = position + seg.duration * np.array([c * u - s * v, s * u + c * v])
                     psi += seg.turn_rate * seg.duration
             elif isinstance(seg, Turn):
-                total += abs(seg.angle) / seg.rate + _TURN_GRACE
+                total += abs(seg.angle) / min(seg.rate, DEFAULT_TURN_RATE) + _TURN_GRACE
                 psi += seg.angle
             else:
                 distance = float(np.hypot(*(np.asarray(seg.target) - position)))
