@@ -157,7 +157,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _cases(args: argparse.Namespace) -> list[tuple[str, Any]]:
-    from steprot.loop.script import load_script
+    from steprot.loop.script_file import load_script
     from steprot.scenario import load_scenario
     from steprot.wholebody.session import case_from_scenario
 

@@ -21,16 +21,9 @@ from steprot.loop.reference import (
     Turning,
     as_reference,
 )
-from steprot.loop.script import (
-    GoTo,
-    Script,
-    SegmentReport,
-    Stand,
-    Turn,
-    Walk,
-    load_script,
-    script_from_tables,
-)
+from steprot.loop.script import Script, SegmentReport
+from steprot.loop.script_file import load_script, script_from_tables
+from steprot.loop.segments import GoTo, Stand, Turn, Walk
 
 __all__ = [
     "Advance",

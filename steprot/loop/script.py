@@ -16,11 +16,13 @@ A :class:`Script` is a sequence of small frozen segments:
 
 The script keeps a *reference heading*: the robot's heading when the script starts, turned
 by the segments (a goto sets it to its direction of travel). Velocities of walk and turn
-segments are in that frame. After its last segment the script stands. As it runs, it
-records each segment's start and end, and whether it was reached (:meth:`Script.report`).
+segments are in that frame, and the feet are told to face it. After its last segment the
+script stands; :data:`REST` seconds later it is :attr:`~Script.finished` and the loop ends
+the walk. As it runs, it records each segment's start and end, and whether it was reached
+(:meth:`Script.report`).
 
 In files the segments are the TOML array of tables ``[[script]]`` (a scenario's, or a file of
-its own, :func:`load_script`), angles in degrees::
+its own, :func:`steprot.loop.script_file.load_script`), angles in degrees::
 
     [[script]]
     duration = 4.0
@@ -37,24 +39,16 @@ its own, :func:`load_script`), angles in degrees::
 from __future__ import annotations
 
 import math
-import sys
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from steprot.errors import ConfigError
 from steprot.loop.reference import Reference, ReferenceCommand
+from steprot.loop.segments import DEFAULT_TURN_RATE, GoTo, Segment, Stand, Turn, Walk
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
-
-DEFAULT_TURN_RATE = math.radians(15.0) / 0.8
-"""Heading rate of a turn when none is given [rad/s]: Δθ/2 per 0.8 s step at Δθ = 30°."""
 _FACING = math.radians(3.0)  # [rad] a turn ends once the feet face its heading this closely
 _TURN_GRACE = 2.0  # [s] ... or once the feet have come no closer to it for this long
 _GOTO_TURN = math.radians(45.0)  # [rad] a goto this far off its direction turns on the spot
@@ -62,109 +56,7 @@ _GOTO_AIM = 0.3  # [m] a goto aims the feet at its target until this close
 REST = 2.0
 """Time the robot stands after the last segment before the script is finished [s]."""
 
-
-def _finite(owner: str, name: str, value: float, *, positive: bool = False) -> None:
-    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-    if not ok or (positive and value <= 0.0):
-        raise ConfigError(
-            f"{owner}.{name} = {value!r} is invalid: it must be a finite number"
-            + (" > 0" if positive else ""),
-            field=name,
-            value=value,
-        )
-
-
-def _pair(owner: str, name: str, value: Any) -> tuple[float, float]:
-    if isinstance(value, (str, bytes)) or not isinstance(value, Sequence) or len(value) != 2:
-        raise ConfigError(
-            f"{owner}.{name} = {value!r} is invalid: expected two numbers", field=name, value=value
-        )
-    for v in value:
-        _finite(owner, name, v)
-    return float(value[0]), float(value[1])
-
-
-@dataclass(frozen=True)
-class Walk:
-    """Walk for ``duration`` at ``velocity`` in the heading frame, turning at ``turn_rate``.
-
-    Attributes:
-        duration: [s], > 0.
-        velocity: (forward, left) [m/s].
-        turn_rate: Heading rate [rad/s] (left positive).
-    """
-
-    duration: float
-    velocity: tuple[float, float] = (0.3, 0.0)
-    turn_rate: float = 0.0
-
-    def __post_init__(self) -> None:
-        _finite("Walk", "duration", self.duration, positive=True)
-        object.__setattr__(self, "velocity", _pair("Walk", "velocity", self.velocity))
-        _finite("Walk", "turn_rate", self.turn_rate)
-
-    kind = "walk"
-
-
-@dataclass(frozen=True)
-class Turn:
-    """Turn the heading by ``angle`` at ``rate``, in place or walking at ``velocity``.
-
-    Attributes:
-        angle: [rad], left positive, not 0.
-        rate: [rad/s], > 0.
-        velocity: (forward, left) [m/s] while turning.
-    """
-
-    angle: float
-    rate: float = DEFAULT_TURN_RATE
-    velocity: tuple[float, float] = (0.0, 0.0)
-
-    def __post_init__(self) -> None:
-        _finite("Turn", "angle", self.angle)
-        if self.angle == 0.0:
-            raise ConfigError("Turn.angle = 0 is invalid: turn by a non-zero angle", field="angle")
-        _finite("Turn", "rate", self.rate, positive=True)
-        object.__setattr__(self, "velocity", _pair("Turn", "velocity", self.velocity))
-
-    kind = "turn"
-
-
-@dataclass(frozen=True)
-class GoTo:
-    """Walk to ``target`` at ``speed``, facing the way, until within ``tolerance``.
-
-    Attributes:
-        target: (x, y) in the world [m].
-        speed: [m/s], > 0.
-        tolerance: [m], > 0.
-    """
-
-    target: tuple[float, float]
-    speed: float = 0.3
-    tolerance: float = 0.15
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "target", _pair("GoTo", "target", self.target))
-        _finite("GoTo", "speed", self.speed, positive=True)
-        _finite("GoTo", "tolerance", self.tolerance, positive=True)
-
-    kind = "goto"
-
-
-@dataclass(frozen=True)
-class Stand:
-    """Come to rest and stand for ``duration`` [s] (> 0)."""
-
-    duration: float
-
-    def __post_init__(self) -> None:
-        _finite("Stand", "duration", self.duration, positive=True)
-
-    kind = "stand"
-
-
-Segment = Walk | Turn | GoTo | Stand
+__all__ = ["REST", "GoTo", "Script", "Segment", "SegmentReport", "Stand", "Turn", "Walk"]
 
 
 @dataclass(frozen=True)
@@ -368,108 +260,3 @@ class Script(Reference):
 
 def _degrees_of(yaw: float) -> float:
     return -math.degrees(math.remainder(-yaw, math.tau))  # (-180, 180]
-
-
-_KINDS = {"duration": "walk", "turn_deg": "turn", "goto": "goto", "stand": "stand"}
-_KEYS = {
-    "walk": {"duration", "velocity", "turn_rate_deg"},
-    "turn": {"turn_deg", "turn_rate_deg", "velocity"},
-    "goto": {"goto", "speed", "tolerance"},
-    "stand": {"stand"},
-}
-
-
-def script_from_tables(tables: Sequence[Mapping[str, Any]], *, source: str = "script") -> Script:
-    """A :class:`Script` from ``[[script]]`` tables (angles in degrees).
-
-    Raises:
-        ConfigError: One line naming the segment (``script[k]``) and the key: a segment that
-            is none of the kinds or mixes two, an unknown key, a non-positive duration, rate,
-            speed or tolerance, a NaN or infinite value.
-    """
-    if isinstance(tables, Mapping) or not isinstance(tables, Sequence) or not tables:
-        raise ConfigError(
-            f"{source}: expected a non-empty array of tables [[script]]", field="script"
-        )
-    return Script([_segment(k, t, source) for k, t in enumerate(tables)])
-
-
-def _segment(k: int, table: Any, source: str) -> Segment:
-    where = f"{source}[{k}]"
-    if not isinstance(table, Mapping):
-        raise ConfigError(f"{where} = {table!r} is invalid: expected a table", field=where)
-    kinds = sorted({_KINDS[key] for key in table if key in _KINDS})
-    if len(kinds) != 1:
-        raise ConfigError(
-            f"{where} must be one segment of: duration (walk), turn_deg, goto, stand; "
-            + (f"it mixes {' and '.join(kinds)}" if kinds else f"it has {sorted(table)}"),
-            field=where,
-        )
-    kind = kinds[0]
-    unknown = sorted(set(table) - _KEYS[kind])
-    if unknown:
-        raise ConfigError(
-            f"{where}.{unknown[0]} is unknown in a {kind} segment; valid: "
-            f"{', '.join(sorted(_KEYS[kind]))}",
-            field=f"{where}.{unknown[0]}",
-        )
-    values = dict(table)
-    try:
-        return _make(kind, values)
-    except ConfigError as e:
-        key = {
-            "duration": "stand" if kind == "stand" else "duration",
-            "rate": "turn_rate_deg",
-            "turn_rate": "turn_rate_deg",
-            "angle": "turn_deg",
-            "target": "goto",
-        }.get(e.field or "", e.field or "")
-        raise ConfigError(f"{where}.{key}: {e}", field=f"{where}.{key}", value=e.value) from e
-
-
-def _degrees(values: dict[str, Any], key: str) -> float | None:
-    value = values.get(key)
-    if value is None:
-        return None
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(f"{key} = {value!r} is invalid: expected a number", field=key)
-    return math.radians(value)
-
-
-def _make(kind: str, v: dict[str, Any]) -> Segment:
-    rate = _degrees(v, "turn_rate_deg")
-    if kind == "walk":
-        return Walk(v["duration"], v.get("velocity", (0.3, 0.0)), rate or 0.0)
-    if kind == "turn":
-        angle = _degrees(v, "turn_deg")
-        assert angle is not None
-        return Turn(
-            angle, DEFAULT_TURN_RATE if rate is None else rate, v.get("velocity", (0.0, 0.0))
-        )
-    if kind == "goto":
-        return GoTo(v["goto"], v.get("speed", 0.3), v.get("tolerance", 0.15))
-    return Stand(v["stand"])
-
-
-def load_script(path: str | Path) -> Script:
-    """A script from a TOML file of ``[[script]]`` tables.
-
-    Raises:
-        ConfigError: Missing file, invalid TOML, no ``[[script]]``, or a bad segment.
-    """
-    p = Path(path)
-    if not p.is_file():
-        raise ConfigError(f"script file {p} does not exist", field="script", value=str(p))
-    try:
-        with p.open("rb") as f:
-            data = tomllib.load(f)
-    except tomllib.TOMLDecodeError as e:
-        raise ConfigError(f"{p} is not valid TOML: {e}", field="script", value=str(p)) from e
-    extra = sorted(set(data) - {"script"})
-    if extra or "script" not in data:
-        raise ConfigError(
-            f"{p}: a script file holds [[script]] tables only"
-            + (f"; found {extra[0]!r}" if extra else ""),
-            field="script",
-        )
-    return script_from_tables(data["script"], source=f"{p}: script")

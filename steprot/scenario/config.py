@@ -13,7 +13,8 @@ from typing import Any
 from steprot.crowd import CrowdSpec
 from steprot.errors import ConfigError
 from steprot.geometry.constraints import Side
-from steprot.loop.script import Script, script_from_tables
+from steprot.loop.script import Script
+from steprot.loop.script_file import script_from_tables
 from steprot.mpc.settings import METHODS, MPCSettings
 from steprot.navigation import NAVIGATORS, Navigator, navigator_from_table
 

@@ -22,7 +22,7 @@ from steprot.crowd import Crowd, crowd_for
 from steprot.errors import ConfigError
 from steprot.geometry.footprints import landing_overlaps
 from steprot.loop import Limited, LoopResult, Observer, Reference, Script, Turning, run_loop
-from steprot.loop.script import Segment
+from steprot.loop.segments import Segment
 from steprot.mpc.controller import WalkingMPC
 from steprot.mpc.settings import MPCSettings
 from steprot.navigation import navigator_from_table
