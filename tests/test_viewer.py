@@ -377,3 +377,32 @@ def test_infeasibility_causes_reach_the_log_and_the_scene(
         assert not scene.causes.visible
     finally:
         stop_server(server)
+
+
+def test_live_view_runs_a_scripted_walk_as_written(walk_runner: WalkRunner) -> None:
+    """A scripted case ignores the reference sliders: set to 0 m/s, the script still walks."""
+    from steprot.loop import Stand, Walk
+    from steprot.viewer.live import LiveViewer
+
+    case = dataclasses.replace(
+        crowd_case(6.0), crowd=None, script=(Walk(2.4, (0.3, 0.0)), Stand(0.5))
+    )
+    viewer = LiveViewer(case, settings=ViewerSettings.lite(port=0), runner=walk_runner)
+    viewer.controls.speed_slider.value = 4.0
+    viewer.controls.ref_speed.value = 0.0
+    thread = threading.Thread(target=viewer.run, daemon=True)
+    thread.start()
+    try:
+        status = wait_for(
+            lambda: (
+                viewer.controls.status.value.startswith("completed")
+                and viewer.controls.status.value
+            ),
+            60.0,
+            "the scripted walk to end",
+        )
+    finally:
+        viewer.close()
+        thread.join(10.0)
+    distance = float(status.split(": ")[1].split(" m")[0])
+    assert distance > 0.4, status  # 2.4 s at 0.3 m/s: it walked the script, not the slider
