@@ -10,6 +10,7 @@ from steprot.geometry.footprints import rectangle_gap
 from steprot.geometry.rotation import wrap_angle
 from steprot.sim.talos import SOLE
 from steprot.wholebody.swing import (
+    Retargeted,
     SwingTrajectory,
     mean_yaw,
     min_planar_gap,
@@ -108,9 +109,32 @@ def test_angle_helpers() -> None:
         ({"lift_height": -0.01}, r"lift_height must be >= 0 m"),
         ({"start": [0.0, 0.0]}, r"start must be a finite \(x, y, yaw\)"),
         ({"end": [0.0, np.nan, 0.0]}, r"end must be a finite \(x, y, yaw\)"),
+        ({"hold": 0.8}, r"hold must be in \[0, duration = 0.8\) s, got 0.8"),
     ],
 )
 def test_bad_parameters_raise(kwargs: dict[str, object], match: str) -> None:
     args: dict[str, object] = {"start": START, "end": END, "duration": 0.8} | kwargs
     with pytest.raises(ConfigError, match=match):
         SwingTrajectory(**args)  # type: ignore[arg-type]
+
+
+def test_hold_ends_the_planar_motion_early_and_only_descends() -> None:
+    held = SwingTrajectory(START, END, duration=0.8, lift_height=0.06, bow=0.03, hold=0.1)
+    poses, velocities = held.sample(np.linspace(0.7, 0.8, 11))
+    np.testing.assert_allclose(poses[:, [0, 1, 3]], np.tile(END, (11, 1)), atol=1e-12)
+    np.testing.assert_allclose(velocities[:, [0, 1, 3]], 0.0, atol=1e-12)
+    assert np.all(np.diff(poses[:, 2]) < 0.0) and poses[-1, 2] == pytest.approx(0.0, abs=1e-12)
+    t = np.linspace(0.01, 0.79, 40)
+    numeric = (held.sample(t + 1e-6)[0] - held.sample(t - 1e-6)[0]) / 2e-6
+    np.testing.assert_allclose(held.sample(t)[1], numeric, atol=1e-5)
+    for time in (0.0, 0.3, 0.65, 0.75):
+        np.testing.assert_allclose(held.pose_at(time), held.sample(time)[0], atol=1e-12)
+
+
+def test_planar_path_matches_the_poses_also_retargeted(swing: SwingTrajectory) -> None:
+    t = np.linspace(0.0, swing.duration, 17)
+    moved = swing.retarget(END + [0.05, -0.02, 0.1], 0.3).retarget(END, 0.5)
+    assert isinstance(moved, Retargeted)
+    for trajectory in (swing, moved):
+        expected = np.array([trajectory.pose_at(float(time))[:2] for time in t])
+        np.testing.assert_allclose(trajectory.planar_path(t), expected, atol=1e-12)

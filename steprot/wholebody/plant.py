@@ -47,11 +47,12 @@ from steprot.mpc.settings import MPCSettings
 from steprot.sim import talos
 from steprot.sim.world import World
 from steprot.wholebody.checks import Monitor, site_pose
+from steprot.wholebody.compensation import FootMove, SwingFeedforward
 from steprot.wholebody.feedback import DcmFeedback, stop_fade
 from steprot.wholebody.ik import WholeBodyIK
 from steprot.wholebody.settings import WalkSettings
 from steprot.wholebody.stand import StopTrajectory, com_reference, stop_on_both_feet
-from steprot.wholebody.swing import Swing, mean_yaw, pose_matrix, swing_to
+from steprot.wholebody.swing import Swing, SwingTrajectory, mean_yaw, pose_matrix, swing_to
 
 _SLIP_LIMIT = math.radians(5.0)  # [rad] largest stance-sole yaw slip compensated
 
@@ -122,6 +123,11 @@ class TalosPlant:
         self.n_ik = int(round(mpc_settings.sampling_time * tr.ik_rate))
         self.swing_time = mpc_settings.step_duration - tr.double_support
         self.monitor = Monitor(model, settings.checks)
+        self.feedforward = SwingFeedforward(
+            tr.swing_compensation,
+            mpc_settings.robot.omega,
+            self.dt * np.arange(1, self.n_ik + 1),
+        )
         self.ik_ms: list[float] = []
         self.stops = 0  # stops on both feet
         self.standing_time = 0.0  # [s] spent in them
@@ -148,6 +154,12 @@ class TalosPlant:
         self.x_nominal: np.ndarray | None = None  # the executed plan's state now
         self.dcm = DcmFeedback(self.dt, self.settings.tracking.dcm_filter)
         self.current_swing: tuple[Side, Swing] | None = None
+        # The swing legs' CoP feed-forward (steprot.wholebody.compensation): each foot's
+        # recent swings, the current one, the next one predicted from the plan.
+        self.moves: dict[Side, list[FootMove]] = {s: [] for s in talos.SIDES}
+        self.current_move: tuple[Side, FootMove] | None = None
+        self.next_move: tuple[Side, FootMove] | None = None
+        self.offset_now = np.zeros((2, 2))  # (Δc, Δċ) at the end of the last period
         return self.support
 
     def observe(self) -> np.ndarray:
@@ -157,6 +169,7 @@ class TalosPlant:
         x = np.zeros((2, 3))
         x[:, 0] = data.subtree_com[self.base, :2]
         x[:, 1] = data.subtree_linvel[self.base, :2]
+        x[:, :2] -= self.offset_now.T  # the pendulum's state: without the swing feed-forward
         x[:, 2] = (r.gravity / r.com_height) * (x[:, 0] - self.p_cop)
         if self.x_nominal is not None:  # (1: measured, 0: nominal)
             x = self.x_nominal + self.settings.tracking.state_feedback * (x - self.x_nominal)
@@ -171,6 +184,7 @@ class TalosPlant:
         """One MPC period of the command: setup, 25 IK steps of 2 physics steps, landing."""
         x_start, jerk, nxt = self._begin_period(command)
         swing = self._swing(nxt, command.phase)
+        self._plan_moves(command, swing, start)
         event = self._track(x_start, jerk, swing, command.phase, start)
         self.blend = {}
         if self.crowd is not None and not self.frame_observers:
@@ -227,12 +241,13 @@ class TalosPlant:
         # compliance). The DCM correction stays proportional: the IK's CoM carries the last
         # one, which must not be integrated into the target.
         c_ik0 = self.ik.p_world_com()[:2] - x_start[:, 0]
-        c_ik0 -= self.dcm.offset
+        c_ik0 -= self.dcm.offset + self.offset_now[0]  # the last corrections, not integrated
         T_landed = {s: pose_matrix(p[0], p[1], 0.0, p[2]) for s, p in self.landed.items()}
         T_slip = None if swing is None else self._slip(swing[0].other)
+        offsets = self._com_offsets(start)
         for m in range(self.n_ik):
             tl = (m + 1) * self.dt
-            p_world_com = self._com_target(x_start, jerk, c_ik0, tl)
+            p_world_com = self._com_target(x_start, jerk, c_ik0, tl, offsets[m])
             targets, T_feet = self._feet_targets(T_landed, tl)
             T_swing = None
             if swing is not None:
@@ -288,12 +303,22 @@ class TalosPlant:
         )
 
     def _com_target(
-        self, x_start: np.ndarray, jerk: np.ndarray, c_ik0: np.ndarray, tl: float
+        self,
+        x_start: np.ndarray,
+        jerk: np.ndarray,
+        c_ik0: np.ndarray,
+        tl: float,
+        offset: np.ndarray,
     ) -> np.ndarray:
-        """(3,) IK CoM target ``tl`` into the period: reference increments plus DCM feedback."""
+        """(3,) IK CoM target ``tl`` into the period: reference increments plus DCM feedback.
+
+        ``offset`` (2, 2) is the swing feed-forward's (Δc, Δċ) at that time, part of the
+        reference the DCM feedback compares with.
+        """
         tr, stop = self.settings.tracking, self.settings.stop
         h = self.mpc_settings.robot.com_height
         x_ref = com_reference(x_start, jerk, self.stand, self.t_stand, tl)
+        x_ref[:, :2] += offset.T
         p_world_com = np.array([*(x_ref[:, 0] + c_ik0), h])
         if self.stand is not None:
             gain = stop.dcm_gain * stop_fade(self.t_stand + tl, stop.full_gain_time, stop.dcm_fade)
@@ -340,6 +365,73 @@ class TalosPlant:
         elif np.abs(current[1].end - end).max() > 1e-12:
             self.current_swing = (nxt.side, current[1].retarget(end, now))
         return self.current_swing
+
+    def _plan_moves(self, command: Command, swing: tuple[Side, Swing] | None, start: float) -> None:
+        """The feet's moves the swing feed-forward sees: the current swing, the next one.
+
+        The next one is the stance foot's swing to the plan's footstep after the next, from
+        where it stands, a step duration after the current lift-off (no bow).
+        """
+        if self.settings.tracking.swing_compensation <= 0.0:
+            return
+        half_ds = 0.5 * self.settings.tracking.double_support
+        previous, self.next_move = self.next_move, None
+        if swing is None:
+            self.current_move = None
+            return
+        lift_off = start - (command.phase * self.mpc_settings.sampling_time - half_ds)
+        if self.current_move is None or self.current_move[1].swing is not swing[1]:
+            self.current_move = (swing[0], FootMove.of(lift_off, swing[1]))
+        plan = command.plan
+        if plan is None:
+            return
+        index = next((i for i, f in enumerate(plan.footsteps) if f is command.next_step), None)
+        if index is None or index + 1 >= len(plan.footsteps):
+            return
+        if int(np.max(plan.sample_step)) < index + 1:  # the plan lands no such step
+            return
+        after = plan.footsteps[index + 1]
+        start_pose = self.landed[after.side]
+        end_pose = np.array([*after.position, after.yaw])
+        lift_off += self.mpc_settings.step_duration
+        if previous is not None and previous[0] is after.side:
+            old = previous[1]
+            # The same prediction as last period (the usual case): kept, not re-sampled.
+            if (
+                isinstance(old.swing, SwingTrajectory)
+                and abs(old.lift_off - lift_off) < 1e-9
+                and np.array_equal(old.swing.start, start_pose)
+                and np.array_equal(old.swing.end, end_pose)
+            ):
+                self.next_move = previous
+                return
+        tracking = self.settings.tracking
+        trajectory = SwingTrajectory(
+            start_pose,
+            end_pose,
+            self.swing_time,
+            tracking.lift_height,
+            hold=tracking.touchdown_hold,
+        )
+        self.next_move = (after.side, FootMove.of(lift_off, trajectory))
+
+    def _com_offsets(self, start: float) -> np.ndarray:
+        """(n_ik, 2, 2) the swing feed-forward's (Δc, Δċ) at the period's IK steps."""
+        gain = self.settings.tracking.swing_compensation
+        offsets = np.zeros((self.n_ik, 2, 2))
+        if gain <= 0.0:
+            return offsets
+        feet = []
+        for side in talos.SIDES:
+            moves = list(self.moves[side])
+            for move in (self.current_move, self.next_move):
+                if move is not None and move[0] is side:
+                    moves.append(move[1])
+            rest = moves[0].path[0] if moves else self.landed[side][:2]
+            feet.append((rest, moves))
+        offsets[:, 0], offsets[:, 1] = self.feedforward.offsets(start, feet)
+        self.offset_now = offsets[-1].copy()
+        return offsets
 
     def _swing_target(
         self, swing: tuple[Side, Swing], phase: int, tl: float
@@ -400,6 +492,11 @@ class TalosPlant:
         self.blend[nxt.side] = measured - planned
         self.landed[nxt.side] = measured
         self.current_swing = None
+        if self.current_move is not None:
+            history = self.moves[nxt.side]
+            history.append(self.current_move[1])
+            del history[:-2]
+            self.current_move = None
         self.support = Footstep(
             measured[:2].copy(), float(measured[2]), nxt.side, (float(measured[2]),) * 2
         )

@@ -66,6 +66,10 @@ class TrackingSettings:
             and stopping [s]; 0 disables it.
         start_offset: The CoM rests this far from the support sole centre towards the other
             foot [m], before walking and at the end of a stop (inside the CoM box of (10)).
+        touchdown_hold: The swing's planar motion and yaw end this long before touch-down
+            [s]; the sole then only descends (:class:`steprot.wholebody.swing.SwingTrajectory`).
+        swing_compensation: ``κ`` [s²]: the contact CoP shift per swing-foot acceleration
+            that a CoM offset cancels (:mod:`steprot.wholebody.compensation`); 0 disables it.
     """
 
     ik_rate: float = 250.0
@@ -76,6 +80,8 @@ class TrackingSettings:
     dcm_gain: float = 0.2
     dcm_filter: float = 0.03
     start_offset: float = 0.02
+    touchdown_hold: float = 0.1
+    swing_compensation: float = 0.006
 
     def __post_init__(self) -> None:
         owner = "TrackingSettings"
@@ -93,8 +99,11 @@ class TrackingSettings:
         for name in ("swing_clearance", "start_offset", "dcm_filter"):
             _check(owner, name, getattr(self, name), low=0.0)
         _check(owner, "state_feedback", self.state_feedback, low=0.0, high=1.0)
+        _check(owner, "touchdown_hold", self.touchdown_hold, low=0.0, high=0.3)
         # Gains above ≈ 0.7 were unstable (docs/wholebody.md); 5 rejects typos, not tuning.
         _check(owner, "dcm_gain", self.dcm_gain, low=0.0, high=5.0)
+        # 0.0076 s² measured (7.6 mm of CoP per m/s² of swing-foot acceleration).
+        _check(owner, "swing_compensation", self.swing_compensation, low=0.0, high=0.05)
 
     @property
     def physics_per_ik(self) -> int:

@@ -64,6 +64,8 @@ class SwingTrajectory:
         lift_height: Maximum sole height above the floor, reached at mid-swing [m].
         bow: Planar offset of the path at mid-swing, perpendicular to the step [m]; positive
             to the left of the travel direction. See :func:`outward_bow`.
+        hold: The planar motion and the yaw end this long before touch-down [s]; the sole
+            then only descends. 0: they end with it.
     """
 
     start: np.ndarray
@@ -71,6 +73,7 @@ class SwingTrajectory:
     duration: float
     lift_height: float = 0.05
     bow: float = 0.0
+    hold: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("start", "end"):
@@ -88,12 +91,24 @@ class SwingTrajectory:
                 field="duration",
                 value=self.duration,
             )
+        if not 0.0 <= self.hold < self.duration:
+            raise ConfigError(
+                f"SwingTrajectory.hold must be in [0, duration = {self.duration}) s, got "
+                f"{self.hold}",
+                field="hold",
+                value=self.hold,
+            )
         if not self.lift_height >= 0.0:
             raise ConfigError(
                 f"SwingTrajectory.lift_height must be >= 0 m, got {self.lift_height}",
                 field="lift_height",
                 value=self.lift_height,
             )
+
+    @property
+    def planar_duration(self) -> float:
+        """Time from lift-off to the end of the planar motion and the yaw [s]."""
+        return self.duration - self.hold
 
     @property
     def delta_yaw(self) -> float:
@@ -123,8 +138,10 @@ class SwingTrajectory:
             each of shape (K, 4) (or (4,) for a scalar ``t``).
         """
         t_arr = np.asarray(t, dtype=float)
-        phase = np.clip(t_arr / self.duration, 0.0, 1.0)  # (K,)
-        s, ds = _min_jerk(phase)
+        phase = np.clip(t_arr / self.duration, 0.0, 1.0)  # (K,) of the height
+        planar = self.planar_duration
+        s, ds = _min_jerk(np.clip(t_arr / planar, 0.0, 1.0))
+        ds = ds * (self.duration / planar)  # ds/dt in units of 1/duration
         # Bow profile sin(πs): broad, so the offset is already there while the foot turns
         # near the stance foot's heel or toe; ds/dt = 0 keeps the end velocities zero.
         bump = np.sin(np.pi * s)
@@ -142,6 +159,10 @@ class SwingTrajectory:
         velocity = velocity * (inside[..., None] / self.duration)
         return pose, velocity
 
+    def planar_path(self, t: np.ndarray) -> np.ndarray:
+        """(K, 2) planar sole position at the times ``t`` (K,) since lift-off [m]."""
+        return self.sample(t)[0][:, :2]
+
     def T_world_swing(self, t: float) -> np.ndarray:
         """Swing-foot frame (sole centre on the sole plane) at time ``t`` [s], shape (4, 4)."""
         return pose_matrix(*self.pose_at(t))
@@ -153,7 +174,8 @@ class SwingTrajectory:
         (4,) arrays costs more than the arithmetic.
         """
         phase = min(max(t / self.duration, 0.0), 1.0)
-        s = phase**3 * (10.0 - 15.0 * phase + 6.0 * phase**2)
+        u = min(max(t / self.planar_duration, 0.0), 1.0)
+        s = u**3 * (10.0 - 15.0 * u + 6.0 * u**2)
         bump = self.bow * math.sin(math.pi * s)
         x0, y0, yaw0 = self._start_xyyaw
         dx, dy, lx, ly, dyaw = self._geometry
@@ -203,17 +225,25 @@ class Retargeted:
         self.base = base
         self.change = (float(change[0]), float(change[1]), float(change[2]))
         self.duration: float = float(base.duration)
-        self.t0 = min(max(t0, 0.0), self.duration)
+        self.planar_duration: float = float(base.planar_duration)
+        self.t0 = min(max(t0, 0.0), self.planar_duration)
         self.end: np.ndarray = np.asarray(base.end, dtype=float) + np.asarray(change, dtype=float)
 
     def pose_at(self, t: float) -> tuple[float, float, float, float]:
         """``(x, y, z, yaw)`` at time ``t`` since lift-off [s]."""
         x, y, z, yaw = self.base.pose_at(t)
-        rest = self.duration - self.t0
+        rest = self.planar_duration - self.t0
         u = 1.0 if rest <= 1e-9 else min(max((t - self.t0) / rest, 0.0), 1.0)
         h = u**3 * (10.0 - 15.0 * u + 6.0 * u**2)
         dx, dy, dyaw = self.change
         return x + h * dx, y + h * dy, z, yaw + h * dyaw
+
+    def planar_path(self, t: np.ndarray) -> np.ndarray:
+        """(K, 2) planar sole position at the times ``t`` (K,) since lift-off [m]."""
+        rest = self.planar_duration - self.t0
+        u = np.ones_like(t) if rest <= 1e-9 else np.clip((t - self.t0) / rest, 0.0, 1.0)
+        h = u**3 * (10.0 - 15.0 * u + 6.0 * u**2)
+        return self.base.planar_path(t) + h[:, None] * np.array(self.change[:2])
 
     def T_world_swing(self, t: float) -> np.ndarray:
         """Swing-foot frame at time ``t`` [s], shape (4, 4)."""
@@ -323,4 +353,6 @@ def swing_to(
         clearance=tracking.swing_clearance,
         samples=25,
     )
-    return nxt.side, SwingTrajectory(start, end, duration, tracking.lift_height, bow)
+    return nxt.side, SwingTrajectory(
+        start, end, duration, tracking.lift_height, bow, tracking.touchdown_hold
+    )
