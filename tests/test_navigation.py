@@ -137,6 +137,20 @@ def test_the_model_turns_the_feet_at_most_at_the_turn_rate():
     assert steps.max() > 0.5 * nav.settings.turn_rate * nav.settings.time_step  # it does turn
 
 
+def test_feet_that_cannot_turn_are_modelled_as_such():
+    # An MPC with Δθ = 0 (the paper's base case, the executability sweep) keeps its yaws: the
+    # navigator's model then walks without turning, and the navigator still chooses.
+    fixed = MPCSettings(dtheta=0.0)
+    nav = make_navigator("sampling", mpc=fixed)
+    assert nav.settings.turn_rate == 0.0
+    refs = nav.candidates(DESIRED)
+    roll = nav.motion.rollout(np.zeros(2), WALKING, 0.3, refs, nav.times)
+    assert np.all(roll.yaws == 0.3)
+    ahead = np.array([[2.0, 0.0]])
+    ref = _call(nav, 0.0, ahead, np.array([[-0.5, 0.0]]))
+    assert np.all(np.isfinite(ref)) and not np.allclose(ref, DESIRED)
+
+
 def test_reached_velocity_is_anisotropic():
     m = SamplingSettings().motion
     fast = np.array([[2.0, 0.0], [-2.0, 0.0], [0.0, 2.0]])

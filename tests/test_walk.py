@@ -328,6 +328,19 @@ def test_walk_all_crowds_json(tmp_path, capsys) -> None:  # type: ignore[no-unty
     )
 
 
+def test_executability_sweep_runs_with_the_scenarios_navigator(capsys) -> None:  # type: ignore[no-untyped-def]
+    """``steprot executability`` at Δθ = 0 (feet that cannot turn) with scenario A's navigator."""
+    import json
+
+    from steprot.cli import main
+
+    args = ["executability", "--dtheta", "0", "--duration", "0.8", "--crowds", "1", "--json"]
+    assert main(args) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert [r["case"] for r in rows] == ["straight", "crowd 0"]
+    assert all(r["dtheta_deg"] == 0 for r in rows)
+
+
 def test_walk_footprint_overlaps_use_the_landing_definition(walk_runner: WalkRunner) -> None:
     """The walk's footprint overlaps are the reduced runs' definition on the landed soles."""
     from steprot.geometry.footprints import landing_overlaps

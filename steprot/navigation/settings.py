@@ -24,7 +24,6 @@ _POSITIVE = (
     "time_step",
     "safety_distance",
     "clearance_margin",
-    "turn_rate",
     "forward_speed",
     "lateral_speed",
     "longitudinal_gain",
@@ -33,6 +32,7 @@ _POSITIVE = (
     "cycle",
 )
 _NON_NEGATIVE = (
+    "turn_rate",  # 0: a robot whose feet cannot turn (Δθ = 0)
     "release_margin",
     "backward_speed",
     "lateral_gain",
@@ -61,7 +61,8 @@ class SamplingSettings:
             has deviated from it, before it is given back (hysteresis of engagement).
         headings: Number of candidate directions, evenly spaced around the desired one.
         speed_shares: Candidate speeds as shares of the desired speed (0 stands still).
-        turn_rate: Largest yaw rate of the feet in the model [rad/s].
+        turn_rate: Largest yaw rate of the feet in the model [rad/s]; 0 for feet that
+            cannot turn (an MPC with Δθ = 0).
         forward_speed: Largest speed along the feet [m/s].
         backward_speed: Largest speed against the feet [m/s].
         lateral_speed: Largest speed across the feet [m/s].
