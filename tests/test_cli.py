@@ -31,6 +31,8 @@ BAD = [
     (["bench", "--repeats", "0"], "argument --repeats: 0 is invalid: expected an integer >= 1"),
     (["bench", "--solvers", "nosuch"], "solver 'nosuch' is not installed; installed QP solvers"),
     (["executability", "--duration", "0"], "argument --duration: 0 is invalid"),
+    # Rejected before the first walk (Δθ = 0 would otherwise run first).
+    (["executability", "--dtheta", "0", "45"], "exceeds the yaw range the robot's step region"),
 ]
 
 

@@ -37,8 +37,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--dtheta",
         type=number(low=0.0, unit="deg"),
         nargs="+",
-        default=[0.0, 15.0, 30.0, 45.0],
-        help="Δθ values [deg] (default: 0 15 30 45)",
+        default=[0.0, 15.0, 30.0],
+        help="Δθ values [deg] (default: 0 15 30; Talos' stepping region is derived for "
+        "relative yaws up to 30°)",
     )
     parser.add_argument(
         "--speed", type=number(low=0.0, unit="m/s"), default=0.3, help="reference speed [m/s]"
@@ -85,36 +86,40 @@ def _row(label: str, dtheta_deg: float, result: Any) -> dict[str, Any]:
 
 
 def sweep(args: argparse.Namespace) -> list[dict[str, Any]]:
-    """Run every (Δθ, case) and return the table rows."""
+    """Run every (Δθ, case) and return the table rows.
+
+    Every case is built before the first walks, so a Δθ the robot's profile rejects (e.g.
+    beyond the yaw range its stepping region was derived for) fails at once.
+    """
+    from steprot.wholebody.session import WalkRunner
+
+    cases = [case for dtheta in args.dtheta for case in _cases(args, dtheta)]
+    runner = WalkRunner()
+    return [_row(label, dtheta, runner.run(case)) for label, dtheta, case in cases]
+
+
+def _cases(args: argparse.Namespace, dtheta: float) -> list[tuple[str, float, Any]]:
+    """The straight, turning and crowd cases of one Δθ [deg]."""
     from steprot.scenario import load_scenario
-    from steprot.wholebody.session import WalkRunner, case_from_scenario
+    from steprot.wholebody.session import case_from_scenario
 
     scenario = load_scenario(args.scenario)
-    runner = WalkRunner()
-    rows = []
-    for dtheta in args.dtheta:
-        sc = dataclasses.replace(
-            scenario, mpc=dataclasses.replace(scenario.mpc, dtheta=math.radians(dtheta))
+    sc = dataclasses.replace(
+        scenario, mpc=dataclasses.replace(scenario.mpc, dtheta=math.radians(dtheta))
+    )
+    base = dataclasses.replace(
+        case_from_scenario(sc, crowd_id=None), speed=args.speed, duration=args.duration
+    )
+    cases = [("straight", dtheta, base)]
+    if dtheta > 0:  # turn at the interval's limit: Δθ/2 per 0.8 s step, 90° in all
+        turn = dataclasses.replace(
+            base, turn=math.radians(90.0), turn_rate=math.radians(dtheta / 2) / 0.8
         )
-        base = dataclasses.replace(
-            case_from_scenario(sc, crowd_id=None), speed=args.speed, duration=args.duration
-        )
-        cases = [("straight", base)]
-        if dtheta > 0:  # turn at the interval's limit: Δθ/2 per 0.8 s step, 90° in all
-            cases.append(
-                (
-                    "turn",
-                    dataclasses.replace(
-                        base, turn=math.radians(90.0), turn_rate=math.radians(dtheta / 2) / 0.8
-                    ),
-                )
-            )
-        for i in range(args.crowds):
-            crowd = case_from_scenario(sc, crowd_id=i).crowd
-            cases.append((f"crowd {i}", dataclasses.replace(base, crowd=crowd)))
-        for label, case in cases:
-            rows.append(_row(label, dtheta, runner.run(case)))
-    return rows
+        cases.append(("turn", dtheta, turn))
+    for i in range(args.crowds):
+        crowd = case_from_scenario(sc, crowd_id=i).crowd
+        cases.append((f"crowd {i}", dtheta, dataclasses.replace(base, crowd=crowd)))
+    return cases
 
 
 def plot(rows: list[dict[str, Any]], path: str | Path) -> Path:
