@@ -328,14 +328,16 @@ def test_walk_all_crowds_json(tmp_path, capsys) -> None:  # type: ignore[no-unty
     )
 
 
-def test_executability_sweep_runs_with_the_scenarios_navigator(capsys) -> None:  # type: ignore[no-untyped-def]
+def test_executability_sweep_runs_with_the_scenarios_navigator(capsys, tmp_path) -> None:  # type: ignore[no-untyped-def]
     """``steprot executability`` at Δθ = 0 (feet that cannot turn) with scenario A's navigator."""
     import json
 
     from steprot.cli import main
 
+    png = tmp_path / "sweep.png"
     args = ["executability", "--dtheta", "0", "--duration", "0.8", "--crowds", "1", "--json"]
-    assert main(args) == 0
+    assert main([*args, "--png", str(png)]) == 0
+    assert png.stat().st_size > 0
     rows = json.loads(capsys.readouterr().out)
     assert [r["case"] for r in rows] == ["straight", "crowd 0"]
     assert all(r["dtheta_deg"] == 0 for r in rows)
