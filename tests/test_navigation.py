@@ -221,6 +221,9 @@ def test_settings_follow_the_mpc():
         ({"speed_shares": ()}, r"speed_shares = \(\) is invalid"),
         ({"speed_shares": (0.5, 3.0)}, r"speed_shares = \(0\.5, 3\.0\) .* shares in \[0, 2\]"),
         ({"heading_reference": 1.5}, r"heading_reference = 1\.5 is out of range"),
+        ({"heading_reference": "a"}, r"heading_reference = 'a' is out of range"),
+        ({"speed_shares": (0.5, True)}, r"speed_shares = \(0\.5, True\) is invalid"),
+        ({"horizon": "5"}, r"horizon = '5' is invalid"),
         ({"time_step": 6.0}, r"time_step = 6\.0 exceeds horizon = 5\.0"),
     ],
 )
@@ -239,3 +242,11 @@ def test_unknown_navigator_and_setting():
         navigator_from_table({"horizon": 4.0})
     with pytest.raises(ConfigError, match=r"navigation\.name = 3 is invalid"):
         navigator_from_table({"name": 3})
+    with pytest.raises(ConfigError, match=r"speed_shares = 1\.0 is invalid: expected a list") as e:
+        navigator_from_table({"name": "sampling", "speed_shares": 1.0})
+    assert e.value.field.endswith("speed_shares")
+
+
+def test_the_model_averages_over_the_mpcs_gait_cycle():
+    slow = MPCSettings(samples_per_step=10)  # 1.0 s steps
+    assert SamplingSettings.for_mpc(slow).cycle == pytest.approx(2.0)

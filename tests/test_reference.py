@@ -39,6 +39,8 @@ def test_bad_references_are_rejected() -> None:
         Turning(0.3, turn=1.0, rate=0.0)
     with pytest.raises(ConfigError, match="speed must be >= 0"):
         Turning(-0.1)
+    with pytest.raises(ConfigError, match=r"Turning.speed = 'a' is invalid: expected a number"):
+        Turning("a")  # type: ignore[arg-type]
     with pytest.raises(ConfigError, match=r"ReferenceLimits.lateral = 0.0 is invalid"):
         ReferenceLimits(forward=0.4, backward=0.1, lateral=0.0, turn_rate=0.3)
 

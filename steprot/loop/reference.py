@@ -112,6 +112,14 @@ class Turning(Reference):
     heading: float = 0.0
 
     def __post_init__(self) -> None:
+        for name in ("speed", "turn", "rate", "start", "heading"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, float)) or isinstance(value, bool):
+                raise ConfigError(
+                    f"Turning.{name} = {value!r} is invalid: expected a number",
+                    field=name,
+                    value=value,
+                )
         if not (math.isfinite(self.rate) and self.rate > 0.0):
             raise ConfigError(
                 f"turn rate must be > 0 rad/s, got {self.rate}", field="rate", value=self.rate

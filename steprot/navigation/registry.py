@@ -84,7 +84,15 @@ def _sampling(mpc: MPCSettings | None, **options: Any) -> Navigator:
             field=unknown[0],
         )
     if "speed_shares" in options:  # a TOML or JSON list
-        options["speed_shares"] = tuple(options["speed_shares"])
+        shares = options["speed_shares"]
+        if isinstance(shares, (str, bytes)) or not isinstance(shares, (list, tuple)):
+            raise ConfigError(
+                f"navigator 'sampling': speed_shares = {shares!r} is invalid: expected a list "
+                f"of shares of the desired speed, e.g. [0.0, 0.5, 1.0, 1.5]",
+                field="speed_shares",
+                value=shares,
+            )
+        options["speed_shares"] = tuple(shares)
     settings = (
         SamplingSettings(**options) if mpc is None else SamplingSettings.for_mpc(mpc, **options)
     )

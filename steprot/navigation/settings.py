@@ -11,8 +11,6 @@ import math
 from dataclasses import dataclass, fields
 from typing import Any
 
-import numpy as np
-
 from steprot.errors import ConfigError
 from steprot.geometry.constraints import Side
 from steprot.mpc.settings import MPCSettings
@@ -42,6 +40,11 @@ _NON_NEGATIVE = (
     "switch_weight",
     "switch_threshold",
 )
+
+
+def _is_number(value: object) -> bool:
+    """A finite int or float, not a bool (TOML's ``true`` is not a share)."""
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
 @dataclass(frozen=True)
@@ -111,9 +114,9 @@ class SamplingSettings:
     def __post_init__(self) -> None:
         for name in _POSITIVE + _NON_NEGATIVE:
             value = getattr(self, name)
-            number = isinstance(value, (int, float)) and not isinstance(value, bool)
+            number = _is_number(value)
             low_ok = number and (value > 0 if name in _POSITIVE else value >= 0)
-            if not (number and math.isfinite(value) and low_ok):
+            if not (number and low_ok):
                 bound = "> 0" if name in _POSITIVE else ">= 0"
                 raise ConfigError(
                     f"SamplingSettings.{name} = {value!r} is invalid: it must be a finite "
@@ -131,16 +134,14 @@ class SamplingSettings:
                 value=self.headings,
             )
         shares = self.speed_shares
-        if not shares or any(
-            not isinstance(s, (int, float)) or not (0.0 <= s <= 2.0) for s in shares
-        ):
+        if not shares or any(not _is_number(s) or not (0.0 <= s <= 2.0) for s in shares):
             raise ConfigError(
                 f"SamplingSettings.speed_shares = {shares!r} is invalid: it must be a "
                 f"non-empty tuple of shares in [0, 2]",
                 field="speed_shares",
                 value=shares,
             )
-        if not 0.0 <= self.heading_reference <= 1.0:
+        if not (_is_number(self.heading_reference) and 0.0 <= self.heading_reference <= 1.0):
             raise ConfigError(
                 f"SamplingSettings.heading_reference = {self.heading_reference!r} is out of "
                 f"range: it is a share in [0, 1]",
@@ -182,6 +183,7 @@ class SamplingSettings:
             "safety_distance": mpc.safety_distance,
             "heading_reference": mpc.weights.heading_reference,
             "turn_rate": min(cls.turn_rate, 0.5 * mpc.dtheta / step),
+            "cycle": 2.0 * step,  # the gait cycle the MPC's alignment term averages over
         }
         values["backward_speed"] = cls.backward_speed
         values["forward_speed"] = cls.forward_speed
@@ -193,8 +195,8 @@ class SamplingSettings:
         if r.step_region is not None:  # its reach, as far as the box's would be
             reach = r.step_region.for_stance(Side.RIGHT).vertices
             back, fwd, side = -reach[:, 0].min(), reach[:, 0].max(), reach[:, 1].max()
-            values["backward_speed"] = min(values.get("backward_speed", np.inf), back / step)
-            values["forward_speed"] = min(values.get("forward_speed", np.inf), fwd / step)
+            values["backward_speed"] = min(values["backward_speed"], back / step)
+            values["forward_speed"] = min(values["forward_speed"], fwd / step)
             width = side if width is None else min(width, side)
         if width is not None:  # sideways, every other step widens the stance
             lateral = (width - r.separation) / (2.0 * step)
