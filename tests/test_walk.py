@@ -20,7 +20,7 @@ from steprot.wholebody.checks import Monitor
 from steprot.wholebody.ik import IKSettings, WholeBodyIK
 from steprot.wholebody.profile import talos_mpc
 from steprot.wholebody.result import WalkOutcome
-from steprot.wholebody.session import WalkCase, WalkRunner
+from steprot.wholebody.session import WalkCase, WalkRunner, case_from_scenario
 from steprot.wholebody.settings import (
     CheckThresholds,
     StopSettings,
@@ -144,6 +144,19 @@ def test_walk_settings_reject_bad_values() -> None:
         CheckThresholds(fall_height=math.nan)
     with pytest.raises(ConfigError, match="CheckThresholds.step_position_tolerance = 'x'"):
         CheckThresholds(step_position_tolerance="x")  # type: ignore[arg-type]
+
+
+def test_walk_settings_must_fit_in_the_mpc_step() -> None:
+    """Each value alone is in range; together they leave no swing in the MPC's step."""
+    base = case_from_scenario(load_scenario("scenario_a"), crowd_id=None)
+    tracking = TrackingSettings(double_support=0.6, touchdown_hold=0.3)
+    cramped = dataclasses.replace(base.walk, tracking=tracking)
+    with pytest.raises(ConfigError, match=r"touchdown_hold = 0\.3 s is not shorter than the"):
+        dataclasses.replace(base, walk=cramped)
+    fast = dataclasses.replace(base.mpc, samples_per_step=5)  # 0.5 s steps
+    slow_ds = dataclasses.replace(base.walk, tracking=TrackingSettings(double_support=0.55))
+    with pytest.raises(ConfigError, match=r"double_support = 0\.55 s leaves no swing"):
+        dataclasses.replace(base, mpc=fast, walk=slow_ds)
 
 
 def test_walk_table_maps_onto_the_settings() -> None:

@@ -90,7 +90,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--turn-rate",
         type=number(low=0.0, strict=True, unit="deg per step"),
         default=15.0,
-        help="heading change per 0.8 s step while turning [deg] (default: 15)",
+        help="heading change per step (0.8 s in scenario A) while turning [deg] (default: 15)",
     )
     parser.add_argument(
         "--script",
@@ -187,7 +187,7 @@ def _cases(args: argparse.Namespace) -> list[tuple[str, Any]]:
         case = case_from_scenario(scenario, crowd_id=i, robot_profile=profile)
         changes: dict[str, Any] = {
             "turn": math.radians(args.turn),
-            "turn_rate": math.radians(args.turn_rate) / 0.8,
+            "turn_rate": math.radians(args.turn_rate) / case.mpc.step_duration,
         }
         if script is not None:
             changes["script"] = script.segments

@@ -22,7 +22,7 @@ from steprot.crowd import Crowd, crowd_for
 from steprot.errors import ConfigError
 from steprot.geometry.footprints import landing_overlaps
 from steprot.loop import Limited, LoopResult, Observer, Reference, Script, Turning, run_loop
-from steprot.loop.segments import Segment
+from steprot.loop.segments import DEFAULT_TURN_RATE, Segment
 from steprot.mpc.controller import WalkingMPC
 from steprot.mpc.settings import MPCSettings
 from steprot.navigation import navigator_from_table
@@ -65,12 +65,32 @@ class WalkCase:
     duration: float
     speed: float = 0.5
     turn: float = 0.0
-    turn_rate: float = math.radians(15.0) / 0.8
+    turn_rate: float = DEFAULT_TURN_RATE
     crowd: Crowd | None = None
     pedestrian_radius: float = 0.25
     pedestrian_height: float = 1.7
     navigation: Mapping[str, Any] = field(default_factory=dict)
     script: tuple[Segment, ...] = ()
+
+    def __post_init__(self) -> None:
+        # The swing lasts a step minus the double support, and its planar motion ends
+        # ``touchdown_hold`` before touch-down: both must fit in the MPC's step.
+        tracking = self.walk.tracking
+        swing = self.mpc.step_duration - tracking.double_support
+        if swing <= 0.0:
+            raise ConfigError(
+                f"walk.tracking.double_support = {tracking.double_support!r} s leaves no swing "
+                f"in a {self.mpc.step_duration:g} s step; use less than the step",
+                field="double_support",
+                value=tracking.double_support,
+            )
+        if tracking.touchdown_hold >= swing:
+            raise ConfigError(
+                f"walk.tracking.touchdown_hold = {tracking.touchdown_hold!r} s is not shorter "
+                f"than the {swing:g} s swing (step minus double_support); use less",
+                field="touchdown_hold",
+                value=tracking.touchdown_hold,
+            )
 
     def reference(self) -> Reference:
         """A fresh reference: the script's segments, or ``speed`` turning by ``turn``.
