@@ -4,7 +4,7 @@ Reports (logging, INFO): the stand test over ``--seconds`` (base height drift, n
 contacts, MuJoCo warnings, real-time factor), the CoM height above the soles at the ``stand``
 keyframe, the knee angle that lowers the CoM to ``--height`` (0.80 m, the paper's h) with
 the soles flat and the CoM above the feet centre, and whether the robot stands there too;
-plus the median IK solve time. Not a test: numbers for the issue note and DESIGN.md.
+plus the median IK solve time. Not a test: the figures of robots/talos/README.md ("Measured").
 """
 
 from __future__ import annotations

@@ -189,7 +189,7 @@ def test_scenario_script_round_trips() -> None:
 
 
 def test_square_walk_whole_body(walk_runner: WalkRunner) -> None:
-    """The issue's target: Talos walks the 2 x 2 m square, every corner within 0.15 m."""
+    """Talos walks the 2 x 2 m square of docs/scripts.md, every corner within 0.15 m."""
     scenario = load_scenario("square_walk")
     case = case_from_scenario(scenario, crowd_id=None)
     result = walk_runner.run(case)

@@ -395,7 +395,7 @@ def test_no_reference_makes_talos_fall(walk_runner: WalkRunner, name: str, segme
 
 
 def test_constant_reference_beyond_the_limits_does_not_fall(walk_runner: WalkRunner) -> None:
-    """The issue's ``--speed 5``: it fell at 2.7 s before the limits."""
+    """``steprot walk --crowd none --speed 5``: it fell at 2.7 s before the reference limits."""
     result = walk_runner.run(case(5.0, 5.0))
     assert_clean(result)
     assert result.passed and result.distance_m > 1.0
