@@ -89,8 +89,9 @@ def talos_mpc(base: MPCSettings | None = None) -> MPCSettings:
     The robot is the Talos profile with the whole-body overrides (:func:`talos_robot`). A
     ``base`` whose robot is already the Talos profile (a scenario with
     ``[robot] profile = "talos"``) keeps that robot's values, its scenario overrides
-    included; any other robot (e.g. Table I's) is replaced. The ``[mpc]`` overrides of
-    ``wholebody.toml`` (step lock) are applied on top.
+    included, except the keys of ``wholebody.toml``'s ``[robot]`` (the effective sole),
+    which are applied on top; any other robot (e.g. Table I's) is replaced. The ``[mpc]``
+    overrides of ``wholebody.toml`` (step lock, retarget limits) are applied on top too.
     """
     base = base or MPCSettings()
     robot = talos_robot(base.robot if base.robot.name == TALOS_PROFILE else None)
