@@ -57,6 +57,14 @@ SUMMARY_KEYS = (
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``steprot walk``."""
+    _case_arguments(parser)
+    _reference_arguments(parser)
+    _mpc_arguments(parser)
+    _output_arguments(parser)
+
+
+def _case_arguments(parser: argparse.ArgumentParser) -> None:
+    """Which scenario, crowd and duration."""
     parser.add_argument(
         "scenario",
         nargs="?",
@@ -75,6 +83,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="stored crowd index, 'all' for every stored crowd, 'none' for no "
         "pedestrians (default: 0)",
     )
+
+
+def _reference_arguments(parser: argparse.ArgumentParser) -> None:
+    """What the robot is asked to walk: speed, turn, script, navigator."""
     parser.add_argument(
         "--speed",
         type=number(low=0.0, unit="m/s"),
@@ -105,6 +117,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="navigator choosing the MPC's reference from the crowd: none, sampling "
         "(default: the scenario's [navigation] table, else none)",
     )
+
+
+def _mpc_arguments(parser: argparse.ArgumentParser) -> None:
+    """The MPC's method, Δθ, I and robot profile."""
     parser.add_argument("--method", choices=("safe", "sqp"), help="MPC constraints")
     parser.add_argument(
         "--dtheta", type=number(low=0.0, unit="deg"), help="rotation interval Δθ [deg]"
@@ -115,6 +131,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default="talos",
         help="reduced-model profile of the MPC (default: talos; 'scenario' keeps the scenario's)",
     )
+
+
+def _output_arguments(parser: argparse.ArgumentParser) -> None:
+    """What is written or served, batches, and the exit status."""
     parser.add_argument("--video", metavar="OUT.mp4", help="record an offscreen video")
     parser.add_argument("--snapshot", metavar="OUT.png", help="save the last video frame")
     parser.add_argument("--log", metavar="RUN.npz", help="save the time series")

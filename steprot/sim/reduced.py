@@ -45,6 +45,7 @@ from steprot.loop import (
     Advance,
     Command,
     Event,
+    LoopResult,
     Observer,
     Reference,
     Tick,
@@ -258,6 +259,18 @@ def simulate(
         stop_on_event=stop_on_event,
         collision_tolerance=violation_tolerance,
     )
+    return _run_result(loop, record, plant, crowd, reference, violation_tolerance)
+
+
+def _run_result(
+    loop: LoopResult,
+    record: TrajectoryRecorder,
+    plant: ReducedPlant,
+    crowd: Crowd | None,
+    reference: Reference,
+    violation_tolerance: float,
+) -> ReducedRun:
+    """The :class:`ReducedRun` of a finished loop: its tallies and the recorded samples."""
     times = np.array(record.times)
     if crowd is None:
         pedestrians = np.zeros((len(times), 0, 2))
@@ -286,7 +299,7 @@ def simulate(
         resting=np.array(record.resting, dtype=bool),
         fallback=np.array(record.fallback, dtype=bool),
         plan_offset=np.array(record.plan_offset, dtype=np.int64),
-        **_footprint_overlaps(plant.steps, mpc.settings.robot, violation_tolerance),
+        **_footprint_overlaps(plant.steps, plant.settings.robot, violation_tolerance),
         script=tuple(reference.report()) if isinstance(reference, Script) else (),
     )
 
