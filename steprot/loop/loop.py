@@ -188,8 +188,9 @@ def run_loop(
             field="duration",
             value=duration,
         )
-    run = _Run(mpc, plant, reference, crowd, observers, collision_tolerance)
-    run.navigator, run.speed_limits = navigator, speed_limits
+    run = _Run(
+        mpc, plant, reference, crowd, observers, collision_tolerance, navigator, speed_limits
+    )
     if navigator is not None:
         navigator.reset()
     for k in range(int(round(duration / tau))):
@@ -216,10 +217,13 @@ class _Run:
         crowd: Crowd | None,
         observers: Sequence[Observer],
         collision_tolerance: float,
+        navigator: Navigator | None,
+        speed_limits: ReferenceLimits | None,
     ):
         st = mpc.settings
         self.mpc, self.plant, self.reference, self.crowd = mpc, plant, reference, crowd
         self.observers, self.collision_tolerance = observers, collision_tolerance
+        self.navigator, self.speed_limits = navigator, speed_limits
         mpc.reset()
         reference.reset()
         self.support = self.initial_support = plant.start()
@@ -227,13 +231,13 @@ class _Run:
             observer.on_start(st)
         self.phase = 0
         self.velocities = None if crowd is None else np.asarray(crowd.velocities, dtype=float)
+        # The same, as the (K, 2) array ticks and the navigator see (K = 0 without a crowd).
+        self.velocity_array = np.zeros((0, 2)) if self.velocities is None else self.velocities
         self.tally = _Tally([np.array(plant.com(), dtype=float)])
         self.execution = Execution(st.horizon, st.samples_per_step)
         self.t = self.t1 = 0.0
         self.ticks = 0
         self.stopped_by: Event | None = None
-        self.navigator: Navigator | None = None
-        self.speed_limits: ReferenceLimits | None = None
 
     def tick(self, k: int) -> Event | None:
         """One MPC period (module docstring); returns its event, if any."""
@@ -244,7 +248,7 @@ class _Run:
         peds = np.zeros((0, 2)) if self.crowd is None else self.crowd.positions(t)
         asked = self.reference.command(t, state[:, 0], self.support.yaw)
         desired = np.asarray(asked.velocity, dtype=float)
-        vref = self._navigate(t, state, desired)
+        vref = self._navigate(t, state, desired, peds)
         plan = self.mpc.step(
             state,
             self.support,
@@ -267,7 +271,6 @@ class _Run:
         event = advance.event or collision  # a failure first, as the plant saw it first
         if tally.event is None:
             tally.event = event
-        velocities = np.zeros((0, 2)) if self.velocities is None else self.velocities
         tick = Tick(
             k,
             t,
@@ -278,7 +281,7 @@ class _Run:
             vref,
             desired,
             peds,
-            velocities,
+            self.velocity_array,
             plan,
             command,
             advance,
@@ -292,14 +295,14 @@ class _Run:
             observer.on_tick(tick)
         return event
 
-    def _navigate(self, time_s: float, state: np.ndarray, desired: np.ndarray) -> np.ndarray:
+    def _navigate(
+        self, time_s: float, state: np.ndarray, desired: np.ndarray, peds: np.ndarray
+    ) -> np.ndarray:
         """``ċ_ref`` for the MPC: the navigator's choice (seeing the whole crowd), capped."""
         if self.navigator is None:
             return desired
-        crowd = self.crowd
-        peds = np.zeros((0, 2)) if crowd is None else crowd.positions(time_s)
-        vels = np.zeros((0, 2)) if self.velocities is None else self.velocities
         heading = self.support.yaw
+        vels = self.velocity_array
         chosen = np.asarray(
             self.navigator.reference(
                 time_s, state[:, 0], state[:, 1], heading, peds, vels, desired
