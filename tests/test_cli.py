@@ -33,6 +33,7 @@ BAD = [
     (["executability", "--duration", "0"], "argument --duration: 0 is invalid"),
     # Rejected before the first walk (Δθ = 0 would otherwise run first).
     (["executability", "--dtheta", "0", "45"], "exceeds the yaw range the robot's step region"),
+    (["executability", "--crowds", "30"], "--crowds 30 is out of range: scenario_a stores 25"),
 ]
 
 

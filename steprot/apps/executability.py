@@ -16,7 +16,10 @@ import json
 import math
 import os
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from steprot.scenario import Scenario
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -91,19 +94,30 @@ def sweep(args: argparse.Namespace) -> list[dict[str, Any]]:
     Every case is built before the first walks, so a Δθ the robot's profile rejects (e.g.
     beyond the yaw range its stepping region was derived for) fails at once.
     """
+    from steprot.errors import ConfigError
+    from steprot.scenario import load_scenario
     from steprot.wholebody.session import WalkRunner
 
-    cases = [case for dtheta in args.dtheta for case in _cases(args, dtheta)]
+    scenario = load_scenario(args.scenario)
+    if args.crowds > scenario.crowd_count:
+        raise ConfigError(
+            f"--crowds {args.crowds} is out of range: {scenario.name} stores "
+            f"{scenario.crowd_count} crowds",
+            field="crowds",
+            value=args.crowds,
+        )
+    cases = [case for dtheta in args.dtheta for case in _cases(args, scenario, dtheta)]
     runner = WalkRunner()
     return [_row(label, dtheta, runner.run(case)) for label, dtheta, case in cases]
 
 
-def _cases(args: argparse.Namespace, dtheta: float) -> list[tuple[str, float, Any]]:
+def _cases(
+    args: argparse.Namespace, scenario: Scenario, dtheta: float
+) -> list[tuple[str, float, Any]]:
     """The straight, turning and crowd cases of one Δθ [deg]."""
-    from steprot.scenario import load_scenario
+    from steprot.crowd import crowd_for
     from steprot.wholebody.session import case_from_scenario
 
-    scenario = load_scenario(args.scenario)
     sc = dataclasses.replace(
         scenario, mpc=dataclasses.replace(scenario.mpc, dtheta=math.radians(dtheta))
     )
@@ -111,13 +125,12 @@ def _cases(args: argparse.Namespace, dtheta: float) -> list[tuple[str, float, An
         case_from_scenario(sc, crowd_id=None), speed=args.speed, duration=args.duration
     )
     cases = [("straight", dtheta, base)]
-    if dtheta > 0:  # turn at the interval's limit: Δθ/2 per 0.8 s step, 90° in all
-        turn = dataclasses.replace(
-            base, turn=math.radians(90.0), turn_rate=math.radians(dtheta / 2) / 0.8
-        )
+    if dtheta > 0:  # turn at the interval's limit: Δθ/2 per step, 90° in all
+        per_step = math.radians(dtheta / 2) / sc.mpc.step_duration
+        turn = dataclasses.replace(base, turn=math.radians(90.0), turn_rate=per_step)
         cases.append(("turn", dtheta, turn))
     for i in range(args.crowds):
-        crowd = case_from_scenario(sc, crowd_id=i).crowd
+        crowd = crowd_for(sc.crowd, sc.seed, i)
         cases.append((f"crowd {i}", dtheta, dataclasses.replace(base, crowd=crowd)))
     return cases
 

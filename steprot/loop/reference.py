@@ -21,6 +21,7 @@ import numpy as np
 import numpy.typing as npt
 
 from steprot.errors import ConfigError
+from steprot.loop.segments import DEFAULT_TURN_RATE
 
 log = logging.getLogger(__name__)
 
@@ -107,7 +108,7 @@ class Turning(Reference):
 
     speed: float
     turn: float = 0.0
-    rate: float = math.radians(15.0) / 0.8
+    rate: float = DEFAULT_TURN_RATE
     start: float = 0.8
     heading: float = 0.0
 
