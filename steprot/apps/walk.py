@@ -15,10 +15,13 @@ import json
 import math
 import os
 import sys
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from steprot.errors import ConfigError
 from steprot.options import integer, number
+
+if TYPE_CHECKING:
+    from steprot.apps.crowds import WalkTask
 
 # The offscreen GL backend is chosen when mujoco is imported: pick one that works headless.
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -176,7 +179,9 @@ def _output_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _cases(args: argparse.Namespace) -> list[tuple[str, Any]]:
+def _cases(args: argparse.Namespace) -> list[WalkTask]:
+    """One walk per asked crowd, the command line's changes applied."""
+    from steprot.apps.crowds import WalkTask
     from steprot.loop.script_file import load_script
     from steprot.scenario import load_scenario
     from steprot.wholebody.session import case_from_scenario
@@ -224,9 +229,8 @@ def _cases(args: argparse.Namespace) -> list[tuple[str, Any]]:
             changes["speed"] = args.speed
         if args.navigation is not None:
             changes["navigation"] = _navigation(args.navigation, case.navigation, case.mpc)
-        cases.append(
-            (f"crowd {i}" if i is not None else "no crowd", dataclasses.replace(case, **changes))
-        )
+        label = f"crowd {i}" if i is not None else "no crowd"
+        cases.append(WalkTask(label, i, dataclasses.replace(case, **changes)))
     return cases
 
 
@@ -289,12 +293,12 @@ def run(args: argparse.Namespace) -> int:
     if args.viewer:
         from steprot.viewer.cli import run_live
 
-        return run_live(args, cases[0][1])
+        return run_live(args, cases[0].case)
     if len(cases) == 1:
-        summaries = [_walk_one(args, *cases[0])]
+        summaries = [_walk_one(args, cases[0])]
     else:
         summaries = _walk_many(args, cases)
-    safety = cases[0][1].mpc.safety_distance
+    safety = cases[0].case.mpc.safety_distance
     if args.json:
         out: Any = summaries[0]
         if len(summaries) > 1:
@@ -327,12 +331,13 @@ def run(args: argparse.Namespace) -> int:
     return 1 if args.check and not all(bool(s["passed"]) for s in summaries) else 0
 
 
-def _walk_one(args: argparse.Namespace, label: str, case: Any) -> dict[str, Any]:
+def _walk_one(args: argparse.Namespace, task: WalkTask) -> dict[str, Any]:
     """One walk in this process, with its log and video when asked."""
     from steprot.wholebody.log import WalkLog
     from steprot.wholebody.session import WalkRunner
     from steprot.wholebody.video import VideoRecorder
 
+    case = task.case
     runner = WalkRunner()
     log = WalkLog() if args.log else None
     video = VideoRecorder(runner.world(case).model, args.video) if args.video else None
@@ -346,14 +351,14 @@ def _walk_one(args: argparse.Namespace, label: str, case: Any) -> dict[str, Any]
             video.close()
     if log is not None:
         log.save(args.log, result)
-    return {"case": label, "crowd": _crowd_of(label), **result.summary()}
+    return {"case": task.label, "crowd": task.crowd, **result.summary()}
 
 
-def _walk_many(args: argparse.Namespace, cases: list[tuple[str, Any]]) -> list[dict[str, Any]]:
+def _walk_many(args: argparse.Namespace, tasks: list[WalkTask]) -> list[dict[str, Any]]:
     """Several walks on a process pool (or Dask), with a progress bar on stderr."""
     from tqdm import tqdm
 
-    from steprot.apps.crowds import WalkTask, walk_all
+    from steprot.apps.crowds import walk_all
 
     if args.log or args.video:
         raise ConfigError(
@@ -361,16 +366,11 @@ def _walk_many(args: argparse.Namespace, cases: list[tuple[str, Any]]) -> list[d
             field="crowd",
             value=args.crowd,
         )
-    tasks = [WalkTask(label, _crowd_of(label), case) for label, case in cases]
     workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
     with tqdm(total=len(tasks), unit="walk", disable=args.quiet, dynamic_ncols=True) as bar:
         return walk_all(
             tasks, workers=workers, scheduler=args.scheduler, on_result=lambda _: bar.update()
         )
-
-
-def _crowd_of(label: str) -> int | None:
-    return int(label.split()[-1]) if label.startswith("crowd ") else None
 
 
 if __name__ == "__main__":  # pragma: no cover
