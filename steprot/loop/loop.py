@@ -109,11 +109,6 @@ class LoopResult:
     relaxed_plans: int = 0
 
     @property
-    def infeasible_rate(self) -> float:
-        """Infeasible QPs over all QPs."""
-        return self.n_infeasible / self.n_qps if self.n_qps else 0.0
-
-    @property
     def max_abs_yaw(self) -> float:
         """Largest |yaw| of a landed foot relative to the initial support's [rad]."""
         start = 0.0 if self.initial_support is None else self.initial_support.yaw

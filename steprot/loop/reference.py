@@ -260,7 +260,7 @@ class Limited(Reference):
         self._direction = math.atan2(asked[1], asked[0])
         scale = self.limits.scale(asked, heading)
         self._notice(asked, self._direction, scale, lag=0.0)
-        return wrapped._replace(velocity=min(scale, 1.0) * asked)
+        return wrapped._replace(velocity=scale * asked)
 
     def velocity(self, time_s: float, p_world_com: np.ndarray, heading: float) -> np.ndarray:
         """The wrapped reference's velocity, turned and cut to the limits [m/s]."""

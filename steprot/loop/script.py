@@ -203,7 +203,8 @@ class Script(Reference):
         direction = math.atan2(to_go[1], to_go[0])
         if distance > _GOTO_AIM or not self._aimed:
             self._heading, self._aimed = direction, True
-        aim = direction if self._heading is None else self._heading
+        aim = self._heading  # set above on the segment's first call
+        assert aim is not None
         off = math.remainder(aim - heading, math.tau)
         # Facing away (a corner), turn towards it on the spot first, then speed up as the
         # feet come round, so as not to swing wide; slow down over the last half metre so

@@ -53,11 +53,6 @@ class FootMove:
         times = np.minimum(np.arange(n) * GRID, swing.duration)
         return cls(float(lift_off), swing, swing.planar_path(times))
 
-    @property
-    def touch_down(self) -> float:
-        """Time the swing ends [s]."""
-        return self.lift_off + float(self.swing.duration)
-
 
 def foot_path(
     times: np.ndarray, rest: np.ndarray, moves: Sequence[FootMove], *, exact: bool = False

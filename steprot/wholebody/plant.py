@@ -29,7 +29,6 @@ with the executed plan's CoP). The support foot is the measured landed sole. Fra
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -537,8 +536,3 @@ class TalosPlant:
             for observer in self.frame_observers:
                 observer(frame)
         return feet
-
-
-def cpu_and_wall() -> tuple[float, float]:
-    """Process CPU time and wall time now [s], for real-time factors."""
-    return time.process_time(), time.perf_counter()
