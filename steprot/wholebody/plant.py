@@ -51,7 +51,14 @@ from steprot.wholebody.feedback import DcmFeedback, stop_fade
 from steprot.wholebody.ik import WholeBodyIK
 from steprot.wholebody.settings import WalkSettings
 from steprot.wholebody.stand import StopTrajectory, com_reference, stop_on_both_feet
-from steprot.wholebody.swing import Swing, SwingTrajectory, mean_yaw, pose_matrix, swing_to
+from steprot.wholebody.swing import (
+    Swing,
+    SwingTrajectory,
+    mean_yaw,
+    min_jerk,
+    pose_matrix,
+    swing_to,
+)
 
 _SLIP_LIMIT = math.radians(5.0)  # [rad] largest stance-sole yaw slip compensated
 
@@ -527,7 +534,7 @@ class TalosPlant:
         n = int(round(self.settle / self.dt))
         for m in range(n):
             phi = min(1.0, (m + 1) / (0.6 * n))  # move over 60 % of the time, then hold
-            s = phi**3 * (10.0 - 15.0 * phi + 6.0 * phi**2)
+            s = min_jerk(phi)
             self._ik_step(T_feet, c0 + s * (c1 - c0))
             data.ctrl[:] = self.q_target
             for _ in range(self.settings.tracking.physics_per_ik):

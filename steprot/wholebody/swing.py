@@ -14,7 +14,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypeVar
 
 import numpy as np
 import numpy.typing as npt
@@ -46,11 +46,22 @@ def pose_matrix(x: float, y: float, z: float, yaw: float) -> np.ndarray:
     return np.array([[c, -s, 0.0, x], [s, c, 0.0, y], [0.0, 0.0, 1.0, z], [0.0, 0.0, 0.0, 1.0]])
 
 
+_Phase = TypeVar("_Phase", float, np.ndarray)
+
+
+def min_jerk(phase: _Phase) -> _Phase:
+    """Minimum-jerk profile ``s(φ) = 10φ³ − 15φ⁴ + 6φ⁵`` for φ in [0, 1], of a float or array.
+
+    One expression for both: the IK-rate callers pass floats (numpy's per-call overhead on
+    tiny arrays costs more than the arithmetic), the path samplers arrays.
+    """
+    return phase**3 * (10.0 - 15.0 * phase + 6.0 * phase**2)
+
+
 def _min_jerk(phase: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Minimum-jerk profile s(φ) = 10φ³ − 15φ⁴ + 6φ⁵ and ds/dφ, for φ in [0, 1]."""
-    s = phase**3 * (10.0 - 15.0 * phase + 6.0 * phase**2)
+    """Minimum-jerk profile :func:`min_jerk` and ds/dφ, for φ in [0, 1]."""
     ds = 30.0 * phase**2 * (1.0 - phase) ** 2
-    return s, ds
+    return min_jerk(phase), ds
 
 
 @dataclass(frozen=True)
@@ -175,7 +186,7 @@ class SwingTrajectory:
         """
         phase = min(max(t / self.duration, 0.0), 1.0)
         u = min(max(t / self.planar_duration, 0.0), 1.0)
-        s = u**3 * (10.0 - 15.0 * u + 6.0 * u**2)
+        s = min_jerk(u)
         bump = self.bow * math.sin(math.pi * s)
         x0, y0, yaw0 = self._start_xyyaw
         dx, dy, lx, ly, dyaw = self._geometry
@@ -234,7 +245,7 @@ class Retargeted:
         x, y, z, yaw = self.base.pose_at(t)
         rest = self.planar_duration - self.t0
         u = 1.0 if rest <= 1e-9 else min(max((t - self.t0) / rest, 0.0), 1.0)
-        h = u**3 * (10.0 - 15.0 * u + 6.0 * u**2)
+        h = min_jerk(u)
         dx, dy, dyaw = self.change
         return x + h * dx, y + h * dy, z, yaw + h * dyaw
 
@@ -242,7 +253,7 @@ class Retargeted:
         """(K, 2) planar sole position at the times ``t`` (K,) since lift-off [m]."""
         rest = self.planar_duration - self.t0
         u = np.ones_like(t) if rest <= 1e-9 else np.clip((t - self.t0) / rest, 0.0, 1.0)
-        h = u**3 * (10.0 - 15.0 * u + 6.0 * u**2)
+        h = min_jerk(u)
         return self.base.planar_path(t) + h[:, None] * np.array(self.change[:2])
 
     def T_world_swing(self, t: float) -> np.ndarray:

@@ -22,6 +22,7 @@ import numpy.typing as npt
 from steprot.wholebody.reachability.probe import ReachProbe
 from steprot.wholebody.reachability.settings import SweepSettings
 from steprot.wholebody.reachability.touchdown import touchdown_coms
+from steprot.wholebody.swing import min_jerk
 
 
 def swing_poses(
@@ -44,7 +45,7 @@ def swing_poses(
     """
     a, b = np.asarray(start, dtype=float), np.asarray(end, dtype=float)
     phi = np.clip(np.asarray(phases, dtype=float), 0.0, 1.0)[:, None]
-    s = phi**3 * (10.0 - 15.0 * phi + 6.0 * phi**2)
+    s = min_jerk(phi)
     xy_yaw = a + s * (b - a)  # (K, 3); yaws within ±30 deg: no wrapping needed
     z = lift_height * np.sin(np.pi * phi) ** 2
     return np.hstack([xy_yaw[:, :2], z, xy_yaw[:, 2:]])
