@@ -171,13 +171,8 @@ def elastic_qp(qp: QP, *, yaw_lever: float = YAW_LEVER) -> tuple[QP, tuple[str, 
     order = np.argsort(row_family, kind="stable")
     split = np.cumsum(np.bincount(row_family, minlength=nf))[:-1]
 
-    eps, eps_s = _REGULARISATION, _SLACK_REGULARISATION
-    H = np.zeros((n + nf, n + nf))
-    H[:n, :n] = eps * qp.H
-    H[n:, n:] = eps_s * np.eye(nf)
-    factor = np.zeros((n + nf, n + nf))  # inverse Cholesky factor of H, still triangular
-    factor[:n, :n] = qp.hessian_factor / math.sqrt(eps)
-    factor[n:, n:] = np.eye(nf) / math.sqrt(eps_s)
+    eps = _REGULARISATION
+    H, factor = _with_slacks(qp, eps, nf, _SLACK_REGULARISATION)
     elastic = QP(
         H=H,
         g=np.concatenate([eps * qp.g, np.ones(nf)]),
@@ -191,6 +186,22 @@ def elastic_qp(qp: QP, *, yaw_lever: float = YAW_LEVER) -> tuple[QP, tuple[str, 
         n_constraints=nu + nd + nb + nf,
     )
     return elastic, names
+
+
+def _with_slacks(qp: QP, scale: float, k: int, quadratic: float) -> tuple[np.ndarray, np.ndarray]:
+    """Hessian over ``(z, s)`` of ``scale ½ zᵀHz + quadratic ½ ‖s‖²``, and its factor.
+
+    ``s`` are ``k`` slacks appended to the QP's variables; the factor is the inverse Cholesky
+    factor the solvers take, block diagonal like the Hessian, so still triangular.
+    """
+    n = qp.n_variables
+    H = np.zeros((n + k, n + k))
+    H[:n, :n] = scale * qp.H
+    H[n:, n:] = quadratic * np.eye(k)
+    factor = np.zeros((n + k, n + k))
+    factor[:n, :n] = qp.hessian_factor / math.sqrt(scale)
+    factor[n:, n:] = np.eye(k) / math.sqrt(quadratic)
+    return H, factor
 
 
 def _sources(qp: QP) -> dict[str, BoundSource]:
@@ -239,12 +250,7 @@ def soften_pedestrians(
     A = np.zeros((qp.A.shape[0], n + k), order="F")
     A[:, :n] = qp.A
     A[rows, n + np.arange(len(rows)) // horizon] = -1.0
-    H = np.zeros((n + k, n + k))
-    H[:n, :n] = qp.H
-    H[n:, n:] = quadratic * np.eye(k)
-    factor = np.zeros((n + k, n + k))
-    factor[:n, :n] = qp.hessian_factor
-    factor[n:, n:] = np.eye(k) / math.sqrt(quadratic)
+    H, factor = _with_slacks(qp, 1.0, k, quadratic)
     soft = QP(
         H=H,
         g=np.concatenate([qp.g, np.full(k, weight)]),
