@@ -63,3 +63,25 @@ class OneLineParser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # type: ignore[override]
         """Print ``prog: error: message`` and exit 2."""
         self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def add_parallel_arguments(parser: argparse.ArgumentParser, *, what: str) -> None:
+    """``--workers``, ``--scheduler`` and ``--quiet``: how a batch of ``what`` runs.
+
+    Shared by the commands that run batches on the campaign's executors (processes or Dask).
+    """
+    parser.add_argument(
+        "--workers",
+        type=integer(low=1),
+        default=None,
+        metavar="W",
+        help=f"processes running {what} in parallel (default: every core)",
+    )
+    parser.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDR",
+        help=f"run {what} on Dask: 'local' starts a LocalCluster of W workers, "
+        "tcp://HOST:PORT joins a running scheduler (needs steprot[cluster])",
+    )
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -18,7 +18,7 @@ import sys
 from typing import TYPE_CHECKING, Any
 
 from steprot.errors import ConfigError
-from steprot.options import integer, number
+from steprot.options import add_parallel_arguments, integer, number
 
 if TYPE_CHECKING:
     from steprot.apps.crowds import WalkTask
@@ -146,20 +146,7 @@ def _output_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="print one JSON object (several crowds: {runs, passed, total, summary})",
     )
-    parser.add_argument(
-        "--workers",
-        type=integer(low=1),
-        default=None,
-        metavar="W",
-        help="processes walking crowds in parallel (default: every core, for several crowds)",
-    )
-    parser.add_argument(
-        "--scheduler",
-        default=None,
-        metavar="ADDR",
-        help="walk the crowds on Dask: 'local' (a LocalCluster of W workers) or tcp://HOST:PORT",
-    )
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_parallel_arguments(parser, what="the walks of several crowds")
     parser.add_argument(
         "--check",
         action="store_true",

@@ -26,7 +26,7 @@ from steprot.campaign.runner import CampaignResult, run_campaign
 from steprot.campaign.store import CampaignStore
 from steprot.errors import ConfigError
 from steprot.navigation import NAVIGATORS
-from steprot.options import integer
+from steprot.options import add_parallel_arguments, integer
 from steprot.scenario import Scenario, available_scenarios, load_scenario
 
 log = logging.getLogger(__name__)
@@ -61,20 +61,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="S",
         help="campaign seed (default: the scenario's seed)",
     )
-    parser.add_argument(
-        "--workers",
-        type=integer(low=1),
-        default=None,
-        metavar="W",
-        help="worker processes (default: every core)",
-    )
-    parser.add_argument(
-        "--scheduler",
-        default=None,
-        metavar="ADDR",
-        help="run on Dask: 'local' starts a LocalCluster of W workers, "
-        "tcp://HOST:PORT joins a running scheduler (needs steprot[cluster])",
-    )
+    add_parallel_arguments(parser, what="the runs")
     parser.add_argument(
         "--navigation",
         metavar="NAME",
@@ -104,7 +91,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--json", action="store_true", help='print {"runs", "wall_s", "summary": [...]} on stdout'
     )
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
 def _scenario(args: argparse.Namespace) -> Scenario:
