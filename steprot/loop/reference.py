@@ -20,7 +20,7 @@ from typing import NamedTuple
 import numpy as np
 import numpy.typing as npt
 
-from steprot.errors import ConfigError
+from steprot.errors import ConfigError, require_number
 from steprot.loop.segments import DEFAULT_TURN_RATE
 
 log = logging.getLogger(__name__)
@@ -181,13 +181,7 @@ class ReferenceLimits:
 
     def __post_init__(self) -> None:
         for name in ("forward", "backward", "lateral", "turn_rate"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
-                raise ConfigError(
-                    f"ReferenceLimits.{name} = {value!r} is invalid: it must be a number > 0",
-                    field=name,
-                    value=value,
-                )
+            require_number("ReferenceLimits", name, getattr(self, name), low=0.0, strict=True)
 
     def scale(self, velocity: np.ndarray, heading: float) -> float:
         """The factor in (0, 1] that brings a world velocity within the limits."""

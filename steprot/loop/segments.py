@@ -12,21 +12,14 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from steprot.errors import ConfigError
+from steprot.errors import ConfigError, require_number
 
 DEFAULT_TURN_RATE = math.radians(15.0) / 0.8
 """Heading rate of a turn when none is given [rad/s]: Δθ/2 per 0.8 s step at Δθ = 30°."""
 
 
 def _finite(owner: str, name: str, value: float, *, positive: bool = False) -> None:
-    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-    if not ok or (positive and value <= 0.0):
-        raise ConfigError(
-            f"{owner}.{name} = {value!r} is invalid: it must be a finite number"
-            + (" > 0" if positive else ""),
-            field=name,
-            value=value,
-        )
+    require_number(owner, name, value, low=0.0 if positive else None, strict=True)
 
 
 def _pair(owner: str, name: str, value: Any) -> tuple[float, float]:

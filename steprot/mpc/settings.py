@@ -9,7 +9,7 @@ import math
 from dataclasses import dataclass, field, fields
 from typing import Literal
 
-from steprot.errors import ConfigError
+from steprot.errors import ConfigError, require_number
 from steprot.geometry.constraints import adapted_distance, check_interval, reduced_sizes
 from steprot.geometry.region import StepRegion
 from steprot.mpc.registry import check_solver
@@ -21,15 +21,7 @@ FALLBACKS: tuple[str, ...] = ("last_plan", "soft_pedestrians")
 
 def _require_positive(obj: object, *names: str) -> None:
     for name in names:
-        value = getattr(obj, name)
-        number = isinstance(value, (int, float)) and not isinstance(value, bool)
-        if not (number and math.isfinite(value) and value > 0):
-            raise ConfigError(
-                f"{type(obj).__name__}.{name} = {value!r} is invalid: it must be a finite "
-                f"number > 0",
-                field=name,
-                value=value,
-            )
+        require_number(type(obj).__name__, name, getattr(obj, name), low=0.0, strict=True)
 
 
 @dataclass(frozen=True)

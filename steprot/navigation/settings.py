@@ -7,11 +7,10 @@ Talos profiles alike, 5 s predictions, mean error 7–10 cm).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, fields
 from typing import Any
 
-from steprot.errors import ConfigError
+from steprot.errors import ConfigError, is_finite_number, require_number
 from steprot.geometry.constraints import Side
 from steprot.mpc.settings import MPCSettings
 from steprot.navigation.motion import MotionModel
@@ -40,11 +39,6 @@ _NON_NEGATIVE = (
     "switch_weight",
     "switch_threshold",
 )
-
-
-def _is_number(value: object) -> bool:
-    """A finite int or float, not a bool (TOML's ``true`` is not a share)."""
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
 @dataclass(frozen=True)
@@ -113,17 +107,8 @@ class SamplingSettings:
 
     def __post_init__(self) -> None:
         for name in _POSITIVE + _NON_NEGATIVE:
-            value = getattr(self, name)
-            number = _is_number(value)
-            low_ok = number and (value > 0 if name in _POSITIVE else value >= 0)
-            if not (number and low_ok):
-                bound = "> 0" if name in _POSITIVE else ">= 0"
-                raise ConfigError(
-                    f"SamplingSettings.{name} = {value!r} is invalid: it must be a finite "
-                    f"number {bound}",
-                    field=name,
-                    value=value,
-                )
+            strict = name in _POSITIVE
+            require_number("SamplingSettings", name, getattr(self, name), low=0.0, strict=strict)
         if not (isinstance(self.headings, int) and not isinstance(self.headings, bool)) or not (
             4 <= self.headings <= 360
         ):
@@ -134,14 +119,14 @@ class SamplingSettings:
                 value=self.headings,
             )
         shares = self.speed_shares
-        if not shares or any(not _is_number(s) or not (0.0 <= s <= 2.0) for s in shares):
+        if not shares or any(not is_finite_number(s) or not (0.0 <= s <= 2.0) for s in shares):
             raise ConfigError(
                 f"SamplingSettings.speed_shares = {shares!r} is invalid: it must be a "
                 f"non-empty tuple of shares in [0, 2]",
                 field="speed_shares",
                 value=shares,
             )
-        if not (_is_number(self.heading_reference) and 0.0 <= self.heading_reference <= 1.0):
+        if not (is_finite_number(self.heading_reference) and 0.0 <= self.heading_reference <= 1.0):
             raise ConfigError(
                 f"SamplingSettings.heading_reference = {self.heading_reference!r} is out of "
                 f"range: it is a share in [0, 1]",

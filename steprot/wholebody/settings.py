@@ -12,7 +12,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from typing import Any
 
-from steprot.errors import ConfigError
+from steprot.errors import ConfigError, is_finite_number
 
 PHYSICS_RATE = 500.0
 """MuJoCo rate [Hz] (timestep 0.002 s of the Talos MJCF)."""
@@ -27,13 +27,7 @@ def _check(
     high: float = math.inf,
     strict: bool = False,
 ) -> None:
-    number = isinstance(value, (int, float)) and not isinstance(value, bool)
-    ok = (
-        number
-        and math.isfinite(value)
-        and (value > low if strict else value >= low)
-        and value <= high
-    )
+    ok = is_finite_number(value) and (value > low if strict else value >= low) and value <= high
     if not ok:
         bound = ">" if strict else ">="
         raise ConfigError(
