@@ -356,6 +356,25 @@ def test_executability_sweep_runs_with_the_scenarios_navigator(capsys, tmp_path)
     assert all(r["dtheta_deg"] == 0 for r in rows)
 
 
+def test_executability_crowds_follow_the_seed() -> None:
+    """``--seed S`` sweeps the crowds of seed S, not the scenario's."""
+    import argparse
+
+    from steprot.apps.executability import _cases, _scenario, add_arguments
+
+    parser = argparse.ArgumentParser()
+    add_arguments(parser)
+    args = parser.parse_args(["--seed", "101", "--crowds", "2"])
+    scenario = _scenario(args)
+    crowds = [case.crowd for label, _, case in _cases(args, scenario, 15.0) if label != "straight"]
+    crowds = [c for c in crowds if c is not None]
+    assert len(crowds) == 2
+    for i, crowd in enumerate(crowds):
+        np.testing.assert_array_equal(crowd.initial, crowd_for(scenario.crowd, 101, i).initial)
+    other = crowd_for(scenario.crowd, 2018, 0).initial
+    assert not np.array_equal(crowds[0].initial, other)
+
+
 def test_walk_footprint_overlaps_use_the_landing_definition(walk_runner: WalkRunner) -> None:
     """The walk's footprint overlaps are the reduced runs' definition on the landed soles."""
     from steprot.geometry.footprints import landing_overlaps

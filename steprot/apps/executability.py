@@ -54,6 +54,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="walk per case [s]",
     )
     parser.add_argument("--crowds", type=integer(low=0), default=2, help="crowd cases per Δθ")
+    parser.add_argument(
+        "--seed", type=integer(low=0), default=None, help="crowd seed (default: the scenario's)"
+    )
     parser.add_argument("--png", default="executability.png", help="figure path")
     parser.add_argument("--json", action="store_true", help="print the rows as JSON")
 
@@ -94,11 +97,22 @@ def sweep(args: argparse.Namespace) -> list[dict[str, Any]]:
     Every case is built before the first walks, so a Δθ the robot's profile rejects (e.g.
     beyond the yaw range its stepping region was derived for) fails at once.
     """
-    from steprot.errors import ConfigError
-    from steprot.scenario import load_scenario
     from steprot.wholebody.session import WalkRunner
 
+    scenario = _scenario(args)
+    cases = [case for dtheta in args.dtheta for case in _cases(args, scenario, dtheta)]
+    runner = WalkRunner()
+    return [_row(label, dtheta, runner.run(case)) for label, dtheta, case in cases]
+
+
+def _scenario(args: argparse.Namespace) -> Scenario:
+    """The swept scenario: its crowds drawn with ``--seed``, enough of them for ``--crowds``."""
+    from steprot.errors import ConfigError
+    from steprot.scenario import load_scenario
+
     scenario = load_scenario(args.scenario)
+    if args.seed is not None:
+        scenario = dataclasses.replace(scenario, seed=args.seed)
     if args.crowds > scenario.crowd_count:
         raise ConfigError(
             f"--crowds {args.crowds} is out of range: {scenario.name} stores "
@@ -106,9 +120,7 @@ def sweep(args: argparse.Namespace) -> list[dict[str, Any]]:
             field="crowds",
             value=args.crowds,
         )
-    cases = [case for dtheta in args.dtheta for case in _cases(args, scenario, dtheta)]
-    runner = WalkRunner()
-    return [_row(label, dtheta, runner.run(case)) for label, dtheta, case in cases]
+    return scenario
 
 
 def _cases(
