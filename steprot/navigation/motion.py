@@ -12,11 +12,11 @@ as a unicycle with a reverse gear, a lateral creep and first-order velocity lags
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
-
-from steprot.geometry.rotation import wrap_angle
+from numba import njit
 
 
 @dataclass(frozen=True)
@@ -70,12 +70,28 @@ class MotionModel:
         Returns:
             (C, 2) world-frame velocities [m/s].
         """
-        c, s = np.cos(yaw), np.sin(yaw)
-        along = c * reference[:, 0] + s * reference[:, 1]
-        across = -s * reference[:, 0] + c * reference[:, 1]
-        along = np.clip(self.longitudinal_gain * along, -self.backward_speed, self.forward_speed)
-        across = np.clip(self.lateral_gain * across, -self.lateral_speed, self.lateral_speed)
-        return np.column_stack([c * along - s * across, s * along + c * across])
+        yaw = np.asarray(yaw, dtype=float).reshape(-1)
+        reference = np.asarray(reference, dtype=float).reshape(-1, 2)
+        out = np.empty((yaw.shape[0], 2))
+        for k in range(yaw.shape[0]):
+            out[k] = _reached(yaw[k], reference[k, 0], reference[k, 1], self._params())
+        return out
+
+    def _params(self) -> np.ndarray:
+        """The parameters in the order the compiled kernels read them."""
+        return np.array(
+            [
+                self.turn_rate,
+                self.forward_speed,
+                self.backward_speed,
+                self.lateral_speed,
+                self.longitudinal_gain,
+                self.lateral_gain,
+                self.heading_reference,
+                self.velocity_lag,
+                self.cycle_lag,
+            ]
+        )
 
     def rollout(
         self,
@@ -99,31 +115,92 @@ class MotionModel:
         Returns:
             The :class:`Rollout`.
         """
-        refs = np.asarray(references, dtype=float)
-        n = refs.shape[0]
-        pos = np.repeat(np.asarray(p_world_com, dtype=float)[None], n, axis=0)
-        vel = np.repeat(np.asarray(v_world_com, dtype=float)[None], n, axis=0)
-        mean = vel.copy()
-        theta = np.full(n, float(yaw))
-        positions = np.empty((n, times.shape[0], 2))
-        yaws = np.empty((n, times.shape[0]))
-        beta = self.heading_reference
+        refs = np.ascontiguousarray(references, dtype=float).reshape(-1, 2)
+        times = np.ascontiguousarray(times, dtype=float).reshape(-1)
+        p0 = np.ascontiguousarray(p_world_com, dtype=float).reshape(2)
+        v0 = np.ascontiguousarray(v_world_com, dtype=float).reshape(2)
+        positions, yaws = _rollout(p0, v0, float(yaw), refs, times, self._params())
+        return Rollout(times, positions, yaws)
+
+
+# The rollout steps 25 times over a few dozen candidates at every MPC step: as NumPy
+# expressions on (C,) arrays that was some 2 ms, a tenth of the whole-body loop's time, so
+# it is compiled (Numba, cached on disk like steprot.mpc.kernels). The arithmetic is the
+# model's, written once per candidate.
+
+
+# Indices into MotionModel._params().
+(
+    _TURN_RATE,
+    _FORWARD,
+    _BACKWARD,
+    _LATERAL,
+    _LONGITUDINAL_GAIN,
+    _LATERAL_GAIN,
+    _HEADING_REFERENCE,
+    _VELOCITY_LAG,
+    _CYCLE_LAG,
+) = range(9)
+
+
+@njit(cache=True)
+def _wrap(angle: float) -> float:  # pragma: no cover - compiled
+    """Wrap an angle to ``[-pi, pi)`` [rad], as :func:`steprot.geometry.rotation.wrap_angle`."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@njit(cache=True)
+def _reached(
+    yaw: float, ref_x: float, ref_y: float, params: np.ndarray
+) -> tuple[float, float]:  # pragma: no cover - compiled
+    """World velocity reached for a reference with the feet at ``yaw`` (see the method)."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    along = params[_LONGITUDINAL_GAIN] * (c * ref_x + s * ref_y)
+    across = params[_LATERAL_GAIN] * (-s * ref_x + c * ref_y)
+    along = min(max(along, -params[_BACKWARD]), params[_FORWARD])
+    across = min(max(across, -params[_LATERAL]), params[_LATERAL])
+    return c * along - s * across, s * along + c * across
+
+
+@njit(cache=True)
+def _rollout(
+    p0: np.ndarray,
+    v0: np.ndarray,
+    yaw: float,
+    refs: np.ndarray,
+    times: np.ndarray,
+    params: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - compiled
+    """(C, T, 2) positions and (C, T) feet yaws of :meth:`MotionModel.rollout`."""
+    n, n_times = refs.shape[0], times.shape[0]
+    positions = np.empty((n, n_times, 2))
+    yaws = np.empty((n, n_times))
+    beta = params[_HEADING_REFERENCE]
+    for k in range(n):
+        px, py = p0[0], p0[1]
+        vx, vy = v0[0], v0[1]
+        mx, my = vx, vy
+        theta = yaw
         previous = 0.0
-        for i, t in enumerate(times):
-            dt = float(t) - previous
-            previous = float(t)
-            heading = (1.0 - beta) * mean + beta * refs
-            target = np.arctan2(heading[:, 1], heading[:, 0])
+        for i in range(n_times):
+            dt = times[i] - previous
+            previous = times[i]
+            hx = (1.0 - beta) * mx + beta * refs[k, 0]
+            hy = (1.0 - beta) * my + beta * refs[k, 1]
             # sin² alignment: the feet turn to the nearer of the heading and its opposite.
-            error = wrap_angle(target - theta)
-            error = np.where(np.abs(error) > 0.5 * np.pi, wrap_angle(error - np.pi), error)
-            moving = np.hypot(heading[:, 0], heading[:, 1]) > 1e-6
-            step = self.turn_rate * dt
-            theta = theta + np.where(moving, np.clip(error, -step, step), 0.0)
-            goal = self.reached_velocity(theta, refs)
-            vel = vel + min(1.0, dt / self.velocity_lag) * (goal - vel)
-            mean = mean + min(1.0, dt / self.cycle_lag) * (vel - mean)
-            pos = pos + dt * vel
-            positions[:, i] = pos
-            yaws[:, i] = theta
-        return Rollout(np.asarray(times, dtype=float), positions, yaws)
+            error = _wrap(math.atan2(hy, hx) - theta)
+            if abs(error) > 0.5 * math.pi:
+                error = _wrap(error - math.pi)
+            if math.hypot(hx, hy) > 1e-6:
+                step = params[_TURN_RATE] * dt
+                theta = theta + min(max(error, -step), step)
+            gx, gy = _reached(theta, refs[k, 0], refs[k, 1], params)
+            lag = min(1.0, dt / params[_VELOCITY_LAG])
+            vx, vy = vx + lag * (gx - vx), vy + lag * (gy - vy)
+            lag = min(1.0, dt / params[_CYCLE_LAG])
+            mx, my = mx + lag * (vx - mx), my + lag * (vy - my)
+            px, py = px + dt * vx, py + dt * vy
+            positions[k, i, 0] = px
+            positions[k, i, 1] = py
+            yaws[k, i] = theta
+    return positions, yaws

@@ -7,6 +7,7 @@ from collections import deque
 
 import numpy as np
 import numpy.typing as npt
+from numba import njit
 
 from steprot.geometry.rotation import wrap_angle
 from steprot.navigation.settings import SamplingSettings
@@ -178,8 +179,7 @@ class SamplingNavigator:
             future: (T, K, 2) seen pedestrians at the prediction times [m].
         """
         positions = self.motion.rollout(p, v_mean, heading, refs, self.times).positions
-        gap = positions[:, :, None, :] - future[None]  # (C, T, K, 2)
-        return positions, np.sqrt(np.einsum("ctkd,ctkd->ctk", gap, gap)).min(axis=2)
+        return positions, _nearest_distance(positions, np.ascontiguousarray(future, dtype=float))
 
     def _mean_velocity(
         self, time_s: float, p_world_com: np.ndarray, v_world_com: np.ndarray
@@ -201,3 +201,25 @@ class SamplingNavigator:
         if time_s - t0 < cycle:
             return v_world_com.reshape(2)
         return (p_world_com - p0) / (time_s - t0)
+
+
+@njit(cache=True)
+def _nearest_distance(
+    positions: np.ndarray, future: np.ndarray
+) -> np.ndarray:  # pragma: no cover - compiled
+    """(C, T) distance from each predicted CoM (C, T, 2) to the nearest of (T, K, 2) [m].
+
+    Compiled (as the rollout, :mod:`steprot.navigation.motion`): as one NumPy broadcast it
+    built a (C, T, K, 2) array at every MPC step.
+    """
+    n, n_times = positions.shape[0], positions.shape[1]
+    out = np.full((n, n_times), np.inf)
+    for c in range(n):
+        for t in range(n_times):
+            best = np.inf
+            for k in range(future.shape[1]):
+                dx = positions[c, t, 0] - future[t, k, 0]
+                dy = positions[c, t, 1] - future[t, k, 1]
+                best = min(best, dx * dx + dy * dy)
+            out[c, t] = math.sqrt(best)
+    return out
