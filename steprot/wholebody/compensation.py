@@ -73,7 +73,12 @@ def foot_path(
         if not after.any():
             break
         if exact:
-            out[after] = move.swing.planar_path(times[after] - move.lift_off)
+            # The path stays at its end once the planar motion is over (the swing's own
+            # evaluation clips its phase there): only the times inside are evaluated.
+            moving = after & (times < move.lift_off + move.swing.planar_duration)
+            out[after & ~moving] = move.path[-1]
+            if moving.any():
+                out[moving] = move.swing.planar_path(times[moving] - move.lift_off)
             continue
         u = (times[after] - move.lift_off) / GRID
         last = len(move.path) - 1

@@ -171,8 +171,15 @@ class SwingTrajectory:
         return pose, velocity
 
     def planar_path(self, t: np.ndarray) -> np.ndarray:
-        """(K, 2) planar sole position at the times ``t`` (K,) since lift-off [m]."""
-        return self.sample(t)[0][:, :2]
+        """(K, 2) planar sole position at the times ``t`` (K,) since lift-off [m].
+
+        The ``xy`` of :meth:`sample`, in the same arithmetic, without the height, the yaw
+        and the velocities (the swing feed-forward asks for paths every MPC step).
+        """
+        s = min_jerk(np.clip(np.asarray(t, dtype=float) / self.planar_duration, 0.0, 1.0))
+        bump = np.sin(np.pi * s)
+        travel = self.end[:2] - self.start[:2]
+        return self.start[:2] + s[..., None] * travel + self.bow * bump[..., None] * self.lateral
 
     def T_world_swing(self, t: float) -> np.ndarray:
         """Swing-foot frame (sole centre on the sole plane) at time ``t`` [s], shape (4, 4)."""
