@@ -10,7 +10,7 @@ test on the CoM, as in the paper.
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
@@ -38,19 +38,12 @@ class World:
         data: Its data, reset to the ``stand`` keyframe.
         mocap_ids: Mocap index of each pedestrian, shape (K,).
         pedestrian_height: Cylinder height [m].
-        forcerange: The actuators' force limits when the world was made, shape (nu, 2)
-            [N or N·m]; a controller may narrow ``model.actuator_forcerange`` during a walk
-            (the ankle limiter, ``steprot/wholebody/ankle.py``), :meth:`reset` restores them.
     """
 
     model: mujoco.MjModel
     data: mujoco.MjData
     mocap_ids: np.ndarray
     pedestrian_height: float
-    forcerange: np.ndarray = field(init=False, repr=False)
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "forcerange", self.model.actuator_forcerange.copy())
 
     @property
     def n_pedestrians(self) -> int:
@@ -76,12 +69,7 @@ class World:
         self.data.mocap_pos[self.mocap_ids, 2] = 0.5 * self.pedestrian_height
 
     def reset(self) -> None:
-        """Reset the data to the ``stand`` keyframe, pedestrians parked far away.
-
-        The actuators' force limits are restored to those the world was made with
-        (:attr:`forcerange`).
-        """
-        self.model.actuator_forcerange[:] = self.forcerange
+        """Reset the data to the ``stand`` keyframe, pedestrians parked far away."""
         mujoco.mj_resetDataKeyframe(self.model, self.data, talos.stand_keyframe(self.model))
         self.set_pedestrian_xy(np.tile(PARKED_XY, (self.n_pedestrians, 1)))
         mujoco.mj_forward(self.model, self.data)

@@ -45,7 +45,6 @@ from steprot.mpc.plan import Footstep
 from steprot.mpc.settings import MPCSettings
 from steprot.sim import talos
 from steprot.sim.world import World
-from steprot.wholebody.ankle import AnkleTorqueLimit
 from steprot.wholebody.checks import Monitor, site_pose
 from steprot.wholebody.compensation import FootMove, SwingFeedforward
 from steprot.wholebody.feedback import DcmFeedback, stop_fade
@@ -134,11 +133,6 @@ class TalosPlant:
             tr.swing_compensation,
             mpc_settings.robot.omega,
             self.dt * np.arange(1, self.n_ik + 1),
-        )
-        self.ankle = (
-            None
-            if tr.ankle_cop_margin is None
-            else AnkleTorqueLimit(self.world, tr.ankle_cop_margin)
         )
         self.ik_ms: list[float] = []
         self.stops = 0  # stops on both feet
@@ -484,8 +478,6 @@ class TalosPlant:
             if self.disturbance is not None:
                 self.disturbance(data, time_s - (n_phys - 1 - j) * model.opt.timestep)
             mujoco.mj_step(model, data)
-            if self.ankle is not None:
-                self.ankle.update(data)
             self.monitor.after_physics(data, time_s)
         self.monitor.after_ik(data)
 

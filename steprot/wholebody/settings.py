@@ -64,9 +64,6 @@ class TrackingSettings:
             [s]; the sole then only descends (:class:`steprot.wholebody.swing.SwingTrajectory`).
         swing_compensation: ``κ`` [s²]: the contact CoP shift per swing-foot acceleration
             that a CoM offset cancels (:mod:`steprot.wholebody.compensation`); 0 disables it.
-        ankle_cop_margin: When set, the loaded ankles' pitch and roll torques are limited
-            at every physics step to what keeps each sole's CoP this far inside it [m]
-            (:mod:`steprot.wholebody.ankle`); None leaves the servos their own limits.
     """
 
     ik_rate: float = 250.0
@@ -79,7 +76,6 @@ class TrackingSettings:
     start_offset: float = 0.02
     touchdown_hold: float = 0.1
     swing_compensation: float = 0.006
-    ankle_cop_margin: float | None = None
 
     def __post_init__(self) -> None:
         owner = "TrackingSettings"
@@ -102,8 +98,6 @@ class TrackingSettings:
         _check(owner, "dcm_gain", self.dcm_gain, low=0.0, high=5.0)
         # 0.0076 s² measured (7.6 mm of CoP per m/s² of swing-foot acceleration).
         _check(owner, "swing_compensation", self.swing_compensation, low=0.0, high=0.05)
-        if self.ankle_cop_margin is not None:
-            _check(owner, "ankle_cop_margin", self.ankle_cop_margin, low=0.0, high=0.05)
 
     @property
     def physics_per_ik(self) -> int:
