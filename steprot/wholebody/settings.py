@@ -71,7 +71,7 @@ class TrackingSettings:
     double_support: float = 0.1
     swing_clearance: float = 0.02
     state_feedback: float = 0.1
-    dcm_gain: float = 0.2
+    dcm_gain: float = 0.4
     dcm_filter: float = 0.03
     start_offset: float = 0.02
     touchdown_hold: float = 0.1
