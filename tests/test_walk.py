@@ -119,6 +119,14 @@ def test_crossed_feet_are_reported(talos_world: World, stand_state) -> None:  # 
     assert monitor.min_gap < 0.0
 
 
+def test_ik_rate_must_fill_the_mpc_period(walk_runner: WalkRunner) -> None:
+    # 125 Hz divides the 500 Hz physics but gives 12.5 IK steps in a 0.1 s period: rounded,
+    # every period would be 0.096 s and the robot would drift behind its plan.
+    slow = WalkSettings(tracking=TrackingSettings(ik_rate=125.0))
+    with pytest.raises(ConfigError, match=r"ik_rate = 125 Hz does not give a whole number"):
+        walk_runner.run(dataclasses.replace(case(1.0, 0.3), walk=slow))
+
+
 def test_walk_settings_reject_bad_values() -> None:
     with pytest.raises(ConfigError, match=r"TrackingSettings.ik_rate = 300.0 Hz does not divide"):
         TrackingSettings(ik_rate=300.0)

@@ -1,6 +1,7 @@
 """Talos in MuJoCo as a plant of the shared loop: swing, stop, DCM feedback, IK, physics.
 
-One MPC period (τ = 0.1 s) of :meth:`TalosPlant.advance` runs, at three rates:
+One MPC period (τ = 0.1 s) of :meth:`TalosPlant.advance` runs, at three rates (the IK's is
+``ik_rate``, default 100 Hz):
 
 ======================  ======  ==========================================================
 stage                   rate    what
@@ -8,11 +9,11 @@ stage                   rate    what
 period setup            10 Hz   a stop on both feet when the executed plan has no step
                                 left; the CoM reference (the plan's jerk, or the stop's);
                                 the swing to the plan's next footstep
-CoM target              250 Hz  the reference as increments to the IK's own CoM, plus the
+CoM target              100 Hz  the reference as increments to the IK's own CoM, plus the
                                 DCM feedback ``−k (ξ_meas − ξ_ref)`` (low-passed)
-feet targets            250 Hz  the landed poses (a landing error blended in over the
+feet targets            100 Hz  the landed poses (a landing error blended in over the
                                 double support), the swing foot on its trajectory
-IK                      250 Hz  one Placo step (retried without velocity limits)
+IK                      100 Hz  one Placo step (retried without velocity limits)
 physics                 500 Hz  servo targets ramped between IK solutions, MuJoCo steps,
                                 contact checks
 landing                 10 Hz   at a step boundary the swing sole's measured pose becomes
@@ -36,7 +37,7 @@ import mujoco
 import numpy as np
 
 from steprot.crowd import Crowd
-from steprot.errors import SolverError
+from steprot.errors import ConfigError, SolverError
 from steprot.geometry.constraints import Side
 from steprot.geometry.rotation import wrap_angle
 from steprot.loop import Advance, Command, Event
@@ -127,6 +128,17 @@ class TalosPlant:
         tr = settings.tracking
         self.dt = 1.0 / tr.ik_rate
         self.n_ik = int(round(mpc_settings.sampling_time * tr.ik_rate))
+        if abs(self.n_ik - mpc_settings.sampling_time * tr.ik_rate) > 1e-6:
+            # A rounded count would make every period shorter or longer than the MPC's
+            # sampling time (12 steps of 8 ms at 125 Hz: 0.096 s), and the plant drift behind
+            # the plan it tracks.
+            raise ConfigError(
+                f"[walk.tracking] ik_rate = {tr.ik_rate:g} Hz does not give a whole number of "
+                f"IK steps in the MPC's sampling time {mpc_settings.sampling_time:g} s; with "
+                "0.1 s use e.g. 100 or 250 Hz",
+                field="ik_rate",
+                value=tr.ik_rate,
+            )
         self.swing_time = mpc_settings.step_duration - tr.double_support
         self.monitor = Monitor(model, settings.checks)
         self.feedforward = SwingFeedforward(
