@@ -2,7 +2,7 @@
 
 Example::
 
-    python scripts/bench_rtf.py --ik-rate 250 --repeat 3 [--profile]
+    python scripts/bench_rtf.py [--ik-rate HZ] --repeat 5 [--profile]
 
 Real-time factor = simulated time (settle + walk) / ``time.process_time()`` of the walk.
 """
@@ -26,18 +26,17 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser()
     p.add_argument("--crowd", type=int, default=17)
     p.add_argument("--duration", type=float, default=20.0)
-    p.add_argument("--ik-rate", type=float, default=250.0)
+    p.add_argument(
+        "--ik-rate", type=float, default=None, help="IK rate [Hz] (default: the scenario's)"
+    )
     p.add_argument("--repeat", type=int, default=3)
     p.add_argument("--profile", action="store_true")
     a = p.parse_args(argv)
     case = case_from_scenario(load_scenario("scenario_a"), crowd_id=a.crowd)
-    case = dataclasses.replace(
-        case,
-        duration=a.duration,
-        walk=dataclasses.replace(
-            case.walk, tracking=dataclasses.replace(case.walk.tracking, ik_rate=a.ik_rate)
-        ),
-    )
+    case = dataclasses.replace(case, duration=a.duration)
+    if a.ik_rate is not None:
+        tracking = dataclasses.replace(case.walk.tracking, ik_rate=a.ik_rate)
+        case = dataclasses.replace(case, walk=dataclasses.replace(case.walk, tracking=tracking))
     runner = WalkRunner()
     runner.run(dataclasses.replace(case, duration=0.8))  # compile the world, warm the caches
     if a.profile:
@@ -57,7 +56,8 @@ def main(argv: list[str] | None = None) -> int:
             f"wall RTF {result.realtime_factor:.2f}, "
             f"max step error {1e3 * result.max_step_position_error:.1f} mm"
         )
-    print(f"median CPU RTF {statistics.median(rtf):.2f} at {a.ik_rate:g} Hz IK")
+    ik_rate = case.walk.tracking.ik_rate
+    print(f"median CPU RTF {statistics.median(rtf):.2f} at {ik_rate:g} Hz IK")
     return 0
 
 

@@ -43,7 +43,8 @@ class TrackingSettings:
     """How the whole body tracks the MPC while it walks.
 
     Attributes:
-        ik_rate: IK (and servo target) rate [Hz]; must divide the 500 Hz physics rate.
+        ik_rate: IK (and servo target) rate [Hz]; must divide the 500 Hz physics rate and
+            give a whole number of IK steps per MPC period (0.1 s: 100, 250 or 500 Hz).
         lift_height: Swing sole height at mid-swing [m].
         double_support: Time both feet stay down around each step boundary [s], split
             evenly before and after it; the swing lasts the step duration minus this.
@@ -66,7 +67,7 @@ class TrackingSettings:
             that a CoM offset cancels (:mod:`steprot.wholebody.compensation`); 0 disables it.
     """
 
-    ik_rate: float = 250.0
+    ik_rate: float = 100.0
     lift_height: float = 0.05
     double_support: float = 0.1
     swing_clearance: float = 0.02
@@ -84,7 +85,7 @@ class TrackingSettings:
         if abs(ratio - round(ratio)) > 1e-9:
             raise ConfigError(
                 f"{owner}.ik_rate = {self.ik_rate!r} Hz does not divide the physics rate "
-                f"{PHYSICS_RATE:g} Hz; use e.g. 100, 125, 250 or 500",
+                f"{PHYSICS_RATE:g} Hz; use e.g. 100, 250 or 500",
                 field="ik_rate",
                 value=self.ik_rate,
             )
