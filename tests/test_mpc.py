@@ -534,6 +534,34 @@ def test_soft_pedestrian_fallback_keeps_balance_first():
         MPCSettings(fallback="dodge")
 
 
+def test_reduced_distance_fallback_plans_from_now_with_a_smaller_d():
+    """A pedestrian head-on 1.8 m ahead: no plan keeps D = 1 m; the ``reduced_distance``
+    fallback solves the same problem with D = 0.5 m, and its plan keeps that distance from the
+    pedestrian's predicted path. The step still counts as infeasible (its QP is D's)."""
+    state = np.zeros((2, 3))
+    state[1, 0] = 0.05
+    support = Footstep(np.zeros(2), 0.0, Side.RIGHT, (0.0, 0.0))
+    crowd = {"pedestrian_positions": [[1.8, 0.1]], "pedestrian_velocities": [[-0.5, 0.0]]}
+    paper = WalkingMPC(MPCSettings()).step(state, support, 0, (0.5, 0.0), **crowd)
+    assert not paper.feasible and not paper.executable
+    settings = MPCSettings(fallback="reduced_distance", fallback_distance=0.5)
+    closer = WalkingMPC(settings).step(state, support, 0, (0.5, 0.0), **crowd)
+    assert not closer.feasible and closer.relaxed and closer.executable
+    assert closer.iterates[-1].status is QPStatus.INFEASIBLE  # the step's own QP, D = 1 m
+    t = settings.sampling_time * np.arange(1, settings.horizon + 1)
+    path = np.array([1.8, 0.1]) + np.outer(t, [-0.5, 0.0])
+    distance = np.linalg.norm(closer.com[1:] - path, axis=1)
+    assert distance.min() >= 0.5 - TOL
+    assert distance.min() < 1.0  # it does come closer than D
+    # 0.8 m is not enough here: nothing new, as with the paper's fallback.
+    still = WalkingMPC(MPCSettings(fallback="reduced_distance", fallback_distance=0.8))
+    assert not still.step(state, support, 0, (0.5, 0.0), **crowd).executable
+    with pytest.raises(ConfigError, match=r"fallback_distance = 1\.2 m must be below"):
+        MPCSettings(fallback="reduced_distance", fallback_distance=1.2)
+    with pytest.raises(ConfigError, match="fallback_distance"):
+        MPCSettings(fallback_distance=0.0)
+
+
 def test_step_region_rows_are_safe_and_bind():
     """With Talos' derived step region the safe iterates keep every next foot inside the true
     (rotated, mirrored) region for their actual yaws; a fast sideways reference drives the

@@ -87,7 +87,8 @@ class LoopResult:
         infeasible_causes: Constraint family → infeasible QPs whose least relaxation relaxed
             it (:mod:`steprot.mpc.diagnosis`), most frequent first.
         initial_support: The support foot the plant started on.
-        relaxed_plans: MPC steps that executed a relaxed plan (soft pedestrian half-planes).
+        relaxed_plans: MPC steps that executed a relaxed plan (soft pedestrian half-planes, or
+            the reduced safety distance).
     """
 
     ticks: int

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import time
@@ -67,6 +68,14 @@ class WalkingMPC:
         self.builder = QPBuilder(self.settings)
         self.layout = self.builder.layout
         st = self.settings
+        # The reduced_distance fallback's QPs: the same problem with D = fallback_distance.
+        self._fallback_builder = (
+            QPBuilder(
+                dataclasses.replace(st, safety_distance=st.fallback_distance, fallback="last_plan")
+            )
+            if st.fallback == "reduced_distance"
+            else None
+        )
         self._sample_times = st.sampling_time * np.arange(1, st.horizon + 1)
         self._no_guess = np.zeros((st.horizon, 2))  # no pedestrian in view: nothing to linearise
         self.qp_observers: list[QPObserver] = []
@@ -182,6 +191,11 @@ class WalkingMPC:
         if solution is None and self.settings.fallback == "soft_pedestrians":
             solution = self._soft_solution()
             relaxed, plan_intervals = solution is not None, intervals
+        elif solution is None and self._fallback_builder is not None:
+            found_closer = self._closer_solution(problem, prep)
+            if found_closer is not None:
+                solution, plan_intervals = found_closer
+                relaxed = True
         if solution is not None:
             self._previous = (phase, solution, 0)
             plan_iterate = solution
@@ -263,6 +277,24 @@ class WalkingMPC:
         )
         return problem, prep
 
+    def _closer_solution(self, problem: _Problem, prep: float) -> tuple[Iterate, np.ndarray] | None:
+        """The step's Newton iterations again with D = ``fallback_distance``.
+
+        Their QPs are not the step's (its report and infeasibility count stay those of the
+        true D) and are not diagnosed. Returns the last solution found and its intervals.
+        """
+        assert self._fallback_builder is not None
+        iterate, solution, intervals = problem.iterate, None, problem.intervals
+        for i in range(self.settings.iterations):
+            _, used, found = self._newton_iteration(
+                problem, iterate, solution, i, prep, builder=self._fallback_builder
+            )
+            if found is None:
+                break
+            iterate = solution = found
+            intervals = used
+        return None if solution is None else (solution, intervals)
+
     def _newton_iteration(
         self,
         problem: _Problem,
@@ -270,14 +302,21 @@ class WalkingMPC:
         solution: Iterate | None,
         i: int,
         prep: float,
+        *,
+        builder: QPBuilder | None = None,
     ) -> tuple[IterateReport, np.ndarray, Iterate | None]:
         """Build and solve the QP of iteration ``i`` around ``iterate``.
+
+        ``builder`` (default: the MPC's own) builds the QP; another one's infeasible QPs
+        are not diagnosed.
 
         Returns:
             Its report, the rotation intervals it used and its solution (``None`` when the
             QP had none).
         """
         st = self.settings
+        own = builder is None
+        builder = self.builder if builder is None else builder
         t0 = time.perf_counter()
         # (19): the intervals follow the previous Newton iterate.
         intervals = self._intervals(problem.support.yaw, iterate.yaws) if i else problem.intervals
@@ -288,7 +327,7 @@ class WalkingMPC:
             guess = self.builder.com(x0, iterate)
         else:  # first call: extrapolate the CoM at the reference velocity (docs/design.md)
             guess = x0[:, 0] + self._sample_times[:, None] * problem.reference
-        qp = self._last_qp = self.builder.build(
+        qp = builder.build(
             problem.phase,
             x0,
             problem.support,
@@ -300,6 +339,8 @@ class WalkingMPC:
             problem.heading,
             first_step=problem.first_step,
         )
+        if own:
+            self._last_qp = qp
         t1 = time.perf_counter()
         warm_z = iterate.vector() if st.screening is not None else None
         result = solve(qp, st.solver, warm_start=warm_z, screening=st.screening)
@@ -307,7 +348,7 @@ class WalkingMPC:
         for observer in self.qp_observers:
             observer(qp, result)
         if result.status is not QPStatus.OPTIMAL or result.x is None:
-            causes, diagnosis_time = self._diagnose(qp, result.status)
+            causes, diagnosis_time = self._diagnose(qp, result.status) if own else ((), 0.0)
             report = IterateReport(
                 result.status,
                 build_time,

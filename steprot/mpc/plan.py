@@ -115,9 +115,10 @@ class Plan:
         iterates: One report per Newton iteration that ran.
         feasible: Whether at least one iterate gave a solution. When False, ``jerk`` and
             ``footsteps`` are the warm start and must not be executed, unless ``relaxed``.
-        relaxed: No QP was feasible, and the plan is the solution of the last one with its
-            pedestrian half-planes soft (every balance constraint kept): the fallback
-            ``"soft_pedestrians"`` of :class:`~steprot.mpc.settings.MPCSettings`.
+        relaxed: No QP was feasible, and the plan is a fallback's (every balance constraint
+            kept): the last QP with its pedestrian half-planes soft (``"soft_pedestrians"``)
+            or the step's QPs with the smaller safety distance ``fallback_distance``
+            (``"reduced_distance"``); see :class:`~steprot.mpc.settings.MPCSettings`.
     """
 
     time: float

@@ -16,7 +16,7 @@ from steprot.mpc.registry import check_solver
 
 Method = Literal["safe", "sqp"]
 METHODS: tuple[str, ...] = ("safe", "sqp")
-FALLBACKS: tuple[str, ...] = ("last_plan", "soft_pedestrians")
+FALLBACKS: tuple[str, ...] = ("last_plan", "soft_pedestrians", "reduced_distance")
 
 
 def _require_positive(obj: object, *names: str) -> None:
@@ -218,7 +218,12 @@ class MPCSettings:
             (the paper: nothing new; the robot keeps executing its last feasible plan, which
             stops it) or ``"soft_pedestrians"`` (the last QP solved again with its pedestrian
             half-planes soft and every balance constraint hard: a plan that keeps balance
-            first and gets as far from the crowd as that allows; :attr:`Plan.relaxed`).
+            first and gets as far from the crowd as that allows; :attr:`Plan.relaxed`) or
+            ``"reduced_distance"`` (the step's QPs solved again with the safety distance
+            lowered to ``fallback_distance``, every other constraint unchanged: a plan from
+            the current state that lets pedestrians come closer; :attr:`Plan.relaxed`).
+        fallback_distance: The safety distance of the ``"reduced_distance"`` fallback [m],
+            below ``safety_distance``.
         diagnose: Diagnose every infeasible QP (:func:`steprot.mpc.diagnosis.diagnose`, the
             least relaxation only: ≈ 0.7 ms, against ≈ 0.1 ms for a solve); the families it
             relaxes are the iterate report's ``causes``.
@@ -242,6 +247,7 @@ class MPCSettings:
     weights: Weights = field(default_factory=Weights)
     screening: float | None = None
     fallback: str = "last_plan"
+    fallback_distance: float = 0.8
     diagnose: bool = True
     step_lock: int = 0
     step_retarget: float | None = None
@@ -284,6 +290,16 @@ class MPCSettings:
                 f"{', '.join(FALLBACKS)}",
                 field="fallback",
                 value=self.fallback,
+            )
+        _require_positive(self, "fallback_distance")
+        if self.fallback == "reduced_distance" and self.fallback_distance >= self.safety_distance:
+            raise ConfigError(
+                f"MPCSettings.fallback_distance = {self.fallback_distance!r} m must be below "
+                f"safety_distance = {self.safety_distance!r} m for the reduced_distance "
+                "fallback (it is the distance kept when D cannot be): lower it, or choose "
+                "another fallback",
+                field="fallback_distance",
+                value=self.fallback_distance,
             )
         if self.method not in METHODS:
             raise ConfigError(

@@ -27,7 +27,9 @@ A scenario holds every parameter of a crowd experiment (paper §V, Tables I–II
     fov_radius = 4.0              # R [m]
     screening = false             # or a slack [m]: solve near-active rows first (quadprog gains)
     diagnose = true               # say which constraint families make an infeasible QP so
-    fallback = "last_plan"        # or "soft_pedestrians": balance-first relaxed plan
+    fallback = "last_plan"        # or "soft_pedestrians": balance-first relaxed plan, or
+                                  # "reduced_distance": the QP again with D = fallback_distance
+    fallback_distance = 0.8       # [m] D of the reduced_distance fallback (< safety_distance)
     step_lock = 0                 # samples before touchdown the swing target is frozen
     step_retarget = false         # or [m]: largest move of the swing target per MPC step
 

@@ -169,6 +169,7 @@ MPC_SCHEMA: dict[str, Check] = {
     "screening": as_optional_float,
     "diagnose": as_bool,
     "fallback": as_str,
+    "fallback_distance": as_float,
     "step_lock": as_int,
     "step_retarget": as_optional_float,
     "step_retarget_yaw": as_optional_float,

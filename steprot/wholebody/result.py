@@ -96,7 +96,8 @@ class WalkResult:
         infeasible_causes: Constraint family → infeasible QPs whose least relaxation relaxed
             it (:mod:`steprot.mpc.diagnosis`), most frequent first.
         max_abs_yaw: Largest |yaw| of a landed foot relative to the start heading [rad].
-        relaxed_plans: MPC steps that executed a relaxed plan (fallback ``soft_pedestrians``).
+        relaxed_plans: MPC steps that executed a relaxed plan (fallback ``soft_pedestrians`` or
+            ``reduced_distance``).
         stops: Times the robot stopped on both feet (its executed plan had no step left).
         standing_s: Time spent standing in those stops [s].
         tightest_joint: Joint that came closest to a position limit.
