@@ -254,9 +254,13 @@ def test_live_view_in_browser(browser: Any, walk_runner: WalkRunner) -> None:
         time.sleep(1.0)
         assert viewer.sim_time == paused_at
         page.get_by_role("button", name="Step").click()
-        wait_for(lambda: viewer.sim_time > paused_at, 10.0, "a single step")
+        # One MPC step (0.1 s of sim), however slowly a loaded machine runs it; then it holds.
+        wait_for(lambda: viewer.sim_time >= paused_at + 0.09, 20.0, "a single step")
         time.sleep(0.5)
-        assert viewer.sim_time == pytest.approx(paused_at + 0.1, abs=0.02)
+        stepped = viewer.sim_time
+        assert stepped == pytest.approx(paused_at + 0.1, abs=0.02)
+        time.sleep(0.5)
+        assert viewer.sim_time == stepped
 
         # The browser really draws them: the robot is there (non-blank pixels), and with the
         # robot hidden the footsteps seen from above show their colour and disappear when
