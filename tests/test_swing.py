@@ -138,3 +138,28 @@ def test_planar_path_matches_the_poses_also_retargeted(swing: SwingTrajectory) -
     for trajectory in (swing, moved):
         expected = np.array([trajectory.pose_at(float(time))[:2] for time in t])
         np.testing.assert_allclose(trajectory.planar_path(t), expected, atol=1e-12)
+
+
+def test_slip_correction_puts_the_swing_foot_where_the_world_wants_it() -> None:
+    """Seen from the IK's stance sole (held at its landed pose L), a corrected target sits
+    where the world target sits from the real stance sole M, for any slip within the limits;
+    beyond them the slip is clipped."""
+    import math
+
+    from steprot.wholebody.plant import slip_correction
+    from steprot.wholebody.swing import pose_matrix
+
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        landed = np.array([*rng.uniform(-2.0, 2.0, 2), rng.uniform(-math.pi, math.pi)])
+        measured = landed + np.array([*rng.uniform(-0.03, 0.03, 2), rng.uniform(-0.08, 0.08)])
+        world = pose_matrix(*rng.uniform(-2.0, 2.0, 2), 0.05, rng.uniform(-math.pi, math.pi))
+        corrected = slip_correction(landed, measured) @ world
+        from_ik = np.linalg.inv(pose_matrix(landed[0], landed[1], 0.0, landed[2])) @ corrected
+        from_real = np.linalg.inv(pose_matrix(measured[0], measured[1], 0.0, measured[2])) @ world
+        np.testing.assert_allclose(from_ik, from_real, atol=1e-12)
+    landed = np.array([0.3, -0.1, 0.2])
+    far = slip_correction(landed, landed + [0.2, 0.0, math.radians(12.0)])
+    limit = slip_correction(landed, landed + [0.05, 0.0, math.radians(5.0)])
+    np.testing.assert_allclose(far, limit, atol=1e-12)
+    np.testing.assert_allclose(slip_correction(landed, landed), np.eye(4), atol=1e-12)

@@ -62,6 +62,33 @@ from steprot.wholebody.swing import (
 )
 
 _SLIP_LIMIT = math.radians(5.0)  # [rad] largest stance-sole yaw slip compensated
+_SHIFT_LIMIT = 0.05  # [m] largest stance-sole planar shift compensated
+
+
+def slip_correction(
+    landed: np.ndarray,
+    measured: np.ndarray,
+    yaw_limit: float = _SLIP_LIMIT,
+    shift_limit: float = _SHIFT_LIMIT,
+) -> np.ndarray:
+    """(4, 4) planar transform taking world targets into the IK's world, ``L M⁻¹``.
+
+    The IK holds the stance sole at its landed pose ``L`` (x, y, yaw) while the real sole
+    is at ``M``: the robot stands, as a rigid body on its stance foot, ``M L⁻¹`` away from
+    the IK's solution. A target ``W`` given to the IK as ``L M⁻¹ W`` is reached at ``W``.
+    The slip ``M`` relative to ``L`` is limited to ``yaw_limit`` [rad] and its shift of the
+    sole centre to ``shift_limit`` [m].
+    """
+    x, y, yaw = (float(v) for v in landed[:3])
+    slip = max(-yaw_limit, min(yaw_limit, float(wrap_angle(measured[2] - yaw))))
+    dx, dy = float(measured[0]) - x, float(measured[1]) - y
+    shift = math.hypot(dx, dy)
+    if shift > shift_limit:
+        dx, dy = dx * shift_limit / shift, dy * shift_limit / shift
+    T_landed = pose_matrix(x, y, 0.0, yaw)
+    T_measured = pose_matrix(x + dx, y + dy, 0.0, yaw + slip)
+    return T_landed @ np.linalg.inv(T_measured)
+
 
 Disturbance = Callable[[mujoco.MjData, float], None]
 """Called before every physics step with ``(data, t)``, e.g. to push the robot."""
@@ -294,33 +321,25 @@ class TalosPlant:
         return None
 
     def _slip(self, stance: Side) -> np.ndarray | None:
-        """Where the IK's world is, seen from the stance sole that turned since it landed.
+        """Where the IK's world is, seen from the stance sole that slipped since it landed.
 
         The IK keeps the stance foot at its landed pose (a hard task) while the real sole
-        may turn on the floor under the swing leg's reaction (3° in a 30° swing, measured);
-        the IK's solution then puts the swing foot off its world target by that much. The
-        swing target is turned about the stance sole by the yaw the sole has slipped, so
-        that it lands where the plan put it. Only a flat sole's yaw counts (a sole rolling on
-        an edge moves its frame without slipping), at most ``_SLIP_LIMIT``.
+        may turn and slide on the floor under the swing leg's reaction (3° in a 30° swing,
+        measured; 5° and 14–26 mm before landings 2–3 cm off); the IK's solution then puts
+        the swing foot off its world target by as much. The swing target is moved by
+        :func:`slip_correction` (the sole's measured planar pose against its landed one), so
+        that it lands where the plan put it. Only a flat sole counts (a sole rolling on an
+        edge moves its frame without slipping).
         """
         data, site = self.world.data, self.sites[stance]
         if data.site_xpos[site, 2] > 0.003 or data.site_xmat[site, 8] < math.cos(math.radians(2.0)):
             return None
-        slip = float(wrap_angle(site_pose(data, site)[2] - self.landed[stance][2]))
-        if abs(slip) < 1e-4:
+        measured, landed = site_pose(data, site), self.landed[stance]
+        if abs(float(wrap_angle(measured[2] - landed[2]))) < 1e-4 and (
+            math.hypot(measured[0] - landed[0], measured[1] - landed[1]) < 1e-4
+        ):
             return None
-        slip = max(-_SLIP_LIMIT, min(_SLIP_LIMIT, slip))
-        x, y = self.landed[stance][:2]
-        # T = Trans(s) Rot(-slip) Trans(-s): the IK's world turned back about the stance sole.
-        c, s = math.cos(-slip), math.sin(-slip)
-        return np.array(
-            [
-                [c, -s, 0.0, x - c * x + s * y],
-                [s, c, 0.0, y - s * x - c * y],
-                [0.0, 0.0, 1.0, 0.0],
-                [0.0, 0.0, 0.0, 1.0],
-            ]
-        )
+        return slip_correction(landed, measured)
 
     def _com_target(
         self,
