@@ -347,6 +347,38 @@ def test_walk_all_crowds_json(tmp_path, capsys) -> None:  # type: ignore[no-unty
     assert summary["median_distance_m"] == pytest.approx(
         float(np.median([r["distance_m"] for r in out["runs"]]))
     )
+    assert summary["relaxed_plans"] == sum(r["relaxed_plans"] for r in out["runs"])
+
+
+def test_walk_summary_says_when_the_fallback_replanned() -> None:
+    """The words of ``steprot walk`` count the steps that ran a fallback's relaxed plan."""
+    from steprot.apps.crowds import describe_walk
+
+    walk = {
+        "duration": 20.0,
+        "case": "crowd 3",
+        "steps": 24,
+        "distance_m": 4.1,
+        "path_length_m": 4.6,
+        "max_abs_yaw_deg": 60.0,
+        "stops": 0,
+        "standing_s": 0.0,
+        "qps": 200,
+        "infeasible_qps": 12,
+        "infeasible_causes": {"pedestrians": 12},
+        "relaxed_plans": 9,
+        "min_pedestrian_distance_m": 0.84,
+        "pedestrian_collisions": 1,
+        "passed": True,
+        "fell": False,
+        "foot_crossings": 0,
+        "max_step_position_error_m": 0.004,
+        "max_step_yaw_error_deg": 0.4,
+        "event": "",
+    }
+    text = describe_walk(walk, safety_distance=1.0)
+    assert "12 of 200 QPs were infeasible (pedestrians 12), 9 of those steps ran" in text
+    assert "relaxed plan" not in describe_walk({**walk, "relaxed_plans": 0}, safety_distance=1.0)
 
 
 def test_executability_sweep_runs_with_the_scenarios_navigator(capsys, tmp_path) -> None:  # type: ignore[no-untyped-def]

@@ -100,8 +100,9 @@ def crowd_summary(runs: Sequence[dict[str, Any]]) -> dict[str, Any]:
     no pedestrian within ``D``), ``median_infeasible_share`` (infeasible QPs over QPs, the
     median walk), ``median_distance_m`` (CoM start to end), ``median_max_abs_yaw_deg``
     (rotation used), ``worst_step_position_error_m``, ``worst_step_yaw_error_deg``,
-    ``median_stops``, ``median_standing_s``, ``median_cpu_realtime_factor`` and
-    ``infeasible_causes`` (each constraint family's infeasible QPs, summed).
+    ``median_stops``, ``median_standing_s``, ``median_cpu_realtime_factor``,
+    ``infeasible_causes`` (each constraint family's infeasible QPs, summed) and
+    ``relaxed_plans`` (MPC steps that executed a fallback's relaxed plan, summed).
     """
     n = len(runs)
     causes: dict[str, int] = {}
@@ -130,6 +131,7 @@ def crowd_summary(runs: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "median_standing_s": _median(r["standing_s"] for r in runs),
         "median_cpu_realtime_factor": _median(r["cpu_realtime_factor"] for r in runs),
         "infeasible_causes": dict(sorted(causes.items(), key=lambda kv: -kv[1])),
+        "relaxed_plans": sum(int(r.get("relaxed_plans", 0)) for r in runs),
     }
 
 
@@ -144,7 +146,12 @@ def describe_walk(summary: dict[str, Any], *, safety_distance: float) -> str:
         f"feet turned up to {s['max_abs_yaw_deg']:.0f}° from the start heading.",
         f"It stopped on both feet {s['stops']} time{'s' * (s['stops'] != 1)} "
         f"({s['standing_s']:.1f} s standing); {infeasible} of {qps} QPs were infeasible"
-        + (f" ({causes})." if causes else "."),
+        + (f" ({causes})" if causes else "")
+        + (
+            f", {s['relaxed_plans']} of those steps ran the fallback's relaxed plan."
+            if s.get("relaxed_plans")
+            else "."
+        ),
     ]
     if math.isfinite(s["min_pedestrian_distance_m"]):
         collided = int(s["pedestrian_collisions"])
