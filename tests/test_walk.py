@@ -127,6 +127,24 @@ def test_ik_rate_must_fill_the_mpc_period(walk_runner: WalkRunner) -> None:
         walk_runner.run(dataclasses.replace(case(1.0, 0.3), walk=slow))
 
 
+def test_a_scenario_chooses_the_walks_mpc_settings(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """``[walk.mpc]`` of a scenario wins over ``wholebody.toml`` for the walk only: the walk
+    keeps the paper's fallback there while the reduced experiments never see the table."""
+    scene = (load_scenario("scenario_a").source or "").read_text()  # type: ignore[union-attr]
+    default = case_from_scenario(load_scenario("scenario_a"))
+    assert default.mpc.fallback == "reduced_distance"  # robots/talos/wholebody.toml
+    path = tmp_path / "paper_fallback.toml"
+    path.write_text(scene + '\n[walk.mpc]\nfallback = "last_plan"\nstep_lock = 3\n')
+    scenario = load_scenario(path)
+    walk = case_from_scenario(scenario)
+    assert (walk.mpc.fallback, walk.mpc.step_lock) == ("last_plan", 3)
+    assert walk.mpc.step_retarget == default.mpc.step_retarget  # the rest of wholebody.toml
+    assert scenario.mpc.fallback == "last_plan" and scenario.mpc.step_lock == 0  # reduced
+    path.write_text(scene + "\n[walk.mpc]\nstep_locks = 3\n")
+    with pytest.raises(ConfigError, match=r"unknown key walk\.mpc\.step_locks .* step_lock"):
+        case_from_scenario(load_scenario(path))
+
+
 def test_walk_settings_reject_bad_values() -> None:
     with pytest.raises(ConfigError, match=r"TrackingSettings.ik_rate = 300.0 Hz does not divide"):
         TrackingSettings(ik_rate=300.0)

@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import sys
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -37,6 +38,10 @@ limits of the walk (``[reference]``)."""
 _REFERENCE_KEYS = {"forward", "backward", "lateral"}
 
 
+_MPC_KEYS = {f.name for f in dataclasses.fields(MPCSettings)} - {"robot", "weights"}
+"""MPCSettings fields a table of MPC overrides may set (``wholebody.toml``, ``[walk.mpc]``)."""
+
+
 def _overrides(path: Path = WHOLEBODY_FILE) -> dict[str, dict[str, Any]]:
     """The ``[robot]``, ``[mpc]`` and ``[reference]`` tables of ``wholebody.toml``, checked."""
     if not path.is_file():
@@ -45,7 +50,7 @@ def _overrides(path: Path = WHOLEBODY_FILE) -> dict[str, dict[str, Any]]:
         data = tomllib.load(f)
     valid = {
         "robot": {f.name for f in dataclasses.fields(RobotParams)},
-        "mpc": {f.name for f in dataclasses.fields(MPCSettings)} - {"robot", "weights"},
+        "mpc": _MPC_KEYS,
         "reference": _REFERENCE_KEYS,
     }
     out: dict[str, dict[str, Any]] = {}
@@ -83,7 +88,9 @@ def talos_robot(base: RobotParams | None = None) -> RobotParams:
     return dataclasses.replace(base, **_overrides()["robot"])
 
 
-def talos_mpc(base: MPCSettings | None = None) -> MPCSettings:
+def talos_mpc(
+    base: MPCSettings | None = None, walk_mpc: Mapping[str, Any] | None = None
+) -> MPCSettings:
     """``base`` (default: the paper's settings) for the whole-body walk of Talos.
 
     The robot is the Talos profile with the whole-body overrides (:func:`talos_robot`). A
@@ -91,11 +98,35 @@ def talos_mpc(base: MPCSettings | None = None) -> MPCSettings:
     ``[robot] profile = "talos"``) keeps that robot's values, its scenario overrides
     included, except the keys of ``wholebody.toml``'s ``[robot]`` (the effective sole),
     which are applied on top; any other robot (e.g. Table I's) is replaced. The ``[mpc]``
-    overrides of ``wholebody.toml`` (step lock, retarget limits) are applied on top too.
+    overrides of ``wholebody.toml`` (step lock, retarget limits, fallback) are applied on top
+    too, and last ``walk_mpc``, a scenario's ``[walk.mpc]`` table: MPCSettings fields (in
+    their own units, ``dtheta`` in radians) for the walk only.
+
+    Raises:
+        ConfigError: ``walk_mpc`` has a key that is not such a field (the valid ones are
+            listed) or a bad value.
     """
     base = base or MPCSettings()
     robot = talos_robot(base.robot if base.robot.name == TALOS_PROFILE else None)
-    return dataclasses.replace(base, robot=robot, **_overrides()["mpc"])
+    own = walk_mpc_overrides(walk_mpc)
+    return dataclasses.replace(base, robot=robot, **{**_overrides()["mpc"], **own})
+
+
+def walk_mpc_overrides(table: Mapping[str, Any] | None) -> dict[str, Any]:
+    """A scenario's ``[walk.mpc]`` table, its keys checked against the MPCSettings fields.
+
+    Raises:
+        ConfigError: A key that is not such a field (the valid ones are listed).
+    """
+    own = dict(table or {})
+    unknown = sorted(set(own) - _MPC_KEYS)
+    if unknown:
+        raise ConfigError(
+            f"unknown key walk.mpc.{unknown[0]} in [walk.mpc]; valid keys: "
+            + ", ".join(sorted(_MPC_KEYS)),
+            field=f"walk.mpc.{unknown[0]}",
+        )
+    return own
 
 
 def reference_limits(settings: MPCSettings, path: Path = WHOLEBODY_FILE) -> ReferenceLimits:

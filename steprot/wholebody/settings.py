@@ -209,7 +209,8 @@ def walk_settings(table: Mapping[str, Any] | None = None) -> WalkSettings:
 
     The table holds the sub-tables ``tracking``, ``stop`` and ``checks``, each with the
     fields of :class:`TrackingSettings`, :class:`StopSettings` and :class:`CheckThresholds`
-    (``step_yaw_tolerance_deg`` in degrees).
+    (``step_yaw_tolerance_deg`` in degrees). A ``mpc`` sub-table (MPC settings of the walk
+    only) is allowed and left to :func:`steprot.wholebody.profile.talos_mpc`.
 
     Args:
         table: Raw ``[walk]`` table (``Scenario.walk``); ``None`` or empty for defaults.
@@ -222,11 +223,11 @@ def walk_settings(table: Mapping[str, Any] | None = None) -> WalkSettings:
             naming ``walk.<table>.<key>``.
     """
     data = dict(table or {})
-    unknown = sorted(set(data) - set(_TABLES))
+    unknown = sorted(set(data) - set(_TABLES) - {"mpc"})
     if unknown:
         raise ConfigError(
             f"unknown table walk.{unknown[0]} in [walk]; valid: "
-            + ", ".join(f"[walk.{name}]" for name in _TABLES),
+            + ", ".join(f"[walk.{name}]" for name in (*_TABLES, "mpc")),
             field=f"walk.{unknown[0]}",
         )
     parts = {}
