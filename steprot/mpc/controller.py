@@ -53,6 +53,15 @@ class _Problem(NamedTuple):
     heading: np.ndarray  # (2,) velocity the feet align with [m/s]
 
 
+class _Newton(NamedTuple):
+    """What a step's Newton iterations gave."""
+
+    reports: list[IterateReport]
+    solution: Iterate | None  # the last iterate whose QP had a solution
+    intervals: np.ndarray  # its rotation intervals, else those of the last QP tried
+    iterate: Iterate  # the last iterate the QPs were built around
+
+
 class WalkingMPC:
     """Walking MPC choosing CoM jerks, footstep positions and yaws (paper §IV).
 
@@ -176,26 +185,18 @@ class WalkingMPC:
             pedestrian_velocities,
             heading,
         )
-        iterate, intervals = problem.iterate, problem.intervals
-        reports: list[IterateReport] = []
-        solution: Iterate | None = None
-        for i in range(self.settings.iterations):
-            report, intervals, found = self._newton_iteration(problem, iterate, solution, i, prep)
-            reports.append(report)
-            if found is None:
-                log.debug("MPC at t=%.2f: QP %s", time_s, report.status.value)
-                break
-            iterate = solution = found
-            plan_intervals = intervals
+        newton = self._newton_loop(problem, prep, time_s)
+        solution, plan_intervals = newton.solution, newton.intervals
         relaxed = False
         if solution is None and self.settings.fallback == "soft_pedestrians":
             solution = self._soft_solution()
-            relaxed, plan_intervals = solution is not None, intervals
+            relaxed = solution is not None
         elif solution is None and self._fallback_builder is not None:
-            found_closer = self._closer_solution(problem, prep)
-            if found_closer is not None:
-                solution, plan_intervals = found_closer
-                relaxed = True
+            # The same iterations with D = fallback_distance. Their QPs are not the step's:
+            # its reports (the infeasibility count, the diagnosis) stay those of the true D.
+            closer = self._newton_loop(problem, prep, time_s, builder=self._fallback_builder)
+            if closer.solution is not None:
+                solution, plan_intervals, relaxed = closer.solution, closer.intervals, True
         if solution is not None:
             self._previous = (phase, solution, 0)
             plan_iterate = solution
@@ -203,7 +204,7 @@ class WalkingMPC:
             if self._previous is not None:
                 p0, old, age = self._previous
                 self._previous = (p0, old, age + 1)
-            plan_iterate, plan_intervals = iterate, intervals
+            plan_iterate = newton.iterate
         return self._plan(
             time_s,
             phase,
@@ -211,7 +212,7 @@ class WalkingMPC:
             problem.support,
             plan_iterate,
             plan_intervals,
-            reports,
+            newton.reports,
             solution is not None and not relaxed,
             relaxed,
         )
@@ -277,23 +278,28 @@ class WalkingMPC:
         )
         return problem, prep
 
-    def _closer_solution(self, problem: _Problem, prep: float) -> tuple[Iterate, np.ndarray] | None:
-        """The step's Newton iterations again with D = ``fallback_distance``.
+    def _newton_loop(
+        self, problem: _Problem, prep: float, time_s: float, builder: QPBuilder | None = None
+    ) -> _Newton:
+        """The step's I Newton iterations; an infeasible or failed QP ends them.
 
-        Their QPs are not the step's (its report and infeasibility count stay those of the
-        true D) and are not diagnosed. Returns the last solution found and its intervals.
+        ``builder`` (default: the MPC's own) builds the QPs, see :meth:`_newton_iteration`.
         """
-        assert self._fallback_builder is not None
-        iterate, solution, intervals = problem.iterate, None, problem.intervals
+        iterate, intervals = problem.iterate, problem.intervals
+        reports: list[IterateReport] = []
+        solution: Iterate | None = None
+        solved = intervals
         for i in range(self.settings.iterations):
-            _, used, found = self._newton_iteration(
-                problem, iterate, solution, i, prep, builder=self._fallback_builder
+            report, intervals, found = self._newton_iteration(
+                problem, iterate, solution, i, prep, builder=builder
             )
+            reports.append(report)
             if found is None:
+                log.debug("MPC at t=%.2f: QP %s", time_s, report.status.value)
                 break
             iterate = solution = found
-            intervals = used
-        return None if solution is None else (solution, intervals)
+            solved = intervals
+        return _Newton(reports, solution, solved if solution is not None else intervals, iterate)
 
     def _newton_iteration(
         self,
