@@ -141,7 +141,12 @@ def test_a_scenario_chooses_the_walks_mpc_settings(tmp_path) -> None:  # type: i
     assert walk.mpc.step_retarget == default.mpc.step_retarget  # the rest of wholebody.toml
     assert scenario.mpc.fallback == "last_plan" and scenario.mpc.step_lock == 0  # reduced
     path.write_text(scene + "\n[walk.mpc]\nstep_locks = 3\n")
-    with pytest.raises(ConfigError, match=r"unknown key walk\.mpc\.step_locks .* step_lock"):
+    with pytest.raises(ConfigError, match=r"unknown key 'walk\.mpc\.step_locks'.* step_lock"):
+        case_from_scenario(load_scenario(path))
+    path.write_text(scene + "\n[walk.mpc]\ndtheta_deg = 15.0\n")  # [mpc]'s keys and units
+    assert case_from_scenario(load_scenario(path)).mpc.dtheta == pytest.approx(math.radians(15))
+    path.write_text(scene + "\n[walk]\nmpc = 3\n")
+    with pytest.raises(ConfigError, match=r"walk\.mpc = 3 is invalid: expected a table"):
         case_from_scenario(load_scenario(path))
 
 

@@ -13,6 +13,7 @@ settings themselves come from a scenario's ``[walk]`` table
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import sys
 from collections.abc import Mapping
@@ -30,6 +31,7 @@ from steprot.errors import ConfigError
 from steprot.loop import ReferenceLimits
 from steprot.mpc.settings import MPCSettings, RobotParams
 from steprot.scenario import load_robot_profile
+from steprot.scenario.values import MPC_SCHEMA, as_table, build_config, parse_table
 
 TALOS_PROFILE = "talos"
 WHOLEBODY_FILE = robot_dir(TALOS_PROFILE) / "wholebody.toml"
@@ -38,8 +40,8 @@ limits of the walk (``[reference]``)."""
 _REFERENCE_KEYS = {"forward", "backward", "lateral"}
 
 
-_MPC_KEYS = {f.name for f in dataclasses.fields(MPCSettings)} - {"robot", "weights"}
-"""MPCSettings fields a table of MPC overrides may set (``wholebody.toml``, ``[walk.mpc]``)."""
+_WALK_MPC_SCHEMA = {k: check for k, check in MPC_SCHEMA.items() if k != "weights"}
+"""A scenario's ``[walk.mpc]``: the keys of its ``[mpc]``, the objective weights excepted."""
 
 
 def _overrides(path: Path = WHOLEBODY_FILE) -> dict[str, dict[str, Any]]:
@@ -50,7 +52,7 @@ def _overrides(path: Path = WHOLEBODY_FILE) -> dict[str, dict[str, Any]]:
         data = tomllib.load(f)
     valid = {
         "robot": {f.name for f in dataclasses.fields(RobotParams)},
-        "mpc": _MPC_KEYS,
+        "mpc": {f.name for f in dataclasses.fields(MPCSettings)} - {"robot", "weights"},
         "reference": _REFERENCE_KEYS,
     }
     out: dict[str, dict[str, Any]] = {}
@@ -99,34 +101,34 @@ def talos_mpc(
     included, except the keys of ``wholebody.toml``'s ``[robot]`` (the effective sole),
     which are applied on top; any other robot (e.g. Table I's) is replaced. The ``[mpc]``
     overrides of ``wholebody.toml`` (step lock, retarget limits, fallback) are applied on top
-    too, and last ``walk_mpc``, a scenario's ``[walk.mpc]`` table: MPCSettings fields (in
-    their own units, ``dtheta`` in radians) for the walk only.
-
-    Raises:
-        ConfigError: ``walk_mpc`` has a key that is not such a field (the valid ones are
-            listed) or a bad value.
+    too, and last ``walk_mpc``, a scenario's ``[walk.mpc]`` table (:func:`with_walk_mpc`).
     """
     base = base or MPCSettings()
     robot = talos_robot(base.robot if base.robot.name == TALOS_PROFILE else None)
-    own = walk_mpc_overrides(walk_mpc)
-    return dataclasses.replace(base, robot=robot, **{**_overrides()["mpc"], **own})
+    return with_walk_mpc(dataclasses.replace(base, robot=robot, **_overrides()["mpc"]), walk_mpc)
 
 
-def walk_mpc_overrides(table: Mapping[str, Any] | None) -> dict[str, Any]:
-    """A scenario's ``[walk.mpc]`` table, its keys checked against the MPCSettings fields.
+def with_walk_mpc(settings: MPCSettings, table: Any) -> MPCSettings:
+    """``settings`` with a scenario's ``[walk.mpc]`` table applied (``None``: unchanged).
+
+    The table takes the keys of a scenario's ``[mpc]`` (``dtheta_deg`` in degrees), the
+    weights excepted, for the whole-body walk only: the reduced experiments never read it.
 
     Raises:
-        ConfigError: A key that is not such a field (the valid ones are listed).
+        ConfigError: Not a table, an unknown key (the valid ones are listed) or a bad value,
+            naming ``walk.mpc.<key>``.
     """
-    own = dict(table or {})
-    unknown = sorted(set(own) - _MPC_KEYS)
-    if unknown:
-        raise ConfigError(
-            f"unknown key walk.mpc.{unknown[0]} in [walk.mpc]; valid keys: "
-            + ", ".join(sorted(_MPC_KEYS)),
-            field=f"walk.mpc.{unknown[0]}",
-        )
-    return own
+    if table is None:
+        return settings
+    kw = parse_table("walk.mpc", as_table("walk.mpc", table), _WALK_MPC_SCHEMA)
+    if "dtheta_deg" in kw:
+        kw["dtheta"] = math.radians(kw.pop("dtheta_deg"))
+    return build_config(
+        "walk.mpc",
+        functools.partial(dataclasses.replace, settings),
+        kw,
+        renamed={"dtheta": "dtheta_deg"},
+    )
 
 
 def reference_limits(settings: MPCSettings, path: Path = WHOLEBODY_FILE) -> ReferenceLimits:

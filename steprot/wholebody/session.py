@@ -32,7 +32,7 @@ from steprot.sim.reduced import VIOLATION_TOLERANCE
 from steprot.sim.world import World, build_world
 from steprot.wholebody.ik import WholeBodyIK
 from steprot.wholebody.plant import Disturbance, FrameObserver, TalosPlant
-from steprot.wholebody.profile import reference_limits, talos_mpc, walk_mpc_overrides
+from steprot.wholebody.profile import reference_limits, talos_mpc, with_walk_mpc
 from steprot.wholebody.result import LandedStep, WalkOutcome, WalkResult
 from steprot.wholebody.settings import WalkSettings, walk_settings
 
@@ -123,7 +123,7 @@ def case_from_scenario(
     if robot_profile == "talos":
         mpc = talos_mpc(mpc, scenario.walk.get("mpc"))
     elif robot_profile is None:
-        mpc = dataclasses.replace(mpc, **walk_mpc_overrides(scenario.walk.get("mpc")))
+        mpc = with_walk_mpc(mpc, scenario.walk.get("mpc"))
     else:
         raise ConfigError(
             f"robot profile {robot_profile!r} is not walkable; valid: talos",
