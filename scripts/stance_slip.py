@@ -27,7 +27,7 @@ _LIFTED = 1e-4  # [m] a sole target above the floor by more than this is a swing
 
 def stance_slip(path: str, before_end: float) -> tuple[float, float, float]:
     """(largest slip [deg], first time above 5° [s] or nan, end of the log [s])."""
-    log = np.load(path, allow_pickle=True)
+    log = np.load(path)
     t, feet, targets = log["t"], log["feet"], log["feet_ref"]
     down = targets[:, :, 2] <= _LIFTED  # (T, 2): target on the floor, by side
     single = (down.sum(axis=1) == 1) & (t < t[-1] - before_end)

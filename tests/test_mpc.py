@@ -13,6 +13,7 @@ from steprot.geometry.constraints import (
     rectangle_margin,
 )
 from steprot.mpc.controller import WalkingMPC
+from steprot.mpc.layout import Iterate, Support
 from steprot.mpc.plan import Footstep, QPStatus, Violations
 from steprot.mpc.settings import MPCSettings
 from steprot.mpc.solvers import solve
@@ -504,30 +505,40 @@ def test_capture_margin_keeps_the_terminal_capture_point_inside():
     assert margins[0.0] < 0.03  # without it the plan does use the edge zone
 
 
+def _head_on(ahead: float) -> tuple[np.ndarray, Footstep, dict[str, list[list[float]]]]:
+    """A pedestrian walking at 0.5 m/s towards a robot ``ahead`` [m] in front of it, 5 cm
+    beside its line: (state, support, crowd), checked to leave the paper's MPC no plan."""
+    state = np.zeros((2, 3))
+    state[1, 0] = 0.05
+    support = Footstep(np.zeros(2), 0.0, Side.RIGHT, (0.0, 0.0))
+    crowd = {"pedestrian_positions": [[ahead, 0.1]], "pedestrian_velocities": [[-0.5, 0.0]]}
+    paper = WalkingMPC(MPCSettings()).step(state, support, 0, (0.5, 0.0), **crowd)
+    assert not paper.feasible and not paper.executable
+    return state, support, crowd
+
+
+def _balance_violation(mpc: WalkingMPC, plan, state: np.ndarray, support: Footstep) -> float:  # type: ignore[no-untyped-def]
+    """Largest violation of the true balance and footstep constraints by a plan [m]."""
+    it = Iterate(
+        plan.jerk,
+        np.array([f.position for f in plan.footsteps[1:]]),
+        np.array([f.yaw for f in plan.footsteps[1:]]),
+    )
+    sup = Support(support.position, support.yaw, int(support.side))
+    return mpc.violations(state, sup, it, 0).max
+
+
 def test_soft_pedestrian_fallback_keeps_balance_first():
     """A pedestrian walking head-on 1.5 m ahead: every QP is infeasible; the fallback
     ``soft_pedestrians`` gives an executable plan that satisfies every true balance and
     footstep constraint and steps out of the pedestrian's line, where the paper's fallback
     has nothing new to execute."""
-    state = np.zeros((2, 3))
-    state[1, 0] = 0.05
-    support = Footstep(np.zeros(2), 0.0, Side.RIGHT, (0.0, 0.0))
-    crowd = {"pedestrian_positions": [[1.5, 0.1]], "pedestrian_velocities": [[-0.5, 0.0]]}
-    paper = WalkingMPC(MPCSettings()).step(state, support, 0, (0.5, 0.0), **crowd)
-    assert not paper.feasible and not paper.executable
+    state, support, crowd = _head_on(1.5)
     mpc = WalkingMPC(MPCSettings(fallback="soft_pedestrians"))
     soft = mpc.step(state, support, 0, (0.5, 0.0), **crowd)
     assert not soft.feasible and soft.relaxed and soft.executable
     assert soft.iterates[-1].status is QPStatus.INFEASIBLE  # the hard QP, as it was
-    from steprot.mpc.layout import Iterate, Support
-
-    it = Iterate(
-        soft.jerk,
-        np.array([f.position for f in soft.footsteps[1:]]),
-        np.array([f.yaw for f in soft.footsteps[1:]]),
-    )
-    sup = Support(support.position, support.yaw, int(support.side))
-    assert mpc.violations(state, sup, it, 0).max <= TOL  # balance and footsteps hold
+    assert _balance_violation(mpc, soft, state, support) <= TOL  # balance and footsteps hold
     # Out of the pedestrian's line (y = 0.1): the CoM starts 5 cm from it.
     assert abs(soft.com[-1, 1] - 0.1) > 0.3
     with pytest.raises(ConfigError, match="MPCSettings.fallback = 'dodge' is unknown; valid"):
@@ -537,17 +548,15 @@ def test_soft_pedestrian_fallback_keeps_balance_first():
 def test_reduced_distance_fallback_plans_from_now_with_a_smaller_d():
     """A pedestrian head-on 1.8 m ahead: no plan keeps D = 1 m; the ``reduced_distance``
     fallback solves the same problem with D = 0.5 m, and its plan keeps that distance from the
-    pedestrian's predicted path. The step still counts as infeasible (its QP is D's)."""
-    state = np.zeros((2, 3))
-    state[1, 0] = 0.05
-    support = Footstep(np.zeros(2), 0.0, Side.RIGHT, (0.0, 0.0))
-    crowd = {"pedestrian_positions": [[1.8, 0.1]], "pedestrian_velocities": [[-0.5, 0.0]]}
-    paper = WalkingMPC(MPCSettings()).step(state, support, 0, (0.5, 0.0), **crowd)
-    assert not paper.feasible and not paper.executable
+    pedestrian's predicted path and every true balance and footstep constraint. The step still
+    counts as infeasible (its QP is D's)."""
+    state, support, crowd = _head_on(1.8)
     settings = MPCSettings(fallback="reduced_distance", fallback_distance=0.5)
-    closer = WalkingMPC(settings).step(state, support, 0, (0.5, 0.0), **crowd)
+    mpc = WalkingMPC(settings)
+    closer = mpc.step(state, support, 0, (0.5, 0.0), **crowd)
     assert not closer.feasible and closer.relaxed and closer.executable
     assert closer.iterates[-1].status is QPStatus.INFEASIBLE  # the step's own QP, D = 1 m
+    assert _balance_violation(mpc, closer, state, support) <= TOL
     t = settings.sampling_time * np.arange(1, settings.horizon + 1)
     path = np.array([1.8, 0.1]) + np.outer(t, [-0.5, 0.0])
     distance = np.linalg.norm(closer.com[1:] - path, axis=1)

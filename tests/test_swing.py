@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -9,6 +11,7 @@ from steprot.errors import ConfigError
 from steprot.geometry.footprints import rectangle_gap
 from steprot.geometry.rotation import wrap_angle
 from steprot.sim.talos import SOLE
+from steprot.wholebody.plant import slip_correction
 from steprot.wholebody.swing import (
     Retargeted,
     SwingTrajectory,
@@ -144,11 +147,6 @@ def test_slip_correction_puts_the_swing_foot_where_the_world_wants_it() -> None:
     """Seen from the IK's stance sole (held at its landed pose L), a corrected target sits
     where the world target sits from the real stance sole M, for any slip within the limits;
     beyond them the slip is clipped."""
-    import math
-
-    from steprot.wholebody.plant import slip_correction
-    from steprot.wholebody.swing import pose_matrix
-
     rng = np.random.default_rng(3)
     for _ in range(50):
         landed = np.array([*rng.uniform(-2.0, 2.0, 2), rng.uniform(-math.pi, math.pi)])
