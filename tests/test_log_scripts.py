@@ -1,0 +1,81 @@
+"""The walk-log scripts docs/wholebody.md quotes: stance_slip.py and fall_stretch.py."""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
+
+
+def _script(name: str = "stance_slip"):  # type: ignore[no-untyped-def]
+    spec = importlib.util.spec_from_file_location(name, SCRIPTS / f"{name}.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_slip_counts_the_stance_sole_in_single_support_only(tmp_path: Path) -> None:
+    t = np.arange(0.0, 3.0, 0.01)
+    feet_ref = np.zeros((t.size, 2, 4))
+    feet = np.zeros_like(feet_ref)
+    swing = (t >= 1.0) & (t < 2.0)
+    feet_ref[swing, 0, 2] = 0.05  # the left foot swings from 1 to 2 s: the right one stands
+    # The right sole turns by up to 12° while it stands alone, ...
+    feet[swing, 1, 3] = np.radians(12.0) * np.sin(np.pi * (t[swing] - 1.0))
+    # ... the swinging left one by 40° (not a slip), and both by 30° in double support.
+    feet[swing, 0, 3] = np.radians(40.0)
+    feet[t >= 2.5, :, 3] = np.radians(30.0)
+    path = tmp_path / "run.npz"
+    np.savez(path, t=t, feet=feet, feet_ref=feet_ref)
+    largest, first, end = _script().stance_slip(str(path), before_end=0.6)
+    assert largest == pytest.approx(12.0, abs=0.1)
+    assert first == pytest.approx(1.0 + math.asin(5.0 / 12.0) / math.pi, abs=0.011)
+    assert end == pytest.approx(2.99)
+    # A window that ends before the swing sees no single support.
+    assert _script().stance_slip(str(path), before_end=2.5)[0] == 0.0
+
+
+def test_fall_stretch_reads_the_last_seconds_in_the_feet_frames(tmp_path: Path) -> None:
+    t = np.round(np.arange(0.0, 6.05, 0.1), 10)  # 61 MPC steps
+    feasible = t < 4.0  # the last 2 s infeasible
+    yaw = np.where(t < 3.0, 0.0, math.pi / 2)  # the support turns left at 3 s
+    footsteps = np.zeros((t.size, 3, 4))
+    footsteps[:, 0, 2] = yaw
+    state = np.zeros((t.size, 2, 3))
+    state[:, 1, 1] = np.where(t < 3.0, 0.2, 0.6)  # the CoM runs along +y
+    state[:, 0, 1] = np.where(t < 3.0, 0.0, 0.1)  # ... and then 0.1 m/s along +x
+    step_t = np.array([0.8, 1.6, 3.2, 4.0])
+    measured = np.array(
+        [[0.0, 0.0, 0.0], [0.3, 0.2, 0.0], [0.3, 0.4, math.pi / 2], [0.0, 0.0, 0.0]]
+    )
+    planned = measured.copy()
+    planned[2] = [0.30, 0.45, math.pi / 2]  # landed 50 mm short of its 0.25 m step
+    measured[3] = [0.05, 0.7, math.pi / 2]
+    planned[3] = measured[3] + [0.004, 0.003, 0.0]  # 5 mm off
+    path = tmp_path / "run.npz"
+    np.savez(
+        path,
+        mpc_t=t,
+        mpc_feasible=feasible,
+        mpc_state=state,
+        mpc_footsteps=footsteps,
+        step_t=step_t,
+        step_planned=planned,
+        step_measured=measured,
+    )
+    s = _script("fall_stretch").fall_stretch(str(path), window=3.0)
+    assert (s.end, s.steps, s.infeasible) == (pytest.approx(6.0), 31, 21)
+    # Facing +y, 0.6 m/s along +y is forward and 0.1 m/s along +x is to the right.
+    assert s.along == pytest.approx((0.6, 0.6))
+    assert s.across == pytest.approx(0.1)
+    assert len(s.landed) == 2  # the steps at 3.2 and 4.0 s
+    forward, sideways, turn, error = s.landed[0]  # from (0.3, 0.2, 0) to (0.3, 0.45, 90°)
+    assert (forward, sideways, turn, error) == pytest.approx((0.0, 0.25, 90.0, 50.0))
+    # From (0.3, 0.4) facing +y to (0.054, 0.703): 0.303 m forward, 0.246 m to the left.
+    assert s.landed[1] == pytest.approx((0.303, 0.246, 0.0, 5.0))
