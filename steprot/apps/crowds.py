@@ -131,7 +131,7 @@ def crowd_summary(runs: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "median_standing_s": _median(r["standing_s"] for r in runs),
         "median_cpu_realtime_factor": _median(r["cpu_realtime_factor"] for r in runs),
         "infeasible_causes": dict(sorted(causes.items(), key=lambda kv: -kv[1])),
-        "relaxed_plans": sum(int(r.get("relaxed_plans", 0)) for r in runs),
+        "relaxed_plans": sum(int(r["relaxed_plans"]) for r in runs),
     }
 
 
@@ -149,7 +149,7 @@ def describe_walk(summary: dict[str, Any], *, safety_distance: float) -> str:
         + (f" ({causes})" if causes else "")
         + (
             f", {s['relaxed_plans']} of those steps ran the fallback's relaxed plan."
-            if s.get("relaxed_plans")
+            if s["relaxed_plans"]
             else "."
         ),
     ]

@@ -77,7 +77,9 @@ class WalkingMPC:
         self.builder = QPBuilder(self.settings)
         self.layout = self.builder.layout
         st = self.settings
-        # The reduced_distance fallback's QPs: the same problem with D = fallback_distance.
+        # The reduced_distance fallback's QPs: the same problem with D = fallback_distance
+        # (its settings' own fallback is never used; last_plan keeps them valid, since
+        # reduced_distance requires fallback_distance < safety_distance).
         self._fallback_builder = (
             QPBuilder(
                 dataclasses.replace(st, safety_distance=st.fallback_distance, fallback="last_plan")
