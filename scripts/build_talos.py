@@ -49,6 +49,7 @@ VARIANTS: dict[str, ServoGains] = {
 }
 ARMATURE = 0.1  # [kg·m²] reflected rotor inertia, every revolute joint
 DAMPRATIO = 1.0
+IMPRATIO = 10.0  # friction-to-normal impedance ratio of the elliptic cone (set_options)
 SOLE_FRICTION = (1.0, 0.02, 0.001)
 
 # Collision bits: floor (1, 3), soles (1, 1) touch the floor and each other, the remaining
@@ -215,9 +216,15 @@ def add_actuators(spec: mujoco.MjSpec, gains: ServoGains, effort: dict[str, floa
 
 
 def set_options(spec: mujoco.MjSpec) -> None:
-    """Step 7: integrator, timestep."""
+    """Step 7: integrator, timestep, friction cone."""
     spec.option.timestep = 0.002
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    # MuJoCo's default pyramidal cone (impratio 1) lets a loaded sole creep in yaw well
+    # inside Coulomb's cone: standing Talos turned 1.6° in 1 s under a 20 N·m yaw moment,
+    # and in single support on an edge the stance sole spun at 20°/s under 30 N·m. Harder
+    # friction (elliptic cone, impratio 10) cuts the creep 16-fold (robots/talos/README.md).
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    spec.option.impratio = IMPRATIO
     spec.modelname = "talos"
 
 

@@ -4,7 +4,7 @@
      talos_data/meshes, set at load time by steprot.sim.talos.load_spec. -->
   <compiler angle="radian"/>
 
-  <option integrator="implicitfast"/>
+  <option impratio="10" integrator="implicitfast" cone="elliptic"/>
 
   <size nkey="1"/>
 
