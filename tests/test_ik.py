@@ -12,7 +12,7 @@ from steprot.errors import ConfigError, FrameNotFound, SolverError, SteprotError
 from steprot.geometry.constraints import Side
 from steprot.sim import talos
 from steprot.sim.world import World
-from steprot.wholebody.ik import IKSettings, JointMap, WholeBodyIK
+from steprot.wholebody.ik import UPPER_BODY_JOINTS, IKSettings, JointMap, WholeBodyIK
 from steprot.wholebody.swing import SwingTrajectory, mean_yaw, pose_matrix
 
 StandState = tuple[np.ndarray, np.ndarray]
@@ -188,3 +188,31 @@ def test_bad_shapes_and_dt_raise(ik: WholeBodyIK) -> None:
 def test_bad_settings_raise() -> None:
     with pytest.raises(ConfigError, match="posture_weight must be a finite weight >= 0"):
         IKSettings(posture_weight=-1.0)
+
+
+def test_fixed_joints_never_move_and_the_legs_track_the_com(stand_state: StandState) -> None:
+    """The walk's locked upper body: the legs alone carry the CoM 5 cm forward.
+
+    The free IK bends the torso for the same target (the control case), which is what the
+    walk locks out (docs/wholebody.md, IK).
+    """
+    upper = [talos.JOINT_NAMES.index(n) for n in UPPER_BODY_JOINTS]
+    moved = {}
+    for label, fixed in (("locked", UPPER_BODY_JOINTS), ("free", ())):
+        ik = make_ik(stand_state, IKSettings(fixed_joints=fixed))
+        T_left, T_right = ik.T_world_foot(Side.LEFT), ik.T_world_foot(Side.RIGHT)
+        target = ik.p_world_com() + np.array([0.05, 0.0, 0.0])
+        q0 = ik.joint_positions()
+        for _ in range(100):
+            q = ik.solve(T_left, T_right, target, 0.0, dt=0.01)
+        moved[label] = float(np.abs(q[upper] - q0[upper]).max())
+        residual = ik.errors(T_left, T_right, target)
+        assert residual.com_position < 1e-3, label
+        assert residual.max_foot_position < 1e-6, label
+    assert moved["locked"] == 0.0
+    assert moved["free"] > np.radians(0.5)
+
+
+def test_unknown_fixed_joint_lists_the_valid_ones() -> None:
+    with pytest.raises(FrameNotFound, match=r"fixed_joints \['elbow'\] are not joints"):
+        WholeBodyIK(settings=IKSettings(fixed_joints=("elbow",)))

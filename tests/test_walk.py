@@ -158,6 +158,10 @@ def test_walk_settings_reject_bad_values() -> None:
     with pytest.raises(ConfigError, match=r"TrackingSettings.dcm_filter = -0\.01"):
         TrackingSettings(dcm_filter=-0.01)
     with pytest.raises(
+        ConfigError, match=r"TrackingSettings.upper_body = 'floppy' .* one of 'locked', 'free'"
+    ):
+        TrackingSettings(upper_body="floppy")
+    with pytest.raises(
         ConfigError, match=r"StopSettings.dcm_gain = -0\.1 is invalid: it must be >= 0"
     ):
         StopSettings(dcm_gain=-0.1)
@@ -213,6 +217,9 @@ def test_walk_table_maps_onto_the_settings() -> None:
         walk_settings({"tracking": {"lift_height": 0.5}})
     with pytest.raises(ConfigError, match=r"walk.checks.step_yaw_tolerance_deg = 'big'"):
         walk_settings({"checks": {"step_yaw_tolerance_deg": "big"}})
+    with pytest.raises(ConfigError, match=r"walk.tracking.upper_body: .* one of 'locked'"):
+        walk_settings({"tracking": {"upper_body": 1}})
+    assert walk_settings({"tracking": {"upper_body": "free"}}).tracking.upper_body == "free"
 
 
 def test_walk_case_is_reproducible(walk_runner: WalkRunner) -> None:

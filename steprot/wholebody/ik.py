@@ -6,7 +6,8 @@ One :class:`WholeBodyIK` wraps a Placo ``HumanoidRobot`` (loaded from the mesh-f
 - hard frame tasks on ``left_foot`` and ``right_foot`` (position and yaw, sole flat),
 - a soft CoM task, a soft trunk orientation task (upright, given yaw),
 - a soft posture task towards the stand pose (weight ~1e-5, regularisation),
-- joint position limits and, optionally, joint velocity limits over ``dt``.
+- joint position limits and, optionally, joint velocity limits over ``dt``,
+- optionally, joints the IK never moves (``IKSettings.fixed_joints``, e.g. the upper body).
 
 Each :meth:`WholeBodyIK.solve` is one QP step from the current state (call it at the control
 rate, 100-250 Hz); it returns joint positions in MuJoCo actuator order.
@@ -50,6 +51,8 @@ class IKSettings:
         posture_weight: Weight of the posture regularisation [1/rad²].
         joint_limits: Enforce joint position limits.
         velocity_limits: Enforce the URDF joint velocity limits over each step's ``dt``.
+        fixed_joints: Joints (Placo names) the solver never moves: they keep the positions
+            last set (:meth:`WholeBodyIK.set_state`), e.g. :data:`UPPER_BODY_JOINTS`.
     """
 
     com_weight: float = 1.0
@@ -57,6 +60,7 @@ class IKSettings:
     posture_weight: float = 1e-5
     joint_limits: bool = True
     velocity_limits: bool = True
+    fixed_joints: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         for name in ("com_weight", "trunk_weight", "posture_weight"):
@@ -67,6 +71,12 @@ class IKSettings:
                     field=name,
                     value=value,
                 )
+
+
+UPPER_BODY_JOINTS: tuple[str, ...] = tuple(
+    n for n in talos.JOINT_NAMES if n not in set(talos.LEG_JOINT_NAMES)
+)
+"""Torso, head, arms and grippers: every actuated joint but the legs'."""
 
 
 @dataclass(frozen=True)
@@ -235,6 +245,14 @@ class WholeBodyIK:
         self._trunk_task.configure("trunk", "soft", s.trunk_weight)
         self._posture_task = solver.add_joints_task()
         self._posture_task.configure("posture", "soft", s.posture_weight)
+        valid = set(self.robot.joint_names())
+        if unknown := [n for n in s.fixed_joints if n not in valid]:
+            raise FrameNotFound(
+                f"IKSettings.fixed_joints {unknown} are not joints of the Placo robot; valid "
+                f"names: {sorted(valid)}"
+            )
+        for name in s.fixed_joints:
+            solver.mask_dof(name)
         self.solver = solver
         self.set_posture(self.joint_positions())
 

@@ -30,7 +30,7 @@ from steprot.scenario import Scenario
 from steprot.sim import talos
 from steprot.sim.reduced import VIOLATION_TOLERANCE
 from steprot.sim.world import World, build_world
-from steprot.wholebody.ik import WholeBodyIK
+from steprot.wholebody.ik import UPPER_BODY_JOINTS, IKSettings, WholeBodyIK
 from steprot.wholebody.plant import Disturbance, FrameObserver, TalosPlant
 from steprot.wholebody.profile import reference_limits, talos_mpc, with_walk_mpc
 from steprot.wholebody.result import LandedStep, WalkOutcome, WalkResult
@@ -159,7 +159,7 @@ class WalkRunner:
 
     def __init__(self) -> None:
         self._worlds: dict[tuple[int, float, float], World] = {}
-        self._ik: WholeBodyIK | None = None
+        self._iks: dict[str, WholeBodyIK] = {}
 
     def world(self, case: WalkCase) -> World:
         """The (cached) world with as many cylinders as the case's crowd."""
@@ -172,6 +172,17 @@ class WalkRunner:
                 pedestrian_height=case.pedestrian_height,
             )
         return self._worlds[key]
+
+    def ik(self, case: WalkCase, world: World) -> WholeBodyIK:
+        """The (cached) whole-body IK for the case's ``upper_body`` setting."""
+        mode = case.walk.tracking.upper_body
+        if mode not in self._iks:
+            fixed = UPPER_BODY_JOINTS if mode == "locked" else ()
+            self._iks[mode] = WholeBodyIK(
+                settings=IKSettings(fixed_joints=fixed),
+                actuated_joint_names=talos.actuated_joint_names(world.model),
+            )
+        return self._iks[mode]
 
     def run(
         self,
@@ -197,13 +208,11 @@ class WalkRunner:
             The :class:`WalkResult`; a fall or an IK failure ends the walk early.
         """
         world = self.world(case)
-        if self._ik is None:
-            self._ik = WholeBodyIK(actuated_joint_names=talos.actuated_joint_names(world.model))
         plant = TalosPlant(
             world,
             case.mpc,
             case.walk,
-            self._ik,
+            self.ik(case, world),
             crowd=case.crowd,
             settle=settle,
             disturbance=disturbance,

@@ -16,6 +16,8 @@ from steprot.errors import ConfigError, is_finite_number
 
 PHYSICS_RATE = 500.0
 """MuJoCo rate [Hz] (timestep 0.002 s of the Talos MJCF)."""
+UPPER_BODY_MODES = ("locked", "free")
+"""Values of :attr:`TrackingSettings.upper_body`."""
 
 
 def _check(
@@ -65,6 +67,9 @@ class TrackingSettings:
             [s]; the sole then only descends (:class:`steprot.wholebody.swing.SwingTrajectory`).
         swing_compensation: ``κ`` [s²]: the contact CoP shift per swing-foot acceleration
             that a CoM offset cancels (:mod:`steprot.wholebody.compensation`); 0 disables it.
+        upper_body: ``"locked"``: the IK moves only the legs, the torso, head and arms hold
+            the stand pose (:data:`steprot.wholebody.ik.UPPER_BODY_JOINTS`); ``"free"``: the
+            IK may move them too, held only by its posture regularisation.
     """
 
     ik_rate: float = 100.0
@@ -77,9 +82,17 @@ class TrackingSettings:
     start_offset: float = 0.02
     touchdown_hold: float = 0.1
     swing_compensation: float = 0.006
+    upper_body: str = "locked"
 
     def __post_init__(self) -> None:
         owner = "TrackingSettings"
+        if self.upper_body not in UPPER_BODY_MODES:
+            raise ConfigError(
+                f"{owner}.upper_body = {self.upper_body!r} is invalid: it must be one of "
+                + ", ".join(repr(m) for m in UPPER_BODY_MODES),
+                field="upper_body",
+                value=self.upper_body,
+            )
         _check(owner, "ik_rate", self.ik_rate, low=0.0, high=PHYSICS_RATE, strict=True)
         ratio = PHYSICS_RATE / self.ik_rate
         if abs(ratio - round(ratio)) > 1e-9:
