@@ -2,7 +2,7 @@
 
 Example::
 
-    python scripts/bench_rtf.py [--ik-rate HZ] --repeat 5 [--profile]
+    python scripts/bench_rtf.py [--ik-rate HZ] [--upper-body free] --repeat 5 [--profile]
 
 Real-time factor = simulated time (settle + walk) / ``time.process_time()`` of the walk.
 """
@@ -17,6 +17,10 @@ import statistics
 import sys
 import time
 
+import mujoco
+
+from steprot.sim.world import World
+
 
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark."""
@@ -29,14 +33,23 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--ik-rate", type=float, default=None, help="IK rate [Hz] (default: the scenario's)"
     )
+    p.add_argument(
+        "--upper-body",
+        choices=("locked", "free"),
+        default=None,
+        help="the IK's upper body (default: the scenario's, locked)",
+    )
     p.add_argument("--repeat", type=int, default=3)
     p.add_argument("--profile", action="store_true")
     a = p.parse_args(argv)
     case = case_from_scenario(load_scenario("scenario_a"), crowd_id=a.crowd)
     case = dataclasses.replace(case, duration=a.duration)
+    tracking = case.walk.tracking
     if a.ik_rate is not None:
-        tracking = dataclasses.replace(case.walk.tracking, ik_rate=a.ik_rate)
-        case = dataclasses.replace(case, walk=dataclasses.replace(case.walk, tracking=tracking))
+        tracking = dataclasses.replace(tracking, ik_rate=a.ik_rate)
+    if a.upper_body is not None:
+        tracking = dataclasses.replace(tracking, upper_body=a.upper_body)
+    case = dataclasses.replace(case, walk=dataclasses.replace(case.walk, tracking=tracking))
     runner = WalkRunner()
     runner.run(dataclasses.replace(case, duration=0.8))  # compile the world, warm the caches
     if a.profile:
@@ -58,7 +71,24 @@ def main(argv: list[str] | None = None) -> int:
         )
     ik_rate = case.walk.tracking.ik_rate
     print(f"median CPU RTF {statistics.median(rtf):.2f} at {ik_rate:g} Hz IK")
+    print(f"host check: {host_check_us(runner.world(case)):.1f} µs per mj_step of standing Talos")
     return 0
+
+
+def host_check_us(world: World, steps: int = 3000) -> float:
+    """CPU time of one ``mj_step`` of Talos standing at the keyframe [µs].
+
+    The shared host's speed varies: the same loop ran at RTF 13.5 while this read ≈ 40 µs
+    and at 7–9 while it read ≈ 80 µs, so an RTF is only comparable with its host check.
+    """
+    model, data = world.model, world.data
+    world.reset()
+    for _ in range(200):
+        mujoco.mj_step(model, data)
+    c0 = time.process_time()
+    for _ in range(steps):
+        mujoco.mj_step(model, data)
+    return 1e6 * (time.process_time() - c0) / steps
 
 
 if __name__ == "__main__":
