@@ -17,7 +17,8 @@ from steprot.scenario import load_scenario
 from steprot.sim import talos
 from steprot.sim.world import World
 from steprot.wholebody.checks import Monitor
-from steprot.wholebody.ik import IKSettings, WholeBodyIK
+from steprot.wholebody.ik import UPPER_BODY_JOINTS, IKSettings, WholeBodyIK
+from steprot.wholebody.plant import Frame
 from steprot.wholebody.profile import talos_mpc
 from steprot.wholebody.result import WalkOutcome
 from steprot.wholebody.session import WalkCase, WalkRunner, case_from_scenario
@@ -75,6 +76,31 @@ def test_short_crowd_walk(walk_runner: WalkRunner) -> None:
     assert result.min_pedestrian_distance_m < math.inf
     assert result.max_step_position_error <= 0.02
     assert result.max_step_yaw_error <= math.radians(2.0)
+
+
+def test_the_walk_moves_only_the_legs(walk_runner: WalkRunner) -> None:
+    """``upper_body = "locked"`` (the default): torso, head and arm servo targets stay at the
+    stand keyframe through settling and walking; ``"free"`` lets the IK move them."""
+    model = walk_runner.world(case(1.6, 0.3)).model
+    upper = [talos.JOINT_NAMES.index(n) for n in UPPER_BODY_JOINTS]
+    legs = [talos.JOINT_NAMES.index(n) for n in talos.LEG_JOINT_NAMES]
+    stand = model.key(talos.STAND_KEYFRAME).ctrl
+    spans = {}
+    for mode in ("locked", "free"):
+        ctrl: list[np.ndarray] = []
+
+        def record(frame: Frame) -> None:
+            ctrl.append(frame.data.ctrl.copy())  # noqa: B023 - used within this iteration
+
+        walk = WalkSettings(tracking=TrackingSettings(upper_body=mode))
+        walk_case = dataclasses.replace(case(1.6, 0.3), walk=walk)
+        result = walk_runner.run(walk_case, frame_observers=[record])
+        assert_clean(result)
+        c = np.array(ctrl)
+        spans[mode] = float(np.abs(c[:, upper] - stand[upper]).max())
+        assert np.ptp(c[:, legs], axis=0).max() > 0.05, mode  # the legs do walk
+    assert spans["locked"] == 0.0
+    assert spans["free"] > 1e-3
 
 
 def test_push_is_reported_as_fall(walk_runner: WalkRunner) -> None:
