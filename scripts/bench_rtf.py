@@ -2,7 +2,8 @@
 
 Example::
 
-    python scripts/bench_rtf.py [--ik-rate HZ] [--upper-body free] --repeat 5 [--profile]
+    python scripts/bench_rtf.py [--ik-rate HZ] [--upper-body free] [--pyramidal] --repeat 5
+    python scripts/bench_rtf.py --profile
 
 Real-time factor = simulated time (settle + walk) / ``time.process_time()`` of the walk.
 """
@@ -39,6 +40,11 @@ def main(argv: list[str] | None = None) -> int:
         default=None,
         help="the IK's upper body (default: the scenario's, locked)",
     )
+    p.add_argument(
+        "--pyramidal",
+        action="store_true",
+        help="MuJoCo's default pyramidal friction cone instead of talos.xml's elliptic one",
+    )
     p.add_argument("--repeat", type=int, default=3)
     p.add_argument("--profile", action="store_true")
     a = p.parse_args(argv)
@@ -51,6 +57,10 @@ def main(argv: list[str] | None = None) -> int:
         tracking = dataclasses.replace(tracking, upper_body=a.upper_body)
     case = dataclasses.replace(case, walk=dataclasses.replace(case.walk, tracking=tracking))
     runner = WalkRunner()
+    if a.pyramidal:
+        model = runner.world(case).model
+        model.opt.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
+        model.opt.impratio = 1.0
     runner.run(dataclasses.replace(case, duration=0.8))  # compile the world, warm the caches
     if a.profile:
         prof = cProfile.Profile()
@@ -78,8 +88,9 @@ def main(argv: list[str] | None = None) -> int:
 def host_check_us(world: World, steps: int = 3000) -> float:
     """CPU time of one ``mj_step`` of Talos standing at the keyframe [µs].
 
-    The shared host's speed varies: the same loop ran at RTF 13.5 while this read ≈ 40 µs
-    and at 7–9 while it read ≈ 80 µs, so an RTF is only comparable with its host check.
+    The shared host's speed varies within a day (this read 44-81 µs in one afternoon, and
+    the loop's RTF moved with it); it is a partial indicator only, so compare variants by
+    interleaved runs.
     """
     model, data = world.model, world.data
     world.reset()
