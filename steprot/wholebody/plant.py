@@ -13,7 +13,8 @@ CoM target              100 Hz  the reference as increments to the IK's own CoM,
                                 DCM feedback ``−k (ξ_meas − ξ_ref)`` (low-passed)
 feet targets            100 Hz  the landed poses (a landing error blended in over the
                                 double support), the swing foot on its trajectory
-IK                      100 Hz  one Placo step (retried without velocity limits)
+IK                      100 Hz  one Placo step, legs only unless ``upper_body`` is
+                                "free" (retried without velocity limits)
 physics                 500 Hz  servo targets ramped between IK solutions, MuJoCo steps,
                                 contact checks
 landing                 10 Hz   at a step boundary the swing sole's measured pose becomes
@@ -37,7 +38,7 @@ import mujoco
 import numpy as np
 
 from steprot.crowd import Crowd
-from steprot.errors import ConfigError, SolverError
+from steprot.errors import SolverError
 from steprot.geometry.constraints import Side
 from steprot.geometry.rotation import wrap_angle
 from steprot.loop import Advance, Command, Event
@@ -50,7 +51,7 @@ from steprot.wholebody.checks import Monitor, site_pose
 from steprot.wholebody.compensation import FootMove, SwingFeedforward
 from steprot.wholebody.feedback import DcmFeedback, stop_fade
 from steprot.wholebody.ik import WholeBodyIK
-from steprot.wholebody.settings import WalkSettings
+from steprot.wholebody.settings import WalkSettings, ik_steps_per_period
 from steprot.wholebody.stand import StopTrajectory, com_reference, stop_on_both_feet
 from steprot.wholebody.swing import (
     Swing,
@@ -154,18 +155,7 @@ class TalosPlant:
         self.sites = {s: model.site(talos.FOOT_FRAMES[s]).id for s in talos.SIDES}
         tr = settings.tracking
         self.dt = 1.0 / tr.ik_rate
-        self.n_ik = int(round(mpc_settings.sampling_time * tr.ik_rate))
-        if abs(self.n_ik - mpc_settings.sampling_time * tr.ik_rate) > 1e-6:
-            # A rounded count would make every period shorter or longer than the MPC's
-            # sampling time (12 steps of 8 ms at 125 Hz: 0.096 s), and the plant drift behind
-            # the plan it tracks.
-            raise ConfigError(
-                f"[walk.tracking] ik_rate = {tr.ik_rate:g} Hz does not give a whole number of "
-                f"IK steps in the MPC's sampling time {mpc_settings.sampling_time:g} s; with "
-                "0.1 s use e.g. 100 or 250 Hz",
-                field="ik_rate",
-                value=tr.ik_rate,
-            )
+        self.n_ik = ik_steps_per_period(mpc_settings.sampling_time, tr.ik_rate)
         self.swing_time = mpc_settings.step_duration - tr.double_support
         self.monitor = Monitor(model, settings.checks)
         self.feedforward = SwingFeedforward(

@@ -34,7 +34,7 @@ from steprot.wholebody.ik import UPPER_BODY_JOINTS, IKSettings, WholeBodyIK
 from steprot.wholebody.plant import Disturbance, FrameObserver, TalosPlant
 from steprot.wholebody.profile import reference_limits, talos_mpc, with_walk_mpc
 from steprot.wholebody.result import LandedStep, WalkOutcome, WalkResult
-from steprot.wholebody.settings import WalkSettings, walk_settings
+from steprot.wholebody.settings import WalkSettings, ik_steps_per_period, walk_settings
 
 logger = logging.getLogger(__name__)
 
@@ -73,9 +73,11 @@ class WalkCase:
     script: tuple[Segment, ...] = ()
 
     def __post_init__(self) -> None:
+        # Whole IK steps per MPC period (a bad rate fails here, before any walk runs).
+        tracking = self.walk.tracking
+        ik_steps_per_period(self.mpc.sampling_time, tracking.ik_rate)
         # The swing lasts a step minus the double support, and its planar motion ends
         # ``touchdown_hold`` before touch-down: both must fit in the MPC's step.
-        tracking = self.walk.tracking
         swing = self.mpc.step_duration - tracking.double_support
         if swing <= 0.0:
             raise ConfigError(

@@ -40,6 +40,26 @@ def _check(
         )
 
 
+def ik_steps_per_period(sampling_time: float, ik_rate: float) -> int:
+    """IK steps in one MPC period of ``sampling_time`` [s] at ``ik_rate`` [Hz].
+
+    Raises:
+        ConfigError: Not a whole number. A rounded count would make every period shorter or
+            longer than the MPC's sampling time (12 steps of 8 ms at 125 Hz: 0.096 s), and
+            the plant drift behind the plan it tracks.
+    """
+    steps = sampling_time * ik_rate
+    if abs(steps - round(steps)) > 1e-6:
+        raise ConfigError(
+            f"[walk.tracking] ik_rate = {ik_rate:g} Hz does not give a whole number of IK "
+            f"steps in the MPC's sampling time {sampling_time:g} s; with 0.1 s use e.g. 100 "
+            "or 250 Hz",
+            field="ik_rate",
+            value=ik_rate,
+        )
+    return int(round(steps))
+
+
 @dataclass(frozen=True)
 class TrackingSettings:
     """How the whole body tracks the MPC while it walks.
