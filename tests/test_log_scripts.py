@@ -1,8 +1,9 @@
-"""The walk-log scripts docs/wholebody.md quotes: stance_slip.py and fall_stretch.py."""
+"""The scripts docs/wholebody.md quotes: stance_slip.py, fall_stretch.py and pool_walks.py."""
 
 from __future__ import annotations
 
 import importlib.util
+import json
 import math
 from pathlib import Path
 
@@ -79,3 +80,61 @@ def test_fall_stretch_reads_the_last_seconds_in_the_feet_frames(tmp_path: Path) 
     assert (forward, sideways, turn, error) == pytest.approx((0.0, 0.25, 90.0, 50.0))
     # From (0.3, 0.4) facing +y to (0.054, 0.703): 0.303 m forward, 0.246 m to the left.
     assert s.landed[1] == pytest.approx((0.303, 0.246, 0.0, 5.0))
+
+
+def _run(**changes: object) -> dict[str, object]:
+    """One walk's summary with the keys the pooled row reads: a clean completed walk."""
+    run: dict[str, object] = {
+        "outcome": "completed",
+        "passed": True,
+        "fell": False,
+        "foot_crossings": 0,
+        "pedestrian_collisions": 0,
+        "infeasible_qps": 2,
+        "qps": 200,
+        "distance_m": 4.0,
+        "max_abs_yaw_deg": 90.0,
+        "max_step_position_error_m": 0.003,
+        "max_step_yaw_error_deg": 0.3,
+        "step_position_tolerance": 0.02,
+        "step_yaw_tolerance_deg": 2.0,
+        "stops": 0,
+        "standing_s": 0.0,
+        "cpu_realtime_factor": 12.0,
+        "infeasible_causes": {},
+        "relaxed_plans": 0,
+    }
+    run.update(changes)
+    return run
+
+
+def test_pool_walks_counts_the_table_columns(tmp_path: Path) -> None:
+    first = [
+        _run(),
+        _run(passed=False, max_step_position_error_m=0.051, max_step_yaw_error_deg=6.9),
+    ]
+    fell = _run(
+        outcome="fell", passed=False, fell=True, foot_crossings=2, max_step_position_error_m=0.4
+    )
+    second = [_run(pedestrian_collisions=1, distance_m=5.0), fell]
+    paths = []
+    for i, runs in enumerate((first, second)):
+        path = tmp_path / f"walk_{i}.json"
+        path.write_text(json.dumps({"runs": runs, "passed": 0, "total": 2, "summary": {}}))
+        paths.append(path)
+    row = _script("pool_walks").pooled_row("both", _script("pool_walks").load_runs(paths))
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    # 2 of 4 pass; 1 fall (also the only walk with crossings); 1 completed walk beyond
+    # tolerance; 3 of 4 kept D; the fall's 40 cm landing is left out of the landings.
+    assert cells[:5] == ["both", "2/4", "1", "1", "1"]
+    assert cells[5] == "75 %"
+    assert cells[7] == "4.00"
+    assert cells[10] == "51.0 mm / 6.90°"
+    assert cells[9] == "3.0 mm / 0.30°"
+
+
+def test_pool_walks_rejects_a_single_walk(tmp_path: Path) -> None:
+    path = tmp_path / "one.json"
+    path.write_text(json.dumps(_run()))
+    with pytest.raises(SystemExit, match="is not a batch output"):
+        _script("pool_walks").load_runs([path])
