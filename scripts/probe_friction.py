@@ -40,12 +40,20 @@ MODELS = (
 )
 
 
-def sole_turn(world: World, friction: FrictionModel, moment: float) -> float:
-    """Largest sole yaw change [°] over 1 s of ``moment`` [N·m] about z on the base."""
-    model, data = world.model, world.data
+def use_friction(model: mujoco.MjModel, friction: FrictionModel) -> None:
+    """Set the compiled model's friction cone, impratio and noslip iterations."""
     model.opt.cone = friction.cone
     model.opt.impratio = friction.impratio
     model.opt.noslip_iterations = friction.noslip_iterations
+
+
+def sole_turn(world: World, moment: float) -> float:
+    """Largest sole yaw change [°] over 1 s of ``moment`` [N·m] about z on the base.
+
+    Standing at the keyframe for 0.5 s first, with the model's friction as it is (the test
+    ``test_loaded_soles_do_not_creep_under_a_yaw_moment`` measures ``talos.xml``'s own).
+    """
+    model, data = world.model, world.data
     world.reset()
     soles = list(talos.sole_geom_ids(model).values())
     base = model.body(talos.BASE_BODY).id
@@ -76,7 +84,8 @@ def main(argv: list[str] | None = None) -> None:
     print("| friction model | " + " | ".join(f"{m:g} N·m" for m in moments) + " |")
     print("| --- |" + " --- |" * len(moments))
     for friction in MODELS:
-        turns = [sole_turn(world, friction, m) for m in moments]
+        use_friction(world.model, friction)
+        turns = [sole_turn(world, m) for m in moments]
         print(f"| {friction.label} | " + " | ".join(f"{t:.3f}" for t in turns) + " |")
 
 

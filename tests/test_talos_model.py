@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
+from scripts_loader import load_script
 
 from steprot.errors import FrameNotFound, SteprotError
 from steprot.sim import talos
@@ -128,29 +128,15 @@ def test_stands_still_for_two_seconds(talos_world: World) -> None:
 
 
 def test_loaded_soles_do_not_creep_under_a_yaw_moment(talos_world: World) -> None:
-    """Friction holds a moment well inside Coulomb's cone (robots/talos/README.md, step 7).
+    """Friction holds a moment well inside its limit (robots/talos/README.md, step 7).
 
-    40 N·m about the vertical on the standing robot is 40 % of what the soles' friction
-    holds (they slip beyond ≈ 100 N·m). MuJoCo's default pyramidal cone let them turn 3.2° in
-    that second; the elliptic cone with impratio 10 turns them 0.2°.
+    40 N·m about the vertical on the standing robot, for 1 s (``scripts/probe_friction.py``,
+    whose table the README quotes). MuJoCo's default pyramidal cone, which breaks loose
+    between 80 and 100 N·m, let the soles turn 3.2° in that second; ``talos.xml``'s
+    elliptic cone with impratio 10 turns them 0.2°.
     """
-    model, data = talos_world.model, talos_world.data
-    soles = talos.sole_geom_ids(model)
-    base = model.body(talos.BASE_BODY).id
-
-    def yaws() -> np.ndarray:
-        return np.array(
-            [math.atan2(data.geom_xmat[g][3], data.geom_xmat[g][0]) for g in soles.values()]
-        )
-
-    for _ in range(int(0.5 / model.opt.timestep)):
-        mujoco.mj_step(model, data)
-    before = yaws()
-    data.xfrc_applied[base, 5] = 40.0
-    for _ in range(int(1.0 / model.opt.timestep)):
-        mujoco.mj_step(model, data)
-    turned = np.degrees(np.abs(yaws() - before))
-    assert turned.max() < 0.5, f"the soles turned {turned}° in 1 s"
+    turned = load_script("probe_friction").sole_turn(talos_world, 40.0)
+    assert turned < 0.5, f"the soles turned {turned}° in 1 s"
 
 
 def test_missing_mjcf_raises(tmp_path: Path) -> None:
