@@ -1,5 +1,6 @@
 """The walking MPC: closed-loop gait, turning, the SQP's violations, the QP's structure."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -569,6 +570,38 @@ def test_reduced_distance_fallback_plans_from_now_with_a_smaller_d():
         MPCSettings(fallback="reduced_distance", fallback_distance=1.2)
     with pytest.raises(ConfigError, match="fallback_distance"):
         MPCSettings(fallback_distance=0.0)
+
+
+def test_last_resort_walks_on_balanced_without_the_pedestrians():
+    """A pedestrian head-on 1.8 m ahead, where not even D = 0.8 m can be kept: the paper's
+    last resort has nothing new to execute; ``last_resort = "no_pedestrians"`` gives the
+    plan of the same step without the pedestrian constraints (the plan of an MPC that sees
+    no crowd), which keeps every true balance and footstep constraint and lets the
+    pedestrian come inside 0.8 m. The step still counts as infeasible."""
+    state, support, crowd = _head_on(1.8)
+    settings = MPCSettings(
+        fallback="reduced_distance", fallback_distance=0.8, last_resort="no_pedestrians"
+    )
+    mpc = WalkingMPC(settings)
+    plan = mpc.step(state, support, 0, (0.5, 0.0), **crowd)
+    assert not plan.feasible and plan.relaxed and plan.executable
+    assert plan.without_pedestrians
+    assert plan.iterates[-1].status is QPStatus.INFEASIBLE  # the step's own QP, D = 1 m
+    assert _balance_violation(mpc, plan, state, support) <= TOL
+    blind = WalkingMPC(settings).step(state, support, 0, (0.5, 0.0))
+    assert blind.feasible and not blind.without_pedestrians
+    np.testing.assert_allclose(plan.jerk, blind.jerk, atol=1e-9)
+    t = settings.sampling_time * np.arange(1, settings.horizon + 1)
+    path = np.array([1.8, 0.1]) + np.outer(t, [-0.5, 0.0])
+    assert np.linalg.norm(plan.com[1:] - path, axis=1).min() < 0.8
+    # The paper's last resort on the same step: nothing new.
+    paper = WalkingMPC(dataclasses.replace(settings, last_resort="last_plan"))
+    last = paper.step(state, support, 0, (0.5, 0.0), **crowd)
+    assert not last.executable and not last.without_pedestrians
+    with pytest.raises(ConfigError, match="MPCSettings.last_resort = 'pray' is unknown; valid"):
+        MPCSettings(last_resort="pray")
+    with pytest.raises(ConfigError, match="soft_pedestrians"):
+        MPCSettings(fallback="soft_pedestrians", last_resort="no_pedestrians")
 
 
 def test_step_region_rows_are_safe_and_bind():

@@ -102,7 +102,8 @@ def crowd_summary(runs: Sequence[dict[str, Any]]) -> dict[str, Any]:
     (rotation used), ``worst_step_position_error_m``, ``worst_step_yaw_error_deg``,
     ``median_stops``, ``median_standing_s``, ``median_cpu_realtime_factor``,
     ``infeasible_causes`` (each constraint family's infeasible QPs, summed) and
-    ``relaxed_plans`` (MPC steps that executed a fallback's relaxed plan, summed).
+    ``relaxed_plans`` (MPC steps that executed a fallback's relaxed plan, summed) and
+    ``plans_without_pedestrians`` (those of them that kept no distance from the crowd).
     """
     n = len(runs)
     causes: dict[str, int] = {}
@@ -132,6 +133,7 @@ def crowd_summary(runs: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "median_cpu_realtime_factor": _median(r["cpu_realtime_factor"] for r in runs),
         "infeasible_causes": dict(sorted(causes.items(), key=lambda kv: -kv[1])),
         "relaxed_plans": sum(int(r["relaxed_plans"]) for r in runs),
+        "plans_without_pedestrians": sum(int(r.get("plans_without_pedestrians", 0)) for r in runs),
     }
 
 
@@ -140,6 +142,7 @@ def describe_walk(summary: dict[str, Any], *, safety_distance: float) -> str:
     s = summary
     qps, infeasible = int(s["qps"]), int(s["infeasible_qps"])
     causes = ", ".join(f"{k} {v}" for k, v in s["infeasible_causes"].items())
+    relaxed, blind = int(s["relaxed_plans"]), int(s.get("plans_without_pedestrians", 0))
     lines = [
         f"Talos walked {s['duration']:.1f} s ({s['case']}): {s['steps']} steps, "
         f"{s['distance_m']:.2f} m from the start ({s['path_length_m']:.2f} m of path); its "
@@ -147,11 +150,9 @@ def describe_walk(summary: dict[str, Any], *, safety_distance: float) -> str:
         f"It stopped on both feet {s['stops']} time{'s' * (s['stops'] != 1)} "
         f"({s['standing_s']:.1f} s standing); {infeasible} of {qps} QPs were infeasible"
         + (f" ({causes})" if causes else "")
-        + (
-            f", {s['relaxed_plans']} of those steps ran the fallback's relaxed plan."
-            if s["relaxed_plans"]
-            else "."
-        ),
+        + (f", {relaxed} of those steps ran the fallback's relaxed plan" if relaxed else "")
+        + (f" ({blind} of them without the pedestrians, the last resort)" if blind else "")
+        + ".",
     ]
     if math.isfinite(s["min_pedestrian_distance_m"]):
         collided = int(s["pedestrian_collisions"])

@@ -87,8 +87,10 @@ class LoopResult:
         infeasible_causes: Constraint family → infeasible QPs whose least relaxation relaxed
             it (:mod:`steprot.mpc.diagnosis`), most frequent first.
         initial_support: The support foot the plant started on.
-        relaxed_plans: MPC steps that executed a relaxed plan (soft pedestrian half-planes, or
-            the reduced safety distance).
+        relaxed_plans: MPC steps that executed a relaxed plan (soft pedestrian half-planes,
+            the reduced safety distance, or no pedestrian at all).
+        plans_without_pedestrians: Those of them that kept no distance from the crowd
+            (``last_resort = "no_pedestrians"``).
     """
 
     ticks: int
@@ -108,6 +110,7 @@ class LoopResult:
     infeasible_causes: dict[str, int] = field(default_factory=dict)
     initial_support: Footstep | None = None
     relaxed_plans: int = 0
+    plans_without_pedestrians: int = 0
 
     @property
     def max_abs_yaw(self) -> float:
@@ -131,6 +134,7 @@ class _Tally:
     event: Event | None = None
     causes: Counter[str] = field(default_factory=Counter)
     relaxed: int = 0
+    without_pedestrians: int = 0
 
     def count(self, plan: Plan) -> None:
         self.n_qps += len(plan.iterates)
@@ -138,6 +142,7 @@ class _Tally:
         self.iteration_times.extend(it.build_time + it.solve_time for it in plan.iterates)
         self.plan_violations.append(plan.max_violation if plan.feasible else math.nan)
         self.relaxed += plan.relaxed
+        self.without_pedestrians += plan.without_pedestrians
         for it in plan.iterates:
             self.causes.update(it.causes)
 
@@ -330,6 +335,7 @@ class _Run:
             infeasible_causes=dict(tally.causes.most_common()),
             initial_support=self.initial_support,
             relaxed_plans=tally.relaxed,
+            plans_without_pedestrians=tally.without_pedestrians,
         )
 
 

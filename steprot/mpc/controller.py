@@ -199,6 +199,20 @@ class WalkingMPC:
             closer = self._newton_loop(problem, prep, time_s, builder=self._fallback_builder)
             if closer.solution is not None:
                 solution, plan_intervals, relaxed = closer.solution, closer.intervals, True
+        blind = False
+        if (
+            solution is None
+            and self.settings.last_resort == "no_pedestrians"
+            and problem.pedestrians.shape[0]
+        ):
+            # The same iterations without the crowd, balance and footsteps as they are. The
+            # builder is passed so that, like the fallback's, these QPs are not the step's:
+            # its reports (the infeasibility count, the diagnosis) stay those of the true D.
+            alone = problem._replace(pedestrians=problem.pedestrians[:0])
+            walk_on = self._newton_loop(alone, prep, time_s, builder=self.builder)
+            if walk_on.solution is not None:
+                solution, plan_intervals = walk_on.solution, walk_on.intervals
+                relaxed = blind = True
         if solution is not None:
             self._previous = (phase, solution, 0)
             plan_iterate = solution
@@ -217,6 +231,7 @@ class WalkingMPC:
             newton.reports,
             solution is not None and not relaxed,
             relaxed,
+            blind,
         )
 
     def _problem(
@@ -447,6 +462,7 @@ class WalkingMPC:
         reports: list[IterateReport],
         feasible: bool,
         relaxed: bool = False,
+        without_pedestrians: bool = False,
     ) -> Plan:
         st = self.settings
         traj = self.builder.trajectory(state, iterate)
@@ -487,6 +503,7 @@ class WalkingMPC:
             iterates=tuple(reports),
             feasible=feasible,
             relaxed=relaxed,
+            without_pedestrians=without_pedestrians,
         )
 
 

@@ -118,7 +118,11 @@ class Plan:
         relaxed: No QP was feasible, and the plan is a fallback's (every balance constraint
             kept): the last QP with its pedestrian half-planes soft (``"soft_pedestrians"``)
             or the step's QPs with the smaller safety distance ``fallback_distance``
-            (``"reduced_distance"``); see :class:`~steprot.mpc.settings.MPCSettings`.
+            (``"reduced_distance"``), or, when that had none either, the step's QPs without
+            the pedestrian half-planes (``last_resort = "no_pedestrians"``); see
+            :class:`~steprot.mpc.settings.MPCSettings`.
+        without_pedestrians: The plan is that last resort's: it keeps no distance from the
+            crowd (``relaxed`` is True too).
     """
 
     time: float
@@ -131,6 +135,7 @@ class Plan:
     iterates: tuple[IterateReport, ...]
     feasible: bool
     relaxed: bool = False
+    without_pedestrians: bool = False
 
     @property
     def executable(self) -> bool:

@@ -17,6 +17,17 @@ from steprot.mpc.registry import check_solver
 Method = Literal["safe", "sqp"]
 METHODS: tuple[str, ...] = ("safe", "sqp")
 FALLBACKS: tuple[str, ...] = ("last_plan", "soft_pedestrians", "reduced_distance")
+LAST_RESORTS: tuple[str, ...] = ("last_plan", "no_pedestrians")
+
+
+def _require_choice(obj: object, name: str, valid: tuple[str, ...]) -> None:
+    value = getattr(obj, name)
+    if value not in valid:
+        raise ConfigError(
+            f"{type(obj).__name__}.{name} = {value!r} is unknown; valid: {', '.join(valid)}",
+            field=name,
+            value=value,
+        )
 
 
 def _require_positive(obj: object, *names: str) -> None:
@@ -224,6 +235,14 @@ class MPCSettings:
             the current state that lets pedestrians come closer; :attr:`Plan.relaxed`).
         fallback_distance: The safety distance of the ``"reduced_distance"`` fallback [m],
             below ``safety_distance``.
+        last_resort: What a step gives the robot when the fallback has no plan either:
+            ``"last_plan"`` (the paper's: keep executing the last feasible plan) or
+            ``"no_pedestrians"`` (the step's QPs solved again without the pedestrian
+            half-planes, every balance and footstep constraint kept: a plan from the current
+            state that follows the reference and lets pedestrians come as close as they
+            walk, instead of an old plan executed open loop that ends standing in their path;
+            :attr:`Plan.relaxed` and :attr:`Plan.without_pedestrians`). Not with
+            ``"soft_pedestrians"``, whose QP is infeasible only when this one is too.
         diagnose: Diagnose every infeasible QP (:func:`steprot.mpc.diagnosis.diagnose`, the
             least relaxation only: ≈ 0.7 ms, against ≈ 0.1 ms for a solve); the families it
             relaxes are the iterate report's ``causes``.
@@ -248,6 +267,7 @@ class MPCSettings:
     screening: float | None = None
     fallback: str = "last_plan"
     fallback_distance: float = 0.8
+    last_resort: str = "last_plan"
     diagnose: bool = True
     step_lock: int = 0
     step_retarget: float | None = None
@@ -284,14 +304,17 @@ class MPCSettings:
                 field="horizon",
                 value=self.horizon,
             )
-        if self.fallback not in FALLBACKS:
-            raise ConfigError(
-                f"MPCSettings.fallback = {self.fallback!r} is unknown; valid: "
-                f"{', '.join(FALLBACKS)}",
-                field="fallback",
-                value=self.fallback,
-            )
+        _require_choice(self, "fallback", FALLBACKS)
         _require_positive(self, "fallback_distance")
+        _require_choice(self, "last_resort", LAST_RESORTS)
+        if self.last_resort == "no_pedestrians" and self.fallback == "soft_pedestrians":
+            raise ConfigError(
+                "MPCSettings.last_resort = 'no_pedestrians' adds nothing to fallback = "
+                "'soft_pedestrians' (whose QP is infeasible only when the one without "
+                "pedestrians is too): use last_resort = 'last_plan', or another fallback",
+                field="last_resort",
+                value=self.last_resort,
+            )
         if self.fallback == "reduced_distance" and self.fallback_distance >= self.safety_distance:
             raise ConfigError(
                 f"MPCSettings.fallback_distance = {self.fallback_distance!r} m must be below "

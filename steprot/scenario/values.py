@@ -170,6 +170,7 @@ MPC_SCHEMA: dict[str, Check] = {
     "diagnose": as_bool,
     "fallback": as_str,
     "fallback_distance": as_float,
+    "last_resort": as_str,
     "step_lock": as_int,
     "step_retarget": as_optional_float,
     "step_retarget_yaw": as_optional_float,

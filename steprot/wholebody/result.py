@@ -97,7 +97,9 @@ class WalkResult:
             it (:mod:`steprot.mpc.diagnosis`), most frequent first.
         max_abs_yaw: Largest |yaw| of a landed foot relative to the start heading [rad].
         relaxed_plans: MPC steps that executed a relaxed plan (fallback ``soft_pedestrians`` or
-            ``reduced_distance``).
+            ``reduced_distance``, or the last resort ``no_pedestrians``).
+        plans_without_pedestrians: Those of them that kept no distance from the crowd (the
+            last resort's).
         stops: Times the robot stopped on both feet (its executed plan had no step left).
         standing_s: Time spent standing in those stops [s].
         tightest_joint: Joint that came closest to a position limit.
@@ -145,6 +147,7 @@ class WalkResult:
     infeasible_causes: dict[str, int] = field(default_factory=dict)
     max_abs_yaw: float = 0.0
     relaxed_plans: int = 0
+    plans_without_pedestrians: int = 0
     stops: int = 0
     standing_s: float = 0.0
     script: tuple[SegmentReport, ...] = ()

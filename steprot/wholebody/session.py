@@ -321,6 +321,7 @@ def walk_result(
         infeasible_causes=loop.infeasible_causes,
         max_abs_yaw=loop.max_abs_yaw,
         relaxed_plans=loop.relaxed_plans,
+        plans_without_pedestrians=loop.plans_without_pedestrians,
         stops=plant.stops,
         standing_s=round(plant.standing_time, 9),
     )
