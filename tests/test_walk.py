@@ -159,11 +159,19 @@ def test_a_scenario_chooses_the_walks_mpc_settings(tmp_path) -> None:  # type: i
     scene = (load_scenario("scenario_a").source or "").read_text()  # type: ignore[union-attr]
     default = case_from_scenario(load_scenario("scenario_a"))
     assert default.mpc.fallback == "reduced_distance"  # robots/talos/wholebody.toml
+    assert default.mpc.last_resort == "no_pedestrians"
+    assert load_scenario("scenario_a").mpc.last_resort == "last_plan"  # the reduced model's
     path = tmp_path / "paper_fallback.toml"
-    path.write_text(scene + '\n[walk.mpc]\nfallback = "last_plan"\nstep_lock = 3\n')
+    path.write_text(
+        scene + '\n[walk.mpc]\nfallback = "last_plan"\nlast_resort = "last_plan"\nstep_lock = 3\n'
+    )
     scenario = load_scenario(path)
     walk = case_from_scenario(scenario)
-    assert (walk.mpc.fallback, walk.mpc.step_lock) == ("last_plan", 3)
+    assert (walk.mpc.fallback, walk.mpc.last_resort, walk.mpc.step_lock) == (
+        "last_plan",
+        "last_plan",
+        3,
+    )
     assert walk.mpc.step_retarget == default.mpc.step_retarget  # the rest of wholebody.toml
     assert scenario.mpc.fallback == "last_plan" and scenario.mpc.step_lock == 0  # reduced
     path.write_text(scene + "\n[walk.mpc]\nstep_locks = 3\n")
@@ -404,6 +412,9 @@ def test_walk_all_crowds_json(tmp_path, capsys) -> None:  # type: ignore[no-unty
         float(np.median([r["distance_m"] for r in out["runs"]]))
     )
     assert summary["relaxed_plans"] == sum(r["relaxed_plans"] for r in out["runs"])
+    assert summary["plans_without_pedestrians"] == sum(
+        r["plans_without_pedestrians"] for r in out["runs"]
+    )
 
 
 def test_walk_summary_says_when_the_fallback_replanned() -> None:
@@ -435,6 +446,9 @@ def test_walk_summary_says_when_the_fallback_replanned() -> None:
     text = describe_walk(walk, safety_distance=1.0)
     assert "12 of 200 QPs were infeasible (pedestrians 12), 9 of those steps ran" in text
     assert "relaxed plan" not in describe_walk({**walk, "relaxed_plans": 0}, safety_distance=1.0)
+    assert "without the pedestrians" not in text
+    blind = describe_walk({**walk, "plans_without_pedestrians": 4}, safety_distance=1.0)
+    assert "9 of those steps ran the fallback's relaxed plan (4 of them without the" in blind
 
 
 def test_executability_sweep_runs_with_the_scenarios_navigator(capsys, tmp_path) -> None:  # type: ignore[no-untyped-def]
