@@ -372,11 +372,16 @@ def test_infeasibility_causes_reach_the_log_and_the_scene(
     rec = load_recording(log.save(tmp_path / "blocked.npz", result))
     frame = rec.frame(len(rec.times) - 1)
     assert "pedestrians" in frame.infeasible_causes
+    # What the steps executed instead: the last resort's plan, which exists (no other
+    # constraint binds so early), so the frames say so.
+    assert result.plans_without_pedestrians == result.relaxed_plans > 0
+    assert frame.fallback == "plan without pedestrians"
     server = start_server(ViewerSettings(port=0, environment_map=False, shadows=False))
     try:
         scene = WalkScene(server, rec.geometry, full_robot=False)
         scene.update(frame)
         assert scene.causes.visible and "pedestrians" in scene.causes.text
+        assert scene.causes.text.endswith(f"→ {frame.fallback}") and frame.fallback
         scene.update(dataclasses.replace(frame, infeasible_causes=()))
         assert not scene.causes.visible
     finally:

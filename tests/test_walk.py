@@ -318,6 +318,27 @@ def test_walk_log_carries_its_settings(walk_runner: WalkRunner, tmp_path) -> Non
     assert rec.frame(len(rec.times) - 1).planned[0].interval is not None
 
 
+def test_the_last_resort_walks_on_and_the_log_says_when(walk_runner: WalkRunner, tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """Crowd 20 of scenario A leaves, within 5 s, an MPC step where not even D = 0.8 m can be
+    kept: Talos executes the plan without the pedestrians there and walks on. The walk log
+    marks those steps, and its marks add up to the walk's counts."""
+    from steprot.wholebody.log import WalkLog
+
+    walk = dataclasses.replace(
+        case_from_scenario(load_scenario("scenario_a"), crowd_id=20), duration=5.0
+    )
+    assert walk.mpc.last_resort == "no_pedestrians"
+    log = WalkLog()
+    result = walk_runner.run(walk, observers=[log], frame_observers=[log])
+    assert result.outcome is WalkOutcome.COMPLETED and result.stops == 0
+    assert result.plans_without_pedestrians >= 1
+    with np.load(log.save(tmp_path / "walk.npz", result)) as a:
+        relaxed, blind, feasible = a["mpc_relaxed"], a["mpc_without_pedestrians"], a["mpc_feasible"]
+        assert relaxed.sum() == result.relaxed_plans
+        assert blind.sum() == result.plans_without_pedestrians
+        assert np.all(relaxed[blind]) and not np.any(feasible[relaxed])
+
+
 def test_stop_trajectory_rests_at_goal() -> None:
     from steprot.wholebody.stand import StandTrajectory, clip_to_polygon, support_polygon
 

@@ -19,6 +19,7 @@ from steprot.geometry.constraints import critical_interval
 from steprot.loop import Reference
 from steprot.mpc.plan import Plan, QPStatus
 from steprot.mpc.settings import METHODS
+from steprot.viewer.frames import fallback_of
 from steprot.wholebody.session import WalkCase
 
 
@@ -150,7 +151,7 @@ class Controls:
             self.qp_status.value = (
                 ", ".join(it.status.value for it in plan.iterates)
                 + causes
-                + ("" if plan.feasible else "; executing the last feasible plan")
+                + ("" if plan.feasible else f"; executing the {fallback_of(plan)}")
                 + (f" [{bad} not optimal]" if bad else "")
             )
         parts = []

@@ -119,6 +119,7 @@ class SceneFrame:
         com_trail: CoM path walked so far [m], shape (P, 2), or ``None``.
         infeasible_causes: When the latest MPC step was infeasible, the constraint families
             that made it so (:mod:`steprot.mpc.diagnosis`); empty otherwise.
+        fallback: What that step executed instead (:func:`fallback_of`); empty when feasible.
     """
 
     time: float
@@ -132,6 +133,23 @@ class SceneFrame:
     cop_preview: np.ndarray | None = None
     com_trail: np.ndarray | None = None
     infeasible_causes: tuple[str, ...] = ()
+    fallback: str = ""
+
+
+def fallback_of(plan: Plan | None = None, *, relaxed: bool = False, blind: bool = False) -> str:
+    """What an infeasible MPC step executed, in words, from a plan or its logged flags.
+
+    ``"plan without pedestrians"`` (the last resort), ``"relaxed plan"`` (a fallback's, e.g.
+    the reduced safety distance) or ``"last plan"`` (the last feasible one, the paper's);
+    ``""`` for a feasible step.
+    """
+    if plan is not None:
+        if plan.feasible:
+            return ""
+        relaxed, blind = plan.relaxed, plan.without_pedestrians
+    if blind:
+        return "plan without pedestrians"
+    return "relaxed plan" if relaxed else "last plan"
 
 
 def foot_views(plan: Plan) -> tuple[FootView, tuple[FootView, ...]]:

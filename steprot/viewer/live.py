@@ -27,7 +27,14 @@ from steprot.loop import Observer, Tick
 from steprot.mpc.plan import Plan
 from steprot.sim import talos
 from steprot.viewer.controls import Controls
-from steprot.viewer.frames import FootView, RobotPose, SceneFrame, SceneGeometry, foot_views
+from steprot.viewer.frames import (
+    FootView,
+    RobotPose,
+    SceneFrame,
+    SceneGeometry,
+    fallback_of,
+    foot_views,
+)
 from steprot.viewer.scene import WalkScene
 from steprot.viewer.server import ViewerSettings, start_server, stop_server
 from steprot.wholebody.checks import Monitor
@@ -243,6 +250,7 @@ class LiveViewer(Observer):
                 cop_preview=None if plan is None else plan.cop,
                 com_trail=self._trail_array,
                 infeasible_causes=() if plan is None else plan.causes,
+                fallback="" if plan is None else fallback_of(plan),
             )
         )
         self._rate_window = [(w, s) for w, s in self._rate_window if now - w < 2.0]

@@ -20,7 +20,7 @@ import numpy as np
 
 from steprot.errors import ConfigError
 from steprot.geometry.constraints import reduced_sizes
-from steprot.viewer.frames import FootView, RobotPose, SceneFrame, SceneGeometry
+from steprot.viewer.frames import FootView, RobotPose, SceneFrame, SceneGeometry, fallback_of
 
 REDUCED_FORMAT = "steprot-run/1"
 WALK_KEYS = ("t", "qpos", "com", "mpc_t", "mpc_footsteps", "mpc_com", "pedestrians")
@@ -110,6 +110,16 @@ def _walk_frame(rec: Recording, i: int) -> SceneFrame:
         com_preview=a["mpc_com"][m],
         com_trail=trail,
         infeasible_causes=tuple(str(a["mpc_causes"][m]).split()) if "mpc_causes" in a else (),
+        fallback=_fallback(a, m),
+    )
+
+
+def _fallback(a: dict[str, np.ndarray], m: int) -> str:
+    """What MPC step ``m`` of a walk log executed when infeasible (older logs: ``""``)."""
+    if "mpc_relaxed" not in a or bool(a["mpc_feasible"][m]):
+        return ""
+    return fallback_of(
+        relaxed=bool(a["mpc_relaxed"][m]), blind=bool(a["mpc_without_pedestrians"][m])
     )
 
 

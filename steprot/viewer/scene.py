@@ -130,7 +130,8 @@ class WalkScene:
                 "/fov", circle(g.fov_radius, z=Z_LINE), (60, 160, 255), thickness=0.02
             )
         )
-        # Why the MPC is executing an older plan: above the robot, hidden while it is feasible.
+        # Why the latest QP was infeasible and what the robot executes instead: above the
+        # robot, hidden while the QPs are feasible.
         self.causes = self._add(
             scene.add_label("/mpc/infeasible", "", visible=False, anchor="bottom-center")
         )
@@ -298,9 +299,11 @@ class WalkScene:
                 self._update_line(name, points)
 
     def _show_causes(self, frame: SceneFrame) -> None:
-        """The label above the robot: the families that made the latest QP infeasible."""
+        """The label above the robot: why the latest QP was infeasible, and what instead."""
         text = (
-            "QP infeasible: " + ", ".join(frame.infeasible_causes)
+            "QP infeasible: "
+            + ", ".join(frame.infeasible_causes)
+            + (f" → {frame.fallback}" if frame.fallback else "")
             if frame.infeasible_causes
             else ""
         )

@@ -3,30 +3,32 @@
 Fields (T IK steps, M MPC steps, S landed steps, K pedestrians; sides ordered left, right;
 angles in radians):
 
-==================  =============  ====================================================
-name                shape          content
-==================  =============  ====================================================
-``t``               (T,)           time of each IK step [s] (0 = start of walking)
-``qpos``            (T, nq)        MuJoCo qpos (free joint x y z qw qx qy qz, joints)
-``ctrl``            (T, nu)        servo targets from the IK [rad], actuator order
-``actuator_force``  (T, nu)        actuator torques [N·m]
-``com``             (T, 3)         measured CoM [m]
-``com_ref``         (T, 3)         CoM target given to the IK [m]
-``feet``            (T, 2, 4)      measured sole centres (x, y, z [m], yaw)
-``feet_ref``        (T, 2, 4)      sole targets given to the IK (x, y, z, yaw)
-``mpc_t``           (M,)           MPC step times [s]
-``mpc_state``       (M, 2, 3)      measured CoM state fed to the MPC (per axis c, ċ, c̈)
-``mpc_feasible``    (M,)           whether the QP had a solution
-``mpc_footsteps``   (M, 3, 4)      plan's support, step 1, step 2 (x, y, yaw, side ±1)
-``mpc_intervals``   (M, 3, 2)      rotation interval (θ_lo, θ_hi) of each of them, eq. (19)
-``mpc_com``         (M, N+1, 2)    planned CoM over the horizon [m]
-``mpc_causes``      (M,)           why an infeasible QP was (families, space-separated; "")
-``pedestrians``     (M, K, 2)      pedestrian positions [m]
-``step_t``          (S,)           step boundary when each foot became the support [s]
-``step_side``       (S,)           +1 left, -1 right
-``step_planned``    (S, 3)         planned sole centre and yaw (x, y, yaw)
-``step_measured``   (S, 3)         measured sole centre and yaw at that boundary
-==================  =============  ====================================================
+===========================  =============  =======================================================
+name                         shape          content
+===========================  =============  =======================================================
+``t``                        (T,)           time of each IK step [s] (0 = start of walking)
+``qpos``                     (T, nq)        MuJoCo qpos (free joint x y z qw qx qy qz, joints)
+``ctrl``                     (T, nu)        servo targets from the IK [rad], actuator order
+``actuator_force``           (T, nu)        actuator torques [N·m]
+``com``                      (T, 3)         measured CoM [m]
+``com_ref``                  (T, 3)         CoM target given to the IK [m]
+``feet``                     (T, 2, 4)      measured sole centres (x, y, z [m], yaw)
+``feet_ref``                 (T, 2, 4)      sole targets given to the IK (x, y, z, yaw)
+``mpc_t``                    (M,)           MPC step times [s]
+``mpc_state``                (M, 2, 3)      measured CoM state fed to the MPC (per axis c, ċ, c̈)
+``mpc_feasible``             (M,)           whether the QP had a solution
+``mpc_relaxed``              (M,)           whether a fallback's relaxed plan was executed
+``mpc_without_pedestrians``  (M,)           whether that plan was the last resort's (no crowd)
+``mpc_footsteps``            (M, 3, 4)      plan's support, step 1, step 2 (x, y, yaw, side ±1)
+``mpc_intervals``            (M, 3, 2)      rotation interval (θ_lo, θ_hi) of each of them, eq. (19)
+``mpc_com``                  (M, N+1, 2)    planned CoM over the horizon [m]
+``mpc_causes``               (M,)           why an infeasible QP was (families, space-separated; "")
+``pedestrians``              (M, K, 2)      pedestrian positions [m]
+``step_t``                   (S,)           step boundary when each foot became the support [s]
+``step_side``                (S,)           +1 left, -1 right
+``step_planned``             (S, 3)         planned sole centre and yaw (x, y, yaw)
+``step_measured``            (S, 3)         measured sole centre and yaw at that boundary
+===========================  =============  =======================================================
 
 Settings of the run (scalars, written when the walker was given them, i.e. every walk since
 they were added; same keys as a reduced run of :mod:`steprot.campaign.trajectory`):
@@ -84,6 +86,8 @@ class WalkLog(Observer):
                 "mpc_t",
                 "mpc_state",
                 "mpc_feasible",
+                "mpc_relaxed",
+                "mpc_without_pedestrians",
                 "mpc_footsteps",
                 "mpc_intervals",
                 "mpc_com",
@@ -153,6 +157,8 @@ class WalkLog(Observer):
             ("mpc_t", tick.time),
             ("mpc_state", tick.state),
             ("mpc_feasible", plan.feasible),
+            ("mpc_relaxed", plan.relaxed),
+            ("mpc_without_pedestrians", plan.without_pedestrians),
             ("mpc_footsteps", feet),
             ("mpc_intervals", intervals),
             ("mpc_com", plan.com),
@@ -164,8 +170,8 @@ class WalkLog(Observer):
         """All series as arrays (with the landed steps of ``result`` when given)."""
         out = {k: np.array(v) for k, v in {**self._ik, **self._mpc}.items()}
         out.update(self._settings)
-        if "mpc_feasible" in out:
-            out["mpc_feasible"] = out["mpc_feasible"].astype(bool)
+        for key in ("mpc_feasible", "mpc_relaxed", "mpc_without_pedestrians"):
+            out[key] = out[key].astype(bool)
         out["mpc_causes"] = np.array(self._causes, dtype=str)
         steps = () if result is None else result.steps
         out["step_t"] = np.array([s.time for s in steps])
