@@ -471,6 +471,27 @@ def test_walk_summary_says_when_the_fallback_replanned() -> None:
     blind = describe_walk({**walk, "plans_without_pedestrians": 4}, safety_distance=1.0)
     assert "9 of those steps ran the fallback's relaxed plan (4 of them without the" in blind
 
+    # The batch's words sum them over the walks.
+    from steprot.apps.crowds import crowd_summary, describe_batch
+
+    run = {
+        **walk,
+        "plans_without_pedestrians": 4,
+        "median_stops": 0,
+        "cpu_realtime_factor": 12.0,
+    }
+    fell = {
+        **run,
+        "fell": True,
+        "passed": False,
+        "relaxed_plans": 1,
+        "plans_without_pedestrians": 0,
+    }
+    batch = describe_batch(crowd_summary([run, fell]))
+    assert batch.startswith("1 of 2 walks passed: 1 fall, 0 with foot crossings;")
+    assert "6.0 % infeasible QPs (pedestrians 24)" in batch
+    assert "; 10 steps on a fallback's relaxed plan (4 without the pedestrians);" in batch
+
 
 def test_executability_sweep_runs_with_the_scenarios_navigator(capsys, tmp_path) -> None:  # type: ignore[no-untyped-def]
     """``steprot executability`` at Δθ = 0 (feet that cannot turn) with scenario A's navigator."""

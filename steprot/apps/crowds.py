@@ -189,13 +189,17 @@ def describe_batch(summary: dict[str, Any]) -> str:
     """A batch's :func:`crowd_summary` in words."""
     s = summary
     causes = ", ".join(f"{k} {v}" for k, v in list(s["infeasible_causes"].items())[:4])
+    relaxed, blind = int(s["relaxed_plans"]), int(s.get("plans_without_pedestrians", 0))
     return (
-        f"{s['passed']} of {s['runs']} walks passed: {s['falls']} falls, "
-        f"{s['walks_with_crossings']} with foot crossings; "
+        f"{s['passed']} of {s['runs']} walks passed: {s['falls']} "
+        f"fall{'s' * (s['falls'] != 1)}, {s['walks_with_crossings']} with foot crossings; "
         f"{100 * s['collision_free_share']:.0f} % without a pedestrian within D; median "
         f"{s['median_distance_m']:.2f} m walked, feet turned {s['median_max_abs_yaw_deg']:.0f}°, "
-        f"{100 * s['median_infeasible_share']:.0f} % infeasible QPs"
+        f"{100 * s['median_infeasible_share']:.1f} % infeasible QPs"
         + (f" ({causes})" if causes else "")
-        + f", {s['median_standing_s']:.1f} s standing; worst landing "
-        f"{1e3 * s['worst_step_position_error_m']:.1f} mm / {s['worst_step_yaw_error_deg']:.2f}°."
+        + f", {s['median_standing_s']:.1f} s standing"
+        + (f"; {relaxed} steps on a fallback's relaxed plan" if relaxed else "")
+        + (f" ({blind} without the pedestrians)" if blind else "")
+        + f"; worst landing {1e3 * s['worst_step_position_error_m']:.1f} mm / "
+        f"{s['worst_step_yaw_error_deg']:.2f}°."
     )
