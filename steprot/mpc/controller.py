@@ -196,23 +196,24 @@ class WalkingMPC:
         elif solution is None and self._fallback_builder is not None:
             # The same iterations with D = fallback_distance. Their QPs are not the step's:
             # its reports (the infeasibility count, the diagnosis) stay those of the true D.
-            closer = self._newton_loop(problem, prep, time_s, builder=self._fallback_builder)
+            closer = self._newton_loop(
+                problem, prep, time_s, builder=self._fallback_builder, the_steps=False
+            )
             if closer.solution is not None:
                 solution, plan_intervals, relaxed = closer.solution, closer.intervals, True
-        blind = False
+        without_pedestrians = False
         if (
             solution is None
             and self.settings.last_resort == "no_pedestrians"
             and problem.pedestrians.shape[0]
         ):
-            # The same iterations without the crowd, balance and footsteps as they are. The
-            # builder is passed so that, like the fallback's, these QPs are not the step's:
-            # its reports (the infeasibility count, the diagnosis) stay those of the true D.
+            # The same iterations without the crowd, balance and footsteps as they are; like
+            # the fallback's, these QPs are not the step's.
             alone = problem._replace(pedestrians=problem.pedestrians[:0])
-            walk_on = self._newton_loop(alone, prep, time_s, builder=self.builder)
+            walk_on = self._newton_loop(alone, prep, time_s, the_steps=False)
             if walk_on.solution is not None:
                 solution, plan_intervals = walk_on.solution, walk_on.intervals
-                relaxed = blind = True
+                relaxed = without_pedestrians = True
         if solution is not None:
             self._previous = (phase, solution, 0)
             plan_iterate = solution
@@ -231,7 +232,7 @@ class WalkingMPC:
             newton.reports,
             solution is not None and not relaxed,
             relaxed,
-            blind,
+            without_pedestrians,
         )
 
     def _problem(
@@ -296,11 +297,18 @@ class WalkingMPC:
         return problem, prep
 
     def _newton_loop(
-        self, problem: _Problem, prep: float, time_s: float, builder: QPBuilder | None = None
+        self,
+        problem: _Problem,
+        prep: float,
+        time_s: float,
+        *,
+        builder: QPBuilder | None = None,
+        the_steps: bool = True,
     ) -> _Newton:
         """The step's I Newton iterations; an infeasible or failed QP ends them.
 
-        ``builder`` (default: the MPC's own) builds the QPs, see :meth:`_newton_iteration`.
+        ``builder`` (default: the MPC's own) builds the QPs; ``the_steps`` says whether
+        they are the step's own, see :meth:`_newton_iteration`.
         """
         iterate, intervals = problem.iterate, problem.intervals
         reports: list[IterateReport] = []
@@ -308,7 +316,7 @@ class WalkingMPC:
         solved = intervals
         for i in range(self.settings.iterations):
             report, intervals, found = self._newton_iteration(
-                problem, iterate, solution, i, prep, builder=builder
+                problem, iterate, solution, i, prep, builder=builder, the_steps=the_steps
             )
             reports.append(report)
             if found is None:
@@ -327,18 +335,20 @@ class WalkingMPC:
         prep: float,
         *,
         builder: QPBuilder | None = None,
+        the_steps: bool = True,
     ) -> tuple[IterateReport, np.ndarray, Iterate | None]:
         """Build and solve the QP of iteration ``i`` around ``iterate``.
 
-        ``builder`` (default: the MPC's own) builds the QP; another one's infeasible QPs
-        are not diagnosed.
+        ``builder`` (default: the MPC's own) builds the QP. Only the step's own QPs
+        (``the_steps``) are kept as the last QP and diagnosed: a fallback's or the last
+        resort's are not, so the step's reports (the infeasibility count, the diagnosis)
+        stay those of the true D.
 
         Returns:
             Its report, the rotation intervals it used and its solution (``None`` when the
             QP had none).
         """
         st = self.settings
-        own = builder is None
         builder = self.builder if builder is None else builder
         t0 = time.perf_counter()
         # (19): the intervals follow the previous Newton iterate.
@@ -362,7 +372,7 @@ class WalkingMPC:
             problem.heading,
             first_step=problem.first_step,
         )
-        if own:
+        if the_steps:
             self._last_qp = qp
         t1 = time.perf_counter()
         warm_z = iterate.vector() if st.screening is not None else None
@@ -371,7 +381,7 @@ class WalkingMPC:
         for observer in self.qp_observers:
             observer(qp, result)
         if result.status is not QPStatus.OPTIMAL or result.x is None:
-            causes, diagnosis_time = self._diagnose(qp, result.status) if own else ((), 0.0)
+            causes, diagnosis_time = self._diagnose(qp, result.status) if the_steps else ((), 0.0)
             report = IterateReport(
                 result.status,
                 build_time,
