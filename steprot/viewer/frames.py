@@ -136,18 +136,21 @@ class SceneFrame:
     fallback: str = ""
 
 
-def fallback_of(plan: Plan | None = None, *, relaxed: bool = False, blind: bool = False) -> str:
-    """What an infeasible MPC step executed, in words, from a plan or its logged flags.
+def fallback_of(plan: Plan) -> str:
+    """What an MPC step executed when its QPs were infeasible, in words (:func:`fallback_words`)."""
+    return fallback_words(plan.feasible, plan.relaxed, plan.without_pedestrians)
 
-    ``"plan without pedestrians"`` (the last resort), ``"relaxed plan"`` (a fallback's, e.g.
-    the reduced safety distance) or ``"last plan"`` (the last feasible one, the paper's);
-    ``""`` for a feasible step.
+
+def fallback_words(feasible: bool, relaxed: bool, without_pedestrians: bool) -> str:
+    """What a step executed, from the flags of a :class:`Plan` or of a walk log.
+
+    ``""`` for a feasible step, else ``"plan without pedestrians"`` (the last resort),
+    ``"relaxed plan"`` (a fallback's, e.g. the reduced safety distance) or ``"last plan"``
+    (the last feasible one, the paper's).
     """
-    if plan is not None:
-        if plan.feasible:
-            return ""
-        relaxed, blind = plan.relaxed, plan.without_pedestrians
-    if blind:
+    if feasible:
+        return ""
+    if without_pedestrians:
         return "plan without pedestrians"
     return "relaxed plan" if relaxed else "last plan"
 

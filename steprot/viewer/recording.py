@@ -20,7 +20,7 @@ import numpy as np
 
 from steprot.errors import ConfigError
 from steprot.geometry.constraints import reduced_sizes
-from steprot.viewer.frames import FootView, RobotPose, SceneFrame, SceneGeometry, fallback_of
+from steprot.viewer.frames import FootView, RobotPose, SceneFrame, SceneGeometry, fallback_words
 
 REDUCED_FORMAT = "steprot-run/1"
 WALK_KEYS = ("t", "qpos", "com", "mpc_t", "mpc_footsteps", "mpc_com", "pedestrians")
@@ -116,10 +116,12 @@ def _walk_frame(rec: Recording, i: int) -> SceneFrame:
 
 def _fallback(a: dict[str, np.ndarray], m: int) -> str:
     """What MPC step ``m`` of a walk log executed when infeasible (older logs: ``""``)."""
-    if "mpc_relaxed" not in a or bool(a["mpc_feasible"][m]):
+    if "mpc_relaxed" not in a:
         return ""
-    return fallback_of(
-        relaxed=bool(a["mpc_relaxed"][m]), blind=bool(a["mpc_without_pedestrians"][m])
+    return fallback_words(
+        bool(a["mpc_feasible"][m]),
+        bool(a["mpc_relaxed"][m]),
+        bool(a["mpc_without_pedestrians"][m]),
     )
 
 
