@@ -11,10 +11,6 @@ import pytest
 from scripts_loader import load_script
 
 
-def _script(name: str = "stance_slip"):  # type: ignore[no-untyped-def]
-    return load_script(name)
-
-
 def test_slip_counts_the_stance_sole_in_single_support_only(tmp_path: Path) -> None:
     t = np.arange(0.0, 3.0, 0.01)
     feet_ref = np.zeros((t.size, 2, 4))
@@ -28,12 +24,12 @@ def test_slip_counts_the_stance_sole_in_single_support_only(tmp_path: Path) -> N
     feet[t >= 2.5, :, 3] = np.radians(30.0)
     path = tmp_path / "run.npz"
     np.savez(path, t=t, feet=feet, feet_ref=feet_ref)
-    largest, first, end = _script().stance_slip(str(path), before_end=0.6)
+    largest, first, end = load_script("stance_slip").stance_slip(str(path), before_end=0.6)
     assert largest == pytest.approx(12.0, abs=0.1)
     assert first == pytest.approx(1.0 + math.asin(5.0 / 12.0) / math.pi, abs=0.011)
     assert end == pytest.approx(2.99)
     # A window that ends before the swing sees no single support.
-    assert _script().stance_slip(str(path), before_end=2.5)[0] == 0.0
+    assert load_script("stance_slip").stance_slip(str(path), before_end=2.5)[0] == 0.0
 
 
 def test_fall_stretch_reads_the_last_seconds_in_the_feet_frames(tmp_path: Path) -> None:
@@ -64,7 +60,7 @@ def test_fall_stretch_reads_the_last_seconds_in_the_feet_frames(tmp_path: Path) 
         step_planned=planned,
         step_measured=measured,
     )
-    s = _script("fall_stretch").fall_stretch(str(path), window=3.0)
+    s = load_script("fall_stretch").fall_stretch(str(path), window=3.0)
     assert (s.end, s.steps, s.infeasible) == (pytest.approx(6.0), 31, 21)
     # Facing +y, 0.6 m/s along +y is forward and 0.1 m/s along +x is to the right.
     assert s.along == pytest.approx((0.6, 0.6))
@@ -116,7 +112,7 @@ def test_pool_walks_counts_the_table_columns(tmp_path: Path) -> None:
         path = tmp_path / f"walk_{i}.json"
         path.write_text(json.dumps({"runs": runs, "passed": 0, "total": 2, "summary": {}}))
         paths.append(path)
-    row = _script("pool_walks").pooled_row("both", _script("pool_walks").load_runs(paths))
+    row = load_script("pool_walks").pooled_row("both", load_script("pool_walks").load_runs(paths))
     cells = [c.strip() for c in row.strip("|").split("|")]
     # 2 of 4 pass; 1 fall (also the only walk with crossings); 1 completed walk beyond
     # tolerance; 3 of 4 kept D; the fall's 40 cm landing is left out of the landings.
@@ -131,4 +127,4 @@ def test_pool_walks_rejects_a_single_walk(tmp_path: Path) -> None:
     path = tmp_path / "one.json"
     path.write_text(json.dumps(_run()))
     with pytest.raises(SystemExit, match="is not a batch output"):
-        _script("pool_walks").load_runs([path])
+        load_script("pool_walks").load_runs([path])

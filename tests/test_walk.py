@@ -455,6 +455,7 @@ def test_walk_summary_says_when_the_fallback_replanned() -> None:
         "infeasible_qps": 12,
         "infeasible_causes": {"pedestrians": 12},
         "relaxed_plans": 9,
+        "plans_without_pedestrians": 0,
         "min_pedestrian_distance_m": 0.84,
         "pedestrian_collisions": 1,
         "passed": True,

@@ -133,6 +133,7 @@ def crowd_summary(runs: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "median_cpu_realtime_factor": _median(r["cpu_realtime_factor"] for r in runs),
         "infeasible_causes": dict(sorted(causes.items(), key=lambda kv: -kv[1])),
         "relaxed_plans": sum(int(r["relaxed_plans"]) for r in runs),
+        # Saved outputs from before the last resort have no such key (scripts/pool_walks.py).
         "plans_without_pedestrians": sum(int(r.get("plans_without_pedestrians", 0)) for r in runs),
     }
 
@@ -142,7 +143,7 @@ def describe_walk(summary: dict[str, Any], *, safety_distance: float) -> str:
     s = summary
     qps, infeasible = int(s["qps"]), int(s["infeasible_qps"])
     causes = ", ".join(f"{k} {v}" for k, v in s["infeasible_causes"].items())
-    relaxed, blind = int(s["relaxed_plans"]), int(s.get("plans_without_pedestrians", 0))
+    relaxed, blind = int(s["relaxed_plans"]), int(s["plans_without_pedestrians"])
     lines = [
         f"Talos walked {s['duration']:.1f} s ({s['case']}): {s['steps']} steps, "
         f"{s['distance_m']:.2f} m from the start ({s['path_length_m']:.2f} m of path); its "
@@ -189,7 +190,7 @@ def describe_batch(summary: dict[str, Any]) -> str:
     """A batch's :func:`crowd_summary` in words."""
     s = summary
     causes = ", ".join(f"{k} {v}" for k, v in list(s["infeasible_causes"].items())[:4])
-    relaxed, blind = int(s["relaxed_plans"]), int(s.get("plans_without_pedestrians", 0))
+    relaxed, blind = int(s["relaxed_plans"]), int(s["plans_without_pedestrians"])
     return (
         f"{s['passed']} of {s['runs']} walks passed: {s['falls']} "
         f"fall{'s' * (s['falls'] != 1)}, {s['walks_with_crossings']} with foot crossings; "
