@@ -337,6 +337,16 @@ def test_the_last_resort_walks_on_and_the_log_says_when(walk_runner: WalkRunner,
         assert relaxed.sum() == result.relaxed_plans
         assert blind.sum() == result.plans_without_pedestrians
         assert np.all(relaxed[blind]) and not np.any(feasible[relaxed])
+        # The soles' contact: on average they carry the robot's weight, and a loaded sole's
+        # CoP lies inside it (the real sole, 0.221 x 0.134 m).
+        model = walk_runner.world(walk).model
+        weight = float(model.body_subtreemass[model.body(talos.BASE_BODY).id]) * 9.81
+        force, cop = a["sole_force"], a["sole_cop"]
+        assert force.sum(axis=1).mean() == pytest.approx(weight, rel=0.05)
+        loaded = force > 0.0
+        half = np.array([talos.SOLE.length, talos.SOLE.width]) / 2
+        assert np.all(np.abs(cop[loaded]) <= half + 1e-3)
+        assert np.isnan(cop[~loaded]).all() and loaded.all(axis=1).any()
 
 
 def test_stop_trajectory_rests_at_goal() -> None:

@@ -14,6 +14,8 @@ name                         shape          content
 ``com_ref``                  (T, 3)         CoM target given to the IK [m]
 ``feet``                     (T, 2, 4)      measured sole centres (x, y, z [m], yaw)
 ``feet_ref``                 (T, 2, 4)      sole targets given to the IK (x, y, z, yaw)
+``sole_force``               (T, 2)         normal contact force on each sole [N]
+``sole_cop``                 (T, 2, 2)      each sole's contact CoP in its frame [m] (NaN: no load)
 ``mpc_t``                    (M,)           MPC step times [s]
 ``mpc_state``                (M, 2, 3)      measured CoM state fed to the MPC (per axis c, ċ, c̈)
 ``mpc_feasible``             (M,)           whether the QP had a solution
@@ -55,11 +57,13 @@ import os
 import tempfile
 from pathlib import Path
 
+import mujoco
 import numpy as np
 
 from steprot.loop import Observer, Tick
 from steprot.mpc.settings import MPCSettings
 from steprot.sim import talos
+from steprot.sim.world import FLOOR_GEOM
 from steprot.wholebody.plant import Frame
 from steprot.wholebody.result import WalkResult
 
@@ -78,7 +82,18 @@ class WalkLog(Observer):
     def __init__(self) -> None:
         self._ik: dict[str, list[np.ndarray]] = {
             k: []
-            for k in ("t", "qpos", "ctrl", "actuator_force", "com", "com_ref", "feet", "feet_ref")
+            for k in (
+                "t",
+                "qpos",
+                "ctrl",
+                "actuator_force",
+                "com",
+                "com_ref",
+                "feet",
+                "feet_ref",
+                "sole_force",
+                "sole_cop",
+            )
         }
         self._mpc: dict[str, list[np.ndarray]] = {
             k: []
@@ -94,7 +109,9 @@ class WalkLog(Observer):
                 "pedestrians",
             )
         }
-        self._ids: tuple[list[int], int] | None = None  # sole sites, base body
+        # Sole sites, base body, sole geoms, floor geom.
+        self._ids: tuple[list[int], int, list[int], int] | None = None
+        self._force6 = np.zeros(6)
         self._causes: list[str] = []
         self._settings: dict[str, np.ndarray] = {}
 
@@ -122,8 +139,11 @@ class WalkLog(Observer):
         if self._ids is None:
             model = data.model
             sites = [model.site(talos.FOOT_FRAMES[s]).id for s in talos.SIDES]
-            self._ids = sites, model.body(talos.BASE_BODY).id
-        sites, base = self._ids
+            geoms = talos.sole_geom_ids(model)
+            soles = [geoms[s] for s in talos.SIDES]
+            self._ids = sites, model.body(talos.BASE_BODY).id, soles, model.geom(FLOOR_GEOM).id
+        sites, base, soles, floor = self._ids
+        force, cop = self._sole_contacts(data, soles, floor)
         feet = []
         for sid in sites:
             R = data.site_xmat[sid]
@@ -144,8 +164,32 @@ class WalkLog(Observer):
             ("com_ref", frame.com_target),
             ("feet", feet),
             ("feet_ref", ref),
+            ("sole_force", force),
+            ("sole_cop", cop),
         ):
             self._ik[key].append(np.array(value, dtype=float))
+
+    def _sole_contacts(
+        self, data: mujoco.MjData, soles: list[int], floor: int
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Floor force on each sole [N] and its CoP in the sole's frame [m] (NaN unloaded)."""
+        force, moment = np.zeros(2), np.zeros((2, 3))
+        for i in range(data.ncon):
+            contact = data.contact[i]
+            pair = (contact.geom1, contact.geom2)
+            if floor not in pair:
+                continue
+            for k, geom in enumerate(soles):
+                if geom in pair:
+                    mujoco.mj_contactForce(data.model, data, i, self._force6)
+                    force[k] += self._force6[0]  # along the contact normal
+                    moment[k] += self._force6[0] * contact.pos
+        cop = np.full((2, 2), np.nan)
+        for k, geom in enumerate(soles):
+            if force[k] > 0.0:
+                R = data.geom_xmat[geom].reshape(3, 3)
+                cop[k] = (R.T @ (moment[k] / force[k] - data.geom_xpos[geom]))[:2]
+        return force, cop
 
     def on_tick(self, tick: Tick) -> None:
         """Record one MPC step."""
