@@ -9,8 +9,12 @@ For each log (``steprot walk --log``, fields in ``steprot/wholebody/log.py``), o
 ``--window`` seconds of its MPC steps: how many had no feasible QP; the CoM velocity the MPC
 started from, in the support foot's frame (along the foot: its range; across: the largest
 magnitude); and every step landed then, in the frame of the step landed before it (planned
-forward, sideways [m] and turn [deg]) with its landing error [mm]. docs/wholebody.md
-("Through the crowds") quotes it for the falls of the seeds that chose the defaults.
+forward, sideways [m] and turn [deg]) with its landing error [mm]. Then how the whole body
+followed (logs with ``com_ref``): how far the measured CoM was from the IK's CoM target (rms
+before the window, largest in it), when in the window it first came more than
+``--off`` off and whether that MPC step's QP was feasible; and, in logs with ``sole_cop``, the
+share of the window's single support in which the stance sole's contact CoP was within
+``--edge`` of the real sole's edge. docs/wholebody.md ("Through the crowds") quotes it.
 """
 
 from __future__ import annotations
@@ -21,6 +25,8 @@ import sys
 from typing import NamedTuple
 
 import numpy as np
+
+from steprot.sim import talos
 
 
 class Stretch(NamedTuple):
@@ -76,11 +82,52 @@ def fall_stretch(path: str, window: float) -> Stretch:
     )
 
 
+class Tracking(NamedTuple):
+    """How the whole body followed its targets, around the window of :class:`Stretch`."""
+
+    rms_before: float  # [mm] |CoM - IK target|, rms over the log before the window
+    largest: float  # [mm] its largest value in the window
+    first_off: float | None  # [s] first time in the window it exceeds ``off``
+    feasible_then: bool | None  # whether the MPC step at that time had a feasible QP
+    edge_share: float | None  # single support with the stance CoP within ``edge`` of the edge
+
+
+def tracking(path: str, window: float, off: float = 0.02, edge: float = 0.005) -> Tracking | None:
+    """Read the CoM tracking and sole CoP of one walk log (``None``: no ``com_ref``)."""
+    log = np.load(path)
+    if "com_ref" not in log:
+        return None
+    t, mpc_t = log["t"], log["mpc_t"]
+    gap = np.linalg.norm(log["com"][:, :2] - log["com_ref"][:, :2], axis=1)
+    inside = t >= mpc_t[-1] - window
+    before = gap[~inside]
+    rms = float(np.sqrt(np.mean(before**2))) if before.size else math.nan
+    over = np.flatnonzero(inside & (gap > off))
+    first = feasible = None
+    if over.size:
+        first = float(t[over[0]])
+        m = max(int(np.searchsorted(mpc_t, first, side="right")) - 1, 0)
+        feasible = bool(log["mpc_feasible"][m])
+    share = None
+    if "sole_cop" in log:
+        lifted = log["feet_ref"][:, :, 2] > 1e-4  # (T, 2) the swing sole's target is up
+        single = inside & (lifted.sum(axis=1) == 1)
+        if single.any():
+            stance = np.argmin(lifted[single], axis=1)
+            cop = log["sole_cop"][single][np.arange(stance.size), stance]  # (n, 2)
+            half = np.array([talos.SOLE.length, talos.SOLE.width]) / 2
+            margin = np.min(half - np.abs(cop), axis=1)  # NaN (unloaded) counts as not
+            share = float(np.mean(margin <= edge))
+    return Tracking(1e3 * rms, 1e3 * float(gap[inside].max(initial=0.0)), first, feasible, share)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Print one line per log, then its landed steps."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("logs", nargs="+", help="walk logs (.npz) of steprot walk --log")
     p.add_argument("--window", type=float, default=3.0, help="seconds before the log's end")
+    p.add_argument("--off", type=float, default=0.02, help="CoM-to-target distance [m]")
+    p.add_argument("--edge", type=float, default=0.005, help="CoP-to-sole-edge distance [m]")
     a = p.parse_args(argv)
     for path in a.logs:
         s = fall_stretch(path, a.window)
@@ -91,6 +138,20 @@ def main(argv: list[str] | None = None) -> int:
         )
         for forward, sideways, turn, error in s.landed:
             print(f"  step ({forward:+.2f}, {sideways:+.2f}) m, {turn:+.0f}°: {error:.0f} mm off")
+        tr = tracking(path, a.window, a.off, a.edge)
+        if tr is None:
+            continue
+        qp = "feasible" if tr.feasible_then else "infeasible"
+        first = "never" if tr.first_off is None else f"first at {tr.first_off:.2f} s (QP {qp})"
+        print(
+            f"  CoM off the IK's target: {tr.rms_before:.1f} mm rms before the window, "
+            f"{tr.largest:.0f} mm at most in it; beyond {1e3 * a.off:.0f} mm {first}"
+        )
+        if tr.edge_share is not None:
+            print(
+                f"  stance CoP within {1e3 * a.edge:.0f} mm of the sole edge in "
+                f"{100 * tr.edge_share:.0f} % of the window's single support"
+            )
     return 0
 
 

@@ -10,6 +10,8 @@ import numpy as np
 import pytest
 from scripts_loader import load_script
 
+from steprot.sim import talos
+
 
 def test_slip_counts_the_stance_sole_in_single_support_only(tmp_path: Path) -> None:
     t = np.arange(0.0, 3.0, 0.01)
@@ -70,6 +72,41 @@ def test_fall_stretch_reads_the_last_seconds_in_the_feet_frames(tmp_path: Path) 
     assert (forward, sideways, turn, error) == pytest.approx((0.0, 0.25, 90.0, 50.0))
     # From (0.3, 0.4) facing +y to (0.054, 0.703): 0.303 m forward, 0.246 m to the left.
     assert s.landed[1] == pytest.approx((0.303, 0.246, 0.0, 5.0))
+
+
+def test_fall_stretch_tracking_reads_com_and_sole_cop(tmp_path: Path) -> None:
+    """The CoM's distance to the IK's target and the stance CoP's time at the sole edge."""
+    t = np.round(np.arange(0.0, 4.0, 0.01), 10)  # IK steps
+    mpc_t = np.round(np.arange(0.0, 4.0, 0.1), 10)
+    com_ref = np.zeros((t.size, 3))
+    com = com_ref.copy()
+    com[:, 0] = np.where(t < 1.0, 0.003, 0.0)  # 3 mm off before the window
+    com[t >= 2.5, 1] = 0.05  # 5 cm off from 2.5 s
+    feet_ref = np.zeros((t.size, 2, 4))
+    feet_ref[t >= 1.0, 1, 2] = 0.05  # the right foot swings: the left one stands
+    sole_cop = np.zeros((t.size, 2, 2))
+    sole_cop[t >= 2.0, 0] = [talos.SOLE.length / 2 - 0.002, 0.0]  # 2 mm from the toe
+    feasible = mpc_t < 3.0
+    path = tmp_path / "run.npz"
+    np.savez(
+        path,
+        t=t,
+        com=com,
+        com_ref=com_ref,
+        feet_ref=feet_ref,
+        sole_cop=sole_cop,
+        mpc_t=mpc_t,
+        mpc_feasible=feasible,
+    )
+    tr = load_script("fall_stretch").tracking(str(path), window=2.9)  # from 1.0 s on
+    assert tr.rms_before == pytest.approx(3.0)
+    assert tr.largest == pytest.approx(50.0)
+    assert tr.first_off == pytest.approx(2.5) and tr.feasible_then is True
+    # The window's single support is 1.0-3.99 s (300 IK steps), 2.0-3.99 s of it at the toe.
+    assert tr.edge_share == pytest.approx(200 / 300)
+    old = tmp_path / "old.npz"
+    np.savez(old, t=t, mpc_t=mpc_t, mpc_feasible=feasible)
+    assert load_script("fall_stretch").tracking(str(old), window=2.9) is None
 
 
 def _run(**changes: object) -> dict[str, object]:
