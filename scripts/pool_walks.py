@@ -10,6 +10,10 @@ Prints a markdown row: walks passed, falls, walks with crossings, completed walk
 landed step beyond tolerance, collision-free share, median infeasible QP share, median
 distance, median largest |yaw|, the median and worst landing of the walks that did not fall,
 and the median CPU real-time factor (steprot.apps.crowds.crowd_summary gives the shared ones).
+``--totals`` adds a line of the fallback table's counts (docs/wholebody.md, "When no QP is
+feasible"): stops on both feet and the time standing, MPC steps on a relaxed plan and on the last
+resort's plan without pedestrians, pedestrian collisions, and walks in which a pedestrian came
+within 0.5 m.
 """
 
 from __future__ import annotations
@@ -82,12 +86,30 @@ def pooled_row(label: str, runs: list[dict[str, Any]]) -> str:
     return f"| {label} | " + " | ".join(cells) + " |"
 
 
+def totals(runs: list[dict[str, Any]]) -> str:
+    """The fallback table's counts over ``runs``, in words."""
+    s = crowd_summary(runs)
+    stops = sum(int(r["stops"]) for r in runs)
+    standing = sum(float(r["standing_s"]) for r in runs)
+    collisions = sum(int(r["pedestrian_collisions"]) for r in runs)
+    close = sum(float(r["min_pedestrian_distance_m"]) < 0.5 for r in runs)
+    return (
+        f"{stops} stops on both feet ({standing:.1f} s standing), {s['relaxed_plans']} MPC steps "
+        f"on a relaxed plan ({s['plans_without_pedestrians']} without pedestrians), "
+        f"{collisions} pedestrian collisions, a pedestrian within 0.5 m in {close} walks"
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("batches", nargs="+", type=Path, help="outputs of steprot walk --json")
     parser.add_argument("--label", default="pooled", help="first cell of the row")
+    parser.add_argument("--totals", action="store_true", help="also the fallback table's counts")
     args = parser.parse_args(argv)
-    print(pooled_row(args.label, load_runs(args.batches)))
+    runs = load_runs(args.batches)
+    print(pooled_row(args.label, runs))
+    if args.totals:
+        print(totals(runs))
     return 0
 
 

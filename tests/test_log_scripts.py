@@ -130,6 +130,7 @@ def _run(**changes: object) -> dict[str, object]:
         "cpu_realtime_factor": 12.0,
         "infeasible_causes": {},
         "relaxed_plans": 0,
+        "min_pedestrian_distance_m": 1.2,
     }
     run.update(changes)
     return run
@@ -158,6 +159,13 @@ def test_pool_walks_counts_the_table_columns(tmp_path: Path) -> None:
     assert cells[7] == "4.00"
     assert cells[10] == "51.0 mm / 6.90°"
     assert cells[9] == "3.0 mm / 0.30°"
+    # The fallback table's counts; an old output without plans_without_pedestrians counts 0.
+    second[0].update(stops=2, standing_s=3.5, relaxed_plans=7, min_pedestrian_distance_m=0.4)
+    second[0]["plans_without_pedestrians"] = 3
+    assert load_script("pool_walks").totals([*first, *second]) == (
+        "2 stops on both feet (3.5 s standing), 7 MPC steps on a relaxed plan (3 without "
+        "pedestrians), 1 pedestrian collisions, a pedestrian within 0.5 m in 1 walks"
+    )
 
 
 def test_pool_walks_rejects_a_single_walk(tmp_path: Path) -> None:
