@@ -189,6 +189,12 @@ def test_walk_settings_reject_bad_values() -> None:
         TrackingSettings(ik_rate=300.0)
     with pytest.raises(ConfigError, match=r"TrackingSettings.state_feedback = 1\.5 .* <= 1"):
         TrackingSettings(state_feedback=1.5)
+    for bad in (0.0, -0.02, math.nan):
+        with pytest.raises(
+            ConfigError, match=r"TrackingSettings.state_feedback_limit = .* > 0 \[m\], or inf"
+        ):
+            TrackingSettings(state_feedback_limit=bad)
+    assert TrackingSettings(state_feedback_limit=math.inf).state_feedback_limit == math.inf
     with pytest.raises(ConfigError, match=r"TrackingSettings.dcm_filter = -0\.01"):
         TrackingSettings(dcm_filter=-0.01)
     with pytest.raises(
@@ -319,13 +325,13 @@ def test_walk_log_carries_its_settings(walk_runner: WalkRunner, tmp_path) -> Non
 
 
 def test_the_last_resort_walks_on_and_the_log_says_when(walk_runner: WalkRunner, tmp_path) -> None:  # type: ignore[no-untyped-def]
-    """Crowd 20 of scenario A leaves, within 5 s, an MPC step where not even D = 0.8 m can be
+    """Crowd 24 of scenario A leaves, within 8 s, MPC steps where not even D = 0.8 m can be
     kept: Talos executes the plan without the pedestrians there and walks on. The walk log
     marks those steps, and its marks add up to the walk's counts."""
     from steprot.wholebody.log import WalkLog
 
     walk = dataclasses.replace(
-        case_from_scenario(load_scenario("scenario_a"), crowd_id=20), duration=5.0
+        case_from_scenario(load_scenario("scenario_a"), crowd_id=24), duration=8.0
     )
     assert walk.mpc.last_resort == "no_pedestrians"
     log = WalkLog()
@@ -386,6 +392,38 @@ def test_dcm_feedback_is_proportional_and_never_jumps() -> None:
     assert stop_fade(0.5, hold=1.0, fade=1.0) == 1.0
     assert stop_fade(1.5, hold=1.0, fade=1.0) == pytest.approx(0.5)
     assert stop_fade(3.0, hold=1.0, fade=1.0) == 0.0
+
+
+def test_partial_state_withholds_a_small_error_and_passes_a_stumbles_excess() -> None:
+    """Below the limit the MPC gets the share K of the error; beyond it the capture point it
+    starts from stays exactly (1 − K) · limit from the measured one, in the error's direction,
+    and ``inf`` keeps K for any error."""
+    from steprot.wholebody.feedback import partial_state
+
+    w, K, limit = 3.5, 0.1, 0.02
+    nominal = np.array([[0.30, 0.20, 0.5], [-0.05, 0.10, -0.2]])
+
+    def xi(x: np.ndarray) -> np.ndarray:
+        return x[:, 0] + x[:, 1] / w
+
+    small = nominal.copy()
+    small[:, 0] += [0.006, -0.004]
+    small[:, 1] += [0.014, 0.007]  # ‖Δξ‖ ≈ 8 mm
+    np.testing.assert_allclose(
+        partial_state(nominal, small, K, limit, w), nominal + K * (small - nominal)
+    )
+    large = nominal.copy()
+    large[:, 0] += [0.030, 0.040]
+    large[:, 1] += [0.070, 0.035]  # ‖Δξ‖ ≈ 65 mm
+    fed = partial_state(nominal, large, K, limit, w)
+    gap = xi(large) - xi(fed)
+    assert np.hypot(*gap) == pytest.approx((1 - K) * limit, rel=1e-12)
+    err = xi(large) - xi(nominal)
+    assert gap @ err == pytest.approx(np.hypot(*gap) * np.hypot(*err), rel=1e-12)
+    np.testing.assert_allclose(
+        partial_state(nominal, large, K, math.inf, w), nominal + K * (large - nominal)
+    )
+    np.testing.assert_allclose(partial_state(nominal, large, 1.0, limit, w), large)
 
 
 def test_converging_stop_brings_the_capture_point_back() -> None:

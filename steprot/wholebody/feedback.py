@@ -6,11 +6,41 @@ robot, and an error of the pendulum's divergent component ``ξ = c + ċ/ω`` gro
 low-passed error of the measured ξ, proportionally: the walker hands it the IK's CoM without
 the last correction (:attr:`DcmFeedback.offset`) as the base of the next MPC step, so the
 correction is never integrated into the target.
+
+:func:`partial_state` is the other half of the feedback: what the MPC is told of the measured
+CoM state, most of a small error withheld, a stumble's excess passed on in full.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+
+
+def partial_state(
+    nominal: np.ndarray, measured: np.ndarray, share: float, limit: float, omega: float
+) -> np.ndarray:
+    """The CoM state the MPC starts from: ``nominal + K' (measured − nominal)``.
+
+    ``K' = share`` while the capture-point error ``Δξ = Δc + Δċ/ω`` is at most ``limit``
+    [m]; beyond it ``K' = share + (1 − share)(1 − limit/‖Δξ‖)``, so that the MPC is never
+    kept more than ``(1 − share) · limit`` from the measured capture point and the excess
+    reaches it in full. ``limit = inf``: ``K' = share`` always.
+
+    Args:
+        nominal: (2, 3) the executed plan's state now, per axis (c, ċ, c̈).
+        measured: (2, 3) the measured state, per axis.
+        share: ``K`` in [0, 1] (1: the measured state).
+        limit: The capture-point error withheld at most, before scaling [m]; > 0 or inf.
+        omega: The pendulum's ω = √(g/h) [1/s].
+    """
+    error = measured - nominal
+    xi = float(np.hypot(*(error[:, 0] + error[:, 1] / omega)))
+    gain = share
+    if math.isfinite(limit) and xi > limit:
+        gain += (1.0 - share) * (1.0 - limit / xi)
+    return nominal + gain * error
 
 
 class DcmFeedback:

@@ -24,7 +24,9 @@ landing                 10 Hz   at a step boundary the swing sole's measured pos
 What the MPC starts from (:meth:`TalosPlant.observe`) is partial state feedback: the
 executed plan's state for now moved by ``state_feedback`` towards the measured CoM state
 (position and velocity of Talos' subtree CoM, acceleration from the LIPM ``c̈ = (g/h)(c − p)``
-with the executed plan's CoP). The support foot is the measured landed sole. Frame observers
+with the executed plan's CoP), and by all of a capture-point error's excess beyond
+``state_feedback_limit`` (:func:`~steprot.wholebody.feedback.partial_state`). The support
+foot is the measured landed sole. Frame observers
 (:class:`Frame`) see every IK step: the walk log, a video, the live viewer.
 """
 
@@ -49,7 +51,7 @@ from steprot.sim import talos
 from steprot.sim.world import World
 from steprot.wholebody.checks import Monitor, site_pose
 from steprot.wholebody.compensation import FootMove, SwingFeedforward
-from steprot.wholebody.feedback import DcmFeedback, stop_fade
+from steprot.wholebody.feedback import DcmFeedback, partial_state, stop_fade
 from steprot.wholebody.ik import WholeBodyIK
 from steprot.wholebody.settings import WalkSettings, ik_steps_per_period
 from steprot.wholebody.stand import StopTrajectory, com_reference, stop_on_both_feet
@@ -206,8 +208,10 @@ class TalosPlant:
         x[:, 1] = data.subtree_linvel[self.base, :2]
         x[:, :2] -= self.offset_now.T  # the pendulum's state: without the swing feed-forward
         x[:, 2] = (r.gravity / r.com_height) * (x[:, 0] - self.p_cop)
-        if self.x_nominal is not None:  # (1: measured, 0: nominal)
-            x = self.x_nominal + self.settings.tracking.state_feedback * (x - self.x_nominal)
+        if self.x_nominal is not None:
+            tr = self.settings.tracking
+            share, limit = tr.state_feedback, tr.state_feedback_limit
+            x = partial_state(self.x_nominal, x, share, limit, r.omega)
         self.x_mpc = x
         return x
 

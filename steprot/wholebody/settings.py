@@ -75,6 +75,10 @@ class TrackingSettings:
         state_feedback: Share ``K`` of the measured CoM state error fed to the MPC: its
             initial state is ``x_nominal + K (x_measured − x_nominal)``, ``x_nominal`` the
             executed plan's state for now (1: re-initialised from the measurement).
+        state_feedback_limit: Largest capture-point error ``‖Δξ‖`` [m] (``ξ = c + ċ/ω``,
+            measured against the executed plan) of which ``1 − K`` is withheld from the
+            MPC: beyond it the excess reaches the MPC in full, so that a stumble is stepped
+            out of (:func:`steprot.wholebody.feedback.partial_state`). ``inf``: ``K`` alone.
         dcm_gain: DCM feedback gain ``k`` (dimensionless): at every IK step the IK's CoM
             target is moved by ``−k (ξ_meas − ξ_ref)``, ξ the capture point ``c + ċ/ω``
             (measured, and of the executed plan), proportionally (the last correction is
@@ -97,6 +101,7 @@ class TrackingSettings:
     double_support: float = 0.1
     swing_clearance: float = 0.02
     state_feedback: float = 0.1
+    state_feedback_limit: float = 0.02
     dcm_gain: float = 0.4
     dcm_filter: float = 0.03
     start_offset: float = 0.02
@@ -127,6 +132,14 @@ class TrackingSettings:
         for name in ("swing_clearance", "start_offset", "dcm_filter"):
             _check(owner, name, getattr(self, name), low=0.0)
         _check(owner, "state_feedback", self.state_feedback, low=0.0, high=1.0)
+        limit = self.state_feedback_limit
+        if not (limit == math.inf or (is_finite_number(limit) and limit > 0.0)):
+            raise ConfigError(
+                f"{owner}.state_feedback_limit = {limit!r} is invalid: it must be > 0 [m], "
+                "or inf to feed the MPC only the share state_feedback of every error",
+                field="state_feedback_limit",
+                value=limit,
+            )
         _check(owner, "touchdown_hold", self.touchdown_hold, low=0.0, high=0.3)
         # Gains above ≈ 0.7 were unstable (docs/wholebody.md); 5 rejects typos, not tuning.
         _check(owner, "dcm_gain", self.dcm_gain, low=0.0, high=5.0)
