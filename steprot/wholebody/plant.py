@@ -26,8 +26,8 @@ executed plan's state for now moved by ``state_feedback`` towards the measured C
 (position and velocity of Talos' subtree CoM, acceleration from the LIPM ``c̈ = (g/h)(c − p)``
 with the executed plan's CoP), and by all of a capture-point error's excess beyond
 ``state_feedback_limit`` (:func:`~steprot.wholebody.feedback.partial_state`). The support
-foot is the measured landed sole. Frame observers
-(:class:`Frame`) see every IK step: the walk log, a video, the live viewer.
+foot is the measured landed sole. Frame observers (:class:`Frame`) see every IK step: the walk
+log, a video, the live viewer.
 """
 
 from __future__ import annotations
