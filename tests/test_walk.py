@@ -103,6 +103,23 @@ def test_the_walk_moves_only_the_legs(walk_runner: WalkRunner) -> None:
     assert spans["free"] > 1e-3
 
 
+def test_a_push_reaches_the_mpc_as_a_stumble(walk_runner: WalkRunner) -> None:
+    """A 300 N push for 0.1 s (≈ 9 cm of capture point) in a straight walk: the MPC steps
+    start from the stumble (``state_feedback_limit``) and Talos walks on; the same walk
+    without the push never goes beyond the limit."""
+
+    def push(data: mujoco.MjData, t: float) -> None:
+        base = data.model.body(talos.BASE_BODY).id
+        data.xfrc_applied[base, :3] = [300.0, 0.0, 0.0] if 2.0 <= t < 2.1 else 0.0
+
+    pushed = walk_runner.run(case(5.0, 0.3), disturbance=push)
+    assert_clean(pushed)
+    assert pushed.stumble_steps >= 1
+    calm = walk_runner.run(case(5.0, 0.3))
+    assert_clean(calm)
+    assert calm.stumble_steps == 0
+
+
 def test_push_is_reported_as_fall(walk_runner: WalkRunner) -> None:
     def push(data: mujoco.MjData, t: float) -> None:
         base = data.model.body(talos.BASE_BODY).id
@@ -519,6 +536,9 @@ def test_walk_summary_says_when_the_fallback_replanned() -> None:
     assert "without the pedestrians" not in text
     blind = describe_walk({**walk, "plans_without_pedestrians": 4}, safety_distance=1.0)
     assert "9 of those steps ran the fallback's relaxed plan (4 of them without the" in blind
+    assert "stumble" not in text
+    stumbled = describe_walk({**walk, "stumble_steps": 3}, safety_distance=1.0)
+    assert "3 MPC steps started from a stumble" in stumbled
 
     # The batch's words sum them over the walks.
     from steprot.apps.crowds import crowd_summary, describe_batch
@@ -535,11 +555,16 @@ def test_walk_summary_says_when_the_fallback_replanned() -> None:
         "passed": False,
         "relaxed_plans": 1,
         "plans_without_pedestrians": 0,
+        "stumble_steps": 5,
     }
-    batch = describe_batch(crowd_summary([run, fell]))
+    summary = crowd_summary([run, fell])
+    assert summary["stumble_steps"] == 5
+    batch = describe_batch(summary)
     assert batch.startswith("1 of 2 walks passed: 1 fall, 0 with foot crossings;")
     assert "6.0 % infeasible QPs (pedestrians 24)" in batch
-    assert "; 10 steps on a fallback's relaxed plan (4 without the pedestrians);" in batch
+    assert (
+        "; 10 steps on a fallback's relaxed plan (4 without the pedestrians); 5 steps from" in batch
+    )
 
 
 def test_executability_sweep_runs_with_the_scenarios_navigator(capsys, tmp_path) -> None:  # type: ignore[no-untyped-def]

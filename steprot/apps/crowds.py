@@ -103,7 +103,8 @@ def crowd_summary(runs: Sequence[dict[str, Any]]) -> dict[str, Any]:
     ``median_stops``, ``median_standing_s``, ``median_cpu_realtime_factor``,
     ``infeasible_causes`` (each constraint family's infeasible QPs, summed) and
     ``relaxed_plans`` (MPC steps that executed a fallback's relaxed plan, summed) and
-    ``plans_without_pedestrians`` (those of them that kept no distance from the crowd).
+    ``plans_without_pedestrians`` (those of them that kept no distance from the crowd) and
+    ``stumble_steps`` (MPC steps that started from a stumble, summed).
     """
     n = len(runs)
     causes: dict[str, int] = {}
@@ -135,6 +136,7 @@ def crowd_summary(runs: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "relaxed_plans": sum(int(r["relaxed_plans"]) for r in runs),
         # Saved outputs from before the last resort have no such key (scripts/pool_walks.py).
         "plans_without_pedestrians": sum(int(r.get("plans_without_pedestrians", 0)) for r in runs),
+        "stumble_steps": sum(int(r.get("stumble_steps", 0)) for r in runs),
     }
 
 
@@ -155,6 +157,13 @@ def describe_walk(summary: dict[str, Any], *, safety_distance: float) -> str:
         + (f" ({blind} of them without the pedestrians, the last resort)" if blind else "")
         + ".",
     ]
+    stumbles = int(s.get("stumble_steps", 0))
+    if stumbles:
+        lines.append(
+            f"{stumbles} MPC step{'s' * (stumbles != 1)} started from a stumble (the measured "
+            "capture point more than state_feedback_limit from the plan's; the MPC was given "
+            "the excess in full)."
+        )
     if math.isfinite(s["min_pedestrian_distance_m"]):
         collided = int(s["pedestrian_collisions"])
         lines.append(
@@ -201,6 +210,11 @@ def describe_batch(summary: dict[str, Any]) -> str:
         + f", {s['median_standing_s']:.1f} s standing"
         + (f"; {relaxed} steps on a fallback's relaxed plan" if relaxed else "")
         + (f" ({blind} without the pedestrians)" if blind else "")
+        + (
+            f"; {int(s.get('stumble_steps', 0))} steps from a stumble"
+            if s.get("stumble_steps")
+            else ""
+        )
         + f"; worst landing {1e3 * s['worst_step_position_error_m']:.1f} mm / "
         f"{s['worst_step_yaw_error_deg']:.2f}°."
     )

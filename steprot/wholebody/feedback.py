@@ -18,6 +18,12 @@ import math
 import numpy as np
 
 
+def capture_point_error(nominal: np.ndarray, measured: np.ndarray, omega: float) -> float:
+    """``‖Δξ‖ = ‖Δc + Δċ/ω‖`` [m] between two (2, 3) CoM states (per axis c, ċ, c̈)."""
+    error = measured - nominal
+    return float(np.hypot(*(error[:, 0] + error[:, 1] / omega)))
+
+
 def partial_state(
     nominal: np.ndarray, measured: np.ndarray, share: float, limit: float, omega: float
 ) -> np.ndarray:
@@ -36,7 +42,7 @@ def partial_state(
         omega: The pendulum's ω = √(g/h) [1/s].
     """
     error = measured - nominal
-    xi = float(np.hypot(*(error[:, 0] + error[:, 1] / omega)))
+    xi = capture_point_error(nominal, measured, omega)
     gain = share
     if math.isfinite(limit) and xi > limit:
         gain += (1.0 - share) * (1.0 - limit / xi)

@@ -51,7 +51,12 @@ from steprot.sim import talos
 from steprot.sim.world import World
 from steprot.wholebody.checks import Monitor, site_pose
 from steprot.wholebody.compensation import FootMove, SwingFeedforward
-from steprot.wholebody.feedback import DcmFeedback, partial_state, stop_fade
+from steprot.wholebody.feedback import (
+    DcmFeedback,
+    capture_point_error,
+    partial_state,
+    stop_fade,
+)
 from steprot.wholebody.ik import WholeBodyIK
 from steprot.wholebody.settings import WalkSettings, ik_steps_per_period
 from steprot.wholebody.stand import StopTrajectory, com_reference, stop_on_both_feet
@@ -168,6 +173,7 @@ class TalosPlant:
         self.ik_ms: list[float] = []
         self.stops = 0  # stops on both feet
         self.standing_time = 0.0  # [s] spent in them
+        self.stumbles = 0  # MPC steps started beyond state_feedback_limit
 
     # -- the Plant protocol ------------------------------------------------------------------
     def start(self) -> Footstep:
@@ -178,7 +184,7 @@ class TalosPlant:
         data = self.world.data
         self.monitor = Monitor(self.world.model, self.settings.checks)
         self.ik_ms = []
-        self.stops, self.standing_time = 0, 0.0
+        self.stops, self.standing_time, self.stumbles = 0, 0.0, 0
         right = self.landed[Side.RIGHT]
         self.support = Footstep(
             right[:2].copy(), float(right[2]), Side.RIGHT, (float(right[2]),) * 2
@@ -211,6 +217,7 @@ class TalosPlant:
         if self.x_nominal is not None:
             tr = self.settings.tracking
             share, limit = tr.state_feedback, tr.state_feedback_limit
+            self.stumbles += int(capture_point_error(self.x_nominal, x, r.omega) > limit)
             x = partial_state(self.x_nominal, x, share, limit, r.omega)
         self.x_mpc = x
         return x

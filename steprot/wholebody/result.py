@@ -100,6 +100,8 @@ class WalkResult:
             ``reduced_distance``, or the last resort ``no_pedestrians``).
         plans_without_pedestrians: Those of them that kept no distance from the crowd (the
             last resort's).
+        stumble_steps: MPC steps that started from a stumble: the measured capture point more
+            than ``state_feedback_limit`` off the executed plan's, its excess fed to the MPC.
         stops: Times the robot stopped on both feet (its executed plan had no step left).
         standing_s: Time spent standing in those stops [s].
         tightest_joint: Joint that came closest to a position limit.
@@ -148,6 +150,7 @@ class WalkResult:
     max_abs_yaw: float = 0.0
     relaxed_plans: int = 0
     plans_without_pedestrians: int = 0
+    stumble_steps: int = 0
     stops: int = 0
     standing_s: float = 0.0
     script: tuple[SegmentReport, ...] = ()

@@ -322,6 +322,7 @@ def walk_result(
         max_abs_yaw=loop.max_abs_yaw,
         relaxed_plans=loop.relaxed_plans,
         plans_without_pedestrians=loop.plans_without_pedestrians,
+        stumble_steps=plant.stumbles,
         stops=plant.stops,
         standing_s=round(plant.standing_time, 9),
     )
