@@ -12,8 +12,9 @@ distance, median largest |yaw|, the median and worst landing of the walks that d
 and the median CPU real-time factor (steprot.apps.crowds.crowd_summary gives the shared ones).
 ``--totals`` adds a line of the fallback table's counts (docs/wholebody.md, "When no QP is
 feasible"): stops on both feet and the time standing, MPC steps on a relaxed plan and on the last
-resort's plan without pedestrians, pedestrian collisions, and walks in which a pedestrian came
-within 0.5 m.
+resort's plan without pedestrians, pedestrian collisions, walks in which a pedestrian came
+within 0.5 m, and MPC steps that started from a stumble (``stumble_steps``; 0 in outputs from
+before it was counted).
 """
 
 from __future__ import annotations
@@ -96,7 +97,8 @@ def totals(runs: list[dict[str, Any]]) -> str:
     return (
         f"{stops} stops on both feet ({standing:.1f} s standing), {s['relaxed_plans']} MPC steps "
         f"on a relaxed plan ({s['plans_without_pedestrians']} without pedestrians), "
-        f"{collisions} pedestrian collisions, a pedestrian within 0.5 m in {close} walks"
+        f"{collisions} pedestrian collisions, a pedestrian within 0.5 m in {close} walks, "
+        f"{s['stumble_steps']} MPC steps from a stumble"
     )
 
 

@@ -159,12 +159,15 @@ def test_pool_walks_counts_the_table_columns(tmp_path: Path) -> None:
     assert cells[7] == "4.00"
     assert cells[10] == "51.0 mm / 6.90°"
     assert cells[9] == "3.0 mm / 0.30°"
-    # The fallback table's counts; an old output without plans_without_pedestrians counts 0.
+    # The fallback table's counts; an old output without plans_without_pedestrians or
+    # stumble_steps counts 0.
     second[0].update(stops=2, standing_s=3.5, relaxed_plans=7, min_pedestrian_distance_m=0.4)
     second[0]["plans_without_pedestrians"] = 3
+    second[1]["stumble_steps"] = 4
     assert load_script("pool_walks").totals([*first, *second]) == (
         "2 stops on both feet (3.5 s standing), 7 MPC steps on a relaxed plan (3 without "
-        "pedestrians), 1 pedestrian collisions, a pedestrian within 0.5 m in 1 walks"
+        "pedestrians), 1 pedestrian collisions, a pedestrian within 0.5 m in 1 walks, "
+        "4 MPC steps from a stumble"
     )
 
 
