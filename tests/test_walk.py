@@ -118,6 +118,7 @@ def test_a_push_reaches_the_mpc_as_a_stumble(walk_runner: WalkRunner) -> None:
     calm = walk_runner.run(case(5.0, 0.3))
     assert_clean(calm)
     assert calm.stumble_steps == 0
+    assert pushed.max_capture_point_error_m > 0.02 > calm.max_capture_point_error_m
 
 
 def test_push_is_reported_as_fall(walk_runner: WalkRunner) -> None:
@@ -427,20 +428,21 @@ def test_partial_state_withholds_a_small_error_and_passes_a_stumbles_excess() ->
     small[:, 0] += [0.006, -0.004]
     small[:, 1] += [0.014, 0.007]  # ‖Δξ‖ ≈ 8 mm
     np.testing.assert_allclose(
-        partial_state(nominal, small, K, limit, w), nominal + K * (small - nominal)
+        partial_state(nominal, small, K, limit, w).state, nominal + K * (small - nominal)
     )
     large = nominal.copy()
     large[:, 0] += [0.030, 0.040]
     large[:, 1] += [0.070, 0.035]  # ‖Δξ‖ ≈ 65 mm
-    fed = partial_state(nominal, large, K, limit, w)
+    fed, capture_error = partial_state(nominal, large, K, limit, w)
+    err = xi(large) - xi(nominal)
+    assert capture_error == pytest.approx(np.hypot(*err))
     gap = xi(large) - xi(fed)
     assert np.hypot(*gap) == pytest.approx((1 - K) * limit, rel=1e-12)
-    err = xi(large) - xi(nominal)
     assert gap @ err == pytest.approx(np.hypot(*gap) * np.hypot(*err), rel=1e-12)
     np.testing.assert_allclose(
-        partial_state(nominal, large, K, math.inf, w), nominal + K * (large - nominal)
+        partial_state(nominal, large, K, math.inf, w).state, nominal + K * (large - nominal)
     )
-    np.testing.assert_allclose(partial_state(nominal, large, 1.0, limit, w), large)
+    np.testing.assert_allclose(partial_state(nominal, large, 1.0, limit, w).state, large)
 
 
 def test_converging_stop_brings_the_capture_point_back() -> None:

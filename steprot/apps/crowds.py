@@ -200,6 +200,7 @@ def describe_batch(summary: dict[str, Any]) -> str:
     s = summary
     causes = ", ".join(f"{k} {v}" for k, v in list(s["infeasible_causes"].items())[:4])
     relaxed, blind = int(s["relaxed_plans"]), int(s["plans_without_pedestrians"])
+    stumbles = int(s["stumble_steps"])
     return (
         f"{s['passed']} of {s['runs']} walks passed: {s['falls']} "
         f"fall{'s' * (s['falls'] != 1)}, {s['walks_with_crossings']} with foot crossings; "
@@ -210,11 +211,7 @@ def describe_batch(summary: dict[str, Any]) -> str:
         + f", {s['median_standing_s']:.1f} s standing"
         + (f"; {relaxed} steps on a fallback's relaxed plan" if relaxed else "")
         + (f" ({blind} without the pedestrians)" if blind else "")
-        + (
-            f"; {int(s.get('stumble_steps', 0))} steps from a stumble"
-            if s.get("stumble_steps")
-            else ""
-        )
+        + (f"; {stumbles} steps from a stumble" if stumbles else "")
         + f"; worst landing {1e3 * s['worst_step_position_error_m']:.1f} mm / "
         f"{s['worst_step_yaw_error_deg']:.2f}°."
     )

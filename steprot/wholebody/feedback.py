@@ -14,19 +14,21 @@ CoM state, most of a small error withheld, a stumble's excess passed on in full.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
 
-def capture_point_error(nominal: np.ndarray, measured: np.ndarray, omega: float) -> float:
-    """``‖Δξ‖ = ‖Δc + Δċ/ω‖`` [m] between two (2, 3) CoM states (per axis c, ċ, c̈)."""
-    error = measured - nominal
-    return float(np.hypot(*(error[:, 0] + error[:, 1] / omega)))
+class PartialState(NamedTuple):
+    """What :func:`partial_state` gives the MPC, and the error it was computed from."""
+
+    state: np.ndarray  # (2, 3) per axis (c, ċ, c̈)
+    capture_error: float  # [m] ‖Δξ‖ of the measured state against the nominal one
 
 
 def partial_state(
     nominal: np.ndarray, measured: np.ndarray, share: float, limit: float, omega: float
-) -> np.ndarray:
+) -> PartialState:
     """The CoM state the MPC starts from: ``nominal + K' (measured − nominal)``.
 
     ``K' = share`` while the capture-point error ``Δξ = Δc + Δċ/ω`` is at most ``limit``
@@ -42,11 +44,11 @@ def partial_state(
         omega: The pendulum's ω = √(g/h) [1/s].
     """
     error = measured - nominal
-    xi = capture_point_error(nominal, measured, omega)
+    xi = float(np.hypot(*(error[:, 0] + error[:, 1] / omega)))
     gain = share
     if math.isfinite(limit) and xi > limit:
         gain += (1.0 - share) * (1.0 - limit / xi)
-    return nominal + gain * error
+    return PartialState(nominal + gain * error, xi)
 
 
 class DcmFeedback:

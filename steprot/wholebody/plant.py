@@ -53,7 +53,6 @@ from steprot.wholebody.checks import Monitor, site_pose
 from steprot.wholebody.compensation import FootMove, SwingFeedforward
 from steprot.wholebody.feedback import (
     DcmFeedback,
-    capture_point_error,
     partial_state,
     stop_fade,
 )
@@ -174,6 +173,7 @@ class TalosPlant:
         self.stops = 0  # stops on both feet
         self.standing_time = 0.0  # [s] spent in them
         self.stumbles = 0  # MPC steps started beyond state_feedback_limit
+        self.max_capture_error = 0.0  # [m] the largest capture-point error the MPC started from
 
     # -- the Plant protocol ------------------------------------------------------------------
     def start(self) -> Footstep:
@@ -185,6 +185,7 @@ class TalosPlant:
         self.monitor = Monitor(self.world.model, self.settings.checks)
         self.ik_ms = []
         self.stops, self.standing_time, self.stumbles = 0, 0.0, 0
+        self.max_capture_error = 0.0
         right = self.landed[Side.RIGHT]
         self.support = Footstep(
             right[:2].copy(), float(right[2]), Side.RIGHT, (float(right[2]),) * 2
@@ -217,8 +218,10 @@ class TalosPlant:
         if self.x_nominal is not None:
             tr = self.settings.tracking
             share, limit = tr.state_feedback, tr.state_feedback_limit
-            self.stumbles += int(capture_point_error(self.x_nominal, x, r.omega) > limit)
-            x = partial_state(self.x_nominal, x, share, limit, r.omega)
+            fed = partial_state(self.x_nominal, x, share, limit, r.omega)
+            self.stumbles += int(fed.capture_error > limit)
+            self.max_capture_error = max(self.max_capture_error, fed.capture_error)
+            x = fed.state
         self.x_mpc = x
         return x
 

@@ -102,6 +102,8 @@ class WalkResult:
             last resort's).
         stumble_steps: MPC steps that started from a stumble: the measured capture point more
             than ``state_feedback_limit`` off the executed plan's, its excess fed to the MPC.
+        max_capture_point_error_m: The largest ``‖ξ_measured − ξ_plan‖`` an MPC step started
+            from [m] (``stumble_steps`` counts those beyond ``state_feedback_limit``).
         stops: Times the robot stopped on both feet (its executed plan had no step left).
         standing_s: Time spent standing in those stops [s].
         tightest_joint: Joint that came closest to a position limit.
@@ -151,6 +153,7 @@ class WalkResult:
     relaxed_plans: int = 0
     plans_without_pedestrians: int = 0
     stumble_steps: int = 0
+    max_capture_point_error_m: float = 0.0
     stops: int = 0
     standing_s: float = 0.0
     script: tuple[SegmentReport, ...] = ()

@@ -323,6 +323,7 @@ def walk_result(
         relaxed_plans=loop.relaxed_plans,
         plans_without_pedestrians=loop.plans_without_pedestrians,
         stumble_steps=plant.stumbles,
+        max_capture_point_error_m=plant.max_capture_error,
         stops=plant.stops,
         standing_s=round(plant.standing_time, 9),
     )
