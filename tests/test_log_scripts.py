@@ -1,4 +1,4 @@
-"""The scripts docs/wholebody.md quotes: stance_slip.py, fall_stretch.py and pool_walks.py."""
+"""Scripts docs/wholebody.md quotes: stance_slip, fall_stretch, pool_walks, probe_push."""
 
 from __future__ import annotations
 
@@ -176,3 +176,13 @@ def test_pool_walks_rejects_a_single_walk(tmp_path: Path) -> None:
     path.write_text(json.dumps(_run()))
     with pytest.raises(SystemExit, match="is not a batch output"):
         load_script("pool_walks").load_runs([path])
+
+
+def test_probe_push_tells_a_walk_that_walks_on_from_one_that_falls(walk_runner) -> None:  # type: ignore[no-untyped-def]
+    """probe_push.py's cells: no push passes ("ok"), a 1500 N push falls ("fell")."""
+    probe = load_script("probe_push")
+    forward = probe.DIRECTIONS["forward"]
+    calm = probe.pushed_walk(walk_runner, 0.0, forward, limit=0.02, at=1.0, duration=3.0)
+    assert probe.outcome(calm) == "ok"
+    hard = probe.pushed_walk(walk_runner, 1500.0, forward, limit=0.02, at=1.0, duration=3.0)
+    assert probe.outcome(hard) == "fell"
