@@ -102,7 +102,7 @@ def crowd_summary(runs: Sequence[dict[str, Any]]) -> dict[str, Any]:
     (rotation used), ``worst_step_position_error_m``, ``worst_step_yaw_error_deg``,
     ``median_stops``, ``median_standing_s``, ``median_cpu_realtime_factor``,
     ``infeasible_causes`` (each constraint family's infeasible QPs, summed) and
-    ``relaxed_plans`` (MPC steps that executed a fallback's relaxed plan, summed) and
+    ``relaxed_plans`` (MPC steps that executed a fallback's relaxed plan, summed),
     ``plans_without_pedestrians`` (those of them that kept no distance from the crowd) and
     ``stumble_steps`` (MPC steps that started from a stumble, summed).
     """
