@@ -14,7 +14,10 @@ followed (logs with ``com_ref``): how far the measured CoM was from the IK's CoM
 before the window, largest in it), when in the window it first came more than
 ``--off`` off and whether that MPC step's QP was feasible; and, in logs with ``sole_cop``, the
 share of the window's single support in which the stance sole's contact CoP was within
-``--edge`` of the real sole's edge. docs/wholebody.md ("Through the crowds") quotes it.
+``--edge`` of the real sole's edge. In logs with ``mpc_relaxation``, how far the window's
+infeasible QPs were from feasible (the sum of each one's least relaxation,
+steprot.mpc.diagnosis): at the first of them, and at most. docs/wholebody.md ("Through the
+crowds") quotes it.
 """
 
 from __future__ import annotations
@@ -38,6 +41,9 @@ class Stretch(NamedTuple):
     along: tuple[float, float]  # [m/s] range of the CoM velocity along the support foot
     across: float  # [m/s] largest |CoM velocity| across it
     landed: list[tuple[float, float, float, float]]  # (forward, sideways, turn [deg], error [mm])
+    # (time [s], amount [mm]) of the window's first infeasible QP's least relaxation, and the
+    # largest amount [mm] in the window; None without an infeasible step or mpc_relaxation
+    relaxation: tuple[float, float, float] | None = None
 
 
 def fall_stretch(path: str, window: float) -> Stretch:
@@ -72,6 +78,11 @@ def fall_stretch(path: str, window: float) -> Stretch:
                 1e3 * error,
             )
         )
+    relaxation = None
+    bad = rows[~feasible[rows].astype(bool)]
+    if "mpc_relaxation" in log and bad.size:
+        amounts = 1e3 * log["mpc_relaxation"][bad]
+        relaxation = (float(t[bad[0]]), float(amounts[0]), float(amounts.max()))
     return Stretch(
         end,
         int(rows.size),
@@ -79,6 +90,7 @@ def fall_stretch(path: str, window: float) -> Stretch:
         (float(along.min()), float(along.max())),
         float(np.abs(across).max()),
         landed,
+        relaxation,
     )
 
 
@@ -136,6 +148,12 @@ def main(argv: list[str] | None = None) -> int:
             f"CoM along the foot {s.along[0]:+.2f}..{s.along[1]:+.2f} m/s, "
             f"across up to {s.across:.2f} m/s"
         )
+        if s.relaxation is not None:
+            when, first, most = s.relaxation
+            print(
+                f"  infeasible by (least relaxation): {first:.1f} mm at the first, {when:.1f} s; "
+                f"{most:.0f} mm at most"
+            )
         for forward, sideways, turn, error in s.landed:
             print(f"  step ({forward:+.2f}, {sideways:+.2f}) m, {turn:+.0f}°: {error:.0f} mm off")
         tr = tracking(path, a.window, a.off, a.edge)

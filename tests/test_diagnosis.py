@@ -9,7 +9,7 @@ from steprot.crowd import crowd_for
 from steprot.errors import ConfigError, SolverError
 from steprot.geometry.constraints import Side
 from steprot.mpc.controller import WalkingMPC
-from steprot.mpc.diagnosis import diagnose
+from steprot.mpc.diagnosis import diagnose, total_relaxation
 from steprot.mpc.layout import Iterate, Support
 from steprot.mpc.plan import Footstep, QPStatus
 from steprot.mpc.relaxation import YAW_LEVER, elastic_qp, families_of, relax, without
@@ -236,15 +236,29 @@ def test_bad_arguments_raise():
 
 
 def test_the_mpc_reports_why_a_step_is_infeasible():
-    """With a pedestrian on the CoM the step's report names the pedestrian half-planes; the
-    diagnosis is off when asked, and a feasible step has no cause."""
+    """With a pedestrian on the CoM the step's report names the pedestrian half-planes and
+    says by how much; the diagnosis is off when asked, and a feasible step has no cause."""
     state = _walking(0.3)
     blocking = {"pedestrian_positions": [[0.0, 0.05]], "pedestrian_velocities": [[0.0, 0.0]]}
     plan = WalkingMPC(MPCSettings()).step(state, RIGHT_FOOT, 0, (0.3, 0.0), **blocking)
+    mpc = WalkingMPC(MPCSettings())
+    qps = _keep_qps(mpc)
+    plan = mpc.step(state, RIGHT_FOOT, 0, (0.3, 0.0), **blocking)
     assert not plan.feasible
     assert "pedestrians" in plan.causes and plan.iterates[-1].diagnosis_time > 0.0
+    # How far from feasible: the amounts of the causes, which relaxed make the QP feasible
+    # and any less do not.
+    amounts = plan.relaxation
+    assert tuple(amounts) == plan.causes and all(v > 0.0 for v in amounts.values())
+    assert total_relaxation(amounts) == pytest.approx(sum(amounts.values()))
+    qp = qps[-1][0]  # the step's one QP (I = 1, the paper's fallback: no other QP)
+    assert _status(relax(qp, {k: v * (1 + 1e-4) + 1e-7 for k, v in amounts.items()})) is (
+        QPStatus.OPTIMAL
+    )
+    assert _status(relax(qp, {k: 0.9 * v for k, v in amounts.items()})) is QPStatus.INFEASIBLE
     quiet = WalkingMPC(MPCSettings(diagnose=False)).step(
         state, RIGHT_FOOT, 0, (0.3, 0.0), **blocking
     )
-    assert not quiet.feasible and quiet.causes == ()
-    assert WalkingMPC(MPCSettings()).step(state, RIGHT_FOOT, 0, (0.3, 0.0)).causes == ()
+    assert not quiet.feasible and quiet.causes == () and quiet.relaxation == {}
+    free = WalkingMPC(MPCSettings()).step(state, RIGHT_FOOT, 0, (0.3, 0.0))
+    assert free.causes == () and free.relaxation == {}

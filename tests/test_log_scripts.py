@@ -58,11 +58,14 @@ def test_fall_stretch_reads_the_last_seconds_in_the_feet_frames(tmp_path: Path) 
         mpc_feasible=feasible,
         mpc_state=state,
         mpc_footsteps=footsteps,
+        mpc_relaxation=np.where(feasible, 0.0, 0.005 * (1.0 + t - 4.0)),  # 5 mm, then growing
         step_t=step_t,
         step_planned=planned,
         step_measured=measured,
     )
     s = load_script("fall_stretch").fall_stretch(str(path), window=3.0)
+    # The first infeasible QP (4.0 s) 5 mm from feasible, the last (6.0 s) 15 mm.
+    assert s.relaxation == pytest.approx((4.0, 5.0, 15.0))
     assert (s.end, s.steps, s.infeasible) == (pytest.approx(6.0), 31, 21)
     # Facing +y, 0.6 m/s along +y is forward and 0.1 m/s along +x is to the right.
     assert s.along == pytest.approx((0.6, 0.6))
@@ -72,6 +75,13 @@ def test_fall_stretch_reads_the_last_seconds_in_the_feet_frames(tmp_path: Path) 
     assert (forward, sideways, turn, error) == pytest.approx((0.0, 0.25, 90.0, 50.0))
     # From (0.3, 0.4) facing +y to (0.054, 0.703): 0.303 m forward, 0.246 m to the left.
     assert s.landed[1] == pytest.approx((0.303, 0.246, 0.0, 5.0))
+    older = dict(np.load(path))
+    del older["mpc_relaxation"]  # a log from before the amounts were written
+    np.savez(tmp_path / "older.npz", **older)
+    assert (
+        load_script("fall_stretch").fall_stretch(str(tmp_path / "older.npz"), 3.0).relaxation
+        is None
+    )
 
 
 def test_fall_stretch_tracking_reads_com_and_sole_cop(tmp_path: Path) -> None:

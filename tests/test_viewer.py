@@ -372,6 +372,9 @@ def test_infeasibility_causes_reach_the_log_and_the_scene(
     rec = load_recording(log.save(tmp_path / "blocked.npz", result))
     frame = rec.frame(len(rec.times) - 1)
     assert "pedestrians" in frame.infeasible_causes
+    # By how much: the log's least relaxation, 0 exactly where a QP was feasible (none here).
+    arrays = np.load(tmp_path / "blocked.npz")
+    assert (arrays["mpc_relaxation"] > 0.0).all() and frame.infeasible_by > 0.0
     # What the steps executed instead: the last resort's plan, which exists (no other
     # constraint binds so early), so the frames say so.
     assert result.plans_without_pedestrians == result.relaxed_plans > 0
@@ -381,6 +384,7 @@ def test_infeasibility_causes_reach_the_log_and_the_scene(
         scene = WalkScene(server, rec.geometry, full_robot=False)
         scene.update(frame)
         assert scene.causes.visible and "pedestrians" in scene.causes.text
+        assert f"by {1e3 * frame.infeasible_by:.0f} mm" in scene.causes.text
         assert scene.causes.text.endswith(f"→ {frame.fallback}") and frame.fallback
         scene.update(dataclasses.replace(frame, infeasible_causes=()))
         assert not scene.causes.visible

@@ -381,15 +381,16 @@ class WalkingMPC:
         for observer in self.qp_observers:
             observer(qp, result)
         if result.status is not QPStatus.OPTIMAL or result.x is None:
-            causes, diagnosis_time = self._diagnose(qp, result.status) if the_steps else ((), 0.0)
+            relaxed, diagnosis_time = self._diagnose(qp, result.status) if the_steps else ({}, 0.0)
             report = IterateReport(
                 result.status,
                 build_time,
                 result.solve_time,
                 qp.n_constraints,
                 None,
-                causes,
+                tuple(relaxed),
                 diagnosis_time,
+                tuple(relaxed.values()),
             )
             return report, intervals, None
         found = Iterate.from_vector(result.x, self.layout)
@@ -409,12 +410,12 @@ class WalkingMPC:
             return None
         return Iterate.from_vector(result.x[: self.layout.size], self.layout)
 
-    def _diagnose(self, qp: QP, status: QPStatus) -> tuple[tuple[str, ...], float]:
-        """The families an infeasible QP's least relaxation relaxes, and the time it took."""
+    def _diagnose(self, qp: QP, status: QPStatus) -> tuple[dict[str, float], float]:
+        """An infeasible QP's least relaxation (family → amount), and the time it took."""
         if not self.settings.diagnose or status is not QPStatus.INFEASIBLE:
-            return (), 0.0
+            return {}, 0.0
         found = diagnose(qp, solver=self.settings.solver, sufficiency=False)
-        return found.causes, found.diagnosis_time
+        return found.relaxed, found.diagnosis_time
 
     def _first_step_box(
         self, phase: int, warm: Iterate, interval: np.ndarray

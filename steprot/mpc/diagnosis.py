@@ -37,6 +37,7 @@ less than the tolerance) relaxes nothing, and :attr:`Diagnosis.status` says ``OP
 from __future__ import annotations
 
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -46,7 +47,7 @@ from steprot.mpc.qp import QP
 from steprot.mpc.relaxation import YAW_LEVER, elastic_qp, without
 from steprot.mpc.solvers import solve
 
-__all__ = ["Diagnosis", "diagnose"]
+__all__ = ["Diagnosis", "diagnose", "total_relaxation"]
 
 _ACTIVE = 1e-7  # [m] a row of the elastic solution this close to its bound is active
 
@@ -91,6 +92,15 @@ class Diagnosis:
         if self.sufficient is None:
             return f"relax {amounts}"
         return f"relax {amounts}; sufficient alone: {', '.join(self.sufficient) or 'none'}"
+
+
+def total_relaxation(relaxed: Mapping[str, float], *, yaw_lever: float = YAW_LEVER) -> float:
+    """How far a QP is from feasible: the sum ``Σ_f s_f`` of its least relaxation [m].
+
+    ``relaxed`` is :attr:`Diagnosis.relaxed` or :attr:`~steprot.mpc.plan.Plan.relaxation`;
+    a radian of ``"intervals"`` counts as ``yaw_lever`` metres, as in the elastic problem.
+    """
+    return float(sum(yaw_lever * v if name == "intervals" else v for name, v in relaxed.items()))
 
 
 def diagnose(

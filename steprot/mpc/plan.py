@@ -82,6 +82,8 @@ class IterateReport:
         causes: For an infeasible QP, the constraint families its least relaxation relaxes,
             largest first (:mod:`steprot.mpc.diagnosis`); empty otherwise or when not
             diagnosed.
+        relaxation: How far the least relaxation moves each of ``causes``, in order [m]
+            (``"intervals"`` in [rad]): how far the QP is from feasible.
         diagnosis_time: Time spent diagnosing it [s] (not part of ``build_time``).
     """
 
@@ -92,6 +94,7 @@ class IterateReport:
     violations: Violations | None
     causes: tuple[str, ...] = ()
     diagnosis_time: float = 0.0
+    relaxation: tuple[float, ...] = ()
 
     @property
     def max_violation(self) -> float:
@@ -164,6 +167,18 @@ class Plan:
     def causes(self) -> tuple[str, ...]:
         """Why the last iterate's QP was infeasible (its families, largest first), or ``()``."""
         return self.iterates[-1].causes if self.iterates else ()
+
+    @property
+    def relaxation(self) -> dict[str, float]:
+        """The last iterate's least relaxation, family → amount, largest first.
+
+        Amounts in [m], [rad] for ``"intervals"``; empty when its QP was feasible or not
+        diagnosed.
+        """
+        if not self.iterates:
+            return {}
+        last = self.iterates[-1]
+        return dict(zip(last.causes, last.relaxation, strict=True))
 
     @property
     def build_time(self) -> float:

@@ -147,7 +147,13 @@ class Controls:
             ms = [1e3 * (it.build_time + it.solve_time) for it in plan.iterates]
             self.mpc_time.value = " / ".join(f"{m:.1f}" for m in ms)
             bad = sum(it.status is not QPStatus.OPTIMAL for it in plan.iterates)
-            causes = f" ({', '.join(plan.causes)})" if plan.causes else ""
+            causes = (
+                " (" + ", ".join(_amount(name, v) for name, v in plan.relaxation.items()) + ")"
+                if plan.relaxation
+                else f" ({', '.join(plan.causes)})"
+                if plan.causes
+                else ""
+            )
             self.qp_status.value = (
                 ", ".join(it.status.value for it in plan.iterates)
                 + causes
@@ -179,3 +185,10 @@ class _SliderReference(Reference):
         heading = math.atan2(v[1], v[0]) if n > 1e-9 else 0.0
         psi = heading + math.radians(float(self.controls.ref_heading.value))
         return float(self.controls.ref_speed.value) * np.array([math.cos(psi), math.sin(psi)])
+
+
+def _amount(family: str, value: float) -> str:
+    """One family of a least relaxation in words: ``cop 5.3 mm``, ``intervals 1.2°``."""
+    if family == "intervals":
+        return f"{family} {math.degrees(value):.1f}°"
+    return f"{family} {1e3 * value:.1f} mm"

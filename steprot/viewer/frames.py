@@ -119,6 +119,8 @@ class SceneFrame:
         com_trail: CoM path walked so far [m], shape (P, 2), or ``None``.
         infeasible_causes: When the latest MPC step was infeasible, the constraint families
             that made it so (:mod:`steprot.mpc.diagnosis`); empty otherwise.
+        infeasible_by: How far that QP was from feasible, the sum of its least relaxation
+            [m] (:func:`~steprot.mpc.diagnosis.total_relaxation`); 0 otherwise or unknown.
         fallback: What that step executed instead (:func:`fallback_of`); empty when feasible.
     """
 
@@ -133,6 +135,7 @@ class SceneFrame:
     cop_preview: np.ndarray | None = None
     com_trail: np.ndarray | None = None
     infeasible_causes: tuple[str, ...] = ()
+    infeasible_by: float = 0.0
     fallback: str = ""
 
 

@@ -24,6 +24,7 @@ import numpy as np
 from steprot.crowd import CrowdSpec
 from steprot.errors import SteprotError
 from steprot.loop import Observer, Tick
+from steprot.mpc.diagnosis import total_relaxation
 from steprot.mpc.plan import Plan
 from steprot.sim import talos
 from steprot.viewer.controls import Controls
@@ -250,6 +251,7 @@ class LiveViewer(Observer):
                 cop_preview=None if plan is None else plan.cop,
                 com_trail=self._trail_array,
                 infeasible_causes=() if plan is None else plan.causes,
+                infeasible_by=0.0 if plan is None else total_relaxation(plan.relaxation),
                 fallback="" if plan is None else fallback_of(plan),
             )
         )

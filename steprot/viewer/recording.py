@@ -110,6 +110,7 @@ def _walk_frame(rec: Recording, i: int) -> SceneFrame:
         com_preview=a["mpc_com"][m],
         com_trail=trail,
         infeasible_causes=tuple(str(a["mpc_causes"][m]).split()) if "mpc_causes" in a else (),
+        infeasible_by=float(a["mpc_relaxation"][m]) if "mpc_relaxation" in a else 0.0,
         fallback=_fallback(a, m),
     )
 

@@ -300,8 +300,9 @@ class WalkScene:
 
     def _show_causes(self, frame: SceneFrame) -> None:
         """The label above the robot: why the latest QP was infeasible, and what instead."""
+        by = f" by {1e3 * frame.infeasible_by:.0f} mm" if frame.infeasible_by > 0 else ""
         text = (
-            "QP infeasible: "
+            f"QP infeasible{by}: "
             + ", ".join(frame.infeasible_causes)
             + (f" → {frame.fallback}" if frame.fallback else "")
             if frame.infeasible_causes

@@ -25,6 +25,8 @@ name                         shape          content
 ``mpc_intervals``            (M, 3, 2)      rotation interval (θ_lo, θ_hi) of each of them, eq. (19)
 ``mpc_com``                  (M, N+1, 2)    planned CoM over the horizon [m]
 ``mpc_causes``               (M,)           why an infeasible QP was (families, space-separated; "")
+``mpc_relaxation``           (M,)           how far it was from feasible: the sum of its least
+                                            relaxation [m] (0: feasible; total_relaxation)
 ``pedestrians``              (M, K, 2)      pedestrian positions [m]
 ``step_t``                   (S,)           step boundary when each foot became the support [s]
 ``step_side``                (S,)           +1 left, -1 right
@@ -61,6 +63,7 @@ import mujoco
 import numpy as np
 
 from steprot.loop import Observer, Tick
+from steprot.mpc.diagnosis import total_relaxation
 from steprot.mpc.settings import MPCSettings
 from steprot.sim import talos
 from steprot.sim.world import FLOOR_GEOM
@@ -106,6 +109,7 @@ class WalkLog(Observer):
                 "mpc_footsteps",
                 "mpc_intervals",
                 "mpc_com",
+                "mpc_relaxation",
                 "pedestrians",
             )
         }
@@ -206,6 +210,7 @@ class WalkLog(Observer):
             ("mpc_footsteps", feet),
             ("mpc_intervals", intervals),
             ("mpc_com", plan.com),
+            ("mpc_relaxation", total_relaxation(plan.relaxation)),
             ("pedestrians", tick.pedestrians),
         ):
             self._mpc[key].append(np.array(value, dtype=float))
