@@ -392,6 +392,36 @@ def test_infeasibility_causes_reach_the_log_and_the_scene(
         stop_server(server)
 
 
+def test_the_qp_readout_says_how_far_from_feasible() -> None:
+    """The live QP status names each family the least relaxation moves, with its amount."""
+    from steprot.geometry.constraints import Side
+    from steprot.mpc.controller import WalkingMPC
+    from steprot.mpc.plan import Footstep
+    from steprot.viewer.controls import Controls
+    from steprot.viewer.server import start_server, stop_server
+
+    state = np.zeros((2, 3))
+    state[0, 1], state[1, 0] = 0.3, 0.05  # walking at 0.3 m/s, CoM 5 cm inside the foot
+    foot = Footstep(np.zeros(2), 0.0, Side.RIGHT, (0.0, 0.0))
+    plan = WalkingMPC(MPCSettings()).step(
+        state,
+        foot,
+        0,
+        (0.3, 0.0),
+        pedestrian_positions=[[0.0, 0.05]],
+        pedestrian_velocities=[[0.0, 0.0]],
+    )  # a pedestrian on the CoM
+    server = start_server(ViewerSettings(port=0, environment_map=False, shadows=False))
+    try:
+        controls = Controls(server, crowd_case(0.8), seed=0, on_rebuild=lambda: None)
+        controls.show_readouts(0.0, plan, 1.0, None, 0.0, 1.0)
+        text = controls.qp_status.value
+        mm = 1e3 * plan.relaxation["pedestrians"]
+        assert f"pedestrians {mm:.1f} mm" in text and "executing the" in text
+    finally:
+        stop_server(server)
+
+
 def test_live_view_runs_a_scripted_walk_as_written(walk_runner: WalkRunner) -> None:
     """A scripted case ignores the reference sliders: set to 0 m/s, the script still walks."""
     from steprot.loop import Stand, Walk
