@@ -375,6 +375,7 @@ def test_infeasibility_causes_reach_the_log_and_the_scene(
     # By how much: the log's least relaxation, 0 exactly where a QP was feasible (none here).
     arrays = np.load(tmp_path / "blocked.npz")
     assert (arrays["mpc_relaxation"] > 0.0).all() and frame.infeasible_by > 0.0
+    assert result.max_relaxation_m == pytest.approx(arrays["mpc_relaxation"].max())
     # What the steps executed instead: the last resort's plan, which exists (no other
     # constraint binds so early), so the frames say so.
     assert result.plans_without_pedestrians == result.relaxed_plans > 0

@@ -523,6 +523,7 @@ def test_walk_summary_says_when_the_fallback_replanned() -> None:
         "infeasible_causes": {"pedestrians": 12},
         "relaxed_plans": 9,
         "plans_without_pedestrians": 0,
+        "max_relaxation_m": 0.262,
         "min_pedestrian_distance_m": 0.84,
         "pedestrian_collisions": 1,
         "passed": True,
@@ -533,7 +534,10 @@ def test_walk_summary_says_when_the_fallback_replanned() -> None:
         "event": "",
     }
     text = describe_walk(walk, safety_distance=1.0)
-    assert "12 of 200 QPs were infeasible (pedestrians 12), 9 of those steps ran" in text
+    assert (
+        "12 of 200 QPs were infeasible (pedestrians 12; 262 mm from feasible at most), 9 of "
+        "those steps ran" in text
+    )
     assert "relaxed plan" not in describe_walk({**walk, "relaxed_plans": 0}, safety_distance=1.0)
     assert "without the pedestrians" not in text
     blind = describe_walk({**walk, "plans_without_pedestrians": 4}, safety_distance=1.0)

@@ -146,13 +146,14 @@ def describe_walk(summary: dict[str, Any], *, safety_distance: float) -> str:
     qps, infeasible = int(s["qps"]), int(s["infeasible_qps"])
     causes = ", ".join(f"{k} {v}" for k, v in s["infeasible_causes"].items())
     relaxed, blind = int(s["relaxed_plans"]), int(s["plans_without_pedestrians"])
+    worst = float(s["max_relaxation_m"])
     lines = [
         f"Talos walked {s['duration']:.1f} s ({s['case']}): {s['steps']} steps, "
         f"{s['distance_m']:.2f} m from the start ({s['path_length_m']:.2f} m of path); its "
         f"feet turned up to {s['max_abs_yaw_deg']:.0f}° from the start heading.",
         f"It stopped on both feet {s['stops']} time{'s' * (s['stops'] != 1)} "
         f"({s['standing_s']:.1f} s standing); {infeasible} of {qps} QPs were infeasible"
-        + (f" ({causes})" if causes else "")
+        + (f" ({causes}; {1e3 * worst:.0f} mm from feasible at most)" if causes else "")
         + (f", {relaxed} of those steps ran the fallback's relaxed plan" if relaxed else "")
         + (f" ({blind} of them without the pedestrians, the last resort)" if blind else "")
         + ".",

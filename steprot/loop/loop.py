@@ -36,6 +36,7 @@ from steprot.loop.observers import Observer, Tick
 from steprot.loop.plant import Advance, Event, Plant
 from steprot.loop.reference import Reference, ReferenceLimits
 from steprot.mpc.controller import WalkingMPC
+from steprot.mpc.diagnosis import total_relaxation
 from steprot.mpc.plan import Footstep, Plan, QPStatus
 from steprot.navigation import Navigator
 
@@ -91,6 +92,10 @@ class LoopResult:
             the reduced safety distance, or no pedestrian at all).
         plans_without_pedestrians: Those of them that kept no distance from the crowd
             (``last_resort = "no_pedestrians"``).
+        max_relaxation: How far from feasible the worst infeasible MPC step was: the
+            largest sum of its QP's least relaxation [m]
+            (:func:`~steprot.mpc.diagnosis.total_relaxation`; 0 when every QP was feasible
+            or none was diagnosed).
     """
 
     ticks: int
@@ -111,6 +116,7 @@ class LoopResult:
     initial_support: Footstep | None = None
     relaxed_plans: int = 0
     plans_without_pedestrians: int = 0
+    max_relaxation: float = 0.0
 
     @property
     def max_abs_yaw(self) -> float:
@@ -135,6 +141,7 @@ class _Tally:
     causes: Counter[str] = field(default_factory=Counter)
     relaxed: int = 0
     without_pedestrians: int = 0
+    max_relaxation: float = 0.0
 
     def count(self, plan: Plan) -> None:
         self.n_qps += len(plan.iterates)
@@ -143,6 +150,7 @@ class _Tally:
         self.plan_violations.append(plan.max_violation if plan.feasible else math.nan)
         self.relaxed += plan.relaxed
         self.without_pedestrians += plan.without_pedestrians
+        self.max_relaxation = max(self.max_relaxation, total_relaxation(plan.relaxation))
         for it in plan.iterates:
             self.causes.update(it.causes)
 
@@ -336,6 +344,7 @@ class _Run:
             initial_support=self.initial_support,
             relaxed_plans=tally.relaxed,
             plans_without_pedestrians=tally.without_pedestrians,
+            max_relaxation=tally.max_relaxation,
         )
 
 

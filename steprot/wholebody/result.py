@@ -100,6 +100,8 @@ class WalkResult:
             ``reduced_distance``, or the last resort ``no_pedestrians``).
         plans_without_pedestrians: Those of them that kept no distance from the crowd (the
             last resort's).
+        max_relaxation_m: How far from feasible the worst infeasible MPC step was: the
+            largest sum of its QP's least relaxation [m] (0: every QP feasible).
         stumble_steps: MPC steps that started from a stumble: the measured capture point more
             than ``state_feedback_limit`` off the executed plan's, its excess fed to the MPC.
         max_capture_point_error_m: The largest ``‖ξ_measured − ξ_plan‖`` an MPC step started
@@ -152,6 +154,7 @@ class WalkResult:
     max_abs_yaw: float = 0.0
     relaxed_plans: int = 0
     plans_without_pedestrians: int = 0
+    max_relaxation_m: float = 0.0
     stumble_steps: int = 0
     max_capture_point_error_m: float = 0.0
     stops: int = 0

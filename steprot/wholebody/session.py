@@ -322,6 +322,7 @@ def walk_result(
         max_abs_yaw=loop.max_abs_yaw,
         relaxed_plans=loop.relaxed_plans,
         plans_without_pedestrians=loop.plans_without_pedestrians,
+        max_relaxation_m=loop.max_relaxation,
         stumble_steps=plant.stumbles,
         max_capture_point_error_m=plant.max_capture_error,
         stops=plant.stops,
