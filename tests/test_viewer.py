@@ -385,7 +385,7 @@ def test_infeasibility_causes_reach_the_log_and_the_scene(
         scene = WalkScene(server, rec.geometry, full_robot=False)
         scene.update(frame)
         assert scene.causes.visible and "pedestrians" in scene.causes.text
-        assert f"by {1e3 * frame.infeasible_by:.0f} mm" in scene.causes.text
+        assert f"by {1e3 * frame.infeasible_by:.1f} mm" in scene.causes.text
         assert scene.causes.text.endswith(f"→ {frame.fallback}") and frame.fallback
         scene.update(dataclasses.replace(frame, infeasible_causes=()))
         assert not scene.causes.visible

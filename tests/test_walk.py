@@ -535,7 +535,7 @@ def test_walk_summary_says_when_the_fallback_replanned() -> None:
     }
     text = describe_walk(walk, safety_distance=1.0)
     assert (
-        "12 of 200 QPs were infeasible (pedestrians 12; 262 mm from feasible at most), 9 of "
+        "12 of 200 QPs were infeasible (pedestrians 12; 262.0 mm from feasible at most), 9 of "
         "those steps ran" in text
     )
     assert "relaxed plan" not in describe_walk({**walk, "relaxed_plans": 0}, safety_distance=1.0)

@@ -153,7 +153,7 @@ def describe_walk(summary: dict[str, Any], *, safety_distance: float) -> str:
         f"feet turned up to {s['max_abs_yaw_deg']:.0f}° from the start heading.",
         f"It stopped on both feet {s['stops']} time{'s' * (s['stops'] != 1)} "
         f"({s['standing_s']:.1f} s standing); {infeasible} of {qps} QPs were infeasible"
-        + (f" ({causes}; {1e3 * worst:.0f} mm from feasible at most)" if causes else "")
+        + (f" ({causes}; {1e3 * worst:.1f} mm from feasible at most)" if causes else "")
         + (f", {relaxed} of those steps ran the fallback's relaxed plan" if relaxed else "")
         + (f" ({blind} of them without the pedestrians, the last resort)" if blind else "")
         + ".",

@@ -300,7 +300,7 @@ class WalkScene:
 
     def _show_causes(self, frame: SceneFrame) -> None:
         """The label above the robot: why the latest QP was infeasible, and what instead."""
-        by = f" by {1e3 * frame.infeasible_by:.0f} mm" if frame.infeasible_by > 0 else ""
+        by = f" by {1e3 * frame.infeasible_by:.1f} mm" if frame.infeasible_by > 0 else ""
         text = (
             f"QP infeasible{by}: "
             + ", ".join(frame.infeasible_causes)
