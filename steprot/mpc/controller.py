@@ -388,9 +388,8 @@ class WalkingMPC:
                 result.solve_time,
                 qp.n_constraints,
                 None,
-                tuple(relaxed),
+                tuple(relaxed.items()),
                 diagnosis_time,
-                tuple(relaxed.values()),
             )
             return report, intervals, None
         found = Iterate.from_vector(result.x, self.layout)

@@ -79,11 +79,9 @@ class IterateReport:
         n_constraints: Number of inequality rows.
         violations: True nonlinear constraint violations of the iterate (``None`` when the QP
             gave no solution).
-        causes: For an infeasible QP, the constraint families its least relaxation relaxes,
-            largest first (:mod:`steprot.mpc.diagnosis`); empty otherwise or when not
-            diagnosed.
-        relaxation: How far the least relaxation moves each of ``causes``, in order [m]
-            (``"intervals"`` in [rad]): how far the QP is from feasible.
+        relaxation: For an infeasible QP, its least relaxation (:mod:`steprot.mpc.diagnosis`):
+            ``(family, amount)`` pairs, largest first, the amount in [m] ([rad] for
+            ``"intervals"``); empty otherwise or when not diagnosed.
         diagnosis_time: Time spent diagnosing it [s] (not part of ``build_time``).
     """
 
@@ -92,9 +90,13 @@ class IterateReport:
     solve_time: float
     n_constraints: int
     violations: Violations | None
-    causes: tuple[str, ...] = ()
+    relaxation: tuple[tuple[str, float], ...] = ()
     diagnosis_time: float = 0.0
-    relaxation: tuple[float, ...] = ()
+
+    @property
+    def causes(self) -> tuple[str, ...]:
+        """The families of :attr:`relaxation`, largest first: why the QP was infeasible."""
+        return tuple(name for name, _ in self.relaxation)
 
     @property
     def max_violation(self) -> float:
@@ -175,10 +177,7 @@ class Plan:
         Amounts in [m], [rad] for ``"intervals"``; empty when its QP was feasible or not
         diagnosed.
         """
-        if not self.iterates:
-            return {}
-        last = self.iterates[-1]
-        return dict(zip(last.causes, last.relaxation, strict=True))
+        return dict(self.iterates[-1].relaxation) if self.iterates else {}
 
     @property
     def build_time(self) -> float:

@@ -147,13 +147,8 @@ class Controls:
             ms = [1e3 * (it.build_time + it.solve_time) for it in plan.iterates]
             self.mpc_time.value = " / ".join(f"{m:.1f}" for m in ms)
             bad = sum(it.status is not QPStatus.OPTIMAL for it in plan.iterates)
-            causes = (
-                " (" + ", ".join(_amount(name, v) for name, v in plan.relaxation.items()) + ")"
-                if plan.relaxation
-                else f" ({', '.join(plan.causes)})"
-                if plan.causes
-                else ""
-            )
+            amounts = ", ".join(_amount(name, v) for name, v in plan.relaxation.items())
+            causes = f" ({amounts})" if amounts else ""
             self.qp_status.value = (
                 ", ".join(it.status.value for it in plan.iterates)
                 + causes
