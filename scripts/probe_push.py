@@ -18,12 +18,11 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import math
 
-import mujoco
-
-from steprot.sim import talos
 from steprot.wholebody.log import WalkLog
+from steprot.wholebody.plant import base_push
 from steprot.wholebody.profile import talos_mpc
 from steprot.wholebody.result import WalkResult
 from steprot.wholebody.session import WalkCase, WalkRunner
@@ -50,12 +49,7 @@ def pushed_walk(
     log: WalkLog | None = None,
 ) -> WalkResult:
     """One straight walk pushed once on the base by ``force`` [N] along ``direction``."""
-    fx, fy = force * direction[0], force * direction[1]
-
-    def push(data: mujoco.MjData, t: float) -> None:
-        base = data.model.body(talos.BASE_BODY).id
-        data.xfrc_applied[base, :3] = [fx, fy, 0.0] if at <= t < at + length else 0.0
-
+    push = base_push((force * direction[0], force * direction[1]), at, length)
     walk = WalkSettings(
         tracking=dataclasses.replace(TrackingSettings(), state_feedback_limit=limit)
     )
@@ -92,20 +86,12 @@ def main(argv: list[str] | None = None) -> int:
         p.error(f"unknown direction {unknown[0]!r}; valid: {', '.join(DIRECTIONS)}")
     if a.log and len(forces) * len(limits) * len(names) != 1:
         p.error("--log needs one force, one limit and one direction")
-    runner = WalkRunner()
+    walk = functools.partial(
+        pushed_walk, WalkRunner(), at=a.at, length=a.length, speed=a.speed, duration=a.duration
+    )
     if a.log:
         log = WalkLog()
-        result = pushed_walk(
-            runner,
-            forces[0],
-            DIRECTIONS[names[0]],
-            limit=limits[0],
-            at=a.at,
-            length=a.length,
-            speed=a.speed,
-            duration=a.duration,
-            log=log,
-        )
+        result = walk(forces[0], DIRECTIONS[names[0]], limit=limits[0], log=log)
         print(f"{outcome(result)}; log written to {log.save(a.log, result)}")
         return 0
     print("| state_feedback_limit | direction | " + " | ".join(f"{f:g} N" for f in forces) + " |")
@@ -113,21 +99,7 @@ def main(argv: list[str] | None = None) -> int:
     for limit in limits:
         for name in names:
             direction = DIRECTIONS[name]
-            cells = [
-                outcome(
-                    pushed_walk(
-                        runner,
-                        f,
-                        direction,
-                        limit=limit,
-                        at=a.at,
-                        length=a.length,
-                        speed=a.speed,
-                        duration=a.duration,
-                    )
-                )
-                for f in forces
-            ]
+            cells = [outcome(walk(f, direction, limit=limit)) for f in forces]
             label = "inf" if math.isinf(limit) else f"{limit:g} m"
             print(f"| {label} | {name} | " + " | ".join(cells) + " |", flush=True)
     return 0

@@ -18,7 +18,7 @@ from steprot.sim import talos
 from steprot.sim.world import World
 from steprot.wholebody.checks import Monitor
 from steprot.wholebody.ik import UPPER_BODY_JOINTS, IKSettings, WholeBodyIK
-from steprot.wholebody.plant import Frame
+from steprot.wholebody.plant import Frame, base_push
 from steprot.wholebody.profile import talos_mpc
 from steprot.wholebody.result import WalkOutcome
 from steprot.wholebody.session import WalkCase, WalkRunner, case_from_scenario
@@ -104,15 +104,10 @@ def test_the_walk_moves_only_the_legs(walk_runner: WalkRunner) -> None:
 
 
 def test_a_push_reaches_the_mpc_as_a_stumble(walk_runner: WalkRunner) -> None:
-    """A 300 N push for 0.1 s (≈ 9 cm of capture point) in a straight walk: the MPC steps
+    """A 300 N push for 0.1 s (56 mm of capture point at most) in a straight walk: the MPC steps
     start from the stumble (``state_feedback_limit``) and Talos walks on; the same walk
     without the push never goes beyond the limit."""
-
-    def push(data: mujoco.MjData, t: float) -> None:
-        base = data.model.body(talos.BASE_BODY).id
-        data.xfrc_applied[base, :3] = [300.0, 0.0, 0.0] if 2.0 <= t < 2.1 else 0.0
-
-    pushed = walk_runner.run(case(5.0, 0.3), disturbance=push)
+    pushed = walk_runner.run(case(5.0, 0.3), disturbance=base_push((300.0, 0.0), 2.0, 0.1))
     assert_clean(pushed)
     assert pushed.stumble_steps >= 1
     calm = walk_runner.run(case(5.0, 0.3))
@@ -122,11 +117,7 @@ def test_a_push_reaches_the_mpc_as_a_stumble(walk_runner: WalkRunner) -> None:
 
 
 def test_push_is_reported_as_fall(walk_runner: WalkRunner) -> None:
-    def push(data: mujoco.MjData, t: float) -> None:
-        base = data.model.body(talos.BASE_BODY).id
-        data.xfrc_applied[base, :3] = [0.0, 1500.0, 0.0] if 1.0 <= t < 1.15 else 0.0
-
-    result = walk_runner.run(case(4.0, 0.2), disturbance=push)
+    result = walk_runner.run(case(4.0, 0.2), disturbance=base_push((0.0, 1500.0), 1.0, 0.15))
     assert result.fell
     assert result.outcome is WalkOutcome.FELL
     assert "t=1." in result.event or "t=2." in result.event

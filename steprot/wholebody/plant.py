@@ -101,6 +101,24 @@ Disturbance = Callable[[mujoco.MjData, float], None]
 """Called before every physics step with ``(data, t)``, e.g. to push the robot."""
 
 
+def base_push(force: tuple[float, float], start: float, length: float) -> Disturbance:
+    """A :data:`Disturbance` that pushes Talos' base horizontally, once.
+
+    ``force`` [N] along world x and y, from ``start`` for ``length`` seconds of walking time.
+    """
+    push = np.array([force[0], force[1], 0.0])
+    model: mujoco.MjModel | None = None  # the last world's, and its base body
+    base = -1
+
+    def disturb(data: mujoco.MjData, t: float) -> None:
+        nonlocal model, base
+        if data.model is not model:  # looked up once per world, not every physics step
+            model, base = data.model, data.model.body(talos.BASE_BODY).id
+        data.xfrc_applied[base, :3] = push if start <= t < start + length else 0.0
+
+    return disturb
+
+
 @dataclass(frozen=True)
 class Frame:
     """One IK step of the walk, as frame observers see it.
