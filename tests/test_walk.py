@@ -515,6 +515,7 @@ def test_walk_summary_says_when_the_fallback_replanned() -> None:
         "relaxed_plans": 9,
         "plans_without_pedestrians": 0,
         "max_relaxation_m": 0.262,
+        "stumble_steps": 0,
         "min_pedestrian_distance_m": 0.84,
         "pedestrian_collisions": 1,
         "passed": True,

@@ -158,7 +158,7 @@ def describe_walk(summary: dict[str, Any], *, safety_distance: float) -> str:
         + (f" ({blind} of them without the pedestrians, the last resort)" if blind else "")
         + ".",
     ]
-    stumbles = int(s.get("stumble_steps", 0))
+    stumbles = int(s["stumble_steps"])
     if stumbles:
         lines.append(
             f"{stumbles} MPC step{'s' * (stumbles != 1)} started from a stumble (the measured "
