@@ -642,3 +642,39 @@ def test_step_region_rows_are_safe_and_bind():
     left = plan.footsteps[1]  # from the fixed support: the exact region, not shrunk
     assert left.position[1] > 0.30  # beyond the old box's 0.30 m
     assert left.position[1] == pytest.approx(region.vertices[:, 1].max(), abs=1e-6)
+
+
+def test_cop_tightening_keeps_later_cops_inside_and_checks_the_whole_foot():
+    """With ``cop_tightening`` m, the CoP of sample i is planned ``insets[i]`` inside its foot
+    (0 at the first sample, m from sample ``1 + cop_tightening_samples`` on); without it, the
+    same plan uses that zone. The violations stay those of the whole foot (the tightening is a
+    planning margin, not a constraint of the robot)."""
+    from steprot.geometry.constraints import rectangle_margin
+
+    foot = Footstep(np.zeros(2), 0.0, Side.RIGHT, (0.0, 0.0))
+    margins = {}
+    for tightening in (0.0, 0.02):
+        st = MPCSettings(cop_tightening=tightening)
+        mpc = WalkingMPC(st)
+        plan = mpc.step(np.zeros((2, 3)), foot, 0, (0.5, 0.0))
+        assert plan.feasible
+        r = st.robot
+        on = [plan.footsteps[k] for k in plan.sample_step]
+        margins[tightening] = np.array(
+            [
+                float(rectangle_margin(c, f.position, f.yaw, r.foot_length, r.foot_width))
+                for c, f in zip(plan.cop[1:], on, strict=True)
+            ]
+        )
+        insets = st.cop_insets
+        assert insets[0] == 0.0 and insets[st.cop_tightening_samples] == tightening
+        assert np.all(margins[tightening] >= insets - TOL)
+        # The true margins are those of the whole foot, as the geometry computes them.
+        it = Iterate(
+            plan.jerk,
+            np.array([f.position for f in plan.footsteps[1:]]),
+            np.array([f.yaw for f in plan.footsteps[1:]]),
+        )
+        true = mpc.builder.true_margins(0, np.zeros((2, 3)), Support(np.zeros(2), 0.0, -1), it)
+        assert true["cop"].min() == pytest.approx(margins[tightening].min(), abs=1e-9)
+    assert margins[0.0][3:].min() < 0.02  # the plan without it uses the zone it keeps free

@@ -140,13 +140,19 @@ def test_dtheta_equal_to_the_critical_interval_rejected():
 def test_resolved_config_records_every_mpc_and_robot_setting():
     s = scenario_from_mapping(
         {
-            "mpc": {"step_lock": 2, "screening": False, "step_retarget": 0.03},
+            "mpc": {
+                "step_lock": 2,
+                "screening": False,
+                "step_retarget": 0.03,
+                "cop_tightening": 0.005,
+            },
             "robot": {"profile": "talos", "step_width": 0.3},
         }
     )
     d = s.to_dict()
     assert d["mpc"]["step_lock"] == 2 and d["mpc"]["screening"] is False
     assert d["mpc"]["step_retarget"] == 0.03 and s.mpc.step_retarget == 0.03
+    assert d["mpc"]["cop_tightening"] == 0.005 and s.mpc.cop_tightening == 0.005
     assert "step_retarget" not in scenario_from_mapping({}).to_dict()["mpc"]  # None: omitted
     assert d["robot"]["step_width"] == 0.3 and d["robot"]["profile"] == "talos"
     assert scenario_from_mapping(d) == s

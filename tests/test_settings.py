@@ -29,6 +29,13 @@ from steprot.mpc.settings import MPCSettings, RobotParams, Weights
             {"step_retarget": 0.0},
             r"step_retarget = 0\.0 is invalid: it must be a finite number > 0",
         ),
+        ({"cop_tightening": -0.01}, r"cop_tightening = -0\.01 is invalid: .* >= 0"),
+        ({"cop_tightening": math.nan}, r"cop_tightening = nan is invalid"),
+        (
+            {"cop_tightening": 0.07},
+            r"cop_tightening = 0\.07 m leaves no CoP region: .* \(0\.06037 m here\)",
+        ),
+        ({"cop_tightening_samples": 0}, r"cop_tightening_samples = 0 is invalid: .* >= 1"),
     ],
 )
 def test_mpc_settings_errors(kwargs, pattern):

@@ -187,11 +187,12 @@ class QPBuilder:
             for side in (1, -1)
         }
         self._rows_cache: dict[tuple[int, int, int], dict[str, np.ndarray]] = {}
-        # The original constraints at the iterate's own yaw: the SQP's rows, exact there.
-        if settings.method == "sqp":
+        # The original constraints at the iterate's own yaw: the SQP's rows, exact there,
+        # on the whole foot (the CoP tightening is a planning margin, not a constraint).
+        if settings.method == "sqp" and not settings.cop_tightening:
             self._true_templates = self.templates
         else:
-            true = replace(settings, method="sqp")
+            true = replace(settings, method="sqp", cop_tightening=0.0)
             self._true_templates = {
                 key: RowTemplate(true, self.pred, key[0], key[1]) for key in self.templates
             }

@@ -66,7 +66,7 @@ class RowTemplate:
         on = step_of_sample(phase, st.horizon, st.samples_per_step, st.free_steps)
         sizes = _Sizes.of(st, support_side)
         blocks = [
-            layout.points("cop", pred.cop_jerk, pred.cop_state, on, sizes.foot),
+            layout.points("cop", pred.cop_jerk, pred.cop_state, on, sizes.foot, st.cop_insets),
             layout.points("com", pred.pos_jerk, pred.pos_state, on, sizes.com_box),
             # The robot may ask the capture point to stop a margin inside the last foot.
             layout.points(
@@ -194,11 +194,18 @@ class _Slots:
         return index, stp, np.where(stp == 0, 0, 1 + (stp - 1) * self.n_ends + e)
 
     def points(
-        self, family: str, jerk: np.ndarray, state: np.ndarray, step: np.ndarray, rect: _Rect
+        self,
+        family: str,
+        jerk: np.ndarray,
+        state: np.ndarray,
+        step: np.ndarray,
+        rect: _Rect,
+        inset: np.ndarray | None = None,
     ) -> _Block:
         """A point (CoP, CoM, capture point) in a rectangle on footstep ``step``.
 
-        Its length and width rows, per angle of the footstep.
+        Its length and width rows, per angle of the footstep; ``inset`` (per point) moves
+        both sides of each inwards [m] (the CoP tightening).
         """
         n, j = self.n, self.j
         idx, stp, slot = self.expand(step)
@@ -207,6 +214,7 @@ class _Slots:
         amap[:, :n] = jerk[idx]
         free = stp > 0
         amap[free, n + stp[free] - 1] = -1.0
+        cut = 0.0 if inset is None else np.tile(inset[idx], 2)
         return _Block(
             family,
             np.tile(amap, (2, 1)),
@@ -214,8 +222,8 @@ class _Slots:
             np.tile(stp, 2),
             np.tile(slot, 2),
             np.repeat(_AXES, k),
-            np.concatenate([-rect.half_length[stp], rect.lateral_lo[stp]]),
-            np.concatenate([rect.half_length[stp], rect.lateral_hi[stp]]),
+            np.concatenate([-rect.half_length[stp], rect.lateral_lo[stp]]) + cut,
+            np.concatenate([rect.half_length[stp], rect.lateral_hi[stp]]) - cut,
         )
 
     def next_foot(self, sizes: _Sizes) -> list[_Block]:

@@ -9,6 +9,8 @@ import math
 from dataclasses import dataclass, field, fields
 from typing import Literal
 
+import numpy as np
+
 from steprot.errors import ConfigError, require_number
 from steprot.geometry.constraints import adapted_distance, check_interval, reduced_sizes
 from steprot.geometry.region import StepRegion
@@ -225,6 +227,16 @@ class MPCSettings:
         step_retarget_yaw: Likewise for its yaw [rad] per MPC step; ``None``: free within its
             rotation interval (a heading change of the reference can then flip it from one
             end of the interval to the other in mid-swing).
+        cop_tightening: How far inside its foot the CoP of a later sample of the horizon is
+            planned [m] (robust MPC's constraint tightening, docs/design.md, "CoP
+            tightening"). The first sample keeps the whole foot; the bounds close in by
+            ``cop_tightening / cop_tightening_samples`` a sample, then stay at
+            ``cop_tightening``. A plan then leaves the next MPC step room to absorb a state
+            that has moved by a few millimetres, instead of riding the CoP bound all along
+            the horizon, where any such move makes the next QP infeasible. 0 (the paper):
+            the whole foot at every sample.
+        cop_tightening_samples: Samples over which the tightening ramps in (an integer
+            ``>= 1``).
         fallback: What a step whose QPs are all infeasible gives the robot: ``"last_plan"``
             (the paper: nothing new; the robot keeps executing its last feasible plan, which
             stops it) or ``"soft_pedestrians"`` (the last QP solved again with its pedestrian
@@ -272,6 +284,8 @@ class MPCSettings:
     step_lock: int = 0
     step_retarget: float | None = None
     step_retarget_yaw: float | None = None
+    cop_tightening: float = 0.0
+    cop_tightening_samples: int = 3
 
     def __post_init__(self) -> None:
         _require_positive(self, "sampling_time", "safety_distance", "fov_radius")
@@ -285,7 +299,13 @@ class MPCSettings:
                 field="step_lock",
                 value=self.step_lock,
             )
-        for name in ("horizon", "samples_per_step", "free_steps", "iterations"):
+        for name in (
+            "horizon",
+            "samples_per_step",
+            "free_steps",
+            "iterations",
+            "cop_tightening_samples",
+        ):
             value = getattr(self, name)
             if not isinstance(value, int) or isinstance(value, bool) or value < 1:
                 raise ConfigError(
@@ -332,6 +352,7 @@ class MPCSettings:
                 value=self.method,
             )
         check_interval(self.dtheta, self.robot.foot_length, self.robot.foot_width)
+        self._check_cop_tightening()
         region = self.robot.step_region
         if region is not None and self.dtheta > max(abs(a) for a in region.yaw_range) + 1e-9:
             raise ConfigError(
@@ -343,6 +364,28 @@ class MPCSettings:
                 value=self.dtheta,
             )
         check_solver(self.solver)
+
+    def _check_cop_tightening(self) -> None:
+        require_number(type(self).__name__, "cop_tightening", self.cop_tightening, low=0.0)
+        # The narrowest CoP rectangle a row bounds: a free step's (reduced when safe).
+        sizes = [self.robot.foot_length, self.robot.foot_width]
+        if self.method == "safe":
+            sizes += list(self.reduced_foot)
+        half = 0.5 * min(sizes)
+        if self.cop_tightening >= half:
+            raise ConfigError(
+                f"MPCSettings.cop_tightening = {self.cop_tightening!r} m leaves no CoP region: "
+                f"it must be below half the narrowest foot the CoP is bounded in ({half:.4g} m "
+                f"here); lower it",
+                field="cop_tightening",
+                value=self.cop_tightening,
+            )
+
+    @property
+    def cop_insets(self) -> np.ndarray:
+        """How far inside its foot the CoP of each sample 1..N is bounded, ``(N,)`` [m]."""
+        ramp = np.arange(self.horizon) / self.cop_tightening_samples
+        return self.cop_tightening * np.minimum(1.0, ramp)
 
     @property
     def n_variables(self) -> int:

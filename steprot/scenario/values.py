@@ -174,6 +174,8 @@ MPC_SCHEMA: dict[str, Check] = {
     "step_lock": as_int,
     "step_retarget": as_optional_float,
     "step_retarget_yaw": as_optional_float,
+    "cop_tightening": as_float,
+    "cop_tightening_samples": as_int,
     "weights": as_table,
 }
 WEIGHTS_SCHEMA: dict[str, Check] = {f.name: as_float for f in dataclasses.fields(Weights)}
