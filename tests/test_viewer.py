@@ -376,10 +376,12 @@ def test_infeasibility_causes_reach_the_log_and_the_scene(
     arrays = np.load(tmp_path / "blocked.npz")
     assert (arrays["mpc_relaxation"] > 0.0).all() and frame.infeasible_by > 0.0
     assert result.max_relaxation_m == pytest.approx(arrays["mpc_relaxation"].max())
-    # What the steps executed instead: the last resort's plan, which exists (no other
-    # constraint binds so early), so the frames say so.
+    # What the steps executed instead: the last resort's plan where one exists, so the
+    # frames of those MPC steps say so.
     assert result.plans_without_pedestrians == result.relaxed_plans > 0
-    assert frame.fallback == "plan without pedestrians"
+    alone = np.flatnonzero(arrays["mpc_without_pedestrians"])
+    first = int(np.searchsorted(rec.times, arrays["mpc_t"][alone[0]]))  # a frame of that step
+    assert rec.frame(first).fallback == "plan without pedestrians"
     server = start_server(ViewerSettings(port=0, environment_map=False, shadows=False))
     try:
         scene = WalkScene(server, rec.geometry, full_robot=False)
