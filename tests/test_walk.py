@@ -352,6 +352,7 @@ def test_the_last_resort_walks_on_and_the_log_says_when(walk_runner: WalkRunner,
         assert relaxed.sum() == result.relaxed_plans
         assert blind.sum() == result.plans_without_pedestrians
         assert np.all(relaxed[blind]) and not np.any(feasible[relaxed])
+        assert float(a["cop_tightening"]) == walk.mpc.cop_tightening > 0.0  # wholebody.toml's
         # The soles' contact: on average they carry the robot's weight, and a loaded sole's
         # CoP lies inside it (the real sole, 0.221 x 0.134 m).
         model = walk_runner.world(walk).model

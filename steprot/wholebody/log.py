@@ -50,6 +50,7 @@ name                   shape    content
 ``stride_size``        (2,)     CoM box (L, W) [m]
 ``com_height``         ()       h [m]
 ``capture_margin``     ()       terminal capture-point margin [m]
+``cop_tightening``     ()       the later samples' CoP margin inside the sole [m]
 =====================  =======  ===========================================================
 """
 
@@ -133,6 +134,7 @@ class WalkLog(Observer):
             "stride_size": np.array([r.stride_length, r.stride_width]),
             "com_height": np.array(r.com_height),
             "capture_margin": np.array(r.capture_margin),
+            "cop_tightening": np.array(settings.cop_tightening),
         }
 
     def __call__(self, frame: Frame) -> None:
