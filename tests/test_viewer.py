@@ -272,10 +272,14 @@ def test_live_view_in_browser(browser: Any, walk_runner: WalkRunner) -> None:
         time.sleep(0.5)
         assert render(client).std() > 10.0
         scene.robot.visible = False
-        step = scene.steps[0].drawn
-        assert step is not None
-        client.camera.position = (step.x, step.y - 0.05, 1.0)  # from above
-        client.camera.look_at = (step.x, step.y, 0.0)
+        drawn = [n.drawn for n in scene.steps if n.drawn is not None]
+        assert len(drawn) == 2
+        # From 0.8 m above the middle of the two planned steps, so both are in view wherever the
+        # walk was paused (they lie up to ≈ 0.5 m apart).
+        x = 0.5 * (drawn[0].x + drawn[1].x)
+        y = 0.5 * (drawn[0].y + drawn[1].y)
+        client.camera.position = (x, y - 0.05, 0.8)
+        client.camera.look_at = (x, y, 0.0)
         time.sleep(0.5)
         shown = render(client)
         for nodes in [*scene.steps, scene.support]:
@@ -287,7 +291,7 @@ def test_live_view_in_browser(browser: Any, walk_runner: WalkRunner) -> None:
         changed = np.linalg.norm(shown - hidden, axis=-1) > 30.0
         r, g, b = shown[..., 0], shown[..., 1], shown[..., 2]
         orange = changed & (r - b > 80.0) & (r >= g) & (g > b)
-        assert orange.sum() > 40, orange.sum()  # ~80 seen: two steps of ~10 x 7 px
+        assert orange.sum() > 40, orange.sum()  # 110-140 seen: two steps from 0.8 m up
         assert np.abs(shown - hidden).mean() > 1.0
     finally:
         page.close()
