@@ -228,8 +228,8 @@ class MPCSettings:
             rotation interval (a heading change of the reference can then flip it from one
             end of the interval to the other in mid-swing).
         cop_tightening: How far inside its foot the CoP of a later sample of the horizon is
-            planned [m] (robust MPC's constraint tightening, docs/design.md, "CoP
-            tightening"). The first sample keeps the whole foot; the bounds close in by
+            planned [m] (robust MPC's constraint tightening, docs/design.md, "Constraints").
+            The first sample keeps the whole foot; the bounds close in by
             ``cop_tightening / cop_tightening_samples`` a sample, then stay at
             ``cop_tightening``. A plan then leaves the next MPC step room to absorb a state
             that has moved by a few millimetres, instead of riding the CoP bound all along
