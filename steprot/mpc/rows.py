@@ -7,7 +7,8 @@ a fixed offset ``o``, as a two-sided row::
     b_lo <= d(a + o)ᵀ (q - s_j) <= b_hi
 
 - CoP (6)/(8) and capture point (15)/(16), ``q`` the CoP or ``ξ_N``: offsets 0 and π/2 give
-  the foot's length and width bounds;
+  the foot's length and width bounds (the CoP's moved inwards per sample by
+  ``MPCSettings.cop_insets``, the tightening);
 - CoM box (10)/(11), ``q`` the CoM: the same with the box's bounds;
 - leg crossing (2)/(4), ``q = s_{j+1}``: the offset ±π/2 that points away from the side foot
   j+1 goes, with ``b_hi = -d`` (and ``b_lo = -step_width`` when the robot limits it);

@@ -366,12 +366,12 @@ class MPCSettings:
         check_solver(self.solver)
 
     def _check_cop_tightening(self) -> None:
+        r = self.robot
         require_number(type(self).__name__, "cop_tightening", self.cop_tightening, low=0.0)
-        # The narrowest CoP rectangle a row bounds: a free step's (reduced when safe).
-        sizes = [self.robot.foot_length, self.robot.foot_width]
-        if self.method == "safe":
-            sizes += list(self.reduced_foot)
-        half = 0.5 * min(sizes)
+        # The narrowest CoP rectangle a row bounds: a free step's, reduced by cos(Δθ/2) when
+        # safe (the support keeps the full foot, never narrower).
+        foot = self.reduced_foot if self.method == "safe" else (r.foot_length, r.foot_width)
+        half = 0.5 * min(foot)
         if self.cop_tightening >= half:
             raise ConfigError(
                 f"MPCSettings.cop_tightening = {self.cop_tightening!r} m leaves no CoP region: "
