@@ -34,6 +34,14 @@ def yaw_of(T: np.ndarray) -> float:
     return float(np.arctan2(T[1, 0], T[0, 0]))
 
 
+def test_loading_the_ik_model_prints_no_warning(capfd: pytest.CaptureFixture[str]) -> None:
+    """Placo's HumanoidRobot warns on stderr (from C++) when the URDF lacks the frames it
+    measures the legs and head from; robots/talos/talos_placo.urdf carries them all."""
+    WholeBodyIK()
+    out, err = capfd.readouterr()
+    assert "WARNING" not in out + err
+
+
 def test_placo_and_mujoco_agree_on_feet_and_com(ik: WholeBodyIK, talos_world: World) -> None:
     data = talos_world.data
     for side in talos.SIDES:

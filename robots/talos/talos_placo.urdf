@@ -910,4 +910,22 @@
     <child link="right_hip_yaw" />
     <origin xyz="0 0 0" rpy="0 0 0" />
   </joint>
+  <link name="head_base" />
+  <joint name="head_base_frame_joint" type="fixed">
+    <parent link="head_1_link" />
+    <child link="head_base" />
+    <origin xyz="0 0 0" rpy="0 0 0" />
+  </joint>
+  <link name="head_pitch" />
+  <joint name="head_pitch_frame_joint" type="fixed">
+    <parent link="head_2_link" />
+    <child link="head_pitch" />
+    <origin xyz="0 0 0" rpy="0 0 0" />
+  </joint>
+  <link name="camera" />
+  <joint name="camera_frame_joint" type="fixed">
+    <parent link="rgbd_link" />
+    <child link="camera" />
+    <origin xyz="0 0 0" rpy="0 0 0" />
+  </joint>
 </robot>
