@@ -669,12 +669,14 @@ def test_cop_tightening_keeps_later_cops_inside_and_checks_the_whole_foot():
         insets = st.cop_insets
         assert insets[0] == 0.0 and insets[st.cop_tightening_samples] == tightening
         assert np.all(margins[tightening] >= insets - TOL)
-        # The true margins are those of the whole foot, as the geometry computes them.
+        # The true margins are those of the whole foot, as the geometry computes them, sample
+        # by sample (each sample's length and width rows; the smaller is its margin).
         it = Iterate(
             plan.jerk,
             np.array([f.position for f in plan.footsteps[1:]]),
             np.array([f.yaw for f in plan.footsteps[1:]]),
         )
         true = mpc.builder.true_margins(0, np.zeros((2, 3)), Support(np.zeros(2), 0.0, -1), it)
-        assert true["cop"].min() == pytest.approx(margins[tightening].min(), abs=1e-9)
+        per_sample = true["cop"].reshape(2, -1).min(axis=0)
+        np.testing.assert_allclose(per_sample, margins[tightening], atol=1e-9)
     assert margins[0.0][3:].min() < 0.02  # the plan without it uses the zone it keeps free
