@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from steprot.analysis import InputError, WalkLogFile, load_runs, pooled_row, totals
+from steprot.analysis.pool import binomial_interval, rates
 from steprot.analysis.walk_log import fall_stretch, stance_slip, tracking
 from steprot.cli import main
 from steprot.plants.mujoco import talos
@@ -208,6 +209,37 @@ def test_pool_command_prints_the_row_and_totals(tmp_path: Path, capsys) -> None:
     assert out["row"] == pooled_row("pooled", runs)
     assert out["summary"]["falls"] == 1 and out["totals"]["stops"] == 1
     assert out["landings"]["worst_position_error_mm"] == pytest.approx(3.0)
+    assert out["rates"]["falls"]["count"] == 1 and out["rates"]["falls"]["n"] == 2
+    assert main(["pool", str(path), "--intervals"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[1].startswith("passed 1/2 = 50.0 % (95 % interval 1.3–98.7 %); falls 1/2")
+
+
+def test_the_exact_interval_of_a_rate() -> None:
+    # 3 falls in 325 walks: 0.9 %, the exact interval 0.19–2.67 %.
+    low, high = binomial_interval(3, 325)
+    assert (round(100 * low, 2), round(100 * high, 2)) == (0.19, 2.67)
+    # At 0 of n the upper bound solves (1 - p)^n = 0.025; at n of n, symmetric.
+    assert binomial_interval(0, 500) == (0.0, pytest.approx(1 - 0.025 ** (1 / 500)))
+    assert binomial_interval(500, 500) == (pytest.approx(0.025 ** (1 / 500)), 1.0)
+    # Thousands of walks (terms beyond a float's range as plain binomial coefficients).
+    low, high = binomial_interval(1000, 2000)
+    assert low < 0.5 < high and high - 0.5 == pytest.approx(0.5 - low) and high - low < 0.05
+    for bad in ((1, 0), (-1, 5), (6, 5)):
+        with pytest.raises(ValueError, match="proportion"):
+            binomial_interval(*bad)
+
+
+def test_rates_count_landings_over_the_completed_walks_only() -> None:
+    runs = [
+        _run(),
+        _run(max_step_position_error_m=0.05),
+        _run(outcome="fell", passed=False, fell=True, max_step_position_error_m=0.4),
+    ]
+    r = rates(runs)
+    assert r["beyond_tolerance"]["count"] == 1 and r["beyond_tolerance"]["n"] == 2
+    assert r["falls"]["count"] == 1 and r["falls"]["n"] == 3
+    assert r["falls"]["low"] < 1 / 3 < r["falls"]["high"]
 
 
 def _walk_log(path: Path, **fields: np.ndarray) -> Path:

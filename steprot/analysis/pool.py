@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 import statistics
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -110,6 +110,98 @@ def landings(runs: Sequence[dict[str, Any]]) -> dict[str, float] | None:
         "worst_position_error_mm": 1e3 * max(r["max_step_position_error_m"] for r in standing),
         "worst_yaw_error_deg": max(r["max_step_yaw_error_deg"] for r in standing),
     }
+
+
+def binomial_interval(count: int, n: int, level: float = 0.95) -> tuple[float, float]:
+    """The exact (Clopper–Pearson) interval of a proportion ``count / n``.
+
+    The bounds are where the binomial tail beyond ``count`` holds ``(1 - level) / 2``:
+    conservative, and right at counts of 0 or ``n``, where a normal approximation is not
+    (3 falls in 325 walks: 0.19–2.67 %).
+
+    Raises:
+        ValueError: ``n`` is not positive, ``count`` is outside ``0..n`` or ``level`` is
+            outside (0, 1).
+    """
+    if n < 1 or not 0 <= count <= n:
+        raise ValueError(f"a proportion needs 0 <= count <= n and n >= 1, got {count}/{n}")
+    if not 0.0 < level < 1.0:
+        raise ValueError(f"level must be in (0, 1), got {level}")
+    tail = (1.0 - level) / 2.0
+    low = 0.0 if count == 0 else _solve(lambda p: _upper_tail(count, n, p) - tail)
+    high = 1.0 if count == n else _solve(lambda p: tail - _lower_tail(count, n, p))
+    return low, high
+
+
+def _lower_tail(count: int, n: int, p: float) -> float:
+    """P(X <= count) for X ~ Binomial(n, p), its terms in logarithms (n of thousands)."""
+    if count < 0:
+        return 0.0
+    if p <= 0.0 or p >= 1.0:
+        return 1.0 if p <= 0.0 or count >= n else 0.0
+    log_p, log_q = math.log(p), math.log1p(-p)
+    log_n = math.lgamma(n + 1)
+    return sum(
+        math.exp(log_n - math.lgamma(k + 1) - math.lgamma(n - k + 1) + k * log_p + (n - k) * log_q)
+        for k in range(count + 1)
+    )
+
+
+def _upper_tail(count: int, n: int, p: float) -> float:
+    """P(X >= count) for X ~ Binomial(n, p)."""
+    return 1.0 - _lower_tail(count - 1, n, p)
+
+
+def _solve(f: Callable[[float], float]) -> float:
+    """The root in [0, 1] of ``f``, increasing, by bisection to 1e-10."""
+    lo, hi = 0.0, 1.0
+    while hi - lo > 1e-10:
+        mid = 0.5 * (lo + hi)
+        if f(mid) < 0.0:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+RATES = ("passed", "falls", "collision_free", "beyond_tolerance", "walks_with_crossings")
+"""The walk counts :func:`rates` gives a share and interval for."""
+
+
+def rates(runs: Sequence[dict[str, Any]], level: float = 0.95) -> dict[str, dict[str, float]]:
+    """Each of :data:`RATES` as ``{count, n, share, low, high}`` (exact 95 % interval).
+
+    ``beyond_tolerance`` is counted over the completed walks that did not fall (its ``n``),
+    the rest over every walk. A rate whose ``n`` is 0 is left out.
+    """
+    s = crowd_summary(runs)
+    completed = [r for r in runs if r["outcome"] == "completed" and not r["fell"]]
+    counts = {
+        "passed": (s["passed"], len(runs)),
+        "falls": (s["falls"], len(runs)),
+        "collision_free": (
+            sum(int(r["pedestrian_collisions"]) == 0 for r in runs),
+            len(runs),
+        ),
+        "beyond_tolerance": (sum(beyond_tolerance(r) for r in completed), len(completed)),
+        "walks_with_crossings": (s["walks_with_crossings"], len(runs)),
+    }
+    out: dict[str, dict[str, float]] = {}
+    for name, (count, n) in counts.items():
+        if n == 0:
+            continue
+        low, high = binomial_interval(count, n, level)
+        out[name] = {"count": count, "n": n, "share": count / n, "low": low, "high": high}
+    return out
+
+
+def intervals(runs: Sequence[dict[str, Any]]) -> str:
+    """:func:`rates` in words, as ``falls 3/325 = 0.9 % (95 % interval 0.2–2.7 %)``."""
+    return "; ".join(
+        f"{name.replace('_', ' ')} {r['count']}/{r['n']} = {100 * r['share']:.1f} % "
+        f"(95 % interval {100 * r['low']:.1f}–{100 * r['high']:.1f} %)"
+        for name, r in rates(runs).items()
+    )
 
 
 def pooled_row(label: str, runs: Sequence[dict[str, Any]]) -> str:
