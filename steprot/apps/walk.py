@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 
 from steprot.errors import ConfigError
 from steprot.options import add_parallel_arguments, integer, number, output_file
+from steprot.scenario.flags import crowd_model_arguments, with_crowd_model
 
 if TYPE_CHECKING:
     from steprot.apps.crowds import WalkTask
@@ -115,6 +116,7 @@ def _reference_arguments(parser: argparse.ArgumentParser) -> None:
         "see docs/scripts.md), replacing the scenario's reference; the walk ends once it "
         "has run (default duration: long enough for it)",
     )
+    crowd_model_arguments(parser)
     parser.add_argument(
         "--navigation",
         metavar="NAME",
@@ -320,7 +322,7 @@ def _cases(args: argparse.Namespace) -> list[WalkTask]:
     from steprot.plants.wholebody.session import case_from_scenario
     from steprot.scenario import load_scenario
 
-    scenario = load_scenario(args.scenario)
+    scenario = with_crowd_model(args, load_scenario(args.scenario))
     if args.seed is not None:
         scenario = dataclasses.replace(scenario, seed=args.seed)
     mpc_changes: dict[str, Any] = {}

@@ -18,6 +18,7 @@ import numpy as np
 import numpy.typing as npt
 
 from steprot.config import check, setting
+from steprot.crowd.params import MODELS, OrcaParams
 from steprot.errors import ConfigError
 from steprot.geometry import field_of_view as fov  # the MPC's rule (compiled there)
 
@@ -34,6 +35,12 @@ class CrowdSpec:
         area_y: Range of initial y positions [m].
         radius: Pedestrian body radius, for drawing and the MuJoCo cylinders [m].
         height: Pedestrian height, for the MuJoCo cylinders [m].
+        model: How the pedestrians move (one of :data:`~steprot.crowd.params.MODELS`):
+            ``constant_velocity`` (the paper's: at their drawn velocity, ignoring the
+            robot and each other) or a model stepped with the robot, the drawn velocity
+            their preferred one (:mod:`steprot.crowd.stepped`).
+        robot_visible: Whether a stepped model's pedestrians react to the robot.
+        orca: The ORCA model's settings (``[crowd.orca]``).
     """
 
     size: int = setting(20, low=0)
@@ -43,9 +50,19 @@ class CrowdSpec:
     area_y: tuple[float, float] = setting((-4.0, 4.0), unit="m")
     radius: float = setting(0.25, unit="m", low=0.0)
     height: float = setting(1.7, unit="m", low=0.0)
+    model: str = setting("constant_velocity")
+    robot_visible: bool = setting(True)
+    orca: OrcaParams = setting(default_factory=OrcaParams)
 
     def __post_init__(self) -> None:
         check(self)
+        if self.model not in MODELS:
+            raise ConfigError(
+                f"crowd.model = {self.model!r} is not a crowd model; valid models: "
+                f"{', '.join(MODELS)}",
+                field="model",
+                value=self.model,
+            )
         for name in ("area_x", "area_y"):
             lo, hi = getattr(self, name)
             if not lo < hi:

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from steprot.crowd import Crowd
+from steprot.crowd import Pedestrians, SteppedCrowd
 from steprot.errors import ConfigError
 from steprot.loop.execution import Command, Execution
 from steprot.loop.observers import Observer, Tick
@@ -75,7 +75,7 @@ def run_loop(
     *,
     duration: float,
     reference: Reference,
-    crowd: Crowd | None = None,
+    crowd: Pedestrians | None = None,
     navigator: Navigator | None = None,
     speed_limits: SpeedLimits | None = None,
     observers: Sequence[Observer] = (),
@@ -137,7 +137,7 @@ class _Run:
         mpc: WalkingMPC,
         plant: Plant,
         reference: Reference,
-        crowd: Crowd | None,
+        crowd: Pedestrians | None,
         observers: Sequence[Observer],
         collision_tolerance: float,
         navigator: Navigator | None,
@@ -153,6 +153,8 @@ class _Run:
         for observer in observers:
             observer.on_start(st)
         self.phase = 0
+        if isinstance(crowd, SteppedCrowd):
+            crowd.reset()  # the same crowd object runs again from its start
         self.velocities = None if crowd is None else np.asarray(crowd.velocities, dtype=float)
         # The same, as the (K, 2) array ticks and the navigator see (K = 0 without a crowd).
         self.velocity_array = np.zeros((0, 2)) if self.velocities is None else self.velocities
@@ -168,6 +170,8 @@ class _Run:
         # Rounded so that times are exact decimals in every table (no 3.9000000000000004).
         t, t1 = round(k * st.sampling_time, 9), round((k + 1) * st.sampling_time, 9)
         state = self.plant.observe()
+        if isinstance(self.crowd, SteppedCrowd):
+            self._step_crowd(t)
         peds = np.zeros((0, 2)) if self.crowd is None else self.crowd.positions(t)
         asked = self.reference.command(t, state[:, 0], self.support.yaw)
         desired = np.asarray(asked.velocity, dtype=float)
@@ -218,6 +222,20 @@ class _Run:
             observer.on_tick(tick)
         return event
 
+    def _step_crowd(self, time_s: float) -> None:
+        """A stepped crowd's velocities for the period, seeing the robot as it is.
+
+        The pedestrians see the plant's CoM (not the controller's estimate) and its velocity
+        over the last period; the controller then gets their positions and velocities now.
+        """
+        crowd = self.crowd
+        assert isinstance(crowd, SteppedCrowd)
+        path = self.tally.com_path
+        now = path[-1]
+        velocity = (now - path[-2]) / self.mpc.settings.sampling_time if len(path) > 1 else 0 * now
+        crowd.advance(time_s, now[:2], velocity[:2])
+        self.velocities = self.velocity_array = np.asarray(crowd.velocities, dtype=float)
+
     def _navigate(
         self, time_s: float, state: np.ndarray, desired: np.ndarray, peds: np.ndarray
     ) -> np.ndarray:
@@ -266,7 +284,7 @@ def _record_distances(
     tally: _Tally,
     time_s: float,
     com: np.ndarray,
-    crowd: Crowd | None,
+    crowd: Pedestrians | None,
     distance: float,
     tolerance: float,
 ) -> Event | None:

@@ -21,7 +21,7 @@ from typing import TypeVar
 
 import numpy.typing as npt
 
-from steprot.crowd import Crowd
+from steprot.crowd import Pedestrians
 from steprot.loop.loop import run_loop
 from steprot.loop.observers import Observer
 from steprot.loop.plant import Plant
@@ -60,7 +60,7 @@ class Case:
     mpc: MPCSettings
     duration: float
     reference: Reference | Callable[[float], npt.ArrayLike] | npt.ArrayLike = (0.5, 0.0)
-    crowd: Crowd | None = None
+    crowd: Pedestrians | None = None
     navigator: Navigator | None = None
     speed_limits: SpeedLimits | None = None
     stop_on_event: bool = False

@@ -55,6 +55,10 @@ class RobotParams:
             polygon (:class:`~steprot.geometry.region.StepRegion`, for a right previous
             foot, mirrored for a left one); ``None``: no such limit (the paper). Its inner
             edge is the leg crossing (2)/(4); the others are safe at both interval ends.
+        body_radius: Radius of the disc about the CoM that holds the robot's body seen from
+            above [m]: what pedestrians see of it and what a body contact is measured
+            against (not used by the MPC, which keeps ``D`` from the CoM). 0.3 m for the
+            paper's robot (CrowdNav's robot radius).
     """
 
     name: str = "paper"
@@ -70,6 +74,7 @@ class RobotParams:
     step_width: float | None = setting(None, unit="m", low=0.0, strict=True)
     capture_margin: float = setting(0.0, unit="m", low=0.0)
     step_region: StepRegion | None = setting(None, parse=step_region_from_table)
+    body_radius: float = setting(0.3, unit="m", low=0.0, strict=True)
 
     def __post_init__(self) -> None:
         check(self)

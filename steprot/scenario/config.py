@@ -195,10 +195,7 @@ class Scenario:
                 mpc["screening"] = False if value is None else value
             elif value is not None:
                 mpc[f.name] = value
-        crowd = {
-            **{f.name: getattr(self.crowd, f.name) for f in dataclasses.fields(self.crowd)},
-            "count": self.crowd_count,
-        }
+        crowd = {**dataclasses.asdict(self.crowd), "count": self.crowd_count}
         crowd["area_x"], crowd["area_y"] = list(crowd["area_x"]), list(crowd["area_y"])
         return {
             "name": self.name,

@@ -37,7 +37,7 @@ from collections.abc import Sequence
 import numpy as np
 import numpy.typing as npt
 
-from steprot.crowd import Crowd
+from steprot.crowd import Pedestrians, SteppedCrowd
 from steprot.geometry.constraints import (
     Side,
     com_box_margin,
@@ -85,7 +85,7 @@ class ReducedPlant:
         initial_com: npt.ArrayLike = (0.0, 0.0),
         initial_support: Footstep | None = None,
         violation_tolerance: float = VIOLATION_TOLERANCE,
-        crowd: Crowd | None = None,
+        crowd: Pedestrians | None = None,
         pushes: Sequence[Push] = (),
     ):
         self.settings, self.crowd = settings, crowd
@@ -192,7 +192,12 @@ class ReducedPlant:
             pedestrians = np.zeros((len(times), 0, 2))
         else:
             c = self.crowd
-            pedestrians = c.initial[None] + times[:, None, None] * c.velocities[None]
+            if isinstance(c, SteppedCrowd):  # as it walked, period by period
+                pedestrians = np.array([c.positions(float(t)) for t in times]).reshape(
+                    len(times), c.size, 2
+                )
+            else:
+                pedestrians = c.initial[None] + times[:, None, None] * c.velocities[None]
         return ReducedExtras(
             times=times,
             states=np.array(record.states),
@@ -237,7 +242,7 @@ def simulate(
     *,
     duration: float = 20.0,
     reference_velocity: Reference | npt.ArrayLike = (0.5, 0.0),
-    crowd: Crowd | None = None,
+    crowd: Pedestrians | None = None,
     initial_com: npt.ArrayLike = (0.0, 0.0),
     initial_support: Footstep | None = None,
     stop_on_event: bool = True,

@@ -40,7 +40,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from steprot.crowd import Crowd
+from steprot.crowd import Pedestrians
 from steprot.errors import SolverError
 from steprot.geometry.constraints import Side
 from steprot.loop import Advance, Command, Event, LoopResult, Observer
@@ -137,7 +137,7 @@ class WholeBodyPlant:
         settings: WalkSettings,
         ik: WholeBodyIK,
         *,
-        crowd: Crowd | None = None,
+        crowd: Pedestrians | None = None,
         settle: float = 2.0,
         disturbance: Disturbance | None = None,
         observers: Sequence[Observer] = (),

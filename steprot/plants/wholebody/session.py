@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from steprot.config import load
-from steprot.crowd import Crowd, crowd_for
+from steprot.crowd import Pedestrians, crowd_for, crowd_model
 from steprot.errors import ConfigError
 from steprot.loop import Case, Limited, Observer, Reference, Script, Turning, run
 from steprot.loop.disturbances import Disturbances, Push, disturbances_from_table, push_stream
@@ -90,7 +90,7 @@ class WalkCase:
     speed: float = 0.5
     turn: float = 0.0
     turn_rate: float = DEFAULT_TURN_RATE
-    crowd: Crowd | None = None
+    crowd: Pedestrians | None = None
     pedestrian_radius: float = 0.25
     pedestrian_height: float = 1.7
     navigation: Mapping[str, Any] = field(default_factory=dict)
@@ -174,7 +174,12 @@ def case_from_scenario(
                 field="crowd",
                 value=crowd_id,
             )
-        crowd = crowd_for(scenario.crowd, scenario.seed, crowd_id)
+        crowd = crowd_model(
+            crowd_for(scenario.crowd, scenario.seed, crowd_id),
+            scenario.crowd,
+            period=mpc.sampling_time,
+            robot_radius=mpc.robot.body_radius,
+        )
     speed = float(np.linalg.norm(scenario.reference_velocity))
     script = scenario.script
     disturbances = disturbances_from_table(scenario.extras.get("disturbances"))

@@ -1,0 +1,41 @@
+"""Command-line options that change a scenario's tables, shared by ``walk`` and ``experiment``.
+
+``--crowd-model NAME`` sets ``[crowd] model``; ``--robot-invisible`` sets ``[crowd]
+robot_visible = false`` (the pedestrians do not react to the robot, CrowdNav's harder setting).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from typing import Any
+
+from steprot.crowd.params import MODELS
+from steprot.scenario.config import Scenario
+
+
+def crowd_model_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--crowd-model`` and ``--robot-invisible``."""
+    parser.add_argument(
+        "--crowd-model",
+        choices=MODELS,
+        help="how the pedestrians move: the paper's constant velocity, or a model stepped "
+        "with the robot (default: the scenario's [crowd] model, else constant_velocity)",
+    )
+    parser.add_argument(
+        "--robot-invisible",
+        action="store_true",
+        help="the pedestrians of a stepped crowd model do not react to the robot",
+    )
+
+
+def with_crowd_model(args: argparse.Namespace, scenario: Scenario) -> Scenario:
+    """``scenario`` with ``--crowd-model`` and ``--robot-invisible`` applied."""
+    changes: dict[str, Any] = {}
+    if args.crowd_model is not None:
+        changes["model"] = args.crowd_model
+    if args.robot_invisible:
+        changes["robot_visible"] = False
+    if not changes:
+        return scenario
+    return dataclasses.replace(scenario, crowd=dataclasses.replace(scenario.crowd, **changes))

@@ -1,0 +1,157 @@
+"""Crowds stepped with the robot: the interface the loop reads, ORCA, what the controller sees."""
+
+from __future__ import annotations
+
+import math
+import pickle
+
+import numpy as np
+import pytest
+
+from steprot.crowd import CrowdSpec, SteppedCrowd, crowd_for, crowd_model
+from steprot.crowd.orca import OrcaMotion
+from steprot.crowd.params import OrcaParams
+from steprot.errors import ConfigError
+from steprot.mpc.controller import WalkingMPC
+from steprot.mpc.settings import MPCSettings
+from steprot.plants.reduced import simulate
+
+
+class Preferred:
+    """A motion that walks the preferred velocity (the paper's crowd, stepped)."""
+
+    def reset(self, positions: np.ndarray, velocities: np.ndarray) -> None:
+        self.steps = 0
+
+    def step(self, positions, velocities, preferred, robot, dt):
+        self.steps += 1
+        return preferred
+
+
+class TurnsBackAfter(Preferred):
+    """Walks its preferred velocity until ``at_s``, then the opposite one."""
+
+    def __init__(self, at_s: float):
+        self.at_s, self.time = at_s, 0.0
+
+    def step(self, positions, velocities, preferred, robot, dt):
+        self.time += dt
+        return -preferred if self.time > self.at_s + 1e-9 else preferred
+
+
+def _head_on(visible: bool, offset: float = 0.05) -> SteppedCrowd:
+    """One ORCA pedestrian 4 m ahead of a standing robot, walking at it at 1 m/s."""
+    motion = OrcaMotion(OrcaParams(), 0.3, np.array([1.0]))
+    return SteppedCrowd([[4.0, offset]], [[-1.0, 0.0]], motion, period=0.1, robot_visible=visible)
+
+
+def _walk_past_a_standing_robot(crowd: SteppedCrowd, seconds: float = 8.0) -> np.ndarray:
+    for k in range(int(round(seconds / 0.1))):
+        crowd.advance(round(0.1 * k, 9), [0.0, 0.0], [0.0, 0.0])
+    return crowd.track()[1][:, 0]
+
+
+def test_constant_velocity_is_the_drawn_crowd_itself() -> None:
+    spec = CrowdSpec(size=5)
+    crowd = crowd_for(spec, 7, 3)
+    assert crowd_model(crowd, spec, period=0.1, robot_radius=0.3) is crowd
+
+
+def test_a_stepped_crowd_walking_its_preferred_velocity_is_the_papers_crowd() -> None:
+    drawn = crowd_for(CrowdSpec(size=8), 2018, 0)
+    stepped = SteppedCrowd(drawn.initial, drawn.velocities, Preferred(), period=0.1)
+    for k in range(50):
+        t = round(0.1 * k, 9)
+        stepped.advance(t, [0.0, 0.0], [0.0, 0.0])
+        for s in (t, t + 0.03, t + 0.1):  # at a period start, within it, at its end
+            np.testing.assert_allclose(stepped.positions(s), drawn.positions(s), atol=1e-12)
+        np.testing.assert_array_equal(stepped.velocities, drawn.velocities)
+    # A past time replays what was walked.
+    np.testing.assert_allclose(stepped.positions(1.25), drawn.positions(1.25), atol=1e-12)
+
+
+def test_an_orca_pedestrian_avoids_a_visible_robot_and_walks_through_an_invisible_one() -> None:
+    seen = _walk_past_a_standing_robot(_head_on(visible=True))
+    unseen = _walk_past_a_standing_robot(_head_on(visible=False))
+    # Visible: it steps aside to pass at the sum of the radii (0.3 + 0.3 m), then walks on.
+    assert np.hypot(seen[:, 0], seen[:, 1]).min() == pytest.approx(0.6, abs=0.01)
+    assert np.abs(seen[:, 1]).max() > 0.5 and seen[-1, 0] < -2.5
+    # Invisible: straight through, on its line.
+    assert np.abs(unseen[:, 1] - 0.05).max() < 1e-6
+    assert np.hypot(unseen[:, 0], unseen[:, 1]).min() < 0.06
+
+
+def test_orca_walks_towards_goals_and_stops_there() -> None:
+    motion = OrcaMotion(OrcaParams(), 0.3, np.array([1.0, 1.0]))
+    crowd = SteppedCrowd(
+        [[-3.0, 0.1], [3.0, -0.1]],
+        [[1.0, 0.0], [-1.0, 0.0]],
+        motion,
+        period=0.1,
+        goals=[[3.0, 0.1], [-3.0, -0.1]],
+        robot_visible=False,
+    )
+    path = _walk_past_a_standing_robot(crowd, 15.0)
+    end = crowd.positions(15.0)
+    np.testing.assert_allclose(end, [[3.0, 0.1], [-3.0, -0.1]], atol=0.05)
+    _, positions, _ = crowd.track()
+    gap = np.linalg.norm(positions[:, 0] - positions[:, 1], axis=1)
+    assert gap.min() > 0.6 - 1e-3  # they passed each other without overlapping
+    assert path.shape == (150, 2)
+
+
+def test_a_rerun_and_a_pickled_crowd_walk_the_same() -> None:
+    first = _walk_past_a_standing_robot(_head_on(visible=True))
+    crowd = _head_on(visible=True)
+    _walk_past_a_standing_robot(crowd, 3.0)
+    crowd.reset()
+    again = _walk_past_a_standing_robot(crowd)
+    copy = pickle.loads(pickle.dumps(_head_on(visible=True)))
+    copy.reset()
+    np.testing.assert_array_equal(first, again)
+    np.testing.assert_array_equal(first, _walk_past_a_standing_robot(copy))
+
+
+def test_a_crowd_steps_forward_only() -> None:
+    crowd = _head_on(visible=True)
+    crowd.advance(1.0, [0.0, 0.0], [0.0, 0.0])
+    with pytest.raises(ValueError, match="forward only"):
+        crowd.advance(0.5, [0.0, 0.0], [0.0, 0.0])
+
+
+def test_the_controller_sees_no_future_pedestrian_state() -> None:
+    """Two crowds that agree up to 3 s and then differ give the same plans up to 3 s."""
+    settings = MPCSettings(dtheta=math.radians(30), iterations=1)
+    mpc = WalkingMPC(settings)
+    start = np.array([[4.0, 0.4], [6.0, -1.0]])
+    preferred = np.array([[-0.5, 0.0], [-0.5, 0.3]])
+    runs = []
+    for motion in (Preferred(), TurnsBackAfter(3.0)):
+        crowd = SteppedCrowd(start, preferred, motion, period=0.1)
+        runs.append(simulate(mpc, duration=6.0, crowd=crowd, stop_on_event=False))
+    a, b = (r.extras for r in runs)
+    upto = a.times <= 3.0 + 1e-9
+    np.testing.assert_array_equal(a.states[upto], b.states[upto])
+    np.testing.assert_array_equal(a.pedestrians[upto], b.pedestrians[upto])
+    # After it the pedestrians differ, and so does the robot's plan.
+    assert not np.array_equal(a.states, b.states)
+
+
+def test_a_stepped_reduced_walk_runs_among_orca_pedestrians() -> None:
+    spec = CrowdSpec(size=20, model="orca")
+    crowd = crowd_model(crowd_for(spec, 2018, 0), spec, period=0.1, robot_radius=0.3)
+    assert isinstance(crowd, SteppedCrowd)
+    run = simulate(WalkingMPC(MPCSettings()), duration=8.0, crowd=crowd)
+    drawn = crowd_for(spec, 2018, 0)
+    # The pedestrians left their drawn straight lines (they met each other and the robot).
+    assert np.abs(run.extras.pedestrians[-1] - drawn.positions(run.extras.times[-1])).max() > 0.1
+    assert run.extras.max_violation <= 1e-6
+
+
+def test_bad_crowd_models_are_config_errors() -> None:
+    with pytest.raises(ConfigError, match=r"crowd.model = 'rvo' is not a crowd model; valid"):
+        CrowdSpec(model="rvo")
+    with pytest.raises(ConfigError, match="time_horizon"):
+        OrcaParams(time_horizon=0.0)
+    with pytest.raises(ConfigError, match="goals"):
+        SteppedCrowd([[0.0, 0.0]], [[1.0, 0.0]], Preferred(), period=0.1, goals=[[1.0, 2.0, 3.0]])
