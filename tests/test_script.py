@@ -199,6 +199,8 @@ def test_square_walk_whole_body(walk_runner: WalkRunner) -> None:
     result = walk_runner.run(case)
     summary = WalkSummary.of(result)
     assert summary.passed, (result.event, result.max_step_position_error)
+    assert summary.success and not summary.timeout and summary.time_to_goal_s is not None
+    assert 1.0 <= summary.path_length_ratio < 1.3  # the square's last corner is its goal
     assert not result.extras.fell and result.extras.foot_crossings == 0
     assert result.max_step_position_error <= 0.02
     assert result.max_step_yaw_error <= math.radians(2.0)
@@ -219,7 +221,11 @@ def test_square_walk_whole_body(walk_runner: WalkRunner) -> None:
         "reached",
         "final_position",
         "final_heading_deg",
+        "target",  # a goto's
     }
+    goto_entries = [e for e in entries if e["kind"] == "goto"]
+    assert [tuple(e["target"]) for e in goto_entries] == [tuple(c) for c in SQUARE]
+    assert all("target" not in e for e in entries if e["kind"] != "goto")
     json.dumps(summary.to_json(), default=float)
 
 

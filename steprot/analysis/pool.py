@@ -79,6 +79,31 @@ def crowd_summary(runs: Sequence[dict[str, Any]]) -> dict[str, Any]:
         # Saved outputs from before the last resort have no such key (inputs.OPTIONAL_RUN_KEYS).
         "plans_without_pedestrians": sum(int(r.get("plans_without_pedestrians", 0)) for r in runs),
         "stumble_steps": sum(int(r.get("stumble_steps", 0)) for r in runs),
+        # The social-navigation figures (outputs from before them: counted as none).
+        **_social_summary(runs),
+    }
+
+
+def _social_summary(runs: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """CrowdNav's rates and the medians of the social-navigation figures."""
+    n = len(runs)
+
+    def rate(key: str) -> float:
+        return sum(bool(r.get(key, False)) for r in runs) / n if n else math.nan
+
+    def median_of(key: str) -> float:
+        return _median(float(r[key]) for r in runs if r.get(key) is not None)
+
+    return {
+        "success_rate": rate("success"),
+        "contact_rate": rate("contact"),
+        "timeout_rate": rate("timeout"),
+        "fall_rate": rate("fell"),
+        "median_time_to_goal_s": median_of("time_to_goal_s"),
+        "median_path_length_ratio": median_of("path_length_ratio"),
+        "median_personal_space_s": median_of("personal_space_s"),
+        "median_prediction_error_m": median_of("prediction_error_median_m"),
+        "median_pedestrian_detour_m": median_of("pedestrian_detour_m"),
     }
 
 
@@ -164,7 +189,15 @@ def _solve(f: Callable[[float], float]) -> float:
     return 0.5 * (lo + hi)
 
 
-RATES = ("passed", "falls", "collision_free", "beyond_tolerance", "walks_with_crossings")
+RATES = (
+    "passed",
+    "falls",
+    "collision_free",
+    "beyond_tolerance",
+    "walks_with_crossings",
+    "success",
+    "contact",
+)
 """The walk counts :func:`rates` gives a share and interval for."""
 
 
@@ -185,6 +218,8 @@ def rates(runs: Sequence[dict[str, Any]], level: float = 0.95) -> dict[str, dict
         ),
         "beyond_tolerance": (sum(beyond_tolerance(r) for r in completed), len(completed)),
         "walks_with_crossings": (s["walks_with_crossings"], len(runs)),
+        "success": (sum(bool(r.get("success", False)) for r in runs), len(runs)),
+        "contact": (sum(bool(r.get("contact", False)) for r in runs), len(runs)),
     }
     out: dict[str, dict[str, float]] = {}
     for name, (count, n) in counts.items():

@@ -81,10 +81,12 @@ class Crowd:
     Attributes:
         initial: (K, 2) positions at t = 0 [m].
         velocities: (K, 2) velocities [m/s].
+        radius: Body radius [m] (body contacts are measured against it).
     """
 
     initial: np.ndarray
     velocities: np.ndarray
+    radius: float = 0.25
 
     def __post_init__(self) -> None:
         shape = np.shape(self.initial)
@@ -156,6 +158,7 @@ def generate(spec: CrowdSpec, rng: np.random.Generator) -> Crowd:
     return Crowd(
         initial=np.column_stack([x, y]),
         velocities=np.column_stack([np.full(m, spec.velocity_x), vy]),
+        radius=spec.radius,
     )
 
 

@@ -42,6 +42,7 @@ def crowd_model(
         goals=goals,
         robot_visible=spec.robot_visible,
         robot_radius=robot_radius,
+        radius=spec.radius,
         name=spec.model,
     )
 

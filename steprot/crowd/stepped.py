@@ -23,6 +23,7 @@ preferred velocity for ever (scenario A: the drawn velocity is the preferred one
 
 from __future__ import annotations
 
+from copy import deepcopy
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -89,6 +90,7 @@ class SteppedCrowd:
         goals: (K, 2) goals [m], or ``None``: each walks its preferred velocity for ever.
         robot_visible: Whether the pedestrians react to the robot.
         robot_radius: The robot's body radius as the pedestrians see it [m].
+        radius: The pedestrians' body radius [m].
         name: The model's name (``[crowd] model``).
     """
 
@@ -102,6 +104,7 @@ class SteppedCrowd:
         goals: npt.ArrayLike | None = None,
         robot_visible: bool = True,
         robot_radius: float = 0.3,
+        radius: float = 0.25,
         name: str = "",
     ):
         self.initial = np.array(initial, dtype=float)
@@ -134,7 +137,7 @@ class SteppedCrowd:
         self.motion, self.period = motion, float(period)
         self.robot_visible, self.robot_radius = bool(robot_visible), float(robot_radius)
         self.speeds = np.hypot(self.preferred[:, 0], self.preferred[:, 1])
-        self.name = name
+        self.radius, self.name = float(radius), name
         self.reset()
 
     # -- the Crowd interface -------------------------------------------------------------
@@ -248,6 +251,21 @@ class SteppedCrowd:
             return self._velocity
         k = int(np.searchsorted(self._times, time_s, side="right")) - 1
         return self._velocities[max(k, 0)]
+
+    def without_robot(self) -> SteppedCrowd:
+        """A copy at its start that does not see the robot (the pedestrians' own paths)."""
+        copy = SteppedCrowd(
+            self.initial,
+            self.preferred,
+            deepcopy(self.motion),
+            period=self.period,
+            goals=self.goals,
+            robot_visible=False,
+            robot_radius=self.robot_radius,
+            radius=self.radius,
+            name=self.name,
+        )
+        return copy
 
     def track(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """What was walked: period start times (P,), positions (P, K, 2), velocities (P, K, 2)."""

@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from steprot.crowd import Pedestrians, SteppedCrowd
+from steprot.crowd.metrics import SocialMetrics, social_metrics
 from steprot.errors import ConfigError
 from steprot.loop.execution import Command, Execution
 from steprot.loop.observers import Observer, Tick
@@ -277,6 +278,16 @@ class _Run:
             relaxed_plans=tally.relaxed,
             plans_without_pedestrians=tally.without_pedestrians,
             max_relaxation=tally.max_relaxation,
+            social=self._social(),
+        )
+
+    def _social(self) -> SocialMetrics:
+        """The social-navigation figures of the periods run (:mod:`steprot.crowd.metrics`)."""
+        st = self.mpc.settings
+        path = np.array(self.tally.com_path)
+        times = st.sampling_time * np.arange(len(path))
+        return social_metrics(
+            times, path, self.crowd, robot_radius=st.robot.body_radius, fov_radius=st.fov_radius
         )
 
 

@@ -17,6 +17,7 @@ from typing import Generic, TypeVar
 
 import numpy as np
 
+from steprot.crowd.metrics import NO_CROWD, SocialMetrics
 from steprot.geometry.constraints import Side
 from steprot.geometry.rotation import wrap_angle
 from steprot.loop.script import SegmentReport
@@ -137,6 +138,8 @@ class LoopResult:
             largest sum of its QP's least relaxation [m]
             (:func:`~steprot.mpc.diagnosis.total_relaxation`; 0 when every QP was feasible
             or none was diagnosed).
+        social: The walk's social-navigation figures (body contact, personal space,
+            prediction error, pedestrian detour; :mod:`steprot.crowd.metrics`).
     """
 
     ticks: int
@@ -158,6 +161,7 @@ class LoopResult:
     relaxed_plans: int = 0
     plans_without_pedestrians: int = 0
     max_relaxation: float = 0.0
+    social: SocialMetrics = NO_CROWD
 
     @property
     def max_abs_yaw(self) -> float:
@@ -298,6 +302,35 @@ class RunResult(Generic[ExtrasT]):
     def goals_reached(self) -> bool:
         """Every ``goto`` of the script reached within its tolerance (true unscripted)."""
         return all(s.reached for s in self.script if s.kind == "goto")
+
+    @property
+    def goal(self) -> tuple[float, float] | None:
+        """The last ``goto``'s target: the walk's goal [m] (``None``: a walk without one)."""
+        targets = [s.target for s in self.script if s.target is not None]
+        return targets[-1] if targets else None
+
+    @property
+    def time_to_goal_s(self) -> float | None:
+        """When the goal was reached [s] (``None``: no goal, or not reached)."""
+        gotos = [s for s in self.script if s.target is not None]
+        if not gotos or not all(s.reached for s in gotos):
+            return None
+        return gotos[-1].end_s
+
+    @property
+    def path_length_ratio(self) -> float | None:
+        """CoM path length over the straight lines from the start through each goto's target.
+
+        ``None``: no goal, or not reached (one goto: start to goal, CrowdNav's ratio).
+        """
+        if self.time_to_goal_s is None:
+            return None
+        corners = [self.loop.com_path[0][:2]] + [
+            np.asarray(s.target) for s in self.script if s.target is not None
+        ]
+        legs = zip(corners[:-1], corners[1:], strict=True)
+        straight = float(sum(np.hypot(*(b - a)) for a, b in legs))
+        return self.path_length_m / straight if straight > 0.0 else None
 
 
 def outcome_of(loop: LoopResult, *, events_are_outcomes: bool) -> tuple[Outcome, str]:

@@ -71,6 +71,7 @@ class SegmentReport:
         reached: A goto within its tolerance; another segment completed.
         final_position: (x, y) CoM when it ended (or at the walk's end) [m].
         final_heading_deg: The robot's heading then, in (-180°, 180°] [deg].
+        target: A goto's target (x, y) [m]; ``None`` for another segment.
     """
 
     index: int
@@ -80,6 +81,7 @@ class SegmentReport:
     reached: bool
     final_position: tuple[float, float] | None
     final_heading_deg: float | None
+    target: tuple[float, float] | None = None
 
     def to_json(self) -> dict[str, Any]:
         """The ``script`` entry of ``steprot walk --json``."""
@@ -91,6 +93,7 @@ class SegmentReport:
             "reached": self.reached,
             "final_position": None if self.final_position is None else list(self.final_position),
             "final_heading_deg": self.final_heading_deg,
+            **({"target": list(self.target)} if self.target is not None else {}),
         }
 
 
@@ -223,15 +226,26 @@ class Script(Reference):
             if k < len(self._ends):
                 end, position, yaw, reached = self._ends[k]
                 out.append(
-                    SegmentReport(k, seg.kind, start, end, reached, position, _degrees_of(yaw))
+                    SegmentReport(
+                        k, seg.kind, start, end, reached, position, _degrees_of(yaw), _target(seg)
+                    )
                 )
             elif start is not None:  # running when the walk ended
                 position = (float(com[0]), float(com[1]))
                 out.append(
-                    SegmentReport(k, seg.kind, start, None, False, position, _degrees_of(heading))
+                    SegmentReport(
+                        k,
+                        seg.kind,
+                        start,
+                        None,
+                        False,
+                        position,
+                        _degrees_of(heading),
+                        _target(seg),
+                    )
                 )
             else:
-                out.append(SegmentReport(k, seg.kind, None, None, False, None, None))
+                out.append(SegmentReport(k, seg.kind, None, None, False, None, None, _target(seg)))
         return out
 
     def expected_duration(self, start: Sequence[float] = (0.0, 0.0), heading: float = 0.0) -> float:
@@ -261,3 +275,8 @@ class Script(Reference):
 
 def _degrees_of(yaw: float) -> float:
     return -math.degrees(math.remainder(-yaw, math.tau))  # (-180, 180]
+
+
+def _target(segment: object) -> tuple[float, float] | None:
+    """A goto's target, ``None`` for another segment."""
+    return segment.target if isinstance(segment, GoTo) else None

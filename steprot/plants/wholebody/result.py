@@ -159,6 +159,21 @@ class WalkSummary:
         joint_margin_deg: ``tightest_joint``'s smallest margin to a position limit.
         max_abs_yaw_deg: Largest |yaw| of a landed foot relative to the start heading.
         step_yaw_tolerance_deg: The landings' yaw tolerance.
+        crowd_model: How the pedestrians moved (``""``: no crowd).
+        robot_visible: Whether they reacted to the robot.
+        success: CrowdNav's success: the goal reached (a walk without one: its whole
+            duration walked), no fall, no body contact.
+        contact: Some pedestrian's body overlapped the robot's by more than 1 mm.
+        timeout: The goal not reached before the walk's end, without a fall or contact.
+        time_to_goal_s: When the goal was reached [s] (``None``: no goal or not reached).
+        path_length_ratio: CoM path over the straight line to the goal (``None`` likewise).
+        contact_pedestrians: Pedestrians in body contact.
+        min_body_gap_m: Smallest robot-body to pedestrian-body distance [m].
+        personal_space_s: Time a pedestrian's body was within 0.5 m of the robot's [s].
+        prediction_error_median_m: The controller's 1 s constant-velocity prediction's
+            error, median over periods and pedestrians in view [m].
+        prediction_error_p95_m: Its 95th percentile [m].
+        pedestrian_detour_m: The pedestrians' mean extra path for the robot [m].
         script: How each segment of a scripted walk went (empty: not scripted).
         disturbances: :attr:`WholeBodyExtras.disturbances`: ``pushes`` (each ``at_s``,
             ``dv``, ``duration_s``, ``impulse_ns``), ``random_pushes``, ``mass_kg``,
@@ -206,6 +221,19 @@ class WalkSummary:
     joint_margin_deg: float
     max_abs_yaw_deg: float
     step_yaw_tolerance_deg: float
+    crowd_model: str = ""
+    robot_visible: bool = False
+    success: bool = False
+    contact: bool = False
+    timeout: bool = False
+    time_to_goal_s: float | None = None
+    path_length_ratio: float | None = None
+    contact_pedestrians: int = 0
+    min_body_gap_m: float = math.inf
+    personal_space_s: float = 0.0
+    prediction_error_median_m: float = math.nan
+    prediction_error_p95_m: float = math.nan
+    pedestrian_detour_m: float = 0.0
     script: tuple[dict[str, Any], ...] = ()
     disturbances: dict[str, Any] = field(default_factory=dict)
 
@@ -224,6 +252,14 @@ class WalkSummary:
             and result.goals_reached
         )
         walked = result.duration
+        social = loop.social
+        # CrowdNav's outcomes: success, contact (a collision there), timeout; a fall too.
+        ended_well = result.outcome is Outcome.COMPLETED and not x.fell and not social.contact
+        if result.goal is not None:
+            success = ended_well and result.time_to_goal_s is not None
+            timeout = ended_well and result.time_to_goal_s is None
+        else:
+            success, timeout = ended_well, False
         return cls(
             event=result.event,
             duration=walked,
@@ -269,6 +305,19 @@ class WalkSummary:
             joint_margin_deg=math.degrees(x.joint_margin_rad),
             max_abs_yaw_deg=math.degrees(loop.max_abs_yaw),
             step_yaw_tolerance_deg=math.degrees(x.step_yaw_tolerance),
+            crowd_model=social.crowd_model,
+            robot_visible=social.robot_visible,
+            success=success,
+            contact=social.contact,
+            timeout=timeout,
+            time_to_goal_s=result.time_to_goal_s,
+            path_length_ratio=result.path_length_ratio,
+            contact_pedestrians=social.contact_pedestrians,
+            min_body_gap_m=social.min_body_gap_m,
+            personal_space_s=social.personal_space_s,
+            prediction_error_median_m=social.prediction_error_median_m,
+            prediction_error_p95_m=social.prediction_error_p95_m,
+            pedestrian_detour_m=social.pedestrian_detour_m,
             script=tuple(segment.to_json() for segment in result.script),
             disturbances=dict(x.disturbances),
         )
