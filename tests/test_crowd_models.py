@@ -155,3 +155,60 @@ def test_bad_crowd_models_are_config_errors() -> None:
         OrcaParams(time_horizon=0.0)
     with pytest.raises(ConfigError, match="goals"):
         SteppedCrowd([[0.0, 0.0]], [[1.0, 0.0]], Preferred(), period=0.1, goals=[[1.0, 2.0, 3.0]])
+
+
+def _circle(size: int = 10, **placement: float) -> CrowdSpec:
+    from steprot.crowd.params import Layout
+
+    return CrowdSpec(
+        size=size,
+        radius=0.3,
+        model="orca",
+        layout="circle_crossing",
+        placement=Layout(**placement),
+    )
+
+
+def test_circle_crossing_starts_on_the_circle_and_heads_for_the_antipode() -> None:
+    spec = _circle()
+    crowds = [crowd_for(spec, 5, i) for i in range(20)]
+    centre = np.array([4.0, 0.0])
+    for c in crowds:
+        assert c.goals is not None
+        off = np.abs(np.linalg.norm(c.initial - centre, axis=1) - 4.0)
+        assert off.max() <= 0.5 * math.sqrt(2) + 1e-9
+        np.testing.assert_allclose(c.goals, 2 * centre - c.initial, atol=1e-12)
+        np.testing.assert_allclose(np.linalg.norm(c.velocities, axis=1), 1.0)
+        for point in (np.zeros(2), np.array([8.0, 0.0])):
+            assert np.linalg.norm(c.initial - point, axis=1).min() >= 1.0
+            assert np.linalg.norm(c.goals - point, axis=1).min() >= 1.0
+        gaps = np.linalg.norm(c.initial[:, None] - c.initial[None], axis=2)
+        assert gaps[np.triu_indices(10, 1)].min() >= 2 * 0.3 + 1.0
+    np.testing.assert_array_equal(crowd_for(spec, 5, 3).initial, crowds[3].initial)
+
+
+def test_a_layout_too_crowded_to_draw_is_a_config_error() -> None:
+    with pytest.raises(ConfigError, match="do not fit the circle_crossing layout"):
+        crowd_for(_circle(size=40, circle_radius=1.5, noise=0.0), 0, 0)
+    with pytest.raises(ConfigError, match="crowd.layout = 'ring' is not a crowd layout"):
+        CrowdSpec(layout="ring")
+
+
+def test_a_circle_crossing_with_five_pedestrians_reaches_its_goal() -> None:
+    """The reduced model (Talos profile), ORCA pedestrians who see it, a goto 8 m ahead."""
+    from steprot.loop import Case, run
+    from steprot.loop.script import GoTo, Script
+    from steprot.plants.reduced import ReducedPlant
+    from steprot.scenario import load_scenario
+
+    settings = load_scenario("circle_crossing").mpc
+    spec = _circle(size=5)
+    reached = []
+    for i in range(3):
+        crowd = crowd_model(crowd_for(spec, 11, i), spec, period=0.1, robot_radius=0.3)
+        script = Script([GoTo((8.0, 0.0), speed=0.5)])
+        case = Case(settings, duration=40.0, reference=script, crowd=crowd)
+        result = run(case, ReducedPlant(settings, crowd=crowd))
+        assert not result.loop.social.contact
+        reached.append(result.time_to_goal_s)
+    assert all(t is not None and t < 40.0 for t in reached), reached

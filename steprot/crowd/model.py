@@ -18,7 +18,8 @@ import numpy as np
 import numpy.typing as npt
 
 from steprot.config import check, setting
-from steprot.crowd.params import MODELS, OrcaParams
+from steprot.crowd.layouts import goal_layout
+from steprot.crowd.params import LAYOUTS, MODELS, Layout, OrcaParams
 from steprot.errors import ConfigError
 from steprot.geometry import field_of_view as fov  # the MPC's rule (compiled there)
 
@@ -41,6 +42,12 @@ class CrowdSpec:
             their preferred one (:mod:`steprot.crowd.stepped`).
         robot_visible: Whether a stepped model's pedestrians react to the robot.
         orca: The ORCA model's settings (``[crowd.orca]``).
+        layout: Where the pedestrians start and where they go (one of
+            :data:`~steprot.crowd.params.LAYOUTS`): ``ahead`` (the paper's area ahead of
+            the robot, no goals: ``size``, ``velocity_*`` and ``area_*`` apply) or a
+            goal-directed layout (:mod:`steprot.crowd.layouts`; ``size`` and
+            ``[crowd.placement]`` apply).
+        placement: The goal-directed layouts' settings (``[crowd.placement]``).
     """
 
     size: int = setting(20, low=0)
@@ -53,6 +60,8 @@ class CrowdSpec:
     model: str = setting("constant_velocity")
     robot_visible: bool = setting(True)
     orca: OrcaParams = setting(default_factory=OrcaParams)
+    layout: str = setting("ahead")
+    placement: Layout = setting(default_factory=Layout)
 
     def __post_init__(self) -> None:
         check(self)
@@ -62,6 +71,13 @@ class CrowdSpec:
                 f"{', '.join(MODELS)}",
                 field="model",
                 value=self.model,
+            )
+        if self.layout not in LAYOUTS:
+            raise ConfigError(
+                f"crowd.layout = {self.layout!r} is not a crowd layout; valid layouts: "
+                f"{', '.join(LAYOUTS)}",
+                field="layout",
+                value=self.layout,
             )
         for name in ("area_x", "area_y"):
             lo, hi = getattr(self, name)
@@ -82,11 +98,14 @@ class Crowd:
         initial: (K, 2) positions at t = 0 [m].
         velocities: (K, 2) velocities [m/s].
         radius: Body radius [m] (body contacts are measured against it).
+        goals: (K, 2) where each walks to [m] (a model stepped with the robot heads
+            there), or ``None``: each walks its velocity on.
     """
 
     initial: np.ndarray
     velocities: np.ndarray
     radius: float = 0.25
+    goals: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         shape = np.shape(self.initial)
@@ -152,6 +171,12 @@ def generate(spec: CrowdSpec, rng: np.random.Generator) -> Crowd:
         The :class:`Crowd`.
     """
     m = spec.size
+    if spec.layout != "ahead":
+        try:
+            start, velocity, goals = goal_layout(spec.layout, m, spec.placement, spec.radius, rng)
+        except ValueError as e:
+            raise ConfigError(f"crowd.layout: {e}", field="layout", value=spec.layout) from e
+        return Crowd(start, velocity, radius=spec.radius, goals=goals)
     x = rng.uniform(spec.area_x[0], spec.area_x[1], size=m)
     y = rng.uniform(spec.area_y[0], spec.area_y[1], size=m)
     vy = rng.normal(0.0, spec.velocity_y_std, size=m)

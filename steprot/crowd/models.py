@@ -27,7 +27,8 @@ def crowd_model(
         spec: The ``[crowd]`` table (its ``model``, ``robot_visible`` and model tables).
         period: The loop's period [s].
         robot_radius: The robot's body radius as the pedestrians see it [m].
-        goals: (K, 2) goals [m], or ``None`` (each walks its drawn velocity on).
+        goals: (K, 2) goals [m]; by default the crowd's own (``None``: each walks its
+            drawn velocity on).
     """
     if spec.model == "constant_velocity":
         return crowd
@@ -39,7 +40,7 @@ def crowd_model(
         crowd.velocities,
         motion,
         period=period,
-        goals=goals,
+        goals=crowd.goals if goals is None else goals,
         robot_visible=spec.robot_visible,
         robot_radius=robot_radius,
         radius=spec.radius,

@@ -37,3 +37,39 @@ class OrcaParams:
 
     def __post_init__(self) -> None:
         check(self)
+
+
+LAYOUTS = ("ahead", "circle_crossing", "crossing_flows", "head_on_flow")
+"""Where the pedestrians start and where they go (:mod:`steprot.crowd.layouts`)."""
+
+
+@dataclass(frozen=True)
+class Layout:
+    """The ``[crowd.layout]`` table of the goal-directed layouts (``[crowd] layout``).
+
+    The robot starts at the origin facing +x and its goal is ``goal_distance`` ahead.
+
+    Attributes:
+        speed: Every pedestrian's preferred speed [m/s].
+        circle_radius: ``circle_crossing``: the circle about the midpoint of the robot's
+            start and goal the pedestrians start on [m] (CrowdNav: 4 m).
+        noise: ``circle_crossing``: each start coordinate is off the circle by up to this
+            [m] (CrowdNav: 0.5 m).
+        clearance: Nobody starts or ends within this of the robot's start or goal, and no
+            two pedestrians within their two radii plus this of each other [m].
+        goal_distance: The robot's start-to-goal distance [m] (CrowdNav: 8 m).
+        stream_length: ``crossing_flows`` / ``head_on_flow``: how far back each stream
+            reaches [m]; its pedestrians start spread uniformly over it.
+        stream_width: Their spread across their walking direction [m].
+    """
+
+    speed: float = setting(1.0, unit="m/s", low=0.0, strict=True)
+    circle_radius: float = setting(4.0, unit="m", low=0.0, strict=True)
+    noise: float = setting(0.5, unit="m", low=0.0)
+    clearance: float = setting(1.0, unit="m", low=0.0)
+    goal_distance: float = setting(8.0, unit="m", low=0.0, strict=True)
+    stream_length: float = setting(12.0, unit="m", low=0.0, strict=True)
+    stream_width: float = setting(3.0, unit="m", low=0.0, strict=True)
+
+    def __post_init__(self) -> None:
+        check(self)
