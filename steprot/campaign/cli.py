@@ -28,6 +28,7 @@ from steprot.errors import ConfigError
 from steprot.navigation import NAVIGATORS, NavigatorName
 from steprot.options import add_parallel_arguments, integer, output_folder, unwritable
 from steprot.scenario import Scenario, available_scenarios, load_scenario
+from steprot.scenario.flags import crowd_model_arguments, with_crowd_model
 
 log = logging.getLogger(__name__)
 
@@ -91,10 +92,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--json", action="store_true", help='print {"runs", "wall_s", "summary": [...]} on stdout'
     )
+    crowd_model_arguments(parser)
 
 
 def _scenario(args: argparse.Namespace) -> Scenario:
-    scenario = load_scenario(args.scenario)
+    scenario = with_crowd_model(args, load_scenario(args.scenario))
     changes: dict[str, Any] = {}
     if args.crowds is not None:
         changes["crowd_count"] = args.crowds

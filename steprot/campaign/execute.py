@@ -12,12 +12,14 @@ import math
 import threading
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from steprot.campaign.records import RunKey, RunRecord, format_causes
 from steprot.campaign.trajectory import Trajectory, trajectory_of
-from steprot.crowd import crowd_for
+from steprot.crowd import crowd_for, crowd_model
+from steprot.loop import Outcome
 from steprot.mpc.controller import WalkingMPC
 from steprot.mpc.settings import MPCSettings
 from steprot.plants.reduced import ReducedRun, simulate
@@ -78,7 +80,12 @@ def simulate_run(scenario: Scenario, key: RunKey) -> ReducedRun:
         The :class:`~steprot.plants.reduced.ReducedRun`.
     """
     settings = scenario.settings_for(key.method, key.dtheta_deg, key.iterations)
-    crowd = crowd_for(scenario.crowd, scenario.seed, key.crowd_id)
+    crowd = crowd_model(
+        crowd_for(scenario.crowd, scenario.seed, key.crowd_id),
+        scenario.crowd,
+        period=settings.sampling_time,
+        robot_radius=settings.robot.body_radius,
+    )
     return simulate(
         controller_for(settings),
         duration=scenario.duration,
@@ -87,6 +94,23 @@ def simulate_run(scenario: Scenario, key: RunKey) -> ReducedRun:
         violation_tolerance=scenario.violation_tolerance,
         navigator=scenario.navigator(key.navigation, settings),
     )
+
+
+def _social_columns(run: ReducedRun) -> dict[str, Any]:
+    """The social-navigation columns of a run (:class:`RunRecord`)."""
+    social = run.loop.social
+    reached = run.time_to_goal_s
+    ended_well = run.outcome is Outcome.COMPLETED and not social.contact
+    return {
+        "success": bool(ended_well and (run.goal is None or reached is not None)),
+        "contact": social.contact,
+        "min_body_gap_m": float(social.min_body_gap_m),
+        "personal_space_s": float(social.personal_space_s),
+        "prediction_error_median_m": float(social.prediction_error_median_m),
+        "prediction_error_p95_m": float(social.prediction_error_p95_m),
+        "pedestrian_detour_m": float(social.pedestrian_detour_m),
+        "time_to_goal_s": math.nan if reached is None else float(reached),
+    }
 
 
 def execute_run(task: RunTask) -> RunOutput:
@@ -124,6 +148,7 @@ def execute_run(task: RunTask) -> RunOutput:
         median_iteration_ms=float(np.median(times_ms)) if times_ms.size else 0.0,
         max_iteration_ms=float(times_ms.max()) if times_ms.size else 0.0,
         run_wall_s=wall,
+        **_social_columns(run),
     )
     trajectory = None
     if task.keep_trajectory:

@@ -36,6 +36,19 @@ RESULT_COLUMNS: tuple[str, ...] = (
     "fallback_at_end",
     "event",
 )
+SOCIAL_COLUMNS: tuple[str, ...] = (
+    *KEY_COLUMNS,
+    "success",
+    "contact",
+    "min_body_gap_m",
+    "personal_space_s",
+    "prediction_error_median_m",
+    "prediction_error_p95_m",
+    "pedestrian_detour_m",
+    "time_to_goal_s",
+)
+"""The columns of ``social.csv``: the social-navigation figures of each run (kept out of
+``runs.csv``, whose columns are the paper's label and stay as they were)."""
 TIMING_COLUMNS: tuple[str, ...] = (
     *KEY_COLUMNS,
     "median_iteration_ms",
@@ -121,6 +134,18 @@ class RunRecord:
         median_iteration_ms: Median build + solve time of one QP [ms] (a measurement).
         max_iteration_ms: Largest one [ms] (a measurement).
         run_wall_s: Wall time of the whole run [s] (a measurement).
+        success: Completed without a body contact, the goal reached if the run has one
+            (CrowdNav's success; :mod:`steprot.crowd.metrics` for the figures below).
+        contact: Some pedestrian's body overlapped the robot's by more than 1 mm.
+        min_body_gap_m: Smallest robot-body to pedestrian-body distance [m].
+        personal_space_s: Time a pedestrian's body was within 0.5 m of the robot's [s].
+        prediction_error_median_m: The 1 s constant-velocity prediction's median error [m].
+        prediction_error_p95_m: Its 95th percentile [m].
+        pedestrian_detour_m: The pedestrians' mean extra path for the robot [m].
+        time_to_goal_s: When the goal was reached [s] (``nan``: no goal, or not reached).
+
+    The last eight columns are absent from records written before they were measured; such
+    a record reads them as their defaults.
     """
 
     key: RunKey
@@ -143,6 +168,14 @@ class RunRecord:
     median_iteration_ms: float
     max_iteration_ms: float
     run_wall_s: float
+    success: bool = False
+    contact: bool = False
+    min_body_gap_m: float = math.inf
+    personal_space_s: float = 0.0
+    prediction_error_median_m: float = math.nan
+    prediction_error_p95_m: float = math.nan
+    pedestrian_detour_m: float = 0.0
+    time_to_goal_s: float = math.nan
 
     def row(self) -> dict[str, Any]:
         """Every column by name, the key's flattened in."""

@@ -22,7 +22,13 @@ from tqdm import tqdm
 from steprot.campaign.execute import RunTask, execute_run
 from steprot.campaign.executors import run_dask, run_local
 from steprot.campaign.figures import fig5
-from steprot.campaign.records import RESULT_COLUMNS, TIMING_COLUMNS, RunKey, RunRecord
+from steprot.campaign.records import (
+    RESULT_COLUMNS,
+    SOCIAL_COLUMNS,
+    TIMING_COLUMNS,
+    RunKey,
+    RunRecord,
+)
 from steprot.campaign.store import CampaignStore, csv_text
 from steprot.campaign.summary import SUMMARY_COLUMNS, GroupSummary, json_summary, summarise
 from steprot.errors import ConfigError
@@ -167,10 +173,11 @@ def _finished(store: CampaignStore, keys: list[RunKey]) -> dict[RunKey, RunRecor
 def _write_tables(
     store: CampaignStore, scenario: Scenario, records: tuple[RunRecord, ...]
 ) -> tuple[GroupSummary, ...]:
-    """runs.csv, timings.csv, summary.csv/.json and Fig. 5 of every record."""
+    """runs.csv, timings.csv, social.csv, summary.csv/.json and Fig. 5 of every record."""
     groups = tuple(summarise(records))
     store.write("runs.csv", csv_text(RESULT_COLUMNS, (r.row() for r in records)))
     store.write("timings.csv", csv_text(TIMING_COLUMNS, (r.row() for r in records)))
+    store.write("social.csv", csv_text(SOCIAL_COLUMNS, (r.row() for r in records)))
     store.write("summary.csv", csv_text(SUMMARY_COLUMNS, (g.row() for g in groups)))
     store.write("summary.json", json.dumps([g.row() for g in groups], indent=1) + "\n")
     store.write("fig5.png", fig5(groups, title=f"{scenario.name}: {len(records)} runs"))

@@ -8,6 +8,7 @@ Layout of ``OUT/``::
     runs.csv               per-run results      } deterministic: byte-identical for the same
     summary.csv            per (method, Δθ, I)  } scenario and seed, whatever the workers
     timings.csv            per-run iteration times and wall time (measurements)
+    social.csv             per-run social-navigation figures (success, body contact, ...)
     fig5.png, fig4.png     figures
 
 Every file is written to a hidden temporary file in the same directory, flushed, fsynced and
