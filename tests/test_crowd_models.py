@@ -25,7 +25,7 @@ class Preferred:
 
     def step(self, positions, velocities, preferred, robot, dt):
         self.steps += 1
-        return preferred
+        return preferred, preferred
 
 
 class TurnsBackAfter(Preferred):
@@ -36,7 +36,8 @@ class TurnsBackAfter(Preferred):
 
     def step(self, positions, velocities, preferred, robot, dt):
         self.time += dt
-        return -preferred if self.time > self.at_s + 1e-9 else preferred
+        v = -preferred if self.time > self.at_s + 1e-9 else preferred
+        return v, v
 
 
 def _head_on(visible: bool, offset: float = 0.05) -> SteppedCrowd:
@@ -212,3 +213,24 @@ def test_a_circle_crossing_with_five_pedestrians_reaches_its_goal() -> None:
         assert not result.loop.social.contact
         reached.append(result.time_to_goal_s)
     assert all(t is not None and t < 40.0 for t in reached), reached
+
+
+def _social_head_on(visible: bool) -> SteppedCrowd:
+    from steprot.crowd.params import SocialForceParams
+    from steprot.crowd.social_force import SocialForceMotion
+
+    motion = SocialForceMotion(SocialForceParams(), 0.3)
+    return SteppedCrowd([[4.0, 0.05]], [[-1.0, 0.0]], motion, period=0.1, robot_visible=visible)
+
+
+def test_a_social_force_pedestrian_is_pushed_aside_by_a_visible_robot_only() -> None:
+    seen = _walk_past_a_standing_robot(_social_head_on(visible=True))
+    unseen = _walk_past_a_standing_robot(_social_head_on(visible=False))
+    assert np.abs(seen[:, 1]).max() > 0.5  # it went round
+    assert np.hypot(seen[:, 0], seen[:, 1]).min() > 0.55  # without touching (0.6 apart)
+    assert np.abs(unseen[:, 1] - 0.05).max() < 1e-6 and unseen[-1, 0] < -3.0
+    # The crowd's positions are JuPedSim's: its velocity over a period is its displacement.
+    crowd = _social_head_on(visible=True)
+    _walk_past_a_standing_robot(crowd, 2.0)
+    _, positions, walked = crowd.track()
+    np.testing.assert_allclose(np.diff(positions[:, 0], axis=0), 0.1 * walked[:-1, 0], atol=1e-9)

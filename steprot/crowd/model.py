@@ -19,7 +19,7 @@ import numpy.typing as npt
 
 from steprot.config import check, setting
 from steprot.crowd.layouts import goal_layout
-from steprot.crowd.params import LAYOUTS, MODELS, Layout, OrcaParams
+from steprot.crowd.params import LAYOUTS, MODELS, Layout, OrcaParams, SocialForceParams
 from steprot.errors import ConfigError
 from steprot.geometry import field_of_view as fov  # the MPC's rule (compiled there)
 
@@ -42,6 +42,7 @@ class CrowdSpec:
             their preferred one (:mod:`steprot.crowd.stepped`).
         robot_visible: Whether a stepped model's pedestrians react to the robot.
         orca: The ORCA model's settings (``[crowd.orca]``).
+        social_force: The social force model's settings (``[crowd.social_force]``).
         layout: Where the pedestrians start and where they go (one of
             :data:`~steprot.crowd.params.LAYOUTS`): ``ahead`` (the paper's area ahead of
             the robot, no goals: ``size``, ``velocity_*`` and ``area_*`` apply) or a
@@ -60,6 +61,7 @@ class CrowdSpec:
     model: str = setting("constant_velocity")
     robot_visible: bool = setting(True)
     orca: OrcaParams = setting(default_factory=OrcaParams)
+    social_force: SocialForceParams = setting(default_factory=SocialForceParams)
     layout: str = setting("ahead")
     placement: Layout = setting(default_factory=Layout)
 

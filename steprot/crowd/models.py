@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy.typing as npt
 
 from steprot.crowd.model import Crowd, CrowdSpec
-from steprot.crowd.stepped import SteppedCrowd
+from steprot.crowd.stepped import Motion, SteppedCrowd
 
 
 def crowd_model(
@@ -32,9 +32,15 @@ def crowd_model(
     """
     if spec.model == "constant_velocity":
         return crowd
-    from steprot.crowd.orca import OrcaMotion  # pyrvo only when a run asks for ORCA
+    motion: Motion
+    if spec.model == "orca":
+        from steprot.crowd.orca import OrcaMotion  # pyrvo only when a run asks for ORCA
 
-    motion = OrcaMotion(spec.orca, spec.radius, _speeds(crowd))
+        motion = OrcaMotion(spec.orca, spec.radius, _speeds(crowd))
+    else:
+        from steprot.crowd.social_force import SocialForceMotion  # likewise JuPedSim
+
+        motion = SocialForceMotion(spec.social_force, spec.radius)
     return SteppedCrowd(
         crowd.initial,
         crowd.velocities,

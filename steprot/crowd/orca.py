@@ -63,8 +63,8 @@ class OrcaMotion:
         preferred: np.ndarray,
         robot: RobotSeen | None,
         dt: float,
-    ) -> np.ndarray:
-        """The velocities ORCA chooses for the next ``dt`` [m/s]."""
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The velocities ORCA chooses for the next ``dt`` [m/s] (seen and walked alike)."""
         sim = self._sim
         if sim is None:
             raise RuntimeError("OrcaMotion.step before reset")
@@ -93,4 +93,4 @@ class OrcaMotion:
         for i in range(k):
             v = sim.get_agent_velocity(i)
             out[i] = (v.x, v.y)
-        return out
+        return out, out.copy()

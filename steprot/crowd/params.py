@@ -9,9 +9,10 @@ from dataclasses import dataclass
 
 from steprot.config import check, setting
 
-MODELS = ("constant_velocity", "orca")
+MODELS = ("constant_velocity", "orca", "social_force")
 """The crowd models a ``[crowd] model`` can name: the paper's pedestrians, who ignore the
-robot and each other, and ORCA (:mod:`steprot.crowd.orca`)."""
+robot and each other, ORCA (:mod:`steprot.crowd.orca`) and the social force model
+(:mod:`steprot.crowd.social_force`)."""
 
 
 @dataclass(frozen=True)
@@ -70,6 +71,32 @@ class Layout:
     goal_distance: float = setting(8.0, unit="m", low=0.0, strict=True)
     stream_length: float = setting(12.0, unit="m", low=0.0, strict=True)
     stream_width: float = setting(3.0, unit="m", low=0.0, strict=True)
+
+    def __post_init__(self) -> None:
+        check(self)
+
+
+@dataclass(frozen=True)
+class SocialForceParams:
+    """The ``[crowd.social_force]`` table: JuPedSim's social force model.
+
+    Helbing, Farkas & Vicsek (2000); the parameters and their defaults are JuPedSim's.
+
+    Attributes:
+        mass: A pedestrian's mass [kg].
+        reaction_time: How fast it relaxes to its desired velocity [s].
+        agent_scale: Strength of the repulsion between pedestrians [N].
+        obstacle_scale: Strength of the repulsion of walls [N] (there are none here).
+        force_distance: Range of the repulsion [m].
+        time_step: The model's integration step [s] (a period is integrated in steps).
+    """
+
+    mass: float = setting(80.0, unit="kg", low=0.0, strict=True)
+    reaction_time: float = setting(0.5, unit="s", low=0.0, strict=True)
+    agent_scale: float = setting(2000.0, unit="N", low=0.0)
+    obstacle_scale: float = setting(2000.0, unit="N", low=0.0)
+    force_distance: float = setting(0.08, unit="m", low=0.0, strict=True)
+    time_step: float = setting(0.01, unit="s", low=0.0, strict=True)
 
     def __post_init__(self) -> None:
         check(self)

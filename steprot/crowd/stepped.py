@@ -51,8 +51,13 @@ class Motion(Protocol):
         preferred: np.ndarray,
         robot: RobotSeen | None,
         dt: float,
-    ) -> np.ndarray:
-        """The (K, 2) velocities walked over the next ``dt`` [m/s].
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The (K, 2) velocities seen now and the (K, 2) mean velocities walked over ``dt``.
+
+        A model that chooses a velocity and holds it (ORCA) gives it twice; one that
+        integrates forces finer (social force) gives its velocities at the step's start,
+        which an observer sees, and the mean over the step, which keeps the crowd's
+        positions on the model's own.
 
         Args:
             positions: (K, 2) positions now [m].
@@ -149,8 +154,8 @@ class SteppedCrowd:
 
     @property
     def velocities(self) -> np.ndarray:
-        """(K, 2) velocities walked now [m/s] (those of the current period)."""
-        return self._velocity
+        """(K, 2) velocities now [m/s]: what an observer sees at the current period's start."""
+        return self._seen
 
     def positions(self, time_s: float) -> np.ndarray:
         """(K, 2) positions at a time [m]: walked, or on from the current period."""
@@ -182,6 +187,8 @@ class SteppedCrowd:
         self._time = 0.0
         self._position = self.initial.copy()
         self._velocity = self.preferred.copy()
+        self._seen = self.preferred.copy()
+        self._seen_track: list[np.ndarray] = []
         self._times: list[float] = []
         self._positions: list[np.ndarray] = []
         self._velocities: list[np.ndarray] = []
@@ -215,20 +222,19 @@ class SteppedCrowd:
             if self.robot_visible
             else None
         )
-        velocity = np.array(
-            self.motion.step(
-                self._position.copy(),
-                self._velocity.copy(),
-                self.preferred_velocities(self._position),
-                robot,
-                self.period,
-            ),
-            dtype=float,
+        seen, walked = self.motion.step(
+            self._position.copy(),
+            self._velocity.copy(),
+            self.preferred_velocities(self._position),
+            robot,
+            self.period,
         )
-        self._velocity = velocity
+        self._velocity = np.array(walked, dtype=float)
+        self._seen = np.array(seen, dtype=float)
         self._times.append(self._time)
         self._positions.append(self._position.copy())
-        self._velocities.append(velocity.copy())
+        self._velocities.append(self._velocity.copy())
+        self._seen_track.append(self._seen.copy())
 
     def preferred_velocities(self, positions: np.ndarray) -> np.ndarray:
         """(K, 2) where each pedestrian wants to walk from ``positions`` [m/s].
@@ -246,11 +252,11 @@ class SteppedCrowd:
         return unit * speed[:, None]
 
     def velocity_at(self, time_s: float) -> np.ndarray:
-        """(K, 2) velocities walked at a time [m/s] (a past period's, or the current)."""
+        """(K, 2) velocities seen at the start of the period holding a time [m/s]."""
         if time_s >= self._time - 1e-12 or not self._times:
-            return self._velocity
+            return self._seen
         k = int(np.searchsorted(self._times, time_s, side="right")) - 1
-        return self._velocities[max(k, 0)]
+        return self._seen_track[max(k, 0)]
 
     def without_robot(self) -> SteppedCrowd:
         """A copy at its start that does not see the robot (the pedestrians' own paths)."""
