@@ -234,3 +234,28 @@ def test_a_social_force_pedestrian_is_pushed_aside_by_a_visible_robot_only() -> 
     _walk_past_a_standing_robot(crowd, 2.0)
     _, positions, walked = crowd.track()
     np.testing.assert_allclose(np.diff(positions[:, 0], axis=0), 0.1 * walked[:-1, 0], atol=1e-9)
+
+
+def test_a_goal_scene_without_a_goal_is_one_line(tmp_path) -> None:
+    from steprot.scenario import load_scenario
+
+    scene = tmp_path / "lost.toml"
+    scene.write_text('[crowd]\nlayout = "circle_crossing"\nsize = 4\n')
+    with pytest.raises(ConfigError, match=r"crowd.layout = 'circle_crossing' is a goal-dir"):
+        load_scenario(scene)
+
+
+@pytest.mark.parametrize("name", ["circle_crossing", "crossing_flows", "head_on_flow"])
+def test_the_goal_scenes_draw_their_crowds_with_goals(name: str) -> None:
+    from steprot.scenario import load_scenario
+
+    scenario = load_scenario(name)
+    assert scenario.script is not None and scenario.crowd.layout == name
+    crowd = crowd_for(scenario.crowd, scenario.seed, 0)
+    assert crowd.size == 10 and crowd.goals is not None
+    # Every pedestrian's path crosses the robot's 8 m way within 2 m of it.
+    for start, goal in zip(crowd.initial, crowd.goals, strict=True):
+        t = np.linspace(0.0, 1.0, 400)[:, None]
+        path = start + t * (goal - start)
+        on_the_way = np.abs(path[(path[:, 0] > 0) & (path[:, 0] < 8), 1])
+        assert on_the_way.size and on_the_way.min() < 2.0

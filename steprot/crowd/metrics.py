@@ -49,6 +49,7 @@ class SocialMetrics:
         prediction_error_median_m: [m]; ``nan`` if nobody was in view.
         prediction_error_p95_m: [m]; ``nan`` likewise.
         pedestrian_detour_m: [m].
+        crowd_cpu_s: CPU time spent stepping the crowd model [s] (0: the paper's crowd).
     """
 
     crowd_model: str
@@ -60,6 +61,7 @@ class SocialMetrics:
     prediction_error_median_m: float
     prediction_error_p95_m: float
     pedestrian_detour_m: float
+    crowd_cpu_s: float = 0.0
 
 
 NO_CROWD = SocialMetrics("", False, False, 0, math.inf, 0.0, math.nan, math.nan, 0.0)
@@ -103,6 +105,7 @@ def social_metrics(
         prediction_error_median_m=median,
         prediction_error_p95_m=p95,
         pedestrian_detour_m=_detour(times, crowd),
+        crowd_cpu_s=crowd.cpu_s if isinstance(crowd, SteppedCrowd) else 0.0,
     )
 
 

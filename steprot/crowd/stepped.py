@@ -23,6 +23,7 @@ preferred velocity for ever (scenario A: the drawn velocity is the preferred one
 
 from __future__ import annotations
 
+import time
 from copy import deepcopy
 from dataclasses import dataclass
 from typing import Protocol
@@ -189,6 +190,7 @@ class SteppedCrowd:
         self._velocity = self.preferred.copy()
         self._seen = self.preferred.copy()
         self._seen_track: list[np.ndarray] = []
+        self.cpu_s = 0.0  # CPU time spent stepping the crowd [s]
         self._times: list[float] = []
         self._positions: list[np.ndarray] = []
         self._velocities: list[np.ndarray] = []
@@ -211,6 +213,7 @@ class SteppedCrowd:
             raise ValueError(
                 f"a crowd steps forward only: {time_s} s is before {self._times[-1]} s"
             )
+        cpu0 = time.process_time()
         self._position = self.positions(time_s)
         self._time = float(time_s)
         robot = (
@@ -235,6 +238,7 @@ class SteppedCrowd:
         self._positions.append(self._position.copy())
         self._velocities.append(self._velocity.copy())
         self._seen_track.append(self._seen.copy())
+        self.cpu_s += time.process_time() - cpu0
 
     def preferred_velocities(self, positions: np.ndarray) -> np.ndarray:
         """(K, 2) where each pedestrian wants to walk from ``positions`` [m/s].

@@ -176,6 +176,16 @@ def scenario_from_mapping(
             field="script",
             value=extras["script"],
         )
+    if crowd.layout != "ahead" and not any(
+        isinstance(t, Mapping) and "goto" in t for t in extras.get("script", ())
+    ):
+        raise ConfigError(
+            f"crowd.layout = {crowd.layout!r} is a goal-directed layout: the robot needs its "
+            f"goal, a [[script]] goto = [{crowd.placement.goal_distance:g}, 0.0] "
+            f"(placement.goal_distance ahead)",
+            field="crowd.layout",
+            value=crowd.layout,
+        )
     return build(
         Scenario,
         {

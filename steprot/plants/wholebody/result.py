@@ -174,6 +174,7 @@ class WalkSummary:
             error, median over periods and pedestrians in view [m].
         prediction_error_p95_m: Its 95th percentile [m].
         pedestrian_detour_m: The pedestrians' mean extra path for the robot [m].
+        crowd_cpu_share: CPU time stepping the crowd model over the walk's CPU time.
         script: How each segment of a scripted walk went (empty: not scripted).
         disturbances: :attr:`WholeBodyExtras.disturbances`: ``pushes`` (each ``at_s``,
             ``dv``, ``duration_s``, ``impulse_ns``), ``random_pushes``, ``mass_kg``,
@@ -234,6 +235,7 @@ class WalkSummary:
     prediction_error_median_m: float = math.nan
     prediction_error_p95_m: float = math.nan
     pedestrian_detour_m: float = 0.0
+    crowd_cpu_share: float = 0.0
     script: tuple[dict[str, Any], ...] = ()
     disturbances: dict[str, Any] = field(default_factory=dict)
 
@@ -318,6 +320,7 @@ class WalkSummary:
             prediction_error_median_m=social.prediction_error_median_m,
             prediction_error_p95_m=social.prediction_error_p95_m,
             pedestrian_detour_m=social.pedestrian_detour_m,
+            crowd_cpu_share=social.crowd_cpu_s / result.cpu_time if result.cpu_time else 0.0,
             script=tuple(segment.to_json() for segment in result.script),
             disturbances=dict(x.disturbances),
         )
