@@ -38,8 +38,9 @@ def episode(scenario, crowd_id: int, speed: float) -> dict[str, object]:
     tolerance = scenario.script.segments[-1].tolerance
     o = spec.orca
     own = pyrvo.RVOSimulator()  # the robot's own ORCA, seeing the pedestrians
-    own.set_agent_defaults(o.neighbor_dist, o.max_neighbors, o.time_horizon, o.time_horizon,
-                           spec.radius, 1.0)
+    own.set_agent_defaults(
+        o.neighbor_dist, o.max_neighbors, o.time_horizon, o.time_horizon, spec.radius, 1.0
+    )
     for p in crowd.initial:
         own.add_agent((float(p[0]), float(p[1])))
     me = own.add_agent((0.0, 0.0))
@@ -108,10 +109,7 @@ def main() -> None:
         import dataclasses
 
         scenario = dataclasses.replace(scenario, **changes)
-    runs = [
-        episode(scenario, i, args.speed)
-        for i in range(scenario.crowd_count)
-    ]
+    runs = [episode(scenario, i, args.speed) for i in range(scenario.crowd_count)]
     print(json.dumps({"robot": "orca_point_robot", "speed": args.speed, "runs": runs}))
 
 

@@ -209,3 +209,33 @@ def test_a_run_missing_a_key_is_named(workspace: dict[str, Path], capsys) -> Non
     path.write_text(json.dumps(batch))
     assert _report(*_args(workspace)) == 2
     assert "runs[2] has no 'max_abs_yaw_deg'" in capsys.readouterr().err
+
+
+def test_the_crowds_page_pools_each_variant_and_names_bad_files(tmp_path: Path) -> None:
+    from steprot.analysis import InputError
+    from steprot.analysis.pages import social_page
+    from steprot.analysis.sources import load_social
+
+    def walk(success: bool, contact: bool, t: float | None) -> dict[str, object]:
+        return {
+            "success": success,
+            "contact": contact,
+            "timeout": not success and not contact,
+            "fell": False,
+            "time_to_goal_s": t,
+            "path_length_ratio": 1.1 if t else None,
+        }
+
+    runs = [walk(True, False, 22.0), walk(False, True, None), walk(True, False, 26.0)]
+    (tmp_path / "social-circle_crossing-orca-7.json").write_text(json.dumps({"runs": runs}))
+    (tmp_path / "social-circle_crossing-none.json").write_text('{"time_to_goal_s": 20.0}')
+    batches, alone = load_social(tmp_path)
+    page = social_page(batches, alone)
+    # 2 of 3 succeed (exact interval 9-99 %), 1 contact; median time 24 s = 1.20 x alone.
+    assert (
+        "| **Talos, ORCA pedestrians who see it** (seeds 7) | 3 | 67 % (9–99) | 33 % (1–91)" in page
+    )
+    assert "| 0 | 0 | 24.0 | 1.20 | 1.10 |" in page
+    (tmp_path / "social-oops.json").write_text("{}")
+    with pytest.raises(InputError, match="name it social-SCENE-VARIANT-S.json"):
+        load_social(tmp_path)

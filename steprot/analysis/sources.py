@@ -4,7 +4,9 @@
   --json``), by seed;
 - :func:`load_campaign`: a campaign's ``summary.csv`` (``steprot experiment … --out DIR``);
 - :func:`read_bench`: a ``steprot bench --json`` output;
-- :func:`load_envelopes`: every ``envelope_*.json`` of a folder (``steprot envelope --json``).
+- :func:`load_envelopes`: every ``envelope_*.json`` of a folder (``steprot envelope --json``);
+- :func:`load_social`: every ``social-SCENE-VARIANT-S.json`` of a folder (a goal scene's
+  crowd walks, or the ORCA point robot's episodes, of seed ``S``).
 
 Each bad file is an :class:`~steprot.analysis.inputs.InputError` naming it (and the line or key).
 """
@@ -193,3 +195,66 @@ def load_pushes(data: Path) -> list[dict[str, Any]]:
                 raise InputError(f"{path}: cells[{k}] has no {absent[0]!r}", path=path)
         outputs.append(result)
     return outputs
+
+
+SOCIAL_RUN_KEYS = ("success", "contact", "timeout", "fell", "time_to_goal_s")
+"""The keys every run of a ``social-*.json`` file needs."""
+
+
+@dataclass(frozen=True)
+class SocialBatch:
+    """One saved batch of a social-navigation scene.
+
+    Attributes:
+        scene: The scene (``circle_crossing``).
+        variant: How it ran (``orca``, ``orca-invisible``, ``social_force``,
+            ``point-robot``, ``point-robot-invisible``).
+        seed: The crowd seed.
+        runs: One dict per crowd.
+    """
+
+    scene: str
+    variant: str
+    seed: int
+    runs: list[dict[str, Any]]
+
+
+def load_social(data: Path) -> tuple[list[SocialBatch], dict[str, float]]:
+    """Every ``social-SCENE-VARIANT-S.json`` of a folder, and each scene's time alone.
+
+    The time alone is the time to the goal without a crowd, from ``social-SCENE-none.json``
+    (``steprot walk SCENE --crowd none --json``).
+
+    Raises:
+        InputError: A file named otherwise, or a run without a key of
+            :data:`SOCIAL_RUN_KEYS`.
+    """
+    batches: list[SocialBatch] = []
+    alone: dict[str, float] = {}
+    for path in sorted(data.glob("social-*.json")):
+        none = re.fullmatch(r"social-([a-z_]+)-none\.json", path.name)
+        if none is not None:
+            walk = read_json(path)
+            if not isinstance(walk, dict) or walk.get("time_to_goal_s") is None:
+                raise InputError(
+                    f"{path}: no 'time_to_goal_s' (a walk that reached its goal)", path=path
+                )
+            alone[none.group(1)] = float(walk["time_to_goal_s"])
+            continue
+        match = re.fullmatch(r"social-([a-z_]+)-([a-z_-]+)-(\d+)\.json", path.name)
+        if match is None:
+            raise InputError(
+                f"{path}: name it social-SCENE-VARIANT-S.json or social-SCENE-none.json",
+                path=path,
+            )
+        result = read_json(path)
+        runs = result.get("runs") if isinstance(result, dict) else None
+        if not isinstance(runs, list) or not runs:
+            raise InputError(f"{path}: no 'runs'", path=path)
+        for k, run in enumerate(runs):
+            absent = [key for key in SOCIAL_RUN_KEYS if not isinstance(run, dict) or key not in run]
+            if absent:
+                raise InputError(f"{path}: runs[{k}] has no {absent[0]!r}", path=path)
+        scene, variant, seed = match.group(1), match.group(2), int(match.group(3))
+        batches.append(SocialBatch(scene, variant, seed, runs))
+    return batches, alone

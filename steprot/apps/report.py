@@ -11,7 +11,9 @@ they are made (:mod:`steprot.analysis.pages`) from the command outputs kept in
   (the paper's campaign), tabulated as in the paper into ``paper.md``;
 - ``bench.json`` (optional): ``steprot bench --json``, into ``bench.md``;
 - ``envelope_*.json`` (optional): ``steprot envelope --json``, into ``envelope.md``;
-- ``pushes_*.json`` (optional): ``steprot pushes --json``, into ``pushes.md``.
+- ``pushes_*.json`` (optional): ``steprot pushes --json``, into ``pushes.md``;
+- ``social-*.json`` (optional): the goal scenes' crowd walks and the ORCA point robot's
+  episodes, into ``crowds.md``.
 
 ``--check`` regenerates everything in memory and fails, naming the file, when a page or the
 README block differs from what is committed, so the docs cannot drift from their data.
@@ -30,12 +32,14 @@ from steprot.analysis.pages import (
     paper_page,
     pushes_page,
     readme_block,
+    social_page,
     walks_page,
 )
 from steprot.analysis.sources import (
     load_campaign,
     load_envelopes,
     load_pushes,
+    load_social,
     load_walks,
     read_bench,
 )
@@ -83,6 +87,9 @@ def generate(data: Path, out: Path, readme: Path | None) -> dict[Path, str]:
     pushes = load_pushes(data)
     if pushes:
         pages[out / "pushes.md"] = lambda: pushes_page(pushes)
+    social, alone = load_social(data)
+    if social:
+        pages[out / "crowds.md"] = lambda: social_page(social, alone)
     files = {path: make() for path, make in pages.items()}
     if readme is not None:
         files[readme] = with_block(readme, readme_block(batches))
