@@ -35,6 +35,11 @@ _TURNING_SPEED = 0.3  # [m/s] the alignment's strength for a heading target (tur
 _TURN_AHEAD = math.pi / 4  # [rad] farthest a heading target is aimed ahead of the support
 
 
+_HELD_HEADING = math.radians(2.0)
+"""[rad] A heading at most this far from the support foot's yaw is held: the footstep
+reference of :attr:`MPCSettings.footstep_weight` counts."""
+
+
 class _Problem(NamedTuple):
     """The inputs of one MPC step, shared by its Newton iterations.
 
@@ -51,6 +56,7 @@ class _Problem(NamedTuple):
     first_step: tuple[np.ndarray, np.ndarray] | None  # step lock / retarget box
     pedestrians: np.ndarray  # (K_fov, N, 2) predicted, in view
     heading: np.ndarray  # (2,) velocity the feet align with [m/s]
+    held: float | None  # the heading given [rad]: the footstep reference counts
 
 
 class _Newton(NamedTuple):
@@ -290,12 +296,30 @@ class WalkingMPC:
             aim = sup.yaw + max(-_TURN_AHEAD, min(_TURN_AHEAD, ahead))
             speed = max(float(np.hypot(vref[0], vref[1])), _TURNING_SPEED)
             heading = speed * np.array([np.cos(aim), np.sin(aim)])
+        # The footstep reference holds strides along a heading the feet face already; while
+        # they turn to it, it does not count (its strides drifted a turning walk sideways).
+        held = (
+            heading_target
+            if heading_target is not None
+            and abs(float(wrap_angle(heading_target - sup.yaw))) <= _HELD_HEADING
+            else None
+        )
         prep = time.perf_counter() - t0
         # The velocity term tracks the reference scaled by its gain; the feet still align
         # with the reference as asked.
         tracked = vref * st.reference_gain if st.reference_gain != 1.0 else vref
         problem = _Problem(
-            phase, x0, sup, tracked, iterate, warm, intervals, first_step, in_view, heading
+            phase,
+            x0,
+            sup,
+            tracked,
+            iterate,
+            warm,
+            intervals,
+            first_step,
+            in_view,
+            heading,
+            held,
         )
         return problem, prep
 
@@ -374,6 +398,7 @@ class WalkingMPC:
             guess,
             problem.heading,
             first_step=problem.first_step,
+            footsteps=problem.held,
         )
         if the_steps:
             self._last_qp = qp

@@ -46,14 +46,25 @@ class PhaseObjective:
             w.velocity * vel.T @ vel + w.cop * cop.T @ cop + w.terminal * np.outer(term, term)
         )
         hess_axis[:n, :n] += w.jerk * np.eye(n)
-        factor_axis = np.linalg.inv(np.linalg.cholesky(hess_axis).T)
-        m = layout.axis_size
-        self.hessian = np.zeros((layout.size, layout.size))
-        self.factor = np.zeros((layout.size, layout.size))
-        for axis in range(2):
-            block = slice(axis * m, (axis + 1) * m)
-            self.hessian[block, block] = hess_axis
-            self.factor[block, block] = factor_axis
+        self.hessian, self.factor = _blocks(hess_axis, layout)
+        # The same with the footstep reference (used under a heading only).
+        self._footstep = settings.footstep_weight
+        with_steps = hess_axis.copy()
+        with_steps[n:, n:] += self._footstep * np.eye(j)
+        self._footstep_blocks = _blocks(with_steps, layout)
+        self._step_time = settings.samples_per_step * settings.sampling_time
+        self._footstep_offset = settings.footstep_offset
+        # The velocity term tracks the scaled reference; the strides are the reference's.
+        self._footstep_scale = 1.0 / settings.reference_gain
+
+        def reach(limit: float | None) -> float:
+            return float("inf") if limit is None else limit
+
+        self._footstep_reach = (
+            reach(settings.footstep_forward),
+            reach(settings.footstep_backward),
+            reach(settings.footstep_lateral),
+        )
         self.grad_state = (
             w.velocity * vel.T @ pred.vel_state
             + w.cop * cop.T @ pred.cop_state
@@ -72,6 +83,8 @@ class PhaseObjective:
         reference_velocity: np.ndarray,
         yaws: np.ndarray,
         heading_velocity: np.ndarray,
+        support_side: int = 1,
+        footsteps: float | None = None,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Hessian, gradient and Hessian factor of (17) at an iterate.
 
@@ -86,13 +99,18 @@ class PhaseObjective:
             reference_velocity: (2,) [m/s].
             yaws: (J,) the iterate's yaws [rad].
             heading_velocity: (2,) velocity the feet align with [m/s].
+            support_side: Side of the support foot (+1 left, -1 right).
+            footsteps: The step's heading [rad], under which the footstep reference counts
+                (when :attr:`MPCSettings.footstep_weight` is positive); ``None``: it does not.
 
         Returns:
             ``(H, g, R⁻¹)``.
         """
+        held = footsteps is not None and self._footstep > 0.0
+        hessian, factor0 = self._footstep_blocks if held else (self.hessian, self.factor)
         g = np.empty(self._layout.size)
-        H = self.hessian.copy()
-        factor = self.factor.copy(order="F")  # its own yaw diagonal (set below)
+        H = hessian.copy()
+        factor = factor0.copy(order="F")  # its own yaw diagonal (set below)
         kernels.fill_objective(
             self.grad_state,
             self.grad_support,
@@ -108,4 +126,71 @@ class PhaseObjective:
             H,
             factor,
         )
+        if held and footsteps is not None:
+            self._add_footstep_reference(
+                g, support_position, support_side, reference_velocity, yaws, footsteps
+            )
         return H, g, factor
+
+    def _add_footstep_reference(
+        self,
+        g: np.ndarray,
+        support_position: np.ndarray,
+        support_side: int,
+        reference_velocity: np.ndarray,
+        yaws: np.ndarray,
+        heading: float,
+    ) -> None:
+        """Gradient of ``w_s |s_j - (s_0 + Σ_{i<=j} T R(θ_i) v + (σ_j - σ_0) a n_j)|²``.
+
+        ``v`` is the reference in the heading's frame, so each stride turns with its foot's
+        yaw ``θ_i`` (the iterate's), and ``n_j = (-sin θ_j, cos θ_j)``. Anchored at the
+        support foot, not at the CoM: targets that follow the CoM's sway follow the motion
+        actually reached, and the drift settles short of the reference (docs/decisions.md).
+        """
+        j = yaws.shape[0]
+        sides = support_side * (-1.0) ** np.arange(1, j + 1)
+        cos, sin = np.cos(yaws), np.sin(yaws)
+        normal = np.stack([-sin, cos], axis=1)
+        world = self._footstep_scale * np.asarray(reference_velocity, dtype=float)
+        ch, sh = np.cos(heading), np.sin(heading)
+        fwd, left = ch * world[0] + sh * world[1], -sh * world[0] + ch * world[1]
+        fwd, left = _within_reach(fwd, left, self._footstep_reach)
+        strides = self._step_time * np.stack([cos * fwd - sin * left, sin * fwd + cos * left], 1)
+        target = (
+            np.asarray(support_position, dtype=float)[None, :]
+            + np.cumsum(strides, axis=0)
+            + ((sides - support_side) * self._footstep_offset)[:, None] * normal
+        )
+        for axis in range(2):
+            g[self._layout.step(axis)] -= self._footstep * target[:, axis]
+
+
+def _within_reach(
+    fwd: float, left: float, reach: tuple[float, float, float]
+) -> tuple[float, float]:
+    """``(fwd, left)`` scaled along its direction into the box ``reach`` [m/s].
+
+    ``reach`` is ``(forward, backward, lateral)``, each positive or ``inf``.
+    """
+    forward, backward, lateral = reach
+    scale = 1.0
+    along = forward if fwd > 0.0 else backward
+    if abs(fwd) > along:
+        scale = along / abs(fwd)
+    if abs(left) * scale > lateral:
+        scale = lateral / abs(left)
+    return fwd * scale, left * scale
+
+
+def _blocks(hess_axis: np.ndarray, layout: Layout) -> tuple[np.ndarray, np.ndarray]:
+    """The (n, n) Hessian of both axes' blocks and its ``R⁻¹`` (yaw block empty)."""
+    factor_axis = np.linalg.inv(np.linalg.cholesky(hess_axis).T)
+    m = layout.axis_size
+    hessian = np.zeros((layout.size, layout.size))
+    factor = np.zeros((layout.size, layout.size))
+    for axis in range(2):
+        block = slice(axis * m, (axis + 1) * m)
+        hessian[block, block] = hess_axis
+        factor[block, block] = factor_axis
+    return hessian, factor

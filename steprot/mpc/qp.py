@@ -222,6 +222,7 @@ class QPBuilder:
         heading_velocity: np.ndarray,
         *,
         first_step: tuple[npt.ArrayLike, npt.ArrayLike] | None = None,
+        footsteps: float | None = None,
     ) -> QP:
         """Build the QP of one Newton iteration.
 
@@ -246,13 +247,21 @@ class QPBuilder:
             first_step: ``(lower, upper)``, each ``(x, y, θ)``, a box the first free step
                 must stay in (``±inf`` where free), on top of its yaw interval: the step
                 lock and the retarget limit of :class:`MPCSettings`; ``None`` leaves it free.
+            footsteps: The step's heading [rad], under which the footstep reference of the
+                objective counts (:attr:`MPCSettings.footstep_weight`); ``None``: it does not.
 
         Returns:
             The :class:`QP`.
         """
         st = self.settings
         H, g, factor = self.objectives[phase].build(
-            state, support.position, reference_velocity, iterate.yaws, heading_velocity
+            state,
+            support.position,
+            reference_velocity,
+            iterate.yaws,
+            heading_velocity,
+            support.side,
+            footsteps,
         )
         template = self.templates[(phase, support.side)]
         A, lower, upper = self._constraint_rows(

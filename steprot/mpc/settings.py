@@ -198,6 +198,24 @@ class MPCSettings:
             the whole foot at every sample.
         cop_tightening_samples: Samples over which the tightening ramps in (an integer
             ``>= 1``).
+        footstep_weight: Weight ``w_s`` of a footstep reference, used only when the step is
+            given a heading (a script's walk, the feet held facing it) [1/m^2]: each free
+            step ``j`` is drawn to ``s_0 + j T ċ_ref + (σ_j - σ_0) a n_j`` (``s_0`` the
+            support foot, ``T`` the step duration, ``σ`` the feet's sides, ``n_j`` the
+            normal of step ``j``'s yaw, ``a`` = ``footstep_offset``): strides of the
+            reference, the leading foot wide and the trailing one narrow when walking
+            sideways, the gait the CoP term alone, which draws the feet under the CoM,
+            avoids. 0 (the paper): none.
+        footstep_offset: Half the nominal distance ``a`` between the feet of the footstep
+            reference [m].
+        footstep_forward: Largest forward speed the footstep reference's strides are made
+            of [m/s]: a faster reference (in the heading's frame) is scaled along its
+            direction to the box of ``footstep_forward``, ``footstep_backward`` and
+            ``footstep_lateral``, so that the term never asks for strides the CoM box (10)
+            and the step region cannot follow; the velocity term still tracks the whole
+            reference. ``None``: no limit.
+        footstep_backward: Likewise backward [m/s].
+        footstep_lateral: Likewise to either side [m/s].
         fallback: What a step whose QPs are all infeasible gives the robot: ``"last_plan"``
             (the paper: nothing new; the robot keeps executing its last feasible plan, which
             stops it) or ``"soft_pedestrians"`` (the last QP solved again with its pedestrian
@@ -249,6 +267,11 @@ class MPCSettings:
     step_retarget_yaw: float | None = setting(None, unit="rad", low=0.0, strict=True)
     cop_tightening: float = setting(0.0, unit="m", low=0.0)
     cop_tightening_samples: int = setting(3, low=1)
+    footstep_weight: float = setting(0.0, unit="1/m^2", low=0.0)
+    footstep_offset: float = setting(0.17, unit="m", low=0.0)
+    footstep_forward: float | None = setting(None, unit="m/s", low=0.0)
+    footstep_backward: float | None = setting(None, unit="m/s", low=0.0)
+    footstep_lateral: float | None = setting(None, unit="m/s", low=0.0)
 
     def __post_init__(self) -> None:
         check(self)
