@@ -191,8 +191,8 @@ def test_cells_are_the_same_whatever_the_worker_count() -> None:
 
 @pytest.mark.xfail(
     strict=True,
-    reason="the MPC holding the feet forward does not side-step (issue 25, deliverable 2): "
-    "0.1 m/s to the left walks -0.006 m/s",
+    reason="the reduced envelope runs scenario A's MPC, without the Talos walk's footstep "
+    "reference that side-steps (docs/envelope.md): 0.1 m/s to the left walks -0.006 m/s",
 )
 def test_the_reduced_talos_side_steps_at_a_tenth_of_a_metre_per_second() -> None:
     (task,) = tasks_for("reduced", grid=[(0.0, 0.1, 0.0)])
@@ -207,8 +207,8 @@ def test_the_reduced_talos_side_steps_at_a_tenth_of_a_metre_per_second() -> None
 
 @pytest.mark.xfail(
     strict=True,
-    reason="asked (0.15, 0.15) the reduced Talos walks (0.114, -0.006): the lateral part is "
-    "dropped and the forward part is 76 % (issue 25, deliverable 2)",
+    reason="asked (0.15, 0.15) the reduced Talos walks (0.114, -0.006) on scenario A's MPC, "
+    "without the footstep reference: the lateral part is dropped and the forward part is 76 %",
 )
 def test_a_diagonal_keeps_both_components_within_ten_percent() -> None:
     cell = _reduced((0.15, 0.15, 0.0))
@@ -217,11 +217,6 @@ def test_a_diagonal_keeps_both_components_within_ten_percent() -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="Talos's whole body does not side-step (issue 25, deliverable 2): 0.1 m/s to the "
-    "left walks -0.005 m/s",
-)
 def test_the_whole_body_side_steps_at_a_tenth_of_a_metre_per_second() -> None:
     import dataclasses
 

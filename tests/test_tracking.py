@@ -16,6 +16,7 @@ import pytest
 
 from steprot.loop import Script, Walk
 from steprot.mpc.controller import WalkingMPC
+from steprot.mpc.qp import QPBuilder
 from steprot.mpc.settings import Weights
 from steprot.plants.reduced import simulate
 from steprot.plants.wholebody.profile import talos_mpc
@@ -111,11 +112,6 @@ def test_whole_body_tracks_backward_turning_and_turning_on_the_spot(
     assert abs(achieved_rate - rate) <= 0.1 * abs(rate) + math.radians(2.0)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="side-stepping binds on the leg-crossing distance d = 0.238 m and the CoP: 0.00 m/s "
-    "of 0.1 (docs/decisions.md)",
-)
 def test_reduced_talos_side_steps_with_the_feet_forward() -> None:
     mpc = _talos_mpc()
     run = simulate(WalkingMPC(mpc), reference_velocity=_script((0.0, 0.1)), duration=10.0)
@@ -133,15 +129,73 @@ def test_reduced_talos_constant_sideways_reference() -> None:
     assert run.loop.com_path[-1][1] - run.loop.com_path[0][1] >= 0.8
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="the whole body side-steps 0.000 m/s of 0.1 (docs/decisions.md)",
-)
-def test_whole_body_side_steps(walk_runner) -> None:  # type: ignore[no-untyped-def]
+@pytest.mark.parametrize("left", [0.1, -0.1])
+def test_whole_body_side_steps(walk_runner, left: float) -> None:  # type: ignore[no-untyped-def]
+    # To the right the first swing foot (the left one) steps narrow first: 0.85 m, not 1.0.
     mpc = _talos_mpc()
     case = WalkCase(mpc=mpc, walk=walk_settings(), duration=10.0)
-    result = walk_runner.run(case, reference=Script([Walk(duration=10.0, velocity=(0.0, 0.1))]))
-    assert result.loop.com_path[-1][1] - result.loop.com_path[0][1] >= 0.8
+    result = walk_runner.run(case, reference=Script([Walk(duration=10.0, velocity=(0.0, left))]))
+    assert not result.extras.fell
+    moved = result.loop.com_path[-1][1] - result.loop.com_path[0][1]
+    assert math.copysign(1.0, left) * moved >= 0.8
+
+
+@pytest.mark.parametrize("plant", ["reduced", "whole body"])
+def test_a_scripted_diagonal_keeps_both_components_within_ten_percent(  # type: ignore[no-untyped-def]
+    walk_runner, plant: str
+) -> None:
+    # (0.3, 0.1) with the feet facing forward: before the footstep reference the lateral
+    # part was dropped (0.22, -0.01 m/s).
+    mpc = _talos_mpc()
+    script = Script([Walk(duration=10.0, velocity=(0.3, 0.1))])
+    if plant == "reduced":
+        path = simulate(WalkingMPC(mpc), reference_velocity=script, duration=10.0).loop.com_path
+    else:
+        case = WalkCase(mpc=mpc, walk=walk_settings(), duration=10.0)
+        result = walk_runner.run(case, reference=script)
+        assert not result.extras.fell
+        path = result.loop.com_path
+    moved = path[-1] - path[0]
+    assert np.all(np.abs(moved - np.array([3.0, 1.0])) <= 0.1 * np.array([3.0, 1.0])), moved
+
+
+def _footstep_targets(settings, velocity: tuple[float, float]) -> np.ndarray:  # type: ignore[no-untyped-def]
+    """(J, 2) where the footstep reference draws the free steps, the heading along x [m]."""
+    builder = QPBuilder(settings)
+    objective = builder.objectives[0]
+    state = np.zeros((2, 3))
+    support = np.zeros(2)
+    yaws = np.zeros(settings.free_steps)
+    heading = np.array([0.3, 0.0])
+    args = (state, support, np.asarray(velocity, dtype=float), yaws, heading, 1)
+    _, without, _ = objective.build(*args, footsteps=None)
+    _, with_steps, _ = objective.build(*args, footsteps=0.0)
+    layout = builder.layout
+    pull = without - with_steps  # w_s times the targets on the step columns, 0 elsewhere
+    return np.stack([pull[layout.step(a)] for a in range(2)], axis=1) / settings.footstep_weight
+
+
+def test_the_footstep_reference_asks_no_stride_beyond_its_caps() -> None:
+    # Uncapped, 0.6-1.0 m/s forward and 0.5 backward asked strides the CoM box cannot follow
+    # and Talos fell (docs/decisions.md): the strides are made of the capped reference.
+    mpc = _talos_mpc()
+    assert mpc.footstep_weight > 0.0
+    caps = {"forward": mpc.footstep_forward, "backward": mpc.footstep_backward}
+    assert caps == {"forward": pytest.approx(0.5), "backward": pytest.approx(0.4)}
+    step = mpc.samples_per_step * mpc.sampling_time
+    gain = mpc.reference_gain  # the MPC hands the objective the scaled reference
+    fast = _footstep_targets(mpc, (1.0 * gain, 0.0))
+    at_cap = _footstep_targets(mpc, (0.5 * gain, 0.0))
+    assert fast == pytest.approx(at_cap)
+    assert np.diff(fast[:, 0], prepend=0.0) == pytest.approx([0.5 * step] * mpc.free_steps)
+    slow = _footstep_targets(mpc, (0.3 * gain, 0.0))
+    assert np.diff(slow[:, 0], prepend=0.0) == pytest.approx([0.3 * step] * mpc.free_steps)
+    back = _footstep_targets(mpc, (-0.5 * gain, 0.0))
+    assert np.diff(back[:, 0], prepend=0.0) == pytest.approx([-0.4 * step] * mpc.free_steps)
+    # Beyond the lateral cap a diagonal keeps its direction: both parts scaled alike.
+    diagonal = _footstep_targets(mpc, (0.3 * gain, 0.3 * gain))
+    stride = diagonal[0] - np.array([0.0, -2.0 * mpc.footstep_offset])  # from a left support
+    assert stride == pytest.approx([mpc.footstep_lateral * step] * 2)
 
 
 def test_reduced_talos_diagonal_keeps_both_components() -> None:
