@@ -14,10 +14,11 @@ import math
 import numpy as np
 import pytest
 
+from steprot.errors import ConfigError
 from steprot.loop import Script, Walk
 from steprot.mpc.controller import WalkingMPC
 from steprot.mpc.qp import QPBuilder
-from steprot.mpc.settings import Weights
+from steprot.mpc.settings import MPCSettings, Weights
 from steprot.plants.reduced import simulate
 from steprot.plants.wholebody.profile import talos_mpc
 from steprot.plants.wholebody.session import WalkCase
@@ -173,6 +174,11 @@ def _footstep_targets(settings, velocity: tuple[float, float]) -> np.ndarray:  #
     layout = builder.layout
     pull = without - with_steps  # w_s times the targets on the step columns, 0 elsewhere
     return np.stack([pull[layout.step(a)] for a in range(2)], axis=1) / settings.footstep_weight
+
+
+def test_a_negative_footstep_cap_is_refused() -> None:
+    with pytest.raises(ConfigError, match="footstep_lateral"):
+        MPCSettings(footstep_lateral=-0.1)
 
 
 def test_the_footstep_reference_asks_no_stride_beyond_its_caps() -> None:

@@ -54,16 +54,13 @@ class PhaseObjective:
         self._footstep_blocks = _blocks(with_steps, layout)
         self._step_time = settings.samples_per_step * settings.sampling_time
         self._footstep_offset = settings.footstep_offset
-        # The velocity term tracks the scaled reference; the strides are the reference's.
+        # The velocity term tracks the scaled reference; the strides are the reference's,
+        # within what the robot can follow.
         self._footstep_scale = 1.0 / settings.reference_gain
-
-        def reach(limit: float | None) -> float:
-            return float("inf") if limit is None else limit
-
         self._footstep_reach = (
-            reach(settings.footstep_forward),
-            reach(settings.footstep_backward),
-            reach(settings.footstep_lateral),
+            _or_inf(settings.footstep_forward),
+            _or_inf(settings.footstep_backward),
+            _or_inf(settings.footstep_lateral),
         )
         self.grad_state = (
             w.velocity * vel.T @ pred.vel_state
@@ -143,8 +140,11 @@ class PhaseObjective:
     ) -> None:
         """Gradient of ``w_s |s_j - (s_0 + Σ_{i<=j} T R(θ_i) v + (σ_j - σ_0) a n_j)|²``.
 
-        ``v`` is the reference in the heading's frame, so each stride turns with its foot's
-        yaw ``θ_i`` (the iterate's), and ``n_j = (-sin θ_j, cos θ_j)``. Anchored at the
+        ``v`` is the reference in the heading's frame, scaled along its direction into the
+        box of :attr:`MPCSettings.footstep_forward`, ``footstep_backward`` and
+        ``footstep_lateral`` (uncapped, fast walks were asked strides the CoM box (10)
+        cannot follow, and fell), so each stride turns with its foot's yaw ``θ_i`` (the
+        iterate's), and ``n_j = (-sin θ_j, cos θ_j)``. Anchored at the
         support foot, not at the CoM: targets that follow the CoM's sway follow the motion
         actually reached, and the drift settles short of the reference (docs/decisions.md).
         """
@@ -164,6 +164,11 @@ class PhaseObjective:
         )
         for axis in range(2):
             g[self._layout.step(axis)] -= self._footstep * target[:, axis]
+
+
+def _or_inf(limit: float | None) -> float:
+    """A cap of :class:`MPCSettings`, ``inf`` for none [m/s]."""
+    return float("inf") if limit is None else limit
 
 
 def _within_reach(
