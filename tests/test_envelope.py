@@ -189,11 +189,6 @@ def test_cells_are_the_same_whatever_the_worker_count() -> None:
     assert isinstance(tasks[0], EnvelopeTask)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="the reduced envelope runs scenario A's MPC, without the Talos walk's footstep "
-    "reference that side-steps (docs/envelope.md): 0.1 m/s to the left walks -0.006 m/s",
-)
 def test_the_reduced_talos_side_steps_at_a_tenth_of_a_metre_per_second() -> None:
     (task,) = tasks_for("reduced", grid=[(0.0, 0.1, 0.0)])
     assert task.mpc is not None
@@ -207,8 +202,9 @@ def test_the_reduced_talos_side_steps_at_a_tenth_of_a_metre_per_second() -> None
 
 @pytest.mark.xfail(
     strict=True,
-    reason="asked (0.15, 0.15) the reduced Talos walks (0.114, -0.006) on scenario A's MPC, "
-    "without the footstep reference: the lateral part is dropped and the forward part is 76 %",
+    reason="asked (0.15, 0.15) the reduced Talos walks (0.161, 0.099): sideways the step "
+    "region allows at most (0.433 - 0.239) / 1.6 s = 0.12 m/s at 0.8 s steps, and forward the "
+    "footstep reference and the reference gain overshoot by 7 % (docs/envelope.md)",
 )
 def test_a_diagonal_keeps_both_components_within_ten_percent() -> None:
     cell = _reduced((0.15, 0.15, 0.0))

@@ -91,6 +91,10 @@ def tasks_for(
 ) -> list[EnvelopeTask]:
     """The cells of a model and profile, on scenario A's MPC settings without its crowd.
 
+    The reduced model with the Talos profile runs the whole-body walk's MPC (its
+    ``wholebody.toml`` settings: the reference gain, the footstep reference), so that its
+    envelope is the controller's own and the whole body's tells what the body adds.
+
     Args:
         model: ``"wholebody"`` or ``"reduced"``.
         robot_profile: The MPC's robot profile (``"talos"``; ``"paper"`` for Table I on the
@@ -110,8 +114,11 @@ def tasks_for(
         base = case_from_scenario(scenario, crowd_id=None, robot_profile=robot_profile)
         walk = dataclasses.replace(base, navigation={}, duration=DURATION, limited=False)
         return [EnvelopeTask(_asked(a), model, walk=walk) for a in cells]
-    robot = RobotParams(**load_robot_profile(robot_profile))
-    mpc = dataclasses.replace(scenario.mpc, robot=robot)
+    if robot_profile == "talos":  # the whole-body walk's MPC: the same controller, reduced
+        mpc = case_from_scenario(scenario, crowd_id=None, robot_profile="talos").mpc
+    else:
+        robot = RobotParams(**load_robot_profile(robot_profile))
+        mpc = dataclasses.replace(scenario.mpc, robot=robot)
     return [EnvelopeTask(_asked(a), model, mpc=mpc) for a in cells]
 
 
