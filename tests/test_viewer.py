@@ -182,6 +182,161 @@ def test_scene_geometry_uses_reduced_sizes() -> None:
     assert sqp.com_box == (settings.robot.stride_length, settings.robot.stride_width)
 
 
+def _logged_walk(path: Path, *argv: str) -> Path:
+    """``steprot walk --crowd none ARGV --log PATH`` (no crowd: a short, cheap walk)."""
+    from steprot.cli import main
+
+    assert main(["walk", "--crowd", "none", *argv, "--log", str(path)]) == 0
+    return path
+
+
+@pytest.fixture(scope="module")
+def pushed_log(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A walk pushed forward by 0.3 m/s at t = 3 s (0.1 s long), logged to the push's hold."""
+    path = tmp_path_factory.mktemp("runs") / "pushed.npz"
+    return _logged_walk(path, "--duration", "3.8", "--push", "3:0.3:0")
+
+
+@pytest.fixture(scope="module")
+def noisy_log(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A walk whose controller reads the CoM with noise (5 mm, 0.02 m/s)."""
+    path = tmp_path_factory.mktemp("runs") / "noisy.npz"
+    return _logged_walk(path, "--duration", "1.0", "--noise", "0.005,0.02")
+
+
+def _scene_server() -> Any:
+    from steprot.viewer.server import start_server
+
+    return start_server(ViewerSettings.lite(port=0))
+
+
+def test_the_log_carries_each_push(pushed_log: Path) -> None:
+    """The push of ``--push 3:0.3:0``: its time, length, Δv, impulse, force and body, and the
+    force the base really received, at the IK steps it acted in and no other."""
+    from steprot.plants.wholebody.log import LOG_FORMAT
+    from steprot.viewer.recording import WALK_FORMAT, WALK_VERSION
+
+    a = np.load(pushed_log)
+    assert str(a["format"]) == LOG_FORMAT == f"{WALK_FORMAT}{WALK_VERSION}"
+    np.testing.assert_array_equal(a["push_t"], [3.0])
+    np.testing.assert_array_equal(a["push_duration"], [0.1])
+    np.testing.assert_array_equal(a["push_dv"], [[0.3, 0.0]])
+    assert str(a["push_body"]) == "base_link"
+    mass = float(a["mass_kg"])
+    assert mass == pytest.approx(90.27, abs=0.01)  # Talos, no payload
+    np.testing.assert_allclose(a["push_impulse"], [[0.3 * mass, 0.0]], rtol=1e-12)
+    np.testing.assert_allclose(a["push_force"], [[0.3 * mass / 0.1, 0.0]], rtol=1e-9)
+    # The base's external force, per IK step (10 ms, its last 2 ms physics step): the push
+    # acts in the physics steps that start in [3.0, 3.1), so in the IK steps ending at
+    # 3.01 ... 3.10, and there it is the logged force.
+    pushed = np.abs(a["base_force"]).sum(axis=1) > 0.0
+    np.testing.assert_allclose(a["t"][pushed], 3.01 + 0.01 * np.arange(10), atol=1e-9)
+    np.testing.assert_allclose(a["base_force"][pushed, :2], np.repeat(a["push_force"], 10, 0))
+    assert bool(a["sensing_truth"]) and str(a["sensing_estimator"]) == "simulator"
+    np.testing.assert_array_equal(a["sensing_noise"], [0.0, 0.0])
+
+
+def test_the_scene_draws_the_push_while_it_acts_and_half_a_second_after(
+    pushed_log: Path,
+) -> None:
+    from steprot.viewer.frames import PUSH_HOLD
+    from steprot.viewer.replay import layers_legend
+    from steprot.viewer.scene import PUSH_SCALE, WalkScene
+    from steprot.viewer.server import stop_server
+
+    rec = load_recording(pushed_log)
+    assert rec.has_pushes and rec.push_count == 1 and not rec.has_estimate
+    assert "1 push, magenta arrows" in layers_legend(rec)
+    server = _scene_server()
+    try:
+        scene = WalkScene(server, rec.geometry, full_robot=False)
+        seen = []
+        for i in range(len(rec.times)):  # every IK step (10 ms) of the walk
+            frame = rec.frame(i)
+            scene.update(frame)
+            shown = bool(scene.pushes) and scene.pushes[0][0].visible
+            seen.append((frame.time, shown, len(frame.pushes)))
+            if frame.time < 3.0 - 1e-6:  # before the push, no arrow node at all
+                assert "/pushes/p0" not in scene.node_names, frame.time
+        times = np.array([t for t, shown, _ in seen if shown])
+        assert times.min() == pytest.approx(3.0, abs=1e-6)
+        assert times.max() == pytest.approx(3.0 + 0.1 + PUSH_HOLD - 0.01, abs=1e-6)
+        assert len(times) == round((0.1 + PUSH_HOLD) / 0.01)  # no gap
+        assert all(n == int(shown) for _, shown, n in seen)
+        assert rec.times[-1] > 3.7 and not scene.pushes[0][0].visible  # gone after the hold
+
+        # While it acts: an arrow ending at the base, along Δv, PUSH_SCALE m per m/s.
+        acting = rec.frame_at(3.05)
+        assert acting.pushes[0].acting and not rec.frame_at(3.3).pushes[0].acting
+        scene.update(acting)
+        arrow, label = scene.pushes[0]
+        assert arrow.visible and label.visible and label.text == "push 0.30 m/s"
+        head = acting.robot.qpos[:3]  # type: ignore[union-attr]
+        expected = [[head - PUSH_SCALE * np.array([0.3, 0.0, 0.0]), head]]
+        np.testing.assert_allclose(arrow.points, expected, atol=1e-6)
+        scene.show_pushes = False  # the "Pushes" layer off
+        scene.update(acting)
+        assert not arrow.visible
+    finally:
+        stop_server(server)
+
+
+def test_the_estimated_com_is_drawn_only_when_the_controller_used_one(
+    noisy_log: Path, walk_log: Path
+) -> None:
+    from steprot.viewer.scene import WalkScene
+    from steprot.viewer.server import stop_server
+
+    noisy, exact = load_recording(noisy_log), load_recording(walk_log)
+    assert noisy.has_estimate and not exact.has_estimate
+    a = np.load(noisy_log)
+    assert not bool(a["sensing_truth"])
+    np.testing.assert_array_equal(a["sensing_noise"], [0.005, 0.02])
+    server = _scene_server()
+    try:
+        scene = WalkScene(server, exact.geometry, full_robot=False)
+        for i in range(0, len(exact.times), 10):
+            frame = exact.frame(i)
+            assert frame.com_estimated is None
+            scene.update(frame)
+        assert not any(n.startswith("/estimate") for n in scene.node_names)  # defaults
+
+        scene = WalkScene(server, noisy.geometry, full_robot=False)
+        i = len(noisy.times) // 2
+        frame = noisy.frame(i)
+        np.testing.assert_array_equal(frame.com_estimated, a["com_sensed"][i, 0])  # type: ignore[arg-type]
+        assert np.linalg.norm(frame.com_estimated - frame.com[:2]) > 0.0  # type: ignore[operator]
+        scene.update(frame)
+        for node in ("/estimate", "/estimate/com", "/estimate/ground", "/estimate/true_ground"):
+            assert node in scene.node_names, node
+        nodes = scene.estimate
+        assert nodes["group"].visible
+        np.testing.assert_allclose(nodes["com"].position, [*frame.com_estimated, frame.com[2]])  # type: ignore[misc]
+        np.testing.assert_allclose(nodes["true_ground"].position, [*frame.com[:2], 0.0])
+        scene.show_estimate = False  # the "Estimated CoM" layer off
+        scene.update(frame)
+        assert not nodes["group"].visible
+    finally:
+        stop_server(server)
+
+
+def test_older_and_newer_walk_logs(tmp_path: Path) -> None:
+    """A log from before pushes were logged opens, with none shown and the legend saying
+    why; a log of a newer format is refused with what to do."""
+    from steprot.viewer.replay import layers_legend
+
+    old = load_recording(Path(__file__).parent / "data" / "old_walk.npz")
+    assert not old.has_pushes and old.push_count == 0 and not old.has_estimate
+    assert all(old.frame(i).pushes == () for i in range(0, len(old.times), 25))
+    assert "not recorded" in layers_legend(old)
+    with np.load(Path(__file__).parent / "data" / "old_walk.npz") as data:
+        arrays = {k: data[k] for k in data.files}
+    newer = tmp_path / "newer.npz"
+    np.savez(newer, **{**arrays, "format": np.array("steprot-walk/3")})
+    with pytest.raises(ConfigError, match=r"'steprot-walk/3'.*update steprot"):
+        load_recording(newer)
+
+
 def test_a_missing_browser_fails_only_where_required(
     monkeypatch: pytest.MonkeyPatch, tmp_path: Path
 ) -> None:

@@ -42,6 +42,51 @@ class FootView:
         return self.interval is not None and self.interval[1] - self.interval[0] > 2e-4
 
 
+PUSH_HOLD = 0.5
+"""A push is shown this long after it ends [s], so that it is seen at playback speed."""
+
+
+@dataclass(frozen=True)
+class PushView:
+    """A push as drawn: while it acts and for :data:`PUSH_HOLD` after.
+
+    Attributes:
+        at_s: When it started [s].
+        duration_s: How long it lasted [s].
+        dv: Its velocity change of the whole robot, world frame (x, y) [m/s].
+        acting: Whether the push still acts at the frame's time (else it is held).
+    """
+
+    at_s: float
+    duration_s: float
+    dv: tuple[float, float]
+    acting: bool
+
+    @property
+    def speed(self) -> float:
+        """``‖Δv‖`` [m/s]."""
+        return math.hypot(*self.dv)
+
+
+def pushes_shown(
+    time_s: float, at_s: np.ndarray, duration_s: np.ndarray, dv: np.ndarray
+) -> tuple[PushView, ...]:
+    """The pushes shown at a time: started at or before it, ended less than PUSH_HOLD ago.
+
+    Args:
+        time_s: The frame's time [s].
+        at_s: Start of each push [s], shape (P,).
+        duration_s: Length of each push [s], shape (P,).
+        dv: Velocity change of each push [m/s], shape (P, 2).
+    """
+    t = time_s + 1e-9  # a frame logged at the push's start may read 1e-12 s early
+    return tuple(
+        PushView(float(t0), float(d), (float(v[0]), float(v[1])), bool(t < t0 + d))
+        for t0, d, v in zip(at_s, duration_s, dv, strict=True)
+        if t0 <= t < t0 + d + PUSH_HOLD
+    )
+
+
 @dataclass(frozen=True)
 class SceneGeometry:
     """Sizes fixed over a run.
@@ -122,6 +167,10 @@ class SceneFrame:
         infeasible_by: How far that QP was from feasible, the sum of its least relaxation
             [m] (:func:`~steprot.mpc.diagnosis.total_relaxation`); 0 otherwise or unknown.
         fallback: What that step executed instead (:func:`fallback_of`); empty when feasible.
+        pushes: The pushes shown (:func:`pushes_shown`), drawn at the robot's base.
+        com_estimated: (2,) the CoM position the controller acted on [m] (estimated,
+            noisy, delayed), or ``None`` when it read the simulator's truth or the run does
+            not say.
     """
 
     time: float
@@ -137,6 +186,8 @@ class SceneFrame:
     infeasible_causes: tuple[str, ...] = ()
     infeasible_by: float = 0.0
     fallback: str = ""
+    pushes: tuple[PushView, ...] = ()
+    com_estimated: np.ndarray | None = None
 
 
 def fallback_of(plan: Plan) -> str:

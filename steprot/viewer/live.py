@@ -42,6 +42,7 @@ from steprot.viewer.frames import (
     SceneGeometry,
     fallback_of,
     foot_views,
+    pushes_shown,
 )
 from steprot.viewer.plot_panel import PlotPanel
 from steprot.viewer.plots import walk_plots
@@ -92,6 +93,7 @@ class LiveViewer(Observer):
         self.server = start_server(self.settings)
         self.scene = WalkScene(self.server, _geometry(case))
         self.controls = Controls(self.server, case, seed=seed, on_rebuild=self.request_restart)
+        self.scene.add_layer_controls()
         self.plots = PlotPanel(self.server)
         self.log = WalkLog()
         self._stop = threading.Event()
@@ -150,6 +152,8 @@ class LiveViewer(Observer):
         self._rate_window: list[tuple[float, float]] = []
         self._step_until = -math.inf
         self._min_pedestrian = math.inf
+        self._com_acted_on: np.ndarray | None = None  # (2,) the estimate the controller used
+        self._pushes = (np.zeros(0), np.zeros(0), np.zeros((0, 2)))  # at, duration, dv
 
     def _wait_for_restart(self) -> None:
         while not (self._stop.is_set() or self._restart.is_set()):
@@ -160,6 +164,12 @@ class LiveViewer(Observer):
         self.log = WalkLog()
         world = self.runner.world(case)
         self._base = world.model.body(talos.BASE_BODY).id
+        pushes = case.pushes()  # a push scheduled after a fall is never reached
+        self._pushes = (
+            np.array([p.at_s for p in pushes]),
+            np.array([p.duration_s for p in pushes]),
+            np.array([p.dv for p in pushes]).reshape(-1, 2),
+        )
         self.walks += 1
         self.controls.show_status(
             f"walking ({case.mpc.method}, Δθ = "
@@ -190,6 +200,10 @@ class LiveViewer(Observer):
             return
         self.sim_time = frame.time
         self._monitor = frame.monitor
+        # With an estimate (not the simulator's truth), the CoM the controller acted on.
+        sensed = frame.com_sensed
+        estimated = frame.com_estimated is not None and sensed is not None
+        self._com_acted_on = sensed[0].copy() if estimated and sensed is not None else None
         self._hold(frame.data, frame.time)
         self._pace(frame.time)
         self._draw(frame.data, frame.time)
@@ -277,6 +291,8 @@ class LiveViewer(Observer):
                 infeasible_causes=() if plan is None else plan.causes,
                 infeasible_by=0.0 if plan is None else total_relaxation(plan.relaxation),
                 fallback="" if plan is None else fallback_of(plan),
+                pushes=pushes_shown(t, *self._pushes),
+                com_estimated=self._com_acted_on,
             )
         )
         self._rate_window = [(w, s) for w, s in self._rate_window if now - w < 2.0]

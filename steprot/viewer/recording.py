@@ -4,7 +4,9 @@ Two formats are read:
 
 - a whole-body log of ``steprot walk --log`` (:mod:`steprot.plants.wholebody.log`): Talos' qpos
   at the IK rate, the MPC's plan (support, two steps, CoM preview) every 0.1 s. Sizes, Δθ,
-  D, R and the intervals of the planned steps are read from the log;
+  D, R and the intervals of the planned steps are read from the log; so are the pushes and
+  the CoM the controller acted on, when the log has them (format ``steprot-walk/2``; a log
+  without ``format`` is version 1, with neither pushes nor sensing settings: it shows none);
 - a reduced run of ``steprot experiment --save-runs`` (:mod:`steprot.campaign.trajectory`,
   ``format = "steprot-run/1"``): the robot is its CoM point, with its footsteps.
 """
@@ -20,9 +22,19 @@ import numpy as np
 
 from steprot.errors import ConfigError
 from steprot.geometry.constraints import reduced_sizes
-from steprot.viewer.frames import FootView, RobotPose, SceneFrame, SceneGeometry, fallback_words
+from steprot.viewer.frames import (
+    FootView,
+    RobotPose,
+    SceneFrame,
+    SceneGeometry,
+    fallback_words,
+    pushes_shown,
+)
 
 REDUCED_FORMAT = "steprot-run/1"
+WALK_FORMAT = "steprot-walk/"
+"""Prefix of a walk log's ``format``; :data:`WALK_VERSION` the newest version read."""
+WALK_VERSION = 2
 WALK_KEYS = ("t", "qpos", "com", "mpc_t", "mpc_footsteps", "mpc_com", "pedestrians")
 SETTINGS_KEYS = (
     "method",
@@ -51,6 +63,8 @@ class Recording:
         times: Time of each sample [s], shape (T,).
         arrays: The file's arrays.
         source: File it was read from.
+        has_estimate: Whether the controller acted on an estimated CoM (not the
+            simulator's truth): the frames carry it (:func:`acted_on_estimate`).
     """
 
     kind: str
@@ -58,6 +72,17 @@ class Recording:
     times: np.ndarray
     arrays: dict[str, np.ndarray]
     source: Path | None = None
+    has_estimate: bool = False
+
+    @property
+    def has_pushes(self) -> bool:
+        """Whether the run records its pushes (none applied counts; a log of version 1 not)."""
+        return "push_t" in self.arrays
+
+    @property
+    def push_count(self) -> int:
+        """How many pushes the run received (0 when it does not record them)."""
+        return len(self.arrays["push_t"]) if self.has_pushes else 0
 
     @property
     def full_robot(self) -> bool:
@@ -99,6 +124,9 @@ def _walk_frame(rec: Recording, i: int) -> SceneFrame:
         for row, side in zip(a["step_measured"][done], a["step_side"][done], strict=True)
     ]
     trail = a["mpc_state"][: m + 1, :, 0] if "mpc_state" in a else None
+    pushes = (
+        pushes_shown(t, a["push_t"], a["push_duration"], a["push_dv"]) if rec.has_pushes else ()
+    )
     return SceneFrame(
         time=t,
         com=a["com"][i],
@@ -112,7 +140,42 @@ def _walk_frame(rec: Recording, i: int) -> SceneFrame:
         infeasible_causes=tuple(str(a["mpc_causes"][m]).split()) if "mpc_causes" in a else (),
         infeasible_by=float(a["mpc_relaxation"][m]) if "mpc_relaxation" in a else 0.0,
         fallback=_fallback(a, m),
+        pushes=pushes,
+        com_estimated=a["com_sensed"][i, 0] if rec.has_estimate else None,
     )
+
+
+def acted_on_estimate(a: dict[str, np.ndarray]) -> bool:
+    """Whether a walk log's controller acted on an estimated CoM (``com_sensed``).
+
+    Version 2 logs say so (``sensing_truth``). Older ones are judged from the data: the
+    estimate differs from the measured CoM somewhere (a delay alone, with the simulator's
+    estimate, is not seen that way); logs without ``com_sensed`` have none.
+    """
+    if "com_sensed" not in a:
+        return False
+    if "sensing_truth" in a:
+        return not bool(a["sensing_truth"])
+    if "com_estimated" not in a:
+        return False
+    return not np.array_equal(a["com_estimated"][:, 0], a["com"][:, :2])
+
+
+def check_walk_version(text: str, path: Path) -> int:
+    """The version of a walk log's ``format`` (``steprot-walk/N``).
+
+    Raises:
+        ConfigError: Not a version number, or newer than this steprot reads.
+    """
+    version = text.removeprefix(WALK_FORMAT)
+    if not version.isdigit() or int(version) > WALK_VERSION:
+        raise ConfigError(
+            f"walk log {path} has format {text!r}, which this steprot does not read (it "
+            f"reads {WALK_FORMAT}1 to {WALK_FORMAT}{WALK_VERSION}); update steprot to view it",
+            field="run",
+            value=str(path),
+        )
+    return int(version)
 
 
 def _fallback(a: dict[str, np.ndarray], m: int) -> str:
@@ -201,7 +264,10 @@ def load_recording(path: str | Path, *, geometry: SceneGeometry | None = None) -
         raise ConfigError(
             f"cannot read {path} as an .npz file: {e}", field="run", value=str(path)
         ) from e
-    if "format" in arrays and str(arrays["format"]) == REDUCED_FORMAT:
+    kind = str(arrays["format"]) if "format" in arrays else ""
+    if kind.startswith(WALK_FORMAT):  # checked first: a newer log may have other keys
+        check_walk_version(kind, path)
+    if kind == REDUCED_FORMAT:
         rec = Recording(
             "reduced",
             geometry or _reduced_geometry(arrays),
@@ -218,6 +284,7 @@ def load_recording(path: str | Path, *, geometry: SceneGeometry | None = None) -
             np.asarray(arrays["t"], float),
             arrays,
             path,
+            acted_on_estimate(arrays),
         )
     else:
         raise ConfigError(
@@ -237,4 +304,4 @@ def frame_times(rec: Recording, fps: float) -> np.ndarray:
     return rec.times[0] + np.arange(n) / fps
 
 
-__all__ = ["Recording", "frame_times", "load_recording"]
+__all__ = ["Recording", "acted_on_estimate", "frame_times", "load_recording"]

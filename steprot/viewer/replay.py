@@ -12,13 +12,36 @@ import logging
 import threading
 import time
 
+from steprot.viewer.frames import PUSH_HOLD
 from steprot.viewer.plot_panel import PlotPanel
 from steprot.viewer.plots import recording_plots
 from steprot.viewer.recording import Recording
-from steprot.viewer.scene import WalkScene
+from steprot.viewer.scene import PUSH_SCALE, WalkScene
 from steprot.viewer.server import ViewerSettings, start_server, stop_server
 
 logger = logging.getLogger(__name__)
+
+
+def layers_legend(recording: Recording) -> str:
+    """What the pushes and estimated-CoM layers show for this run, in words."""
+    if not recording.full_robot:
+        return "Pushes and the estimated CoM: not saved in reduced runs."
+    if recording.has_pushes:
+        n = recording.push_count
+        pushes = (
+            f"{n} push{'es' if n != 1 else ''}, magenta arrows at the base "
+            f"({PUSH_SCALE:g} m per m/s of Δv, while acting and {PUSH_HOLD:g} s after)"
+            if n
+            else "none"
+        )
+    else:
+        pushes = "not recorded (a log written before pushes were logged)"
+    estimate = (
+        "the one the controller acted on (blue) beside the true one (red), with their ground rings"
+        if recording.has_estimate
+        else "the controller read the simulator's (the true one, red)"
+    )
+    return f"Pushes: {pushes}.  \nCoM: {estimate}."
 
 
 class ReplayViewer:
@@ -47,6 +70,8 @@ class ReplayViewer:
             f"**{recording.source.name if recording.source else 'run'}**: "
             f"{kind}, {recording.duration:.1f} s"
         )
+        self.scene.add_layer_controls()
+        gui.add_markdown(layers_legend(recording))
         self.plots = PlotPanel(self.server)
         self.plots.update(recording_plots(recording))
         self._stop = threading.Event()

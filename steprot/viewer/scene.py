@@ -13,7 +13,16 @@ Node names (stable, tests look them up in the server's scene):
 ``/plan/support``               support foot, ``.../reduced`` and ``.../com_box`` (CoM box)
 ``/plan/com``, ``/plan/cop``    CoM and CoP previews over the horizon
 ``/executed/s<k>``              footsteps stood on; ``/trail``: the CoM path
+``/pushes/p<j>``                the j-th push shown: an arrow ending at the base, along
+                                Δv, :data:`PUSH_SCALE` m long per m/s; ``.../label``: its Δv
+``/estimate``                   the CoM the controller acted on, made at the first frame
+                                that carries one: ``/estimate/com`` (sphere),
+                                ``/estimate/ground`` and ``/estimate/true_ground``: the
+                                ground projections of it and of the true CoM (rings)
 ==============================  ==========================================================
+
+:meth:`WalkScene.add_layer_controls` adds a "Layers" folder that shows or hides the robot,
+the pushes and the estimated CoM.
 
 Feet and discs are nodes posed by their parent, so a frame mostly sends poses.
 """
@@ -29,6 +38,7 @@ import numpy as np
 
 from steprot.viewer.frames import (
     FootView,
+    PushView,
     SceneFrame,
     SceneGeometry,
     com_box_centre,
@@ -46,6 +56,10 @@ COM_RGB = (220, 20, 60)
 COP_RGB = (120, 40, 160)
 PEDESTRIAN_RGB = (150, 150, 175)
 DISC_RGB = (255, 200, 0)
+PUSH_RGB = (255, 0, 255)
+ESTIMATE_RGB = (0, 200, 255)
+PUSH_SCALE = 2.0
+"""Length of a push arrow per m/s of its Δv [m / (m/s)]: a 0.3 m/s push is 0.6 m long."""
 Z_FOOT = 0.006  # [m] feet drawn as thin boxes lying on the floor
 Z_LINE = 0.015  # [m] outlines and previews just above them
 
@@ -111,6 +125,9 @@ class WalkScene:
             self.urdf = ViserUrdf(server, load_talos_urdf(), root_node_name="/robot")
             self._qmap = QposMap(self.urdf.get_actuated_joint_names())
         self._full_robot = full_robot
+        self.show_pushes = self.show_estimate = True  # the "Layers" checkboxes
+        self.layer_controls: dict[str, Any] = {}
+        self._last_frame: SceneFrame | None = None
         self._overlay: list[Any] = []  # every node below, removed by reset()
         self._build_overlays()
 
@@ -152,6 +169,32 @@ class WalkScene:
             )
         }
         self._drawn_lines: dict[str, Any] = {}
+        self.pushes: list[tuple[Any, Any]] = []  # (arrow, label) of each push shown
+        self.estimate: dict[str, Any] = {}  # the /estimate nodes, once a frame has one
+
+    def add_layer_controls(self) -> None:
+        """A "Layers" folder in the GUI: show or hide the robot, pushes, estimated CoM."""
+        gui = self.server.gui
+        with gui.add_folder("Layers"):
+            robot = gui.add_checkbox("Robot", True, hint="Talos' meshes")
+            pushes = gui.add_checkbox(
+                "Pushes",
+                True,
+                hint=f"magenta arrow at the base, {PUSH_SCALE:g} m per m/s of Δv",
+            )
+            estimate = gui.add_checkbox(
+                "Estimated CoM", True, hint="blue: the CoM the controller acted on; red: true"
+            )
+        robot.on_update(lambda _: setattr(self.robot, "visible", bool(robot.value)))
+
+        def layers(_: Any) -> None:
+            self.show_pushes, self.show_estimate = bool(pushes.value), bool(estimate.value)
+            if self._last_frame is not None:
+                self.update(self._last_frame)
+
+        pushes.on_update(layers)
+        estimate.on_update(layers)
+        self.layer_controls = {"robot": robot, "pushes": pushes, "estimate": estimate}
 
     def reset(self, geometry: SceneGeometry) -> None:
         """Forget the drawn run; rebuild the overlays when the sizes change (Δθ, method)."""
@@ -267,6 +310,7 @@ class WalkScene:
     def update(self, frame: SceneFrame) -> None:
         """Draw one frame (call from any thread; viser queues the messages)."""
         server, g = self.server, self.geometry
+        self._last_frame = frame
         with server.atomic():
             if frame.robot is not None and self.urdf is not None:
                 position, wxyz = self._qmap.base(frame.robot.qpos)
@@ -297,6 +341,72 @@ class WalkScene:
                 ("/trail", frame.com_trail),
             ):
                 self._update_line(name, points)
+            base = frame.com if frame.robot is None else frame.robot.qpos[:3]
+            self._update_pushes(frame.pushes if self.show_pushes else (), base)
+            self._update_estimate(frame)
+
+    def _update_pushes(self, pushes: tuple[PushView, ...], base: np.ndarray) -> None:
+        """One arrow per push shown, ending at the base and :data:`PUSH_SCALE` long per m/s."""
+        scene = self.server.scene
+        while len(self.pushes) < len(pushes):
+            name = f"/pushes/p{len(self.pushes)}"
+            arrow = self._add(
+                scene.add_arrows(
+                    name,
+                    np.zeros((1, 2, 3), np.float32),
+                    PUSH_RGB,
+                    shaft_radius=0.015,
+                    head_radius=0.04,
+                    head_length=0.08,
+                    visible=False,
+                )
+            )
+            label = self._add(scene.add_label(f"{name}/label", "", visible=False))
+            self.pushes.append((arrow, label))
+        head = np.asarray(base, dtype=float)[:3]
+        for j, (arrow, label) in enumerate(self.pushes):
+            shown = j < len(pushes)
+            if arrow.visible != shown:
+                arrow.visible = label.visible = shown
+            if not shown:
+                continue
+            push = pushes[j]
+            tail = head - PUSH_SCALE * np.array([*push.dv, 0.0])
+            arrow.points = np.array([[tail, head]], np.float32)
+            text = f"push {push.speed:.2f} m/s" + ("" if push.acting else " (ended)")
+            if label.text != text:
+                label.text = text
+            label.position = tuple(float(v) for v in tail)
+
+    def _update_estimate(self, frame: SceneFrame) -> None:
+        """The CoM the controller acted on, beside the true CoM, with both ground projections."""
+        if frame.com_estimated is None and not self.estimate:
+            return  # nothing to draw: the nodes are made at the first estimate
+        if not self.estimate:
+            scene = self.server.scene
+            ring = circle(0.04, z=Z_LINE, segments=24)
+            self.estimate = {
+                "group": self._add(scene.add_frame("/estimate", show_axes=False)),
+                "com": self._add(
+                    scene.add_icosphere(
+                        "/estimate/com", radius=0.035, color=ESTIMATE_RGB, cast_shadow=False
+                    )
+                ),
+                "ground": self._add(
+                    scene.add_line_segments("/estimate/ground", ring, ESTIMATE_RGB, thickness=0.01)
+                ),
+                "true_ground": self._add(
+                    scene.add_line_segments("/estimate/true_ground", ring, COM_RGB, thickness=0.01)
+                ),
+            }
+        shown = self.show_estimate and frame.com_estimated is not None
+        self.estimate["group"].visible = shown
+        if not shown or frame.com_estimated is None:
+            return
+        x, y = (float(v) for v in frame.com_estimated[:2])
+        self.estimate["com"].position = (x, y, float(frame.com[2]))
+        self.estimate["ground"].position = (x, y, 0.0)
+        self.estimate["true_ground"].position = (float(frame.com[0]), float(frame.com[1]), 0.0)
 
     def _show_causes(self, frame: SceneFrame) -> None:
         """The label above the robot: why the latest QP was infeasible, and what instead."""

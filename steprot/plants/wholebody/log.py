@@ -23,6 +23,8 @@ name                         shape          content
 ``feet_ref``                 (T, 2, 4)      sole targets given to the IK (x, y, z, yaw)
 ``sole_force``               (T, 2)         normal contact force on each sole [N]
 ``sole_cop``                 (T, 2, 2)      each sole's contact CoP in its frame [m] (NaN: no load)
+``base_force``               (T, 3)         external force on the base body (``xfrc_applied``)
+                                            during the step's last physics step [N]: a push
 ``mpc_t``                    (M,)           MPC step times [s]
 ``mpc_state``                (M, 2, 3)      measured CoM state fed to the MPC (per axis c, ċ, c̈)
 ``mpc_reference``            (M, 2)         reference velocity ċ_ref given to the MPC [m/s]
@@ -45,6 +47,34 @@ name                         shape          content
 ``step_measured``            (S, 3)         measured sole centre and yaw at that boundary
 ===========================  =============  =======================================================
 
+The pushes the walk received (P pushes applied, in time order; a push scheduled after a fall
+or after the walk's end is not there), from the walk's result (``disturbances`` of
+``steprot walk --json``):
+
+=====================  =======  ===========================================================
+name                   shape    content
+=====================  =======  ===========================================================
+``push_t``             (P,)     when each push started [s]
+``push_duration``      (P,)     how long it lasted [s]
+``push_dv``            (P, 2)   its velocity change of the whole robot, world frame [m/s]
+``push_impulse``       (P, 2)   its impulse ``m Δv`` [N·s]
+``push_force``         (P, 2)   the horizontal force it was applied as, ``m Δv / (n dt)``
+                                over its ``n = round(duration / dt)`` physics steps [N]
+``push_body``          ()       the body pushed (``base_link``)
+``mass_kg``            ()       the simulated mass ``m`` the pushes were sized with [kg]
+=====================  =======  ===========================================================
+
+How the controller sensed the CoM (``[sensing]``, docs/disturbances.md):
+
+=====================  =======  ===========================================================
+``sensing_truth``      ()       whether it read the simulator's CoM as it is (then
+                                ``com_estimated`` is the measured CoM)
+``sensing_estimator``  ()       ``"simulator"`` or ``"kinematic"``
+``sensing_delay_ms``   ()       the delay of the state it acted on [ms]
+``sensing_noise``      (2,)     the CoM noise's standard deviations (position [m],
+                                velocity [m/s])
+=====================  =======  ===========================================================
+
 Settings of the run (scalars, written when the walker was given them, i.e. every walk since
 they were added; same keys as a reduced run of :mod:`steprot.campaign.trajectory`):
 
@@ -66,9 +96,11 @@ name                   shape    content
                                 box, centred on the origin of ``sole_cop`` [m]
 =====================  =======  ===========================================================
 
-Logs written before ``mpc_reference``, ``mpc_desired``, ``sole_size``, ``com_velocity``,
-``com_estimated`` and ``com_sensed`` existed lack them;
-readers (:mod:`steprot.viewer.plots`) treat them as optional.
+``format`` (a scalar string) is :data:`LOG_FORMAT`. Version 2 added ``format``,
+``base_force``, the pushes and the sensing settings; a log without ``format`` is version 1
+(any earlier one). Logs written before ``mpc_reference``, ``mpc_desired``, ``sole_size``,
+``com_velocity``, ``com_estimated`` and ``com_sensed`` existed lack them; readers
+(:mod:`steprot.viewer.plots`, :mod:`steprot.viewer.recording`) treat them as optional.
 """
 
 from __future__ import annotations
@@ -76,6 +108,7 @@ from __future__ import annotations
 import os
 import tempfile
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -87,6 +120,9 @@ from steprot.plants.mujoco import talos
 from steprot.plants.mujoco.world import FLOOR_GEOM
 from steprot.plants.wholebody.plant import Frame
 from steprot.plants.wholebody.result import WalkResult
+
+LOG_FORMAT = "steprot-walk/2"
+"""The ``format`` of the logs :class:`WalkLog` writes (module docstring)."""
 
 
 def _pose4(T: np.ndarray) -> np.ndarray:
@@ -117,6 +153,7 @@ class WalkLog(Observer):
                 "feet_ref",
                 "sole_force",
                 "sole_cop",
+                "base_force",
             )
         }
         self._mpc: dict[str, list[np.ndarray]] = {
@@ -142,6 +179,9 @@ class WalkLog(Observer):
         self._causes: list[str] = []
         self._settings: dict[str, np.ndarray] = {}
         self._sole_size: np.ndarray | None = None
+        self._physics_dt: float | None = None  # [s]
+        self._mass: float | None = None  # [kg]
+        self._estimated = False  # a frame carried an estimate: the controller did not read truth
 
     def on_start(self, settings: MPCSettings) -> None:
         """Record the MPC settings of the run."""
@@ -172,11 +212,15 @@ class WalkLog(Observer):
             soles = [geoms[s] for s in talos.SIDES]
             self._ids = sites, model.body(talos.BASE_BODY).id, soles, model.geom(FLOOR_GEOM).id
             self._sole_size = 2.0 * model.geom_size[soles[0], :2]  # the box's half sizes
+            self._physics_dt = float(model.opt.timestep)
+            # The mass the pushes are sized with: the simulated one, a payload included.
+            self._mass = float(model.body_subtreemass[model.body(talos.BASE_BODY).id])
         sites, base, soles, floor = self._ids
         force, cop = self._sole_contacts(data, soles, floor)
         mujoco.mj_subtreeVel(data.model, data)
         truth = np.array([data.subtree_com[base, :2], data.subtree_linvel[base, :2]])
         estimated = truth if frame.com_estimated is None else frame.com_estimated
+        self._estimated = self._estimated or frame.com_estimated is not None
         sensed = truth if frame.com_sensed is None else frame.com_sensed
         feet = []
         for sid in sites:
@@ -203,6 +247,7 @@ class WalkLog(Observer):
             ("feet_ref", ref),
             ("sole_force", force),
             ("sole_cop", cop),
+            ("base_force", data.xfrc_applied[base, :3]),
         ):
             self._ik[key].append(np.array(value, dtype=float))
 
@@ -264,6 +309,36 @@ class WalkLog(Observer):
         out["step_side"] = np.array([int(s.side) for s in steps], dtype=int)
         out["step_planned"] = np.array([s.planned_pose for s in steps]).reshape(-1, 3)
         out["step_measured"] = np.array([s.landed_pose for s in steps]).reshape(-1, 3)
+        out["sensing_truth"] = np.array(not self._estimated)
+        out["format"] = np.array(LOG_FORMAT)
+        if result is not None:
+            out.update(self._disturbances(result.extras.disturbances))
+        return out
+
+    def _disturbances(self, echo: dict[str, Any]) -> dict[str, np.ndarray]:
+        """The pushes applied and the sensing settings, from the result's ``disturbances``."""
+        pushes = echo.get("pushes", [])
+        mass = float(echo.get("mass_kg", np.nan)) if self._mass is None else self._mass
+        dv = np.array([p["dv"] for p in pushes], dtype=float).reshape(-1, 2)
+        duration = np.array([p["duration_s"] for p in pushes], dtype=float)
+        dt = self._physics_dt or np.nan
+        physics_steps = np.maximum(1, np.round(duration / dt))  # as the pushes are applied
+        out = {
+            "push_t": np.array([p["at_s"] for p in pushes], dtype=float),
+            "push_duration": duration,
+            "push_dv": dv,
+            "push_impulse": mass * dv,
+            "push_force": mass * dv / (physics_steps * dt)[:, None],
+            "push_body": np.array(talos.BASE_BODY),
+            "mass_kg": np.array(mass),
+        }
+        sensing = echo.get("sensing")
+        if sensing is not None:
+            out["sensing_estimator"] = np.array(str(sensing["estimator"]))
+            out["sensing_delay_ms"] = np.array(float(sensing["delay_ms"]))
+            out["sensing_noise"] = np.array(
+                [sensing["com_noise_m"], sensing["com_velocity_noise_mps"]], dtype=float
+            )
         return out
 
     def save(self, path: str | Path, result: WalkResult | None = None) -> Path:
