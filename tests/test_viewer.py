@@ -456,6 +456,8 @@ def test_live_view_in_browser(browser: Any, walk_runner: WalkRunner) -> None:
         ):
             assert node in names, node
         assert viewer.scene.steps[0].ends[0].visible  # the interval's extreme rotations
+        # Unpushed, reading the simulator's CoM: neither a push arrow nor an estimate.
+        assert not any(n.startswith(("/pushes", "/estimate")) for n in names)
 
         # ... and pause round-trips: a click in the browser stops the sim clock.
         page.get_by_label("Play").click()
@@ -685,12 +687,21 @@ def test_the_qp_readout_says_how_far_from_feasible() -> None:
 
 
 def test_live_view_runs_a_scripted_walk_as_written(walk_runner: WalkRunner) -> None:
-    """A scripted case ignores the reference sliders: set to 0 m/s, the script still walks."""
+    """A scripted case ignores the reference sliders: set to 0 m/s, the script still walks.
+
+    Pushed and sensing its CoM with noise, the live scene draws the push and the estimate.
+    """
     from steprot.loop import Stand, Walk
+    from steprot.loop.disturbances import Disturbances, Push
+    from steprot.plants.wholebody.estimator import Sensing
     from steprot.viewer.live import LiveViewer
 
     case = dataclasses.replace(
-        crowd_case(6.0), crowd=None, script=(Walk(2.4, (0.3, 0.0)), Stand(0.5))
+        crowd_case(6.0),
+        crowd=None,
+        script=(Walk(2.4, (0.3, 0.0)), Stand(0.5)),
+        disturbances=Disturbances(pushes=(Push(1.0, (0.2, 0.0)),)),
+        sensing=Sensing(com_noise_m=0.001, com_velocity_noise_mps=0.005),
     )
     viewer = LiveViewer(case, settings=ViewerSettings.lite(port=0), runner=walk_runner)
     viewer.controls.speed_slider.value = 4.0
@@ -711,3 +722,5 @@ def test_live_view_runs_a_scripted_walk_as_written(walk_runner: WalkRunner) -> N
         thread.join(10.0)
     distance = float(status.split(": ")[1].split(" m")[0])
     assert distance > 0.4, status  # 2.4 s at 0.3 m/s: it walked the script, not the slider
+    names = viewer.scene.node_names
+    assert "/pushes/p0" in names and "/estimate/com" in names
