@@ -307,10 +307,12 @@ def test_the_estimated_com_is_drawn_only_when_the_controller_used_one(
         np.testing.assert_array_equal(frame.com_estimated, a["com_sensed"][i, 0])  # type: ignore[arg-type]
         assert np.linalg.norm(frame.com_estimated - frame.com[:2]) > 0.0  # type: ignore[operator]
         scene.update(frame)
-        for node in ("/estimate", "/estimate/com", "/estimate/ground", "/estimate/true_ground"):
-            assert node in scene.node_names, node
+        for node in ("com", "ground", "true_ground", "label"):
+            assert f"/estimate/{node}" in scene.node_names, node
         nodes = scene.estimate
         assert nodes["group"].visible
+        off = np.linalg.norm(frame.com_estimated - frame.com[:2])  # type: ignore[operator]
+        assert nodes["label"].text == f"CoM estimate {1e3 * off:.1f} mm off"
         np.testing.assert_allclose(nodes["com"].position, [*frame.com_estimated, frame.com[2]])  # type: ignore[misc]
         np.testing.assert_allclose(nodes["true_ground"].position, [*frame.com[:2], 0.0])
         scene.show_estimate = False  # the "Estimated CoM" layer off
@@ -582,6 +584,43 @@ def test_replay_of_an_old_file_draws_its_charts(browser: Any, name: str) -> None
         crossing = plots["infeasible"].line("crossing")
         assert colour_count(shots[plots["infeasible"].title], crossing.color) > 15
         assert colour_count(shots[plots["speed"].title], crossing.color) == 0  # a control
+    finally:
+        page.close()
+        viewer.close()
+
+
+def test_the_browser_draws_the_push_arrow(browser: Any, pushed_log: Path) -> None:
+    """Replayed at the push, seen from above with the robot hidden, the page draws the arrow's
+    magenta; unticking the "Pushes" layer removes it."""
+    from steprot.viewer.replay import ReplayViewer
+
+    rec = load_recording(pushed_log)
+    viewer = ReplayViewer(rec, ViewerSettings.lite(port=0))
+    viewer.play.value = False
+    page = browser.new_page()
+    try:
+        page.goto(f"http://127.0.0.1:{viewer.port}")
+        client = wait_for(
+            lambda: next(iter(viewer.server.get_clients().values()), None),
+            60.0,
+            "the page to connect",
+        )
+        viewer.time.value = 3.05  # its on_update draws the frame
+        wait_for(lambda: viewer.shown_time == 3.05, 10.0, "the push's frame")
+        viewer.scene.layer_controls["robot"].value = False
+        x, y, _ = rec.frame_at(3.05).robot.qpos[:3]  # type: ignore[union-attr]
+        client.camera.position = (x - 0.3, y - 0.05, 2.0)  # above the arrow's middle
+        client.camera.look_at = (x - 0.3, y, 0.0)
+        time.sleep(1.0)
+        shown = render(client)
+        viewer.scene.layer_controls["pushes"].value = False
+        wait_for(lambda: not viewer.scene.pushes[0][0].visible, 10.0, "the layer to hide")
+        time.sleep(1.0)
+        hidden = render(client)
+        changed = np.linalg.norm(shown - hidden, axis=-1) > 30.0
+        r, g, b = shown[..., 0], shown[..., 1], shown[..., 2]
+        magenta = changed & (r - g > 50.0) & (b - g > 50.0)
+        assert magenta.sum() > 30, magenta.sum()  # 133 seen
     finally:
         page.close()
         viewer.close()

@@ -37,7 +37,8 @@ def layers_legend(recording: Recording) -> str:
     else:
         pushes = "not recorded (a log written before pushes were logged)"
     estimate = (
-        "the one the controller acted on (blue) beside the true one (red), with their ground rings"
+        "the one the controller acted on (light-blue wireframe) around the true one (red), "
+        "with their ground rings and distance"
         if recording.has_estimate
         else "the controller read the simulator's (the true one, red)"
     )

@@ -16,9 +16,10 @@ Node names (stable, tests look them up in the server's scene):
 ``/pushes/p<j>``                the j-th push shown: an arrow ending at the base, along
                                 Δv, :data:`PUSH_SCALE` m long per m/s; ``.../label``: its Δv
 ``/estimate``                   the CoM the controller acted on, made at the first frame
-                                that carries one: ``/estimate/com`` (sphere),
+                                that carries one: ``/estimate/com`` (wireframe sphere),
                                 ``/estimate/ground`` and ``/estimate/true_ground``: the
-                                ground projections of it and of the true CoM (rings)
+                                ground projections of it and of the true CoM (rings),
+                                ``/estimate/label``: their distance
 ==============================  ==========================================================
 
 :meth:`WalkScene.add_layer_controls` adds a "Layers" folder that shows or hides the robot,
@@ -58,6 +59,7 @@ PEDESTRIAN_RGB = (150, 150, 175)
 DISC_RGB = (255, 200, 0)
 PUSH_RGB = (255, 0, 255)
 ESTIMATE_RGB = (0, 200, 255)
+ESTIMATE_RADIUS = 0.07  # [m] the estimate's wireframe sphere and both ground rings
 PUSH_SCALE = 2.0
 """Length of a push arrow per m/s of its Δv [m / (m/s)]: a 0.3 m/s push is 0.6 m long."""
 Z_FOOT = 0.006  # [m] feet drawn as thin boxes lying on the floor
@@ -183,7 +185,7 @@ class WalkScene:
                 hint=f"magenta arrow at the base, {PUSH_SCALE:g} m per m/s of Δv",
             )
             estimate = gui.add_checkbox(
-                "Estimated CoM", True, hint="blue: the CoM the controller acted on; red: true"
+                "Estimated CoM", True, hint="wireframe: the CoM the controller acted on; red: true"
             )
         robot.on_update(lambda _: setattr(self.robot, "visible", bool(robot.value)))
 
@@ -379,17 +381,26 @@ class WalkScene:
             label.position = tuple(float(v) for v in tail)
 
     def _update_estimate(self, frame: SceneFrame) -> None:
-        """The CoM the controller acted on, beside the true CoM, with both ground projections."""
+        """The CoM the controller acted on, around the true CoM, with both ground rings.
+
+        The estimate is a wireframe sphere larger than the true CoM's (they are millimetres
+        apart: an offset shows as the red sphere off its centre); a label gives the offset.
+        """
         if frame.com_estimated is None and not self.estimate:
             return  # nothing to draw: the nodes are made at the first estimate
         if not self.estimate:
             scene = self.server.scene
-            ring = circle(0.04, z=Z_LINE, segments=24)
+            ring = circle(ESTIMATE_RADIUS, z=Z_LINE, segments=36)
             self.estimate = {
                 "group": self._add(scene.add_frame("/estimate", show_axes=False)),
                 "com": self._add(
                     scene.add_icosphere(
-                        "/estimate/com", radius=0.035, color=ESTIMATE_RGB, cast_shadow=False
+                        "/estimate/com",
+                        radius=ESTIMATE_RADIUS,
+                        color=ESTIMATE_RGB,
+                        subdivisions=2,
+                        wireframe=True,
+                        cast_shadow=False,
                     )
                 ),
                 "ground": self._add(
@@ -398,15 +409,22 @@ class WalkScene:
                 "true_ground": self._add(
                     scene.add_line_segments("/estimate/true_ground", ring, COM_RGB, thickness=0.01)
                 ),
+                "label": self._add(scene.add_label("/estimate/label", "")),
             }
+        nodes = self.estimate
         shown = self.show_estimate and frame.com_estimated is not None
-        self.estimate["group"].visible = shown
+        if nodes["group"].visible != shown:
+            nodes["group"].visible = shown
         if not shown or frame.com_estimated is None:
             return
         x, y = (float(v) for v in frame.com_estimated[:2])
-        self.estimate["com"].position = (x, y, float(frame.com[2]))
-        self.estimate["ground"].position = (x, y, 0.0)
-        self.estimate["true_ground"].position = (float(frame.com[0]), float(frame.com[1]), 0.0)
+        c = frame.com
+        nodes["com"].position = (x, y, float(c[2]))
+        nodes["ground"].position = (x, y, 0.0)
+        nodes["true_ground"].position = (float(c[0]), float(c[1]), 0.0)
+        off = math.hypot(x - float(c[0]), y - float(c[1]))
+        nodes["label"].text = f"CoM estimate {1e3 * off:.1f} mm off"
+        nodes["label"].position = (x, y - 2.0 * ESTIMATE_RADIUS, 0.0)
 
     def _show_causes(self, frame: SceneFrame) -> None:
         """The label above the robot: why the latest QP was infeasible, and what instead."""
