@@ -281,6 +281,20 @@ def test_the_scene_draws_the_push_while_it_acts_and_half_a_second_after(
         stop_server(server)
 
 
+def test_the_speed_chart_marks_the_push(pushed_log: Path, walk_log: Path) -> None:
+    """A marker ‖Δv‖ at the MPC step the push started in, and none without a push."""
+    from steprot.viewer.plots import recording_plots
+
+    speed = recording_plots(load_recording(pushed_log))["speed"]
+    marker = speed.line("push ‖Δv‖")
+    assert marker.points
+    hit = np.flatnonzero(np.isfinite(marker.values))
+    assert len(hit) == 1 and speed.times[hit[0]] == pytest.approx(3.0)
+    assert marker.values[hit[0]] == pytest.approx(0.3)
+    unpushed = recording_plots(load_recording(walk_log))["speed"]
+    assert "push ‖Δv‖" not in [line.label for line in unpushed.lines]
+
+
 def test_the_estimated_com_is_drawn_only_when_the_controller_used_one(
     noisy_log: Path, walk_log: Path
 ) -> None:
@@ -590,8 +604,8 @@ def test_replay_of_an_old_file_draws_its_charts(browser: Any, name: str) -> None
 
 
 def test_the_browser_draws_the_push_arrow(browser: Any, pushed_log: Path) -> None:
-    """Replayed at the push, seen from above with the robot hidden, the page draws the arrow's
-    magenta; unticking the "Pushes" layer removes it."""
+    """Replayed at the push, seen from above with the robot hidden (the "Robot" layer), the
+    page draws the arrow's magenta; unticking the "Pushes" layer removes every such pixel."""
     from steprot.viewer.replay import ReplayViewer
 
     rec = load_recording(pushed_log)
@@ -611,16 +625,20 @@ def test_the_browser_draws_the_push_arrow(browser: Any, pushed_log: Path) -> Non
         x, y, _ = rec.frame_at(3.05).robot.qpos[:3]  # type: ignore[union-attr]
         client.camera.position = (x - 0.3, y - 0.05, 2.0)  # above the arrow's middle
         client.camera.look_at = (x - 0.3, y, 0.0)
-        time.sleep(1.0)
-        shown = render(client)
+
+        def magenta(pixels: np.ndarray) -> int:
+            """Pixels of the arrow's magenta, lit from above (no other node draws it)."""
+            r, g, b = pixels[..., 0], pixels[..., 1], pixels[..., 2]
+            return int(((r > 150.0) & (b > 150.0) & (g < 110.0)).sum())
+
+        # Polled: a loaded machine's browser may take seconds to draw a change.
+        def drawn() -> int:
+            n = magenta(render(client))
+            return n if n > 30 else 0
+
+        assert wait_for(drawn, 30.0, "the arrow to be drawn") > 30  # 66 of 160 x 120 seen
         viewer.scene.layer_controls["pushes"].value = False
-        wait_for(lambda: not viewer.scene.pushes[0][0].visible, 10.0, "the layer to hide")
-        time.sleep(1.0)
-        hidden = render(client)
-        changed = np.linalg.norm(shown - hidden, axis=-1) > 30.0
-        r, g, b = shown[..., 0], shown[..., 1], shown[..., 2]
-        magenta = changed & (r - g > 50.0) & (b - g > 50.0)
-        assert magenta.sum() > 30, magenta.sum()  # 133 seen
+        wait_for(lambda: magenta(render(client)) == 0, 30.0, "the arrow to be removed")
     finally:
         page.close()
         viewer.close()

@@ -5,7 +5,8 @@ Five charts, from the arrays of a saved run (:func:`walk_plots` for a whole-body
 :func:`reduced_plots` for a run of ``steprot experiment --save-runs``):
 
 - ``speed``: the measured CoM speed ``‖ċ‖``, the MPC's reference ``‖ċ_ref‖`` and the desired
-  speed (the user's; a navigator may choose another reference) [m/s];
+  speed (the user's; a navigator may choose another reference) [m/s]; with a log's pushes, a
+  marker ``‖Δv‖`` at the MPC step each push started in;
 - ``infeasible``: the MPC steps whose QP was infeasible (level 0) and, on levels 1, 2, …, the
   constraint families that made it so (:mod:`steprot.mpc.diagnosis`, :data:`FAMILIES`);
 - ``foot_yaw``: each foot's yaw and its target [deg];
@@ -108,6 +109,26 @@ _FAMILY_COLORS = (  # one per family of FAMILIES
 )
 
 
+PUSH = "#ff00ff"
+"""Colour of the push markers (the viewer's push arrows are this magenta too)."""
+
+
+def push_markers(times: np.ndarray, at_s: np.ndarray, dv: np.ndarray) -> np.ndarray:
+    """``‖Δv‖`` [m/s] at the sample each push started in (the largest if several), else NaN.
+
+    Args:
+        times: Chart times [s], shape (n,).
+        at_s: Push starts [s], shape (P,).
+        dv: Push velocity changes [m/s], shape (P, 2).
+    """
+    out = np.full(len(times), np.nan)
+    rows = np.searchsorted(times, np.asarray(at_s, float) + 1e-9, side="right") - 1
+    for row, speed in zip(rows, np.linalg.norm(np.reshape(dv, (-1, 2)), axis=1), strict=True):
+        if 0 <= row < len(times):
+            out[row] = np.fmax(out[row], speed)
+    return out
+
+
 def _constant(value: float, n: int) -> np.ndarray:
     return np.full(n, float(value))
 
@@ -169,6 +190,9 @@ def walk_plots(a: dict[str, np.ndarray]) -> Plots:
     ):
         if key in a and len(a[key]) == m:
             speed.append(Line(label, np.linalg.norm(a[key], axis=1), color, dash=True))
+    if "push_t" in a and len(a["push_t"]):
+        markers = push_markers(mpc_t, a["push_t"], a["push_dv"])
+        speed.append(Line("push ‖Δv‖", markers, PUSH, points=True))
     causes = [set(str(c).split()) for c in a["mpc_causes"]] if "mpc_causes" in a else []
     causes += [set()] * (m - len(causes))
     feet, ref = np.asarray(a["feet"], float), np.asarray(a["feet_ref"], float)
@@ -285,6 +309,7 @@ __all__ = [
     "recording_plots",
     "reduced_plots",
     "sole_margin",
+    "push_markers",
     "walk_plots",
     "walk_support_side",
 ]
