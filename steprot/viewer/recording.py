@@ -5,8 +5,9 @@ Two formats are read:
 - a whole-body log of ``steprot walk --log`` (:mod:`steprot.plants.wholebody.log`): Talos' qpos
   at the IK rate, the MPC's plan (support, two steps, CoM preview) every 0.1 s. Sizes, Δθ,
   D, R and the intervals of the planned steps are read from the log; so are the pushes and
-  the CoM the controller acted on, when the log has them (format ``steprot-walk/2``; a log
-  without ``format`` is version 1, with neither pushes nor sensing settings: it shows none);
+  the CoM the controller acted on (format ``steprot-walk/2``; a log without ``format`` is
+  version 1: it records no push, and its estimate is judged from the data,
+  :func:`acted_on_estimate`);
 - a reduced run of ``steprot experiment --save-runs`` (:mod:`steprot.campaign.trajectory`,
   ``format = "steprot-run/1"``): the robot is its CoM point, with its footsteps.
 """
