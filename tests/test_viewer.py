@@ -182,6 +182,177 @@ def test_scene_geometry_uses_reduced_sizes() -> None:
     assert sqp.com_box == (settings.robot.stride_length, settings.robot.stride_width)
 
 
+def _logged_walk(path: Path, *argv: str) -> Path:
+    """``steprot walk --crowd none ARGV --log PATH`` (no crowd: a short, cheap walk)."""
+    from steprot.cli import main
+
+    assert main(["walk", "--crowd", "none", *argv, "--log", str(path)]) == 0
+    return path
+
+
+@pytest.fixture(scope="module")
+def pushed_log(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A walk pushed forward by 0.3 m/s at t = 3 s (0.1 s long), logged to the push's hold."""
+    path = tmp_path_factory.mktemp("runs") / "pushed.npz"
+    return _logged_walk(path, "--duration", "3.8", "--push", "3:0.3:0")
+
+
+@pytest.fixture(scope="module")
+def noisy_log(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A walk whose controller reads the CoM with noise (5 mm, 0.02 m/s)."""
+    path = tmp_path_factory.mktemp("runs") / "noisy.npz"
+    return _logged_walk(path, "--duration", "1.0", "--noise", "0.005,0.02")
+
+
+def _scene_server() -> Any:
+    from steprot.viewer.server import start_server
+
+    return start_server(ViewerSettings.lite(port=0))
+
+
+def test_the_log_carries_each_push(pushed_log: Path) -> None:
+    """The push of ``--push 3:0.3:0``: its time, length, Δv, impulse, force and body, and the
+    force the base really received, at the IK steps it acted in and no other."""
+    from steprot.plants.wholebody.log import LOG_FORMAT
+    from steprot.viewer.recording import WALK_FORMAT, WALK_VERSION
+
+    a = np.load(pushed_log)
+    assert str(a["format"]) == LOG_FORMAT == f"{WALK_FORMAT}{WALK_VERSION}"
+    np.testing.assert_array_equal(a["push_t"], [3.0])
+    np.testing.assert_array_equal(a["push_duration"], [0.1])
+    np.testing.assert_array_equal(a["push_dv"], [[0.3, 0.0]])
+    assert str(a["push_body"]) == "base_link"
+    mass = float(a["mass_kg"])
+    assert mass == pytest.approx(90.27, abs=0.01)  # Talos, no payload
+    np.testing.assert_allclose(a["push_impulse"], [[0.3 * mass, 0.0]], rtol=1e-12)
+    np.testing.assert_allclose(a["push_force"], [[0.3 * mass / 0.1, 0.0]], rtol=1e-9)
+    # The base's external force, per IK step (10 ms, its last 2 ms physics step): the push
+    # acts in the physics steps that start in [3.0, 3.1), so in the IK steps ending at
+    # 3.01 ... 3.10, and there it is the logged force.
+    pushed = np.abs(a["base_force"]).sum(axis=1) > 0.0
+    np.testing.assert_allclose(a["t"][pushed], 3.01 + 0.01 * np.arange(10), atol=1e-9)
+    np.testing.assert_allclose(a["base_force"][pushed, :2], np.repeat(a["push_force"], 10, 0))
+    assert bool(a["sensing_truth"]) and str(a["sensing_estimator"]) == "simulator"
+    np.testing.assert_array_equal(a["sensing_noise"], [0.0, 0.0])
+
+
+def test_the_scene_draws_the_push_while_it_acts_and_half_a_second_after(
+    pushed_log: Path,
+) -> None:
+    from steprot.viewer.frames import PUSH_HOLD
+    from steprot.viewer.replay import layers_legend
+    from steprot.viewer.scene import PUSH_SCALE, WalkScene
+    from steprot.viewer.server import stop_server
+
+    rec = load_recording(pushed_log)
+    assert rec.has_pushes and rec.push_count == 1 and not rec.has_estimate
+    assert "1 push, magenta arrows" in layers_legend(rec)
+    server = _scene_server()
+    try:
+        scene = WalkScene(server, rec.geometry, full_robot=False)
+        seen = []
+        for i in range(len(rec.times)):  # every IK step (10 ms) of the walk
+            frame = rec.frame(i)
+            scene.update(frame)
+            shown = bool(scene.pushes) and scene.pushes[0][0].visible
+            seen.append((frame.time, shown, len(frame.pushes)))
+            if frame.time < 3.0 - 1e-6:  # before the push, no arrow node at all
+                assert "/pushes/p0" not in scene.node_names, frame.time
+        times = np.array([t for t, shown, _ in seen if shown])
+        assert times.min() == pytest.approx(3.0, abs=1e-6)
+        assert times.max() == pytest.approx(3.0 + 0.1 + PUSH_HOLD - 0.01, abs=1e-6)
+        assert len(times) == round((0.1 + PUSH_HOLD) / 0.01)  # no gap
+        assert all(n == int(shown) for _, shown, n in seen)
+        assert rec.times[-1] > 3.7 and not scene.pushes[0][0].visible  # gone after the hold
+
+        # While it acts: an arrow ending at the base, along Δv, PUSH_SCALE m per m/s.
+        acting = rec.frame_at(3.05)
+        assert acting.pushes[0].acting and not rec.frame_at(3.3).pushes[0].acting
+        scene.update(acting)
+        arrow, label = scene.pushes[0]
+        assert arrow.visible and label.visible and label.text == "push 0.30 m/s"
+        head = acting.robot.qpos[:3]  # type: ignore[union-attr]
+        expected = [[head - PUSH_SCALE * np.array([0.3, 0.0, 0.0]), head]]
+        np.testing.assert_allclose(arrow.points, expected, atol=1e-6)
+        scene.show_pushes = False  # the "Pushes" layer off
+        scene.update(acting)
+        assert not arrow.visible
+    finally:
+        stop_server(server)
+
+
+def test_the_speed_chart_marks_the_push(pushed_log: Path, walk_log: Path) -> None:
+    """A marker ‖Δv‖ at the MPC step the push started in, and none without a push."""
+    from steprot.viewer.plots import recording_plots
+
+    speed = recording_plots(load_recording(pushed_log))["speed"]
+    marker = speed.line("push ‖Δv‖")
+    assert marker.points
+    hit = np.flatnonzero(np.isfinite(marker.values))
+    assert len(hit) == 1 and speed.times[hit[0]] == pytest.approx(3.0)
+    assert marker.values[hit[0]] == pytest.approx(0.3)
+    unpushed = recording_plots(load_recording(walk_log))["speed"]
+    assert "push ‖Δv‖" not in [line.label for line in unpushed.lines]
+
+
+def test_the_estimated_com_is_drawn_only_when_the_controller_used_one(
+    noisy_log: Path, walk_log: Path
+) -> None:
+    from steprot.viewer.scene import WalkScene
+    from steprot.viewer.server import stop_server
+
+    noisy, exact = load_recording(noisy_log), load_recording(walk_log)
+    assert noisy.has_estimate and not exact.has_estimate
+    a = np.load(noisy_log)
+    assert not bool(a["sensing_truth"])
+    np.testing.assert_array_equal(a["sensing_noise"], [0.005, 0.02])
+    server = _scene_server()
+    try:
+        scene = WalkScene(server, exact.geometry, full_robot=False)
+        for i in range(0, len(exact.times), 10):
+            frame = exact.frame(i)
+            assert frame.com_estimated is None
+            scene.update(frame)
+        assert not any(n.startswith("/estimate") for n in scene.node_names)  # defaults
+
+        scene = WalkScene(server, noisy.geometry, full_robot=False)
+        i = len(noisy.times) // 2
+        frame = noisy.frame(i)
+        np.testing.assert_array_equal(frame.com_estimated, a["com_sensed"][i, 0])  # type: ignore[arg-type]
+        assert np.linalg.norm(frame.com_estimated - frame.com[:2]) > 0.0  # type: ignore[operator]
+        scene.update(frame)
+        for node in ("com", "ground", "true_ground", "label"):
+            assert f"/estimate/{node}" in scene.node_names, node
+        nodes = scene.estimate
+        assert nodes["group"].visible
+        off = np.linalg.norm(frame.com_estimated - frame.com[:2])  # type: ignore[operator]
+        assert nodes["label"].text == f"CoM estimate {1e3 * off:.1f} mm off"
+        np.testing.assert_allclose(nodes["com"].position, [*frame.com_estimated, frame.com[2]])  # type: ignore[misc]
+        np.testing.assert_allclose(nodes["true_ground"].position, [*frame.com[:2], 0.0])
+        scene.show_estimate = False  # the "Estimated CoM" layer off
+        scene.update(frame)
+        assert not nodes["group"].visible
+    finally:
+        stop_server(server)
+
+
+def test_older_and_newer_walk_logs(tmp_path: Path) -> None:
+    """A log from before pushes were logged opens, with none shown and the legend saying
+    why; a log of a newer format is refused with what to do."""
+    from steprot.viewer.replay import layers_legend
+
+    old = load_recording(Path(__file__).parent / "data" / "old_walk.npz")
+    assert not old.has_pushes and old.push_count == 0 and not old.has_estimate
+    assert all(old.frame(i).pushes == () for i in range(0, len(old.times), 25))
+    assert "not recorded" in layers_legend(old)
+    with np.load(Path(__file__).parent / "data" / "old_walk.npz") as data:
+        arrays = {k: data[k] for k in data.files}
+    newer = tmp_path / "newer.npz"
+    np.savez(newer, **{**arrays, "format": np.array("steprot-walk/3")})
+    with pytest.raises(ConfigError, match=r"'steprot-walk/3'.*update steprot"):
+        load_recording(newer)
+
+
 def test_a_missing_browser_fails_only_where_required(
     monkeypatch: pytest.MonkeyPatch, tmp_path: Path
 ) -> None:
@@ -301,6 +472,8 @@ def test_live_view_in_browser(browser: Any, walk_runner: WalkRunner) -> None:
         ):
             assert node in names, node
         assert viewer.scene.steps[0].ends[0].visible  # the interval's extreme rotations
+        # Unpushed, reading the simulator's CoM: neither a push arrow nor an estimate.
+        assert not any(n.startswith(("/pushes", "/estimate")) for n in names)
 
         # ... and pause round-trips: a click in the browser stops the sim clock.
         page.get_by_label("Play").click()
@@ -430,6 +603,47 @@ def test_replay_of_an_old_file_draws_its_charts(browser: Any, name: str) -> None
         viewer.close()
 
 
+def test_the_browser_draws_the_push_arrow(browser: Any, pushed_log: Path) -> None:
+    """Replayed at the push, seen from above with the robot hidden (the "Robot" layer), the
+    page draws the arrow's magenta; unticking the "Pushes" layer removes every such pixel."""
+    from steprot.viewer.replay import ReplayViewer
+
+    rec = load_recording(pushed_log)
+    viewer = ReplayViewer(rec, ViewerSettings.lite(port=0))
+    viewer.play.value = False
+    page = browser.new_page()
+    try:
+        page.goto(f"http://127.0.0.1:{viewer.port}")
+        client = wait_for(
+            lambda: next(iter(viewer.server.get_clients().values()), None),
+            60.0,
+            "the page to connect",
+        )
+        viewer.time.value = 3.05  # its on_update draws the frame
+        wait_for(lambda: viewer.shown_time == 3.05, 10.0, "the push's frame")
+        viewer.scene.layer_controls["robot"].value = False
+        x, y, _ = rec.frame_at(3.05).robot.qpos[:3]  # type: ignore[union-attr]
+        client.camera.position = (x - 0.3, y - 0.05, 2.0)  # above the arrow's middle
+        client.camera.look_at = (x - 0.3, y, 0.0)
+
+        def magenta(pixels: np.ndarray) -> int:
+            """Pixels of the arrow's magenta, lit from above (no other node draws it)."""
+            r, g, b = pixels[..., 0], pixels[..., 1], pixels[..., 2]
+            return int(((r > 150.0) & (b > 150.0) & (g < 110.0)).sum())
+
+        # Polled: a loaded machine's browser may take seconds to draw a change.
+        def drawn() -> int:
+            n = magenta(render(client))
+            return n if n > 30 else 0
+
+        assert wait_for(drawn, 30.0, "the arrow to be drawn") > 30  # 66 of 160 x 120 seen
+        viewer.scene.layer_controls["pushes"].value = False
+        wait_for(lambda: magenta(render(client)) == 0, 30.0, "the arrow to be removed")
+    finally:
+        page.close()
+        viewer.close()
+
+
 def test_live_controls_rebuild_the_walk(walk_runner: WalkRunner) -> None:
     viewer = _live_viewer(walk_runner, 3.0)
     viewer.controls.speed_slider.value = 4.0
@@ -530,12 +744,21 @@ def test_the_qp_readout_says_how_far_from_feasible() -> None:
 
 
 def test_live_view_runs_a_scripted_walk_as_written(walk_runner: WalkRunner) -> None:
-    """A scripted case ignores the reference sliders: set to 0 m/s, the script still walks."""
+    """A scripted case ignores the reference sliders: set to 0 m/s, the script still walks.
+
+    Pushed and sensing its CoM with noise, the live scene draws the push and the estimate.
+    """
     from steprot.loop import Stand, Walk
+    from steprot.loop.disturbances import Disturbances, Push
+    from steprot.plants.wholebody.estimator import Sensing
     from steprot.viewer.live import LiveViewer
 
     case = dataclasses.replace(
-        crowd_case(6.0), crowd=None, script=(Walk(2.4, (0.3, 0.0)), Stand(0.5))
+        crowd_case(6.0),
+        crowd=None,
+        script=(Walk(2.4, (0.3, 0.0)), Stand(0.5)),
+        disturbances=Disturbances(pushes=(Push(1.0, (0.2, 0.0)),)),
+        sensing=Sensing(com_noise_m=0.001, com_velocity_noise_mps=0.005),
     )
     viewer = LiveViewer(case, settings=ViewerSettings.lite(port=0), runner=walk_runner)
     viewer.controls.speed_slider.value = 4.0
@@ -556,3 +779,5 @@ def test_live_view_runs_a_scripted_walk_as_written(walk_runner: WalkRunner) -> N
         thread.join(10.0)
     distance = float(status.split(": ")[1].split(" m")[0])
     assert distance > 0.4, status  # 2.4 s at 0.3 m/s: it walked the script, not the slider
+    names = viewer.scene.node_names
+    assert "/pushes/p0" in names and "/estimate/com" in names
