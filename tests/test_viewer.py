@@ -781,3 +781,43 @@ def test_live_view_runs_a_scripted_walk_as_written(walk_runner: WalkRunner) -> N
     assert distance > 0.4, status  # 2.4 s at 0.3 m/s: it walked the script, not the slider
     names = viewer.scene.node_names
     assert "/pushes/p0" in names and "/estimate/com" in names
+
+
+@pytest.fixture(scope="module")
+def crossing_log(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """One second of the circle crossing: ORCA pedestrians with goals, the robot's goal."""
+    from steprot.cli import main
+
+    path = tmp_path_factory.mktemp("runs") / "crossing.npz"
+    argv = ["walk", "circle_crossing", "--crowd", "0", "--duration", "1.0", "--quiet"]
+    assert main([*argv, "--log", str(path)]) == 0
+    return path
+
+
+def test_the_goals_and_the_walks_metrics_are_shown(crossing_log: Path, walk_log: Path) -> None:
+    from steprot.crowd import crowd_for
+    from steprot.viewer.replay import metrics_legend
+    from steprot.viewer.scene import WalkScene
+    from steprot.viewer.server import stop_server
+
+    rec, plain = load_recording(crossing_log), load_recording(walk_log)
+    scenario = load_scenario("circle_crossing")
+    np.testing.assert_allclose(
+        rec.pedestrian_goals, crowd_for(scenario.crowd, scenario.seed, 0).goals
+    )
+    np.testing.assert_array_equal(rec.robot_goal, [8.0, 0.0])
+    legend = metrics_legend(rec)
+    assert legend.startswith("Walk: pedestrians: orca, success no, contact no, goal not reached")
+    assert plain.robot_goal is None and plain.pedestrian_goals.shape == (0, 2)
+    for recording, expected in (
+        (rec, ["/goals/robot", *(f"/goals/p{i}" for i in range(10))]),
+        (plain, []),
+    ):
+        server = _scene_server()
+        try:
+            scene = WalkScene(server, recording.geometry, full_robot=False)
+            scene.show_goals(recording.robot_goal, recording.pedestrian_goals)
+            goals = [n for n in scene.node_names if n.startswith("/goals/")]
+            assert sorted(goals) == sorted(expected)
+        finally:
+            stop_server(server)

@@ -50,6 +50,8 @@ class SocialMetrics:
         prediction_error_p95_m: [m]; ``nan`` likewise.
         pedestrian_detour_m: [m].
         crowd_cpu_s: CPU time spent stepping the crowd model [s] (0: the paper's crowd).
+        goals: (K, 2) the pedestrians' goals [m], ``None`` when they have none (kept so that
+            a walk log and the viewer can show them).
     """
 
     crowd_model: str
@@ -62,6 +64,7 @@ class SocialMetrics:
     prediction_error_p95_m: float
     pedestrian_detour_m: float
     crowd_cpu_s: float = 0.0
+    goals: np.ndarray | None = None
 
 
 NO_CROWD = SocialMetrics("", False, False, 0, math.inf, 0.0, math.nan, math.nan, 0.0)
@@ -106,6 +109,7 @@ def social_metrics(
         prediction_error_p95_m=p95,
         pedestrian_detour_m=_detour(times, crowd),
         crowd_cpu_s=crowd.cpu_s if isinstance(crowd, SteppedCrowd) else 0.0,
+        goals=None if crowd.goals is None else np.array(crowd.goals, dtype=float),
     )
 
 

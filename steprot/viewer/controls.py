@@ -14,7 +14,7 @@ from typing import Any, cast
 
 import numpy as np
 
-from steprot.crowd import CrowdSpec, crowd_for
+from steprot.crowd import CrowdSpec, crowd_for, crowd_model
 from steprot.geometry.constraints import critical_interval
 from steprot.loop import Reference
 from steprot.mpc.plan import Plan, QPStatus
@@ -113,8 +113,13 @@ class Controls:
             iterations=int(self.iterations.value),
         )
         crowd = base.crowd
-        if crowd_spec is not None and crowd is not None:
-            crowd = crowd_for(crowd_spec, int(self.seed.value), crowd_id)
+        if crowd_spec is not None and crowd is not None:  # the seed of the slider, same model
+            crowd = crowd_model(
+                crowd_for(crowd_spec, int(self.seed.value), crowd_id),
+                crowd_spec,
+                period=mpc.sampling_time,
+                robot_radius=mpc.robot.body_radius,
+            )
         return dataclasses.replace(base, mpc=mpc, crowd=crowd)
 
     # -- readouts ----------------------------------------------------------------------------

@@ -45,6 +45,7 @@ def export_html(
     try:
         serializer = server.get_scene_serializer()
         scene = WalkScene(server, recording.geometry, full_robot=recording.full_robot)
+        scene.show_goals(recording.robot_goal, recording.pedestrian_goals)
         times = frame_times(recording, settings.replay_fps)
         for t in times:
             scene.update(recording.frame_at(float(t)))

@@ -26,6 +26,7 @@ import numpy as np
 from steprot.crowd import CrowdSpec
 from steprot.errors import SteprotError
 from steprot.loop import Observer, Tick
+from steprot.loop.segments import GoTo
 from steprot.mpc.diagnosis import total_relaxation
 from steprot.mpc.plan import Plan
 from steprot.plants.mujoco import talos
@@ -94,6 +95,8 @@ class LiveViewer(Observer):
         self.scene = WalkScene(self.server, _geometry(case))
         self.controls = Controls(self.server, case, seed=seed, on_rebuild=self.request_restart)
         self.scene.add_layer_controls()
+        goals = None if case.crowd is None else case.crowd.goals
+        self.scene.show_goals(_goal(case), np.zeros((0, 2)) if goals is None else goals)
         self.plots = PlotPanel(self.server)
         self.log = WalkLog()
         self._stop = threading.Event()
@@ -305,3 +308,9 @@ class LiveViewer(Observer):
 
 
 __all__ = ["LiveViewer"]
+
+
+def _goal(case: WalkCase) -> np.ndarray | None:
+    """The walk's goal: its script's last goto's target (``None``: it has none)."""
+    targets = [seg.target for seg in case.script if isinstance(seg, GoTo)]
+    return np.asarray(targets[-1], dtype=float) if targets else None

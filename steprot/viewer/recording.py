@@ -86,6 +86,29 @@ class Recording:
         return len(self.arrays["push_t"]) if self.has_pushes else 0
 
     @property
+    def robot_goal(self) -> np.ndarray | None:
+        """The walk's goal (x, y) [m], ``None`` when it has none or the log predates goals."""
+        goal = self.arrays.get("robot_goal")
+        if goal is None or not np.all(np.isfinite(goal)):
+            return None
+        return np.asarray(goal, dtype=float)
+
+    @property
+    def pedestrian_goals(self) -> np.ndarray:
+        """(K, 2) the pedestrians' goals [m] ((0, 2): none, or not logged)."""
+        goals = self.arrays.get("pedestrian_goals")
+        return np.zeros((0, 2)) if goals is None else np.asarray(goals, dtype=float).reshape(-1, 2)
+
+    @property
+    def social(self) -> dict[str, float]:
+        """The walk's social-navigation figures (``social_<key>`` of the log; docs/crowds.md)."""
+        return {
+            k.removeprefix("social_"): float(v)
+            for k, v in self.arrays.items()
+            if k.startswith("social_")
+        }
+
+    @property
     def full_robot(self) -> bool:
         """Whether the frames carry Talos' full pose."""
         return self.kind == "walk"

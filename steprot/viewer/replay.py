@@ -9,8 +9,11 @@ time (wrapping at the end when "Loop" is on). The "Plots" folder charts the whol
 from __future__ import annotations
 
 import logging
+import math
 import threading
 import time
+
+import numpy as np
 
 from steprot.viewer.frames import PUSH_HOLD
 from steprot.viewer.plot_panel import PlotPanel
@@ -45,6 +48,27 @@ def layers_legend(recording: Recording) -> str:
     return f"Pushes: {pushes}.  \nCoM: {estimate}."
 
 
+def metrics_legend(recording: Recording) -> str:
+    """The walk's social-navigation figures in words ("" when the log has none)."""
+    m = recording.social
+    if not m or not recording.arrays.get("crowd_model", np.array("")).item():
+        return ""
+    model = str(recording.arrays["crowd_model"].item())
+
+    def yes(key: str) -> str:
+        return "yes" if m.get(key, 0.0) > 0.5 else "no"
+
+    parts = [f"pedestrians: {model}", f"success {yes('success')}", f"contact {yes('contact')}"]
+    if math.isfinite(m.get("time_to_goal_s", math.nan)):
+        parts.append(f"goal at {m['time_to_goal_s']:.1f} s")
+    elif recording.robot_goal is not None:
+        parts.append("goal not reached")
+    if math.isfinite(m.get("min_body_gap_m", math.nan)):
+        parts.append(f"closest body gap {m['min_body_gap_m']:.2f} m")
+    parts.append(f"personal space {m.get('personal_space_s', 0.0):.1f} s")
+    return "Walk: " + ", ".join(parts) + "."
+
+
 class ReplayViewer:
     """Serves a :class:`~steprot.viewer.recording.Recording` with a timeline.
 
@@ -73,6 +97,10 @@ class ReplayViewer:
         )
         self.scene.add_layer_controls()
         gui.add_markdown(layers_legend(recording))
+        metrics = metrics_legend(recording)
+        if metrics:
+            gui.add_markdown(metrics)
+        self.scene.show_goals(recording.robot_goal, recording.pedestrian_goals)
         self.plots = PlotPanel(self.server)
         self.plots.update(recording_plots(recording))
         self._stop = threading.Event()

@@ -20,6 +20,8 @@ Node names (stable, tests look them up in the server's scene):
                                 ``/estimate/ground`` and ``/estimate/true_ground``: the
                                 ground projections of it and of the true CoM (rings),
                                 ``/estimate/label``: their distance
+``/goals/robot``                the walk's goal (a green cross on the floor), when it has one
+``/goals/p<i>``                 pedestrian i's goal (a grey cross), when the crowd has goals
 ==============================  ==========================================================
 
 :meth:`WalkScene.add_layer_controls` adds a "Layers" folder that shows or hides the robot,
@@ -54,6 +56,10 @@ EXECUTED_RGB = (90, 160, 90)
 INTERVAL_RGB = ((200, 30, 30), (30, 30, 200))  # θ_lo, θ_hi
 SAFE_RGB = (0, 170, 170)
 COM_RGB = (220, 20, 60)
+GOAL_RGB = (40, 170, 60)
+"""The walk's goal."""
+PEDESTRIAN_GOAL_RGB = (120, 120, 120)
+"""A pedestrian's goal."""
 COP_RGB = (120, 40, 160)
 PEDESTRIAN_RGB = (150, 150, 175)
 DISC_RGB = (255, 200, 0)
@@ -173,6 +179,23 @@ class WalkScene:
         self._drawn_lines: dict[str, Any] = {}
         self.pushes: list[tuple[Any, Any]] = []  # (arrow, label) of each push shown
         self.estimate: dict[str, Any] = {}  # the /estimate nodes, once a frame has one
+
+    def show_goals(self, robot_goal: np.ndarray | None, pedestrian_goals: np.ndarray) -> None:
+        """Crosses on the floor at the walk's goal and at each pedestrian's (static nodes)."""
+        scene = self.server.scene
+        marks = [] if robot_goal is None else [("/goals/robot", robot_goal, GOAL_RGB, 0.25)]
+        marks += [
+            (f"/goals/p{i}", g, PEDESTRIAN_GOAL_RGB, 0.12)
+            for i, g in enumerate(np.asarray(pedestrian_goals, dtype=float).reshape(-1, 2))
+        ]
+        for name, (x, y), rgb, half in marks:
+            segments = np.array(
+                [
+                    [[x - half, y - half, Z_LINE], [x + half, y + half, Z_LINE]],
+                    [[x - half, y + half, Z_LINE], [x + half, y - half, Z_LINE]],
+                ]
+            )
+            self._add(scene.add_line_segments(name, segments, rgb, thickness=0.02))
 
     def add_layer_controls(self) -> None:
         """A "Layers" folder in the GUI: show or hide the robot, pushes, estimated CoM."""

@@ -96,6 +96,20 @@ name                   shape    content
                                 box, centred on the origin of ``sole_cop`` [m]
 =====================  =======  ===========================================================
 
+The crowd and what social navigation measures of the walk (docs/crowds.md), from its
+result:
+
+==========================  =======  ======================================================
+``crowd_model``             ()       how the pedestrians moved (``""``: no crowd)
+``robot_goal``              (2,)     the walk's goal, its last goto's target [m] (NaN: none)
+``pedestrian_goals``        (K, 2)   each pedestrian's goal [m] ((0, 2): none)
+``social_<key>``            ()       ``success``, ``contact``, ``timeout``,
+                                     ``time_to_goal_s``, ``path_length_ratio``,
+                                     ``personal_space_s``, ``min_body_gap_m``,
+                                     ``prediction_error_p95_m``, ``pedestrian_detour_m``
+                                     (NaN: not measured, e.g. no goal)
+==========================  =======  ======================================================
+
 ``format`` (a scalar string) is :data:`LOG_FORMAT`. Version 2 added ``format``,
 ``base_force``, the pushes and the sensing settings; a log without ``format`` is version 1
 (any earlier one). Logs written before ``mpc_reference``, ``mpc_desired``, ``sole_size``,
@@ -119,7 +133,7 @@ from steprot.mpc.settings import MPCSettings
 from steprot.plants.mujoco import talos
 from steprot.plants.mujoco.world import FLOOR_GEOM
 from steprot.plants.wholebody.plant import Frame
-from steprot.plants.wholebody.result import WalkResult
+from steprot.plants.wholebody.result import WalkResult, WalkSummary
 
 LOG_FORMAT = "steprot-walk/2"
 """The ``format`` of the logs :class:`WalkLog` writes (module docstring)."""
@@ -313,6 +327,7 @@ class WalkLog(Observer):
         out["format"] = np.array(LOG_FORMAT)
         if result is not None:
             out.update(self._disturbances(result.extras.disturbances))
+            out.update(_social(result))
         return out
 
     def _disturbances(self, echo: dict[str, Any]) -> dict[str, np.ndarray]:
@@ -357,3 +372,35 @@ class WalkLog(Observer):
             Path(tmp).unlink(missing_ok=True)
             raise
         return path
+
+
+SOCIAL_KEYS = (
+    "success",
+    "contact",
+    "timeout",
+    "time_to_goal_s",
+    "path_length_ratio",
+    "personal_space_s",
+    "min_body_gap_m",
+    "prediction_error_p95_m",
+    "pedestrian_detour_m",
+)
+"""The walk's social-navigation figures a log keeps (``social_<key>``; docs/crowds.md)."""
+
+
+def _social(result: WalkResult) -> dict[str, np.ndarray]:
+    """The goals and the social-navigation figures of a walk (``steprot walk --json``'s)."""
+    summary = WalkSummary.of(result).to_json()
+    goals = result.loop.social.goals
+    goal = result.goal
+    out = {
+        "crowd_model": np.array(summary["crowd_model"]),
+        "robot_goal": np.array(goal if goal is not None else (np.nan, np.nan), dtype=float),
+        "pedestrian_goals": (
+            np.zeros((0, 2)) if goals is None else np.asarray(goals, dtype=float).reshape(-1, 2)
+        ),
+    }
+    for key in SOCIAL_KEYS:
+        value = summary[key]
+        out[f"social_{key}"] = np.array(np.nan if value is None else value)
+    return out
