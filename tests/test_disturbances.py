@@ -14,7 +14,7 @@ import pytest
 
 from steprot.cli import main
 from steprot.errors import ConfigError
-from steprot.loop import Observer, Stand
+from steprot.loop import Observer, Outcome, Stand
 from steprot.loop.disturbances import (
     Disturbances,
     Push,
@@ -26,6 +26,7 @@ from steprot.mpc.settings import MPCSettings
 from steprot.plants.mujoco import talos
 from steprot.plants.mujoco.model_error import ModelError, model_error_applied
 from steprot.plants.reduced import ReducedPlant
+from steprot.plants.wholebody.result import WalkSummary
 from steprot.plants.wholebody.session import WalkCase, WalkRunner, case_from_scenario
 from steprot.plants.wholebody.stepping import BasePushes
 from steprot.scenario import load_scenario
@@ -157,6 +158,61 @@ def test_the_payload_changes_mujoco_not_the_ik(walk_runner: WalkRunner) -> None:
     assert ik.robot.total_mass() == pytest.approx(before["body_subtreemass"][base], abs=1e-3)
     for name, value in before.items():
         np.testing.assert_array_equal(getattr(model, name), value, err_msg=name)
+
+
+class _Standing(Observer):
+    """The robot's CoM height [m] and the legs' largest share of their force limit, by time."""
+
+    def __init__(self) -> None:
+        self.com_z: dict[float, float] = {}
+        self.load: dict[float, float] = {}
+
+    def on_frame(self, frame) -> None:  # type: ignore[no-untyped-def]
+        data = frame.data
+        model = data.model
+        base = model.body(talos.BASE_BODY).id
+        legs = [model.actuator(talos.actuator_name(j)).id for j in talos.LEG_JOINT_NAMES]
+        share = np.abs(data.actuator_force[legs]) / model.actuator_forcerange[legs, 1]
+        self.com_z[round(frame.time, 4)] = float(data.subtree_com[base, 2])
+        self.load[round(frame.time, 4)] = float(share.max())
+
+
+def test_an_unknown_payload_does_not_throw_talos_up_while_it_settles(
+    walk_runner: WalkRunner,
+) -> None:
+    """+10 kg on the chest: the settle starts from the IK's own CoM, not the heavier robot's
+    (2.1 cm higher), so the first servo targets hold the keyframe's pose: no leg actuator
+    at its force limit, the CoM never above where it starts (it was thrown 6 cm up)."""
+    probe = _Standing()
+    case = dataclasses.replace(_base_case(0.1), model_error=ModelError(payload_kg=10.0))
+    walk_runner.run(case, observers=[probe])
+    first = [t for t in probe.com_z if t <= -1.9]  # the first 0.1 s of the 2 s settle
+    assert max(probe.load[t] for t in first) < 0.5
+    assert max(probe.com_z[t] for t in first) <= probe.com_z[first[0]] + 1e-3
+
+
+def test_with_10_kg_it_does_not_know_talos_stands_and_walks_straight(
+    walk_runner: WalkRunner,
+) -> None:
+    """+10 kg on the chest, unknown to the MPC and the IK: Talos stands 3 s, its CoM within
+    3 cm of h (0.80 m; measured 0.819: the payload lifts it), then walks 6 steps straight,
+    each landing within the walk's tolerances."""
+    loaded = ModelError(payload_kg=10.0)
+    probe = _Standing()
+    stand = dataclasses.replace(_base_case(3.0), script=(Stand(3.0),), model_error=loaded)
+    h = stand.mpc.robot.com_height
+    result = walk_runner.run(stand, observers=[probe])
+    assert result.outcome is Outcome.COMPLETED, result.event
+    standing = [z for t, z in probe.com_z.items() if t >= 0.0]
+    assert max(abs(z - h) for z in standing) < 0.03
+    walk = dataclasses.replace(_base_case(4.8), speed=0.3, model_error=loaded)
+    result = walk_runner.run(walk, observers=[probe])
+    assert result.outcome is Outcome.COMPLETED, result.event
+    assert len(result.landings) >= 6
+    summary = WalkSummary.of(result)
+    assert summary.max_step_position_error_m <= summary.step_position_tolerance
+    assert summary.max_step_yaw_error_deg <= summary.step_yaw_tolerance_deg
+    assert summary.foot_crossings == 0
 
 
 def test_the_reduced_plant_takes_a_push_as_a_velocity_jump() -> None:

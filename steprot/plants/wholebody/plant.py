@@ -189,7 +189,6 @@ class WholeBodyPlant:
             self.settings,
             sites=self.sites,
             qpos_idx=self.qpos_idx,
-            base=self.base,
             duration=self.settle,
             on_step=self._settling_frame,
         )

@@ -27,15 +27,14 @@ def settle(
     *,
     sites: dict[Side, int],
     qpos_idx: np.ndarray,
-    base: int,
     duration: float,
     on_step: Callable[[float], None],
 ) -> dict[Side, np.ndarray]:
     """Stand with the right sole centre at the origin, CoM lowered to h over it.
 
-    The right sole at the origin is the reduced runs' initial support. The CoM moves on a
-    minimum-jerk path over 60 % of ``duration`` [s], then holds; the IK's targets go to the
-    servos directly (no ramp).
+    The right sole at the origin is the reduced runs' initial support. The IK's CoM moves
+    from where it is on a minimum-jerk path over 60 % of ``duration`` [s], then holds; the
+    IK's targets go to the servos directly (no ramp).
 
     Args:
         world: The MuJoCo world (reset here).
@@ -45,7 +44,6 @@ def settle(
         settings: Whole-body settings (``start_offset``, ``physics_per_ik``).
         sites: The sole sites' ids, by side.
         qpos_idx: The actuated joints' qpos indices.
-        base: The base body's id.
         duration: Settling time [s].
         on_step: Called after every IK step with its time (negative, 0 = start of walking).
 
@@ -59,7 +57,10 @@ def settle(
     ik.set_state(data.qpos[:7], data.qpos[qpos_idx])
     ik.set_posture(data.qpos[qpos_idx])
     feet = {s: site_pose(data, sites[s]) for s in talos.SIDES}
-    c0 = data.subtree_com[base].copy()
+    # From the IK's own CoM: the simulated robot's differs when the model is wrong (a payload
+    # unknown to the IK lifts it 2.1 cm with 10 kg), and a first target at the simulated CoM
+    # is a jump of the servo targets that saturates the legs and throws the robot up.
+    c0 = ik.p_world_com()
     # Inside the right foot's CoM box (lateral [0, W], eq. 10) by a margin, so that the
     # first QP is feasible from the measured state.
     inward = feet[Side.LEFT][:2] - feet[Side.RIGHT][:2]
