@@ -39,6 +39,15 @@ SENSOR_STREAM = 5_318_009
 NOISE_STREAM = 5_318_008
 """The last entropy word of the sensing noise's stream (so that it is neither the crowd's
 nor the random pushes')."""
+FILTERS = ("kalman", "none")
+"""What the controller does with the sensed CoM: its observer (:mod:`~.observer`), or nothing."""
+PROCESS_NOISE = 1.5
+"""Default process noise of the CoM observer [m/s²] (docs/disturbances.md)."""
+DCM_FILTER = 0.06
+"""Default low-pass of the DCM feedback while the observer runs [s] (docs/disturbances.md)."""
+ESTIMATOR_ERROR = {"simulator": (0.0, 0.0), "kinematic": (0.002, 0.015)}
+"""Each estimator's own error ``(σ_p [m], σ_v [m/s])`` as the observer takes it: the
+kinematic one measured against the simulator's CoM walking straight (docs/disturbances.md)."""
 
 
 @dataclass(frozen=True)
@@ -51,12 +60,23 @@ class Sensing:
         com_noise_m: Standard deviation of the noise on each CoM coordinate [m].
         com_velocity_noise_mps: Standard deviation of the noise on each CoM velocity
             coordinate [m/s].
+        filter: What the controller does with the estimate (one of :data:`FILTERS`):
+            ``"kalman"`` runs its CoM observer (:mod:`~steprot.plants.wholebody.observer`)
+            whenever the estimate is not the simulator's truth; ``"none"`` acts on it as
+            it comes.
+        process_noise_mps2: The observer's process noise: the standard deviation of the
+            CoM acceleration the commanded motion does not explain [m/s²].
+        dcm_filter_s: Time constant of the DCM feedback's low-pass while the observer
+            runs, in place of the walk's ``dcm_filter`` [s].
     """
 
     estimator: str = setting("simulator")
     delay_ms: float = setting(0.0, unit="ms", low=0.0)
     com_noise_m: float = setting(0.0, unit="m", low=0.0)
     com_velocity_noise_mps: float = setting(0.0, unit="m/s", low=0.0)
+    filter: str = setting("kalman")
+    process_noise_mps2: float = setting(PROCESS_NOISE, unit="m/s²", low=0.0, strict=True)
+    dcm_filter_s: float = setting(DCM_FILTER, unit="s", low=0.0)
 
     def __post_init__(self) -> None:
         check(self)
@@ -65,6 +85,12 @@ class Sensing:
                 f"sensing.estimator = {self.estimator!r} is not one of {', '.join(ESTIMATORS)}",
                 field="estimator",
                 value=self.estimator,
+            )
+        if self.filter not in FILTERS:
+            raise ConfigError(
+                f"sensing.filter = {self.filter!r} is not one of {', '.join(FILTERS)}",
+                field="filter",
+                value=self.filter,
             )
 
     @property
@@ -77,14 +103,41 @@ class Sensing:
             and self.com_velocity_noise_mps == 0.0
         )
 
+    @property
+    def filtered(self) -> bool:
+        """Whether the controller runs its CoM observer (:mod:`~.observer`) on the estimate."""
+        return self.filter == "kalman" and not self.truth
+
+    @property
+    def measurement_noise(self) -> tuple[float, float]:
+        """The observer's measurement noise ``(σ_p [m], σ_v [m/s])``.
+
+        The CoM noise and the estimator's own error (:data:`ESTIMATOR_ERROR`), independent.
+        """
+        own_p, own_v = ESTIMATOR_ERROR[self.estimator]
+        return (
+            float(np.hypot(self.com_noise_m, own_p)),
+            float(np.hypot(self.com_velocity_noise_mps, own_v)),
+        )
+
     def to_json(self) -> dict[str, Any]:
-        """The settings as ``--json`` echoes them."""
-        return {
+        """The settings as ``--json`` echoes them.
+
+        The observer's keys are left out with the simulator's truth and their defaults
+        (nothing is filtered then), so that such a walk's echo is what it always was.
+        """
+        echo: dict[str, Any] = {
             "estimator": self.estimator,
             "delay_ms": self.delay_ms,
             "com_noise_m": self.com_noise_m,
             "com_velocity_noise_mps": self.com_velocity_noise_mps,
         }
+        observer = (self.filter, self.process_noise_mps2, self.dcm_filter_s)
+        if not self.truth or observer != ("kalman", PROCESS_NOISE, DCM_FILTER):
+            echo["filter"] = self.filter
+            echo["process_noise_mps2"] = self.process_noise_mps2
+            echo["dcm_filter_s"] = self.dcm_filter_s
+        return echo
 
 
 def sensing_from_table(table: Any, *, key: str = "sensing") -> Sensing:
@@ -248,7 +301,8 @@ class SensedCom:
         self.sigma = np.array([[sensing.com_noise_m], [sensing.com_velocity_noise_mps]])
         self.rng = np.random.default_rng([int(k) for k in key])
         self.records: deque[np.ndarray] = deque(maxlen=self.delay_steps + 1)
-        self.last = np.zeros((2, 2))
+        self.count = 0  # records made
+        self.last = np.zeros((2, 2))  # what the controller last acted on
 
     def record(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         """Estimate the CoM now, add the noise and keep it."""
@@ -258,6 +312,7 @@ class SensedCom:
         if self.sigma.any():
             x = x + self.sigma * self.rng.standard_normal((2, 2))
         self.records.append(x)
+        self.count += 1
 
     @property
     def newest(self) -> np.ndarray | None:

@@ -69,10 +69,16 @@ class DcmFeedback:
         self.gain = 0.0  # slewed gain (dimensionless)
         self.offset = np.zeros(2)  # correction of the CoM target [m]
 
-    def update(self, xi_error: np.ndarray, gain: float) -> np.ndarray:
-        """One step: filter the error (2,) [m] and the gain, return the offset (2,) [m]."""
-        self.error += self.alpha * (np.asarray(xi_error, dtype=float) - self.error)
-        self.gain += self.alpha * (gain - self.gain)
+    def update(
+        self, xi_error: np.ndarray, gain: float, *, alpha: float | None = None
+    ) -> np.ndarray:
+        """One step: filter the error (2,) [m] and the gain, return the offset (2,) [m].
+
+        ``alpha`` replaces the filter's ``dt / (filter_time + dt)`` for this step.
+        """
+        a = self.alpha if alpha is None else alpha
+        self.error += a * (np.asarray(xi_error, dtype=float) - self.error)
+        self.gain += a * (gain - self.gain)
         self.offset = -self.gain * self.error
         return self.offset
 

@@ -22,6 +22,7 @@ from steprot.plants.mujoco.world import World
 from steprot.plants.wholebody.compensation import SwingFeedforward
 from steprot.plants.wholebody.estimator import SensedCom
 from steprot.plants.wholebody.feedback import partial_state, stop_fade
+from steprot.plants.wholebody.observer import ComObserver
 from steprot.plants.wholebody.settings import WalkSettings
 from steprot.plants.wholebody.stand import com_reference
 from steprot.plants.wholebody.state import WalkState
@@ -52,12 +53,47 @@ class Tracking:
         sensed: SensedCom,
     ):
         self.world, self.mpc_settings, self.settings = world, mpc_settings, settings
-        self.base, self.n_ik, self.sensed = base, n_ik, sensed
+        self.base, self.n_ik, self.dt = base, n_ik, dt
+        self.sensed = sensed
         self.feedforward = SwingFeedforward(
             settings.tracking.swing_compensation,
             mpc_settings.robot.omega,
             dt * np.arange(1, n_ik + 1),
         )
+
+    @property
+    def sensed(self) -> SensedCom:
+        """The CoM state the controller gets; setting it (a fresh walk) resets the observer."""
+        return self._sensed
+
+    @sensed.setter
+    def sensed(self, sensed: SensedCom) -> None:
+        self._sensed = sensed
+        self.observer: ComObserver | None = None
+        self._measured = 0  # the sensed records the observer has taken
+        self.dcm_alpha: float | None = None  # the walk's DCM filter
+        s = sensed.sensing
+        if s.filtered:
+            sigma_p, sigma_v = s.measurement_noise
+            self.observer = ComObserver(
+                self.dt, sensed.delay_steps, s.process_noise_mps2, sigma_p, sigma_v
+            )
+            self.dcm_alpha = self.dt / (s.dcm_filter_s + self.dt)
+
+    def sensed_com(self) -> np.ndarray:
+        """(2, 2) the CoM position [m] and velocity [m/s] the controller acts on now.
+
+        The sensed state as it comes, or, with the observer, its estimate from every record
+        so far and the commanded motion.
+        """
+        sensed = self._sensed
+        if self.observer is None:
+            return sensed.read(self.world.model, self.world.data)
+        if sensed.count > self._measured:
+            self.observer.measure(sensed.read(self.world.model, self.world.data))
+            self._measured = sensed.count
+        sensed.last = self.observer.estimate()
+        return sensed.last.copy()
 
     def com(self) -> np.ndarray:
         """(2,) the robot's true CoM [m] (what a walk is judged by, not what it senses)."""
@@ -67,7 +103,7 @@ class Tracking:
         """(2, 3) the CoM state the MPC starts from now; records the capture-point error."""
         r = self.mpc_settings.robot
         x = np.zeros((2, 3))
-        x[:, :2] = self.sensed.read(self.world.model, self.world.data).T
+        x[:, :2] = self.sensed_com().T
         x[:, :2] -= state.offset_now.T  # the pendulum's state: without the swing feed-forward
         x[:, 2] = (r.gravity / r.com_height) * (x[:, 0] - state.p_cop)
         state.capture_error, state.stumbled = 0.0, False
@@ -108,13 +144,16 @@ class Tracking:
         if gain > 0.0 or state.dcm.gain > 0.0:
             # Low-passed: the measured velocity's high-frequency content makes the feet creep
             # on the floor (stick-slip) when fed back unfiltered.
-            p_world_com[:2] += state.dcm.update(self.dcm_error(x_ref), gain)
+            p_world_com[:2] += state.dcm.update(self.dcm_error(x_ref), gain, alpha=self.dcm_alpha)
+        if self.observer is not None:
+            self.sensed_com()  # the observer takes the last step's record before this command
+            self.observer.command(x_ref[:, 1])
         return p_world_com
 
     def dcm_error(self, x_ref: np.ndarray) -> np.ndarray:
         """Sensed minus reference divergent component of motion ξ = c + ċ/ω [m], (2,)."""
         omega = self.mpc_settings.robot.omega
-        c = self.sensed.read(self.world.model, self.world.data)
+        c = self.sensed_com()
         xi = c[0] + c[1] / omega
         return xi - (x_ref[:, 0] + x_ref[:, 1] / omega)
 
