@@ -1,4 +1,5 @@
-"""What the controller senses: the ``[sensing]`` table, the kinematic estimator, noise, delay."""
+"""What the controller senses: the ``[sensing]`` table, the kinematic estimator, noise, delay,
+and what it makes of it: the CoM observer."""
 
 from __future__ import annotations
 
@@ -24,6 +25,7 @@ from steprot.plants.wholebody.estimator import (
     sensing_from_table,
 )
 from steprot.plants.wholebody.log import WalkLog
+from steprot.plants.wholebody.observer import ComObserver, steady_gain
 from steprot.plants.wholebody.profile import SensorNoise, sensor_noise, talos_mpc
 from steprot.plants.wholebody.session import WalkCase, WalkRunner
 from steprot.plants.wholebody.settings import WalkSettings
@@ -113,7 +115,8 @@ def test_the_same_seed_gives_the_same_noise() -> None:
 def test_the_walk_acts_on_the_delayed_estimate(walk_runner: WalkRunner) -> None:
     """With 30 ms, the DCM feedback of IK step m uses the estimate after step m − 4's physics
     (step m − 1's without delay: the IK runs before its step's physics)."""
-    a = _walk(walk_runner, Sensing(delay_ms=30.0, com_noise_m=0.001), duration=1.5, speed=0.3)
+    sensing = Sensing(delay_ms=30.0, com_noise_m=0.001, filter="none")
+    a = _walk(walk_runner, sensing, duration=1.5, speed=0.3)
     np.testing.assert_array_equal(a["com_sensed"][4:], a["com_estimated"][:-4])
     assert np.abs(a["com_estimated"][:, 0] - a["com"][:, :2]).max() > 0.0  # noisy
 
@@ -121,6 +124,16 @@ def test_the_walk_acts_on_the_delayed_estimate(walk_runner: WalkRunner) -> None:
 def test_the_defaults_read_the_truth() -> None:
     assert Sensing().truth and sensing_from_table(None) == Sensing()
     assert not Sensing(delay_ms=10.0).truth
+    assert not Sensing().filtered and Sensing(delay_ms=10.0).filtered
+    assert not Sensing(delay_ms=10.0, filter="none").filtered
+    # The truth's echo is what it was before the observer existed.
+    assert list(Sensing().to_json()) == [
+        "estimator",
+        "delay_ms",
+        "com_noise_m",
+        "com_velocity_noise_mps",
+    ]
+    assert Sensing(com_noise_m=0.01).to_json()["filter"] == "kalman"
 
 
 BAD_TABLES = [
@@ -128,6 +141,9 @@ BAD_TABLES = [
     ("[sensing]\ndelay_ms = -1.0\n", "sensing.delay_ms"),
     ("[sensing]\ncom_noise_m = -0.1\n", "sensing.com_noise_m"),
     ("[sensing]\nlag = 1\n", "sensing"),
+    ("[sensing]\nfilter = 'median'\n", "sensing.filter = 'median' is not one of kalman, none"),
+    ("[sensing]\nprocess_noise_mps2 = 0.0\n", "sensing.process_noise_mps2"),
+    ("[sensing]\ndcm_filter_s = -0.1\n", "sensing.dcm_filter_s"),
 ]
 
 
@@ -221,3 +237,92 @@ def test_the_sensors_table_is_read_and_checked(tmp_path: Path) -> None:
     bad.write_text("[sensors]\ngyro_radps = -1.0\n")
     with pytest.raises(ConfigError, match="sensors.gyro_radps"):
         sensor_noise(bad)
+
+
+# -- the controller's CoM observer ----------------------------------------------------------
+DT = 0.01
+
+
+def _pendulum_like(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """A CoM swaying like a walk (0.6 Hz, 4 cm) while moving forward: (n, 2, 2) states
+    after each step and the (n, 2) commanded velocities, with 0.5 m/s² of unmodelled
+    acceleration on top of the commanded one."""
+    t = DT * np.arange(1, n + 1)
+    v_cmd = np.stack([0.3 + 0.0 * t, 0.04 * 2 * np.pi * 0.6 * np.cos(2 * np.pi * 0.6 * t)], 1)
+    x = np.zeros((n, 2, 2))
+    state = np.array([[0.0, 0.0], v_cmd[0]])
+    previous = v_cmd[0]
+    for k in range(n):
+        a = (v_cmd[k] - previous) / DT + 0.5 * rng.standard_normal(2)
+        previous = v_cmd[k]
+        state = np.array([state[0] + DT * state[1] + 0.5 * DT * DT * a, state[1] + DT * a])
+        x[k] = state
+    return x, v_cmd
+
+
+def _observe(
+    x: np.ndarray, v_cmd: np.ndarray, z: np.ndarray, delay: int, sigma: tuple[float, float]
+) -> np.ndarray:
+    """(n, 2, 2) the observer's estimates, the measurement of step k being z[k]."""
+    observer = ComObserver(DT, delay, 1.5, *sigma)
+    observer.measure(z[0])
+    out = np.zeros_like(x)
+    for k in range(len(x)):
+        observer.command(v_cmd[k])
+        observer.measure(z[k])
+        out[k] = observer.estimate()
+    return out
+
+
+def _rms(e: np.ndarray) -> np.ndarray:
+    """(2,) rms planar error of the position and of the velocity."""
+    return np.sqrt((np.linalg.norm(e, axis=2) ** 2).mean(axis=0))
+
+
+def test_the_observer_is_closer_to_the_truth_than_the_noisy_measurement() -> None:
+    rng = np.random.default_rng(1)
+    x, v_cmd = _pendulum_like(2000, rng)
+    sigma = np.array([[0.005], [0.02]])
+    z = x + sigma * rng.standard_normal(x.shape)
+    raw = _rms(z - x)
+    filtered = _rms(_observe(x, v_cmd, z, 0, (0.005, 0.02)) - x)
+    assert filtered[0] < 0.5 * raw[0]  # measured 0.2
+    assert filtered[1] < 0.7 * raw[1]  # measured 0.61
+
+
+def test_a_compensated_delay_is_closer_to_the_truth_than_the_delayed_measurement() -> None:
+    """Measurements 10 IK steps old, nearly noise-free: the estimate propagated through the
+    commands since is much closer to the state now than the old measurement."""
+    rng = np.random.default_rng(2)
+    x, v_cmd = _pendulum_like(1000, rng)
+    delay = 10
+    z = np.concatenate([np.repeat(x[:1], delay, axis=0), x[:-delay]])  # z[k] = x[k - delay]
+    z = z + np.array([[1e-4], [1e-3]]) * rng.standard_normal(z.shape)
+    raw = _rms((z - x)[delay:])
+    compensated = _rms((_observe(x, v_cmd, z, delay, (1e-4, 1e-3)) - x)[delay:])
+    assert compensated[0] < 0.2 * raw[0]
+    assert compensated[1] < 0.5 * raw[1]
+
+
+def test_without_noise_the_gain_trusts_the_measurement() -> None:
+    np.testing.assert_array_equal(steady_gain(DT, 1.5, 0.0, 0.0), np.eye(2))
+    K = steady_gain(DT, 1.5, 0.005, 0.02)
+    assert 0.0 < K[0, 0] < 1.0 and 0.0 < K[1, 1] < 1.0
+
+
+def test_a_sensed_walk_with_the_observer_walks_straight(walk_runner: WalkRunner) -> None:
+    """Kinematic estimator, 5 mm / 0.02 m/s noise, 10 ms delay, 0.3 m/s straight for 6 s:
+    no fall, every planned step landed, and the CoM the controller acted on is closer to
+    the truth than the raw estimate (position)."""
+    sensing = Sensing(
+        estimator="kinematic", delay_ms=10.0, com_noise_m=0.005, com_velocity_noise_mps=0.02
+    )
+    case = WalkCase(mpc=talos_mpc(), walk=WalkSettings(), sensing=sensing, duration=6.0, speed=0.3)
+    log = WalkLog()
+    result = walk_runner.run(case, observers=[log])
+    assert result.outcome.value == "completed", result.outcome
+    assert len(result.landings) >= 6
+    a = log.arrays(result)
+    acted = np.linalg.norm(a["com_sensed"][:, 0] - a["com"][:, :2], axis=1)
+    raw = np.linalg.norm(a["com_estimated"][:, 0] - a["com"][:, :2], axis=1)
+    assert np.sqrt((acted**2).mean()) < 0.8 * np.sqrt((raw**2).mean())

@@ -41,10 +41,13 @@ def steady_gain(
     Returns:
         ``K`` such that ``x̂ ← x̂⁻ + K (z − x̂⁻)``.
     """
+    if sigma_p == 0.0 and sigma_v == 0.0:
+        return np.eye(2)  # exact measurements (the simulator's CoM, delayed only)
     F = np.array([[1.0, dt], [0.0, 1.0]])
     G = np.array([[0.5 * dt * dt], [dt]])
     Q = sigma_a**2 * (G @ G.T)
-    R = np.diag([sigma_p**2, sigma_v**2])
+    # A floor far below any sensor's, so that one exact coordinate keeps R invertible.
+    R = np.diag([max(sigma_p, 1e-7) ** 2, max(sigma_v, 1e-6) ** 2])
     P = Q.copy()
     K = np.eye(2)
     for _ in range(iterations):
