@@ -13,7 +13,9 @@ as it was ``delay_ms`` ago (a ring buffer of the estimates of every IK step)::
     com_velocity_noise_mps = 0.02
 
 With the defaults (simulator, no delay, no noise) the controller reads the simulator's CoM
-where and when it always did.
+where and when it always did. Otherwise the controller runs its CoM observer on what it is
+handed (:mod:`~steprot.plants.wholebody.observer`; ``filter``, ``process_noise_mps2``,
+``dcm_filter_s``), unless ``filter = "none"``.
 """
 
 from __future__ import annotations
