@@ -9,7 +9,11 @@
 - :meth:`Tracking.com_target`: at the IK rate, the plan's CoM as increments to the IK's own
   CoM, plus the low-passed DCM feedback ``−k (ξ_meas − ξ_ref)``;
 - :meth:`Tracking.com_offsets`: the swing legs' CoP feed-forward
-  (:mod:`steprot.plants.wholebody.compensation`) over a period's IK steps.
+  (:mod:`steprot.plants.wholebody.compensation`) over a period's IK steps;
+- :meth:`Tracking.sensed_com`: what both read of the CoM, the sensed state or, when it is not
+  the simulator's truth, the CoM observer's estimate from it and the commanded motion
+  (:mod:`steprot.plants.wholebody.observer`), with the DCM low-pass ``[sensing]
+  dcm_filter_s`` while the observer runs.
 """
 
 from __future__ import annotations
