@@ -246,3 +246,47 @@ def test_walk_case_script_replaces_the_reference() -> None:
     assert isinstance(case.reference(), Script)
     plain = dataclasses.replace(case, script=())
     assert not isinstance(plain.reference(), Script)
+
+
+def test_only_a_walk_segment_asks_for_side_steps() -> None:
+    """A walk segment holds the feet forward and may side-step; a goto faces its way."""
+    com = np.zeros(2)
+    walk = Script([Walk(duration=2.0, velocity=(0.0, 0.1))])
+    goto = Script([GoTo((3.0, 1.0))])
+    turn = Script([Turn(math.radians(90.0))])
+    for script in (walk, goto, turn):
+        script.reset()
+    assert walk.command(0.0, com, 0.0).side_steps
+    assert not goto.command(0.0, com, 0.0).side_steps
+    assert not turn.command(0.0, com, 0.0).side_steps
+
+
+def test_a_navigated_walk_segment_does_not_side_step() -> None:
+    """With a navigator choosing the reference, the MPC gets no footstep reference."""
+    from steprot.loop.loop import run_loop
+    from steprot.mpc.settings import MPCSettings
+    from steprot.plants.reduced import ReducedPlant
+
+    class Dodge:
+        """A navigator that always asks 0.05 m/s more to the left than the script."""
+
+        def reset(self) -> None:
+            pass
+
+        def reference(self, t, com, vel, heading, peds, vels, desired):  # type: ignore[no-untyped-def]
+            return np.asarray(desired) + (0.0, 0.05)
+
+    settings = MPCSettings(footstep_weight=100.0, reference_gain=1.0)
+    seen = []
+
+    class Spy(WalkingMPC):
+        def step(self, *args, **kwargs):  # type: ignore[no-untyped-def]
+            seen.append(kwargs["side_steps"])
+            return super().step(*args, **kwargs)
+
+    for navigator in (None, Dodge()):
+        seen.clear()
+        script = Script([Walk(duration=1.0, velocity=(0.0, 0.1))])
+        plant = ReducedPlant(settings)
+        run_loop(Spy(settings), plant, duration=1.0, reference=script, navigator=navigator)
+        assert seen and all(seen) == (navigator is None) and any(seen) == (navigator is None)

@@ -186,6 +186,9 @@ class _Run:
             pedestrian_velocities=self.velocities,
             time_s=t,
             heading=asked.heading,
+            # Side steps to the user's own walk only, not to a navigator's dodge (strides of
+            # its dodges under a held heading made crowd walks fall, docs/decisions.md).
+            side_steps=asked.side_steps and bool(np.array_equal(vref, desired)),
         )
         tally.count(plan)
         self.execution.update(plan)

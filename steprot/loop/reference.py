@@ -38,11 +38,15 @@ class ReferenceCommand(NamedTuple):
         heading: A yaw the feet should turn to [rad] (turning in place), or ``None`` (the
             feet align with the motion).
         stand: Come to rest and stand (on both feet, for a full robot) instead of walking.
+        side_steps: The velocity is the user's own with the feet held facing ``heading`` (a
+            script's walk segment): the MPC may side-step to it (its footstep reference).
+            A goto, which faces its way, and a turn do not ask it.
     """
 
     velocity: np.ndarray
     heading: float | None = None
     stand: bool = False
+    side_steps: bool = False
 
 
 class Reference(abc.ABC):

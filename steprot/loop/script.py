@@ -186,7 +186,8 @@ class Script(Reference):
             self._heading = self._turn_from + seg.turn_rate * elapsed
             done = elapsed >= seg.duration - 1e-9
             # The feet face the reference heading, whichever way the velocity goes.
-            return done, True, ReferenceCommand(self._frame(seg.velocity), self._heading)
+            command = ReferenceCommand(self._frame(seg.velocity), self._heading, side_steps=True)
+            return done, True, command
         if isinstance(seg, Turn):
             turned = min(abs(seg.angle), seg.rate * elapsed)
             self._heading = self._turn_from + math.copysign(turned, seg.angle)

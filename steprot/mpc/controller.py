@@ -163,6 +163,7 @@ class WalkingMPC:
         pedestrian_velocities: npt.ArrayLike | None = None,
         time_s: float = 0.0,
         heading: float | None = None,
+        side_steps: bool = True,
     ) -> Plan:
         """Run the I Newton iterations of one MPC step.
 
@@ -180,6 +181,11 @@ class WalkingMPC:
             time_s: Time of ``state`` [s], recorded in the plan.
             heading: A yaw the feet should turn to [rad] (e.g. to turn in place, where the
                 velocity gives none); ``None``: the feet align with the motion (17).
+            side_steps: Whether the footstep reference
+                (:attr:`~steprot.mpc.settings.MPCSettings.footstep_weight`) may count under a
+                held ``heading``: a reference that is the user's own velocity with the feet
+                held forward (a script's walk segment), not one a navigator chose or a goto
+                that faces its way.
 
         Returns:
             The :class:`Plan`.
@@ -192,6 +198,7 @@ class WalkingMPC:
             pedestrian_positions,
             pedestrian_velocities,
             heading,
+            side_steps,
         )
         newton = self._newton_loop(problem, prep, time_s)
         solution, plan_intervals = newton.solution, newton.intervals
@@ -250,6 +257,7 @@ class WalkingMPC:
         pedestrian_positions: npt.ArrayLike | None,
         pedestrian_velocities: npt.ArrayLike | None,
         heading_target: float | None = None,
+        side_steps: bool = True,
     ) -> tuple[_Problem, float]:
         """What every Newton iteration of this step shares: inputs, warm start, crowd.
 
@@ -300,7 +308,8 @@ class WalkingMPC:
         # they turn to it, it does not count (its strides drifted a turning walk sideways).
         held = (
             heading_target
-            if heading_target is not None
+            if side_steps
+            and heading_target is not None
             and abs(float(wrap_angle(heading_target - sup.yaw))) <= _HELD_HEADING
             else None
         )
