@@ -44,12 +44,12 @@ nor the random pushes')."""
 FILTERS = ("kalman", "none")
 """What the controller does with the sensed CoM: its observer (:mod:`~.observer`), or nothing."""
 PROCESS_NOISE = 1.5
-"""Default process noise of the CoM observer [m/s²] (docs/disturbances.md)."""
+"""Default process noise of the CoM observer [m/s²] (docs/sensing.md)."""
 DCM_FILTER = 0.1
-"""Default low-pass of the DCM feedback while the observer runs [s] (docs/disturbances.md)."""
+"""Default low-pass of the DCM feedback while the observer runs [s] (docs/sensing.md)."""
 ESTIMATOR_ERROR = {"simulator": (0.0, 0.0), "kinematic": (0.002, 0.015)}
 """Each estimator's own error ``(σ_p [m], σ_v [m/s])`` as the observer takes it: the
-kinematic one measured against the simulator's CoM walking straight (docs/disturbances.md)."""
+kinematic one measured against the simulator's CoM walking straight (docs/sensing.md)."""
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ name                         shape          content
 ``com_velocity``             (T, 2)         measured planar CoM velocity [m/s]
 ``com_estimated``            (T, 2, 2)      the CoM estimate (c, ċ per row, planar) after the
                                             step's physics: the estimator's with its noise,
-                                            not delayed (docs/disturbances.md, Sensing); the
+                                            not delayed (docs/sensing.md); the
                                             measured one when the controller reads the truth
 ``com_sensed``               (T, 2, 2)      the (c, ċ) the DCM feedback acted on that step
                                             (delayed, noisy)
@@ -64,7 +64,7 @@ name                   shape    content
 ``mass_kg``            ()       the simulated mass ``m`` the pushes were sized with [kg]
 =====================  =======  ===========================================================
 
-How the controller sensed the CoM (``[sensing]``, docs/disturbances.md):
+How the controller sensed the CoM (``[sensing]``, docs/sensing.md):
 
 =====================  =======  ===========================================================
 ``sensing_truth``      ()       whether it read the simulator's CoM as it is (then
