@@ -262,3 +262,25 @@ def test_the_goal_scenes_draw_their_crowds_with_goals(name: str) -> None:
         path = start + t * (goal - start)
         on_the_way = np.abs(path[(path[:, 0] > 0) & (path[:, 0] < 8), 1])
         assert on_the_way.size and on_the_way.min() < 2.0
+
+
+@pytest.mark.parametrize(
+    ("table", "message"),
+    [
+        ('[crowd]\nmodel = "rvo"\n', r"crowd.model = 'rvo' is not a crowd model; valid models: "),
+        (
+            "[crowd.orca]\nhorizon = 3.0\n",
+            r"unknown key 'crowd.orca.horizon'; valid keys of \[crowd.orca\]",
+        ),
+        ("[crowd.orca]\ntime_horizon = -1.0\n", r"crowd.orca.time_horizon"),
+        ("[crowd.social_force]\nmass = 0.0\n", r"crowd.social_force.mass"),
+    ],
+)
+def test_a_bad_crowd_table_is_one_line_naming_its_key(tmp_path, table: str, message: str) -> None:
+    from steprot.scenario import load_scenario
+
+    scene = tmp_path / "bad.toml"
+    scene.write_text(table)
+    with pytest.raises(ConfigError, match=message) as raised:
+        load_scenario(scene)
+    assert "\n" not in str(raised.value)

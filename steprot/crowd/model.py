@@ -67,20 +67,15 @@ class CrowdSpec:
 
     def __post_init__(self) -> None:
         check(self)
-        if self.model not in MODELS:
-            raise ConfigError(
-                f"crowd.model = {self.model!r} is not a crowd model; valid models: "
-                f"{', '.join(MODELS)}",
-                field="model",
-                value=self.model,
-            )
-        if self.layout not in LAYOUTS:
-            raise ConfigError(
-                f"crowd.layout = {self.layout!r} is not a crowd layout; valid layouts: "
-                f"{', '.join(LAYOUTS)}",
-                field="layout",
-                value=self.layout,
-            )
+        for name, valid in (("model", MODELS), ("layout", LAYOUTS)):
+            value = getattr(self, name)
+            if value not in valid:
+                raise ConfigError(
+                    f"crowd.{name} = {value!r} is not a crowd {name}; valid {name}s: "
+                    f"{', '.join(valid)}",
+                    field=name,
+                    value=value,
+                )
         for name in ("area_x", "area_y"):
             lo, hi = getattr(self, name)
             if not lo < hi:
