@@ -284,3 +284,35 @@ def test_a_bad_crowd_table_is_one_line_naming_its_key(tmp_path, table: str, mess
     with pytest.raises(ConfigError, match=message) as raised:
         load_scenario(scene)
     assert "\n" not in str(raised.value)
+
+
+def test_the_orca_point_robot_goes_round_a_pedestrian_seen_or_not() -> None:
+    """CrowdNav's reference: a pedestrian walking head-on at it at 1 m/s, 5 cm off its line."""
+    from steprot.crowd.baseline import point_robot
+
+    for visible in (True, False):
+        ped = SteppedCrowd(
+            [[8.0, 0.05]],
+            [[-1.0, 0.0]],
+            OrcaMotion(OrcaParams(), 0.3, np.array([1.0])),
+            period=0.1,
+            goals=[[-4.0, 0.05]],
+            robot_visible=visible,
+            radius=0.3,
+        )
+        episode = point_robot(
+            ped,
+            (8.0, 0.0),
+            speed=0.5,
+            radius=0.3,
+            tolerance=0.15,
+            duration=40.0,
+            period=0.1,
+            orca=OrcaParams(),
+        )
+        assert episode.success and not episode.contact, (visible, episode)
+        assert -1e-3 < episode.min_body_gap_m < 0.05  # they passed touching, as ORCA does
+        assert episode.time_to_goal_s is not None and 15.9 <= episode.time_to_goal_s < 17.0
+        off_line = np.abs(ped.track()[1][:, 0, 1] - 0.05).max()
+        # Seen, the pedestrian takes its half of the avoidance; unseen, the robot all of it.
+        assert (off_line > 0.1) if visible else (off_line < 1e-9), (visible, off_line)
