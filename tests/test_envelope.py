@@ -226,3 +226,26 @@ def test_the_whole_body_side_steps_at_a_tenth_of_a_metre_per_second() -> None:
     result = WalkRunner().run(case)
     path = result.com_path
     assert result.outcome.value == "completed" and path[-1, 1] - path[0, 1] >= 0.8
+
+
+def test_a_reference_within_the_limits_but_beyond_the_envelope_is_walked_with_a_notice(
+    caplog,
+) -> None:
+    """The hand-set limits cut; the measured envelope only says where the walk saturates."""
+    from steprot.loop import ReferenceLimits
+
+    caplog.set_level(logging.WARNING)
+    limits = ReferenceLimits(forward=1.0, backward=0.5, lateral=0.5, turn_rate=1.0)
+    fast = Limited(Constant(np.array([0.6, 0.0])), limits, sampling_time=0.1, tracked=SQUARE)
+    for k in range(3):
+        np.testing.assert_allclose(fast.command(0.1 * k, ORIGIN, 0.0).velocity, [0.6, 0.0])
+    notices = [r.getMessage() for r in caplog.records if "beyond what" in r.getMessage()]
+    assert notices == [
+        "the reference 0.60 m/s at 0° is beyond what the robot tracks (the envelope of "
+        "robots/talos/envelope.toml: 0.40 m/s forward at this heading): it is asked as it is, "
+        "and the walk saturates near that speed"
+    ]
+    assert fast.noticed_envelope and not fast.noticed  # not cut by the limits
+    slow = Limited(Constant(np.array([0.3, 0.0])), limits, sampling_time=0.1, tracked=SQUARE)
+    slow.command(0.0, ORIGIN, 0.0)
+    assert not slow.noticed_envelope

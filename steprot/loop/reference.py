@@ -312,11 +312,18 @@ class Limited(Reference):
     or the direction lags the asked one by more than 10°, a warning says to what (once per
     walk).
 
+    When ``tracked`` (the robot's measured envelope) is given, a command within the limits
+    but beyond it gets a notice too, once per walk: the robot walks it, but saturates at
+    the envelope's speed in that direction (it is not cut there: a crowd walk's gait, whose
+    feet turn with the motion, reaches further than the envelope's, measured with the feet
+    held forward).
+
     Args:
         reference: The reference to limit.
         limits: The robot's limits.
         sampling_time: Time between two calls (the MPC period) [s].
         robot: The robot's name, for the notice.
+        tracked: The robot's measured envelope, for its notice; ``None``: no such notice.
     """
 
     def __init__(
@@ -326,8 +333,9 @@ class Limited(Reference):
         *,
         sampling_time: float,
         robot: str = "the robot",
+        tracked: Envelope | None = None,
     ):
-        self.reference, self.limits = reference, limits
+        self.reference, self.limits, self.tracked = reference, limits, tracked
         self.sampling_time, self.robot = sampling_time, robot
         self.reset()
 
@@ -336,6 +344,7 @@ class Limited(Reference):
         self.reference.reset()
         self._direction: float | None = None
         self.noticed = False
+        self.noticed_envelope = False
 
     @property
     def finished(self) -> bool:
@@ -355,6 +364,7 @@ class Limited(Reference):
         self._direction = math.atan2(asked[1], asked[0])
         scale = self.limits.scale(asked, heading)
         self._notice(asked, self._direction, scale, 0.0, heading)
+        self._envelope_notice(scale * asked, heading)
         return wrapped._replace(velocity=scale * asked)
 
     def velocity(self, time_s: float, p_world_com: np.ndarray, heading: float) -> np.ndarray:
@@ -383,7 +393,23 @@ class Limited(Reference):
             out = scale * out
         lag = abs(math.remainder(wanted - self._direction, math.tau))
         self._notice(asked, wanted, scale, lag, self._direction)
+        self._envelope_notice(out, self._direction)
         return out
+
+    def _envelope_notice(self, velocity: np.ndarray, heading: float) -> None:
+        """Once per walk: a command beyond the measured envelope, walked but not tracked."""
+        tracked = self.tracked
+        if tracked is None or self.noticed_envelope or tracked.scale(velocity, heading) >= 0.99:
+            return
+        self.noticed_envelope = True
+        log.warning(
+            "the reference %.2f m/s at %.0f° is beyond what %s tracks (%s): it is asked as it "
+            "is, and the walk saturates near that speed",
+            float(np.hypot(velocity[0], velocity[1])),
+            math.degrees(math.atan2(velocity[1], velocity[0])),
+            self.robot,
+            tracked.describe(velocity, heading),
+        )
 
     def _notice(
         self, asked: np.ndarray, wanted: float, scale: float, lag: float, heading: float

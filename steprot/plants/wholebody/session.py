@@ -34,6 +34,7 @@ from steprot.plants.wholebody.estimator import Sensing, noise_stream, sensing_fr
 from steprot.plants.wholebody.ik import UPPER_BODY_JOINTS, IKSettings, WholeBodyIK
 from steprot.plants.wholebody.plant import WholeBodyPlant
 from steprot.plants.wholebody.profile import (
+    envelope_limits,
     model_bodies,
     reference_limits,
     talos_mpc,
@@ -320,7 +321,13 @@ class WalkRunner:
             case.duration,
             asked
             if limits is None
-            else Limited(asked, limits, sampling_time=case.mpc.sampling_time, robot="Talos"),
+            else Limited(
+                asked,
+                limits,
+                sampling_time=case.mpc.sampling_time,
+                robot="Talos",
+                tracked=envelope_limits(case.mpc),
+            ),
             crowd=case.crowd,
             navigator=navigator_from_table(case.navigation, mpc=case.mpc),
             speed_limits=limits,
