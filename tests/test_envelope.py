@@ -249,3 +249,18 @@ def test_a_reference_within_the_limits_but_beyond_the_envelope_is_walked_with_a_
     slow = Limited(Constant(np.array([0.3, 0.0])), limits, sampling_time=0.1, tracked=SQUARE)
     slow.command(0.0, ORIGIN, 0.0)
     assert not slow.noticed_envelope
+
+
+def test_walks_sharing_their_notices_quote_the_envelope_once(caplog) -> None:
+    from steprot.loop import ReferenceLimits
+
+    caplog.set_level(logging.WARNING)
+    limits = ReferenceLimits(forward=1.0, backward=0.5, lateral=0.5, turn_rate=1.0)
+    quoted: set[str] = set()
+    for _ in range(3):  # three walks of one batch, one runner
+        walk = Limited(
+            Constant(np.array([0.6, 0.0])), limits, sampling_time=0.1, tracked=SQUARE, quoted=quoted
+        )
+        walk.command(0.0, ORIGIN, 0.0)
+        assert walk.noticed_envelope
+    assert len([r for r in caplog.records if "beyond what" in r.getMessage()]) == 1

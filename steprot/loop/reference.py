@@ -324,6 +324,9 @@ class Limited(Reference):
         sampling_time: Time between two calls (the MPC period) [s].
         robot: The robot's name, for the notice.
         tracked: The robot's measured envelope, for its notice; ``None``: no such notice.
+        quoted: Envelope notices already given, shared by the walks of one runner (a batch's
+            walks ask the same reference: one notice, not one per walk); ``None``: this
+            walk's own.
     """
 
     def __init__(
@@ -334,8 +337,10 @@ class Limited(Reference):
         sampling_time: float,
         robot: str = "the robot",
         tracked: Envelope | None = None,
+        quoted: set[str] | None = None,
     ):
         self.reference, self.limits, self.tracked = reference, limits, tracked
+        self.quoted = set() if quoted is None else quoted
         self.sampling_time, self.robot = sampling_time, robot
         self.reset()
 
@@ -402,14 +407,15 @@ class Limited(Reference):
         if tracked is None or self.noticed_envelope or tracked.scale(velocity, heading) >= 0.99:
             return
         self.noticed_envelope = True
-        log.warning(
-            "the reference %.2f m/s at %.0f° is beyond what %s tracks (%s): it is asked as it "
-            "is, and the walk saturates near that speed",
-            float(np.hypot(velocity[0], velocity[1])),
-            math.degrees(math.atan2(velocity[1], velocity[0])),
-            self.robot,
-            tracked.describe(velocity, heading),
+        message = (
+            f"the reference {float(np.hypot(velocity[0], velocity[1])):.2f} m/s at "
+            f"{math.degrees(math.atan2(velocity[1], velocity[0])):.0f}° is beyond what "
+            f"{self.robot} tracks ({tracked.describe(velocity, heading)}): it is asked as it is, "
+            "and the walk saturates near that speed"
         )
+        if message not in self.quoted:
+            self.quoted.add(message)
+            log.warning("%s", message)
 
     def _notice(
         self, asked: np.ndarray, wanted: float, scale: float, lag: float, heading: float

@@ -222,6 +222,8 @@ class WalkRunner:
     def __init__(self) -> None:
         self._worlds: dict[tuple[int, float, float], World] = {}
         self._iks: dict[str, WholeBodyIK] = {}
+        # The envelope notices given (Limited): a batch's walks ask the same reference.
+        self.quoted: set[str] = set()
 
     def world(self, case: WalkCase) -> World:
         """The (cached) world with as many cylinders as the case's crowd."""
@@ -327,6 +329,7 @@ class WalkRunner:
                 sampling_time=case.mpc.sampling_time,
                 robot="Talos",
                 tracked=envelope_limits(case.mpc),
+                quoted=self.quoted,
             ),
             crowd=case.crowd,
             navigator=navigator_from_table(case.navigation, mpc=case.mpc),
