@@ -141,6 +141,28 @@ def read_bench(path: Path) -> dict[str, Any]:
     return result
 
 
+def _read_checked(
+    path: Path, keys: tuple[str, ...], items: str, item_keys: tuple[str, ...], command: str
+) -> dict[str, Any]:
+    """A saved JSON object with ``keys``, each entry of its list ``items`` with ``item_keys``.
+
+    Raises:
+        InputError: Not JSON, a key missing (the message says which and how to make the file),
+            or an entry of ``items`` without one of ``item_keys``.
+    """
+    result = read_json(path)
+    missing = [k for k in keys if not isinstance(result, dict) or k not in result]
+    if missing:
+        raise InputError(f"{path}: no {missing[0]!r}; make it with `{command}`", path=path)
+    if not isinstance(result[items], list):
+        raise InputError(f"{path}: {items!r} is not a list; make it with `{command}`", path=path)
+    for k, item in enumerate(result[items]):
+        absent = [key for key in item_keys if not isinstance(item, dict) or key not in item]
+        if absent:
+            raise InputError(f"{path}: {items}[{k}] has no {absent[0]!r}", path=path)
+    return result
+
+
 ENVELOPE_KEYS = ("model", "robot_profile", "cells", "envelope")
 CELL_KEYS = ("asked", "achieved", "velocity_error_mps", "turn_rate_error_dps", "fell", "within")
 
@@ -152,20 +174,10 @@ def load_envelopes(data: Path) -> list[dict[str, Any]]:
         InputError: A file that is not JSON, or lacks a key of :data:`ENVELOPE_KEYS` or a
             cell's key of :data:`CELL_KEYS`.
     """
-    outputs = []
-    for path in sorted(data.glob("envelope_*.json")):
-        result = read_json(path)
-        missing = [k for k in ENVELOPE_KEYS if not isinstance(result, dict) or k not in result]
-        if missing:
-            raise InputError(
-                f"{path}: no {missing[0]!r}; make it with `steprot envelope --json`", path=path
-            )
-        for k, cell in enumerate(result["cells"]):
-            absent = [key for key in CELL_KEYS if not isinstance(cell, dict) or key not in cell]
-            if absent:
-                raise InputError(f"{path}: cells[{k}] has no {absent[0]!r}", path=path)
-        outputs.append(result)
-    return outputs
+    return [
+        _read_checked(path, ENVELOPE_KEYS, "cells", CELL_KEYS, "steprot envelope --json")
+        for path in sorted(data.glob("envelope_*.json"))
+    ]
 
 
 PUSHES_KEYS = ("speed", "cells")
@@ -179,22 +191,10 @@ def load_pushes(data: Path) -> list[dict[str, Any]]:
         InputError: A file that is not JSON, or lacks a key of :data:`PUSHES_KEYS` or a
             cell's key of :data:`PUSH_CELL_KEYS`.
     """
-    outputs = []
-    for path in sorted(data.glob("pushes_*.json")):
-        result = read_json(path)
-        missing = [k for k in PUSHES_KEYS if not isinstance(result, dict) or k not in result]
-        if missing:
-            raise InputError(
-                f"{path}: no {missing[0]!r}; make it with `steprot pushes --json`", path=path
-            )
-        for k, cell in enumerate(result["cells"]):
-            absent = [
-                key for key in PUSH_CELL_KEYS if not isinstance(cell, dict) or key not in cell
-            ]
-            if absent:
-                raise InputError(f"{path}: cells[{k}] has no {absent[0]!r}", path=path)
-        outputs.append(result)
-    return outputs
+    return [
+        _read_checked(path, PUSHES_KEYS, "cells", PUSH_CELL_KEYS, "steprot pushes --json")
+        for path in sorted(data.glob("pushes_*.json"))
+    ]
 
 
 SOCIAL_RUN_KEYS = ("success", "contact", "timeout", "fell", "time_to_goal_s")
@@ -247,14 +247,11 @@ def load_social(data: Path) -> tuple[list[SocialBatch], dict[str, float]]:
                 f"{path}: name it social-SCENE-VARIANT-S.json or social-SCENE-none.json",
                 path=path,
             )
-        result = read_json(path)
-        runs = result.get("runs") if isinstance(result, dict) else None
-        if not isinstance(runs, list) or not runs:
+        runs = _read_checked(
+            path, ("runs",), "runs", SOCIAL_RUN_KEYS, "steprot walk SCENE --crowd all --json"
+        )["runs"]
+        if not runs:
             raise InputError(f"{path}: no 'runs'", path=path)
-        for k, run in enumerate(runs):
-            absent = [key for key in SOCIAL_RUN_KEYS if not isinstance(run, dict) or key not in run]
-            if absent:
-                raise InputError(f"{path}: runs[{k}] has no {absent[0]!r}", path=path)
         scene, variant, seed = match.group(1), match.group(2), int(match.group(3))
         batches.append(SocialBatch(scene, variant, seed, runs))
     return batches, alone
