@@ -18,7 +18,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from steprot.config import build, check, load, read_toml, setting
 from steprot.errors import ConfigError
@@ -103,16 +103,16 @@ class SensorNoise:
         return any(v > 0.0 for v in dataclasses.astuple(self))
 
 
+T = TypeVar("T")
+
+
 def sensor_noise(path: Path = WHOLEBODY_FILE) -> SensorNoise:
     """The ``[sensors]`` table of ``wholebody.toml`` (none: noise-free sensors).
 
     Raises:
         ConfigError: An unknown key or a bad value, naming the file.
     """
-    try:
-        return load(SensorNoise, _tables(path)["sensors"], key="sensors")
-    except ConfigError as e:
-        raise _in_file(path, e) from e
+    return _table(SensorNoise, "sensors", path)
 
 
 def model_bodies(path: Path = WHOLEBODY_FILE) -> ModelBodies:
@@ -121,8 +121,13 @@ def model_bodies(path: Path = WHOLEBODY_FILE) -> ModelBodies:
     Raises:
         ConfigError: An unknown key or a bad value, naming the file.
     """
+    return _table(ModelBodies, "model", path)
+
+
+def _table(cls: type[T], key: str, path: Path) -> T:
+    """The ``[key]`` table of a whole-body file as ``cls``, its errors naming the file."""
     try:
-        return load(ModelBodies, _tables(path)["model"], key="model")
+        return load(cls, _tables(path)[key], key=key)
     except ConfigError as e:
         raise _in_file(path, e) from e
 
