@@ -19,7 +19,6 @@ import numpy as np
 from steprot.campaign.records import RunKey, RunRecord, format_causes
 from steprot.campaign.trajectory import Trajectory, trajectory_of
 from steprot.crowd import crowd_for, crowd_model
-from steprot.loop import Outcome
 from steprot.mpc.controller import WalkingMPC
 from steprot.mpc.settings import MPCSettings
 from steprot.plants.reduced import ReducedRun, simulate
@@ -100,9 +99,8 @@ def _social_columns(run: ReducedRun) -> dict[str, Any]:
     """The social-navigation columns of a run (:class:`RunRecord`)."""
     social = run.loop.social
     reached = run.time_to_goal_s
-    ended_well = run.outcome is Outcome.COMPLETED and not social.contact
     return {
-        "success": bool(ended_well and (run.goal is None or reached is not None)),
+        "success": run.success,
         "contact": social.contact,
         "min_body_gap_m": float(social.min_body_gap_m),
         "personal_space_s": float(social.personal_space_s),

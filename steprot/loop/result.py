@@ -318,6 +318,22 @@ class RunResult(Generic[ExtrasT]):
         return gotos[-1].end_s
 
     @property
+    def success(self) -> bool:
+        """CrowdNav's success: completed (the goal reached when there is one), no contact.
+
+        A run that completed did not fall or fail; without a goal, completing its duration
+        is the task.
+        """
+        completed = self.outcome is Outcome.COMPLETED and not self.loop.social.contact
+        return completed and (self.goal is None or self.time_to_goal_s is not None)
+
+    @property
+    def timeout(self) -> bool:
+        """The goal not reached by the run's end, with no fall, failure or contact."""
+        completed = self.outcome is Outcome.COMPLETED and not self.loop.social.contact
+        return completed and self.goal is not None and self.time_to_goal_s is None
+
+    @property
     def path_length_ratio(self) -> float | None:
         """CoM path length over the straight lines from the start through each goto's target.
 

@@ -255,13 +255,6 @@ class WalkSummary:
         )
         walked = result.duration
         social = loop.social
-        # CrowdNav's outcomes: success, contact (a collision there), timeout; a fall too.
-        ended_well = result.outcome is Outcome.COMPLETED and not x.fell and not social.contact
-        if result.goal is not None:
-            success = ended_well and result.time_to_goal_s is not None
-            timeout = ended_well and result.time_to_goal_s is None
-        else:
-            success, timeout = ended_well, False
         return cls(
             event=result.event,
             duration=walked,
@@ -309,9 +302,9 @@ class WalkSummary:
             step_yaw_tolerance_deg=math.degrees(x.step_yaw_tolerance),
             crowd_model=social.crowd_model,
             robot_visible=social.robot_visible,
-            success=success,
+            success=result.success,
             contact=social.contact,
-            timeout=timeout,
+            timeout=result.timeout,
             time_to_goal_s=result.time_to_goal_s,
             path_length_ratio=result.path_length_ratio,
             contact_pedestrians=social.contact_pedestrians,
