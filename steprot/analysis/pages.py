@@ -390,7 +390,9 @@ def social_page(batches: Sequence[SocialBatch], alone: dict[str, float]) -> str:
         "time alone; *gap*: the median walk's smallest body-to-body distance; *pred. p95*: "
         "the 95th percentile of the controller's 1 s constant-velocity prediction error "
         "([crowds.md](../crowds.md)). The scene's stored seed is listed first; the others "
-        "were drawn for this table and never used to choose anything.",
+        "were drawn for this table and never used to choose anything (the circle crossing's "
+        "7501–7503 after the footstep reference was kept out of gotos, which 7301–7303 "
+        "had shown falling).",
     ]
     header = (
         "| | walks | success | contact | timeouts | falls | time to goal [s] | × alone "
