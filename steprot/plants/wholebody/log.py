@@ -133,7 +133,7 @@ from steprot.mpc.settings import MPCSettings
 from steprot.plants.mujoco import talos
 from steprot.plants.mujoco.world import FLOOR_GEOM
 from steprot.plants.wholebody.plant import Frame
-from steprot.plants.wholebody.result import WalkResult, WalkSummary
+from steprot.plants.wholebody.result import WalkResult
 
 LOG_FORMAT = "steprot-walk/2"
 """The ``format`` of the logs :class:`WalkLog` writes (module docstring)."""
@@ -389,18 +389,27 @@ SOCIAL_KEYS = (
 
 
 def _social(result: WalkResult) -> dict[str, np.ndarray]:
-    """The goals and the social-navigation figures of a walk (``steprot walk --json``'s)."""
-    summary = WalkSummary.of(result).to_json()
-    goals = result.loop.social.goals
-    goal = result.goal
+    """The goals and the social-navigation figures of a walk (those of ``--json``)."""
+    social, goals, goal = result.loop.social, result.loop.social.goals, result.goal
+    values = {
+        "success": result.success,
+        "contact": social.contact,
+        "timeout": result.timeout,
+        "time_to_goal_s": result.time_to_goal_s,
+        "path_length_ratio": result.path_length_ratio,
+        "personal_space_s": social.personal_space_s,
+        "min_body_gap_m": social.min_body_gap_m,
+        "prediction_error_p95_m": social.prediction_error_p95_m,
+        "pedestrian_detour_m": social.pedestrian_detour_m,
+    }
     out = {
-        "crowd_model": np.array(summary["crowd_model"]),
+        "crowd_model": np.array(social.crowd_model),
         "robot_goal": np.array(goal if goal is not None else (np.nan, np.nan), dtype=float),
         "pedestrian_goals": (
             np.zeros((0, 2)) if goals is None else np.asarray(goals, dtype=float).reshape(-1, 2)
         ),
     }
     for key in SOCIAL_KEYS:
-        value = summary[key]
+        value = values[key]
         out[f"social_{key}"] = np.array(np.nan if value is None else value)
     return out
