@@ -21,7 +21,7 @@ import numpy as np
 from steprot.config import load
 from steprot.crowd import Pedestrians, crowd_for, crowd_model
 from steprot.errors import ConfigError
-from steprot.loop import Case, Limited, Observer, Reference, Script, Turning, run
+from steprot.loop import Case, Envelope, Limited, Observer, Reference, Script, Turning, run
 from steprot.loop.disturbances import Disturbances, Push, disturbances_from_table, push_stream
 from steprot.loop.segments import DEFAULT_TURN_RATE, Segment
 from steprot.mpc.settings import MPCSettings
@@ -224,6 +224,13 @@ class WalkRunner:
         self._iks: dict[str, WholeBodyIK] = {}
         # The envelope notices given (Limited): a batch's walks ask the same reference.
         self.quoted: set[str] = set()
+        self._envelopes: dict[MPCSettings, Envelope] = {}  # envelope.toml, read once
+
+    def _envelope(self, settings: MPCSettings) -> Envelope:
+        """The measured envelope for these settings (its turn rate depends on Δθ), cached."""
+        if settings not in self._envelopes:
+            self._envelopes[settings] = envelope_limits(settings)
+        return self._envelopes[settings]
 
     def world(self, case: WalkCase) -> World:
         """The (cached) world with as many cylinders as the case's crowd."""
@@ -328,7 +335,7 @@ class WalkRunner:
                 limits,
                 sampling_time=case.mpc.sampling_time,
                 robot="Talos",
-                tracked=envelope_limits(case.mpc),
+                tracked=self._envelope(case.mpc),
                 quoted=self.quoted,
             ),
             crowd=case.crowd,
