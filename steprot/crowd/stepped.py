@@ -158,11 +158,17 @@ class SteppedCrowd:
         """(K, 2) velocities now [m/s]: what an observer sees at the current period's start."""
         return self._seen
 
+    def _period(self, time_s: float) -> int | None:
+        """The walked period holding a past time (-1: before the first; ``None``: now or later)."""
+        if time_s >= self._time - 1e-12 or not self._times:
+            return None
+        return int(np.searchsorted(self._times, time_s, side="right")) - 1
+
     def positions(self, time_s: float) -> np.ndarray:
         """(K, 2) positions at a time [m]: walked, or on from the current period."""
-        if time_s >= self._time - 1e-12 or not self._times:
+        k = self._period(time_s)
+        if k is None:
             return self._position + (time_s - self._time) * self._velocity
-        k = int(np.searchsorted(self._times, time_s, side="right")) - 1
         if k < 0:
             return self.initial + time_s * self._velocities[0]
         return self._positions[k] + (time_s - self._times[k]) * self._velocities[k]
@@ -257,10 +263,8 @@ class SteppedCrowd:
 
     def velocity_at(self, time_s: float) -> np.ndarray:
         """(K, 2) velocities seen at the start of the period holding a time [m/s]."""
-        if time_s >= self._time - 1e-12 or not self._times:
-            return self._seen
-        k = int(np.searchsorted(self._times, time_s, side="right")) - 1
-        return self._seen_track[max(k, 0)]
+        k = self._period(time_s)
+        return self._seen if k is None else self._seen_track[max(k, 0)]
 
     def without_robot(self) -> SteppedCrowd:
         """A copy at its start that does not see the robot (the pedestrians' own paths)."""
