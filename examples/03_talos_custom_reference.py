@@ -16,7 +16,7 @@ import numpy as np
 os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering, should anything render
 
 from steprot.loop import Reference  # noqa: E402
-from steprot.plants.wholebody.profile import talos_mpc  # noqa: E402
+from steprot.plants.wholebody.profile import walk_mpc  # noqa: E402
 from steprot.plants.wholebody.result import WalkSummary  # noqa: E402
 from steprot.plants.wholebody.session import WalkCase, WalkRunner  # noqa: E402
 from steprot.plants.wholebody.settings import WalkSettings  # noqa: E402
@@ -31,7 +31,7 @@ class Curve(Reference):
 
 
 def main(duration: float) -> None:
-    case = WalkCase(mpc=talos_mpc(), walk=WalkSettings(), duration=duration)
+    case = WalkCase(mpc=walk_mpc(), walk=WalkSettings(), duration=duration)
     result = WalkRunner().run(case, reference=Curve())
     turned = math.degrees(result.landings[-1].landed_pose[2]) if result.landings else 0.0
     print(

@@ -45,12 +45,12 @@ def main(reduced: bool) -> None:
         segments, ok = run.script, run.outcome.value == "completed"
         print(f"reduced model: {run.outcome.value} at t = {run.end_time:.1f} s")
     else:
-        from steprot.plants.wholebody.profile import talos_mpc
+        from steprot.plants.wholebody.profile import walk_mpc
         from steprot.plants.wholebody.result import WalkSummary
         from steprot.plants.wholebody.session import WalkCase, WalkRunner
         from steprot.plants.wholebody.settings import WalkSettings
 
-        case = WalkCase(mpc=talos_mpc(), walk=WalkSettings(), duration=walk.expected_duration())
+        case = WalkCase(mpc=walk_mpc(), walk=WalkSettings(), duration=walk.expected_duration())
         result = WalkRunner().run(case, reference=walk)
         segments, ok = result.script, WalkSummary.of(result).passed
         print(

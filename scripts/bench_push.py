@@ -22,7 +22,7 @@ import functools
 import math
 
 from steprot.plants.wholebody.log import WalkLog
-from steprot.plants.wholebody.profile import talos_mpc
+from steprot.plants.wholebody.profile import walk_mpc
 from steprot.plants.wholebody.result import WalkResult, WalkSummary
 from steprot.plants.wholebody.session import WalkCase, WalkRunner
 from steprot.plants.wholebody.settings import TrackingSettings, WalkSettings
@@ -53,7 +53,7 @@ def pushed_walk(
     walk = WalkSettings(
         tracking=dataclasses.replace(TrackingSettings(), state_feedback_limit=limit)
     )
-    case = WalkCase(mpc=talos_mpc(), walk=walk, duration=duration, speed=speed)
+    case = WalkCase(mpc=walk_mpc(), walk=walk, duration=duration, speed=speed)
     logs = [] if log is None else [log]
     return runner.run(case, disturbance=push, observers=logs)
 

@@ -36,6 +36,17 @@ def robot_dir(name: str) -> Path:
     return robots_dir() / name
 
 
+DEFAULT_ROBOT = "talos"
+"""The robot of the whole-body commands when neither ``--robot`` nor the scenario names one."""
+ROBOT_FILE = "robot.toml"
+"""What makes a folder of ``robots/`` a robot the whole body walks (docs/robots.md)."""
+
+
+def robot_names() -> tuple[str, ...]:
+    """The robot folders with a ``robot.toml`` (what ``--robot`` accepts), sorted."""
+    return tuple(sorted(p.parent.name for p in robots_dir().glob(f"*/{ROBOT_FILE}")))
+
+
 def scenes_dir() -> Path:
     """The folder of scenario files (``scenes/`` of the repository)."""
     return _package_dir("steprot.scenes")

@@ -5,8 +5,9 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
+from robot_fixtures import TALOS
 
-from steprot.plants.mujoco import talos
+from steprot.plants.mujoco import robot as robot_model
 from steprot.plants.mujoco.world import World, build_world
 
 
@@ -20,7 +21,7 @@ def talos_world_model() -> mujoco.MjModel:
 def talos_world(talos_world_model: mujoco.MjModel) -> World:
     """A fresh World at the stand keyframe, sharing the session's compiled model."""
     model = talos_world_model
-    world = World(model, mujoco.MjData(model), np.zeros(0, dtype=int), 1.7)
+    world = World(model, mujoco.MjData(model), np.zeros(0, dtype=int), 1.7, TALOS)
     world.reset()
     return world
 
@@ -29,8 +30,8 @@ def talos_world(talos_world_model: mujoco.MjModel) -> World:
 def stand_state(talos_world_model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
     """Free-joint qpos (7,) and actuated joint positions (nu,) of the stand keyframe."""
     model = talos_world_model
-    key = model.key(talos.STAND_KEYFRAME)
-    qpos_indices = talos.joint_qpos_indices(model, talos.actuated_joint_names(model))
+    key = model.key(TALOS.names.stand_keyframe)
+    qpos_indices = robot_model.joint_qpos_indices(model, robot_model.actuated_joint_names(model))
     return key.qpos[:7].copy(), key.qpos[qpos_indices].copy()
 
 

@@ -8,12 +8,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from robot_fixtures import TALOS
 
 from steprot.analysis import InputError, WalkLogFile, load_runs, pooled_row, totals
 from steprot.analysis.pool import binomial_interval, rates
 from steprot.analysis.walk_log import fall_stretch, stance_slip, tracking
 from steprot.cli import main
-from steprot.plants.mujoco import talos
 
 
 def test_slip_counts_the_stance_sole_in_single_support_only(tmp_path: Path) -> None:
@@ -95,7 +95,7 @@ def test_fall_stretch_tracking_reads_com_and_sole_cop(tmp_path: Path) -> None:
     feet_ref = np.zeros((t.size, 2, 4))
     feet_ref[t >= 1.0, 1, 2] = 0.05  # the right foot swings: the left one stands
     sole_cop = np.zeros((t.size, 2, 2))
-    sole_cop[t >= 2.0, 0] = [talos.SOLE.length / 2 - 0.002, 0.0]  # 2 mm from the toe
+    sole_cop[t >= 2.0, 0] = [TALOS.sole.length / 2 - 0.002, 0.0]  # 2 mm from the toe
     feasible = mpc_t < 3.0
     path = tmp_path / "run.npz"
     np.savez(

@@ -16,7 +16,7 @@ from steprot.mpc.relaxation import YAW_LEVER, elastic_qp, families_of, relax, wi
 from steprot.mpc.settings import MPCSettings, RobotParams
 from steprot.mpc.solvers import solve
 from steprot.plants.reduced import simulate
-from steprot.plants.wholebody.profile import talos_mpc
+from steprot.plants.wholebody.profile import walk_mpc
 from steprot.scenario import load_scenario
 
 RIGHT_FOOT = Footstep(np.zeros(2), 0.0, Side.RIGHT, (0.0, 0.0))
@@ -195,7 +195,7 @@ def test_every_infeasible_qp_of_a_talos_crowd_walk_is_explained():
     QP the MPC found infeasible has a diagnosis that explains it."""
 
     scenario = load_scenario("scenario_a")
-    mpc = WalkingMPC(talos_mpc())
+    mpc = WalkingMPC(walk_mpc())
     seen: list = []
     mpc.qp_observers.append(lambda qp, result: seen.append(qp) if result.x is None else None)
     crowd = crowd_for(scenario.crowd, scenario.seed, 0)

@@ -11,6 +11,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
+from robot_fixtures import TALOS
 
 from steprot.cli import main
 from steprot.errors import ConfigError
@@ -23,7 +24,7 @@ from steprot.loop.disturbances import (
     push_stream,
 )
 from steprot.mpc.settings import MPCSettings
-from steprot.plants.mujoco import talos
+from steprot.plants.mujoco import robot as robot_model
 from steprot.plants.mujoco.model_error import ModelError, model_error_applied
 from steprot.plants.reduced import ReducedPlant
 from steprot.plants.wholebody.result import WalkSummary
@@ -47,9 +48,9 @@ def test_a_push_changes_the_com_velocity_by_dv(
     model = copy.deepcopy(talos_world_model)
     model.opt.gravity[:] = 0.0
     data = mujoco.MjData(model)
-    base = model.body(talos.BASE_BODY).id
-    with model_error_applied(model, ModelError(payload_kg=payload), "torso_2_link") as mass:
-        mujoco.mj_resetDataKeyframe(model, data, talos.stand_keyframe(model))
+    base = model.body(TALOS.names.base_body).id
+    with model_error_applied(model, ModelError(payload_kg=payload), TALOS) as mass:
+        mujoco.mj_resetDataKeyframe(model, data, TALOS.stand_keyframe(model))
         data.qpos[2] += 1.0  # no contact
         mujoco.mj_forward(model, data)
         push = BasePushes((Push(0.01, dv, 0.05),), mass)
@@ -76,7 +77,7 @@ class _CoMVelocity(Observer):
     def on_frame(self, frame) -> None:  # type: ignore[no-untyped-def]
         data = frame.data
         mujoco.mj_subtreeVel(data.model, data)
-        base = data.model.body(talos.BASE_BODY).id
+        base = data.model.body(TALOS.names.base_body).id
         self.at[round(frame.time, 4)] = data.subtree_linvel[base, :2].copy()
 
 
@@ -142,7 +143,7 @@ def test_the_payload_changes_mujoco_not_the_ik(walk_runner: WalkRunner) -> None:
     does not, and the cached world is as before after it."""
     case = _base_case(0.5)
     model = walk_runner.world(case).model
-    base = model.body(talos.BASE_BODY).id
+    base = model.body(TALOS.names.base_body).id
     before = {n: getattr(model, n).copy() for n in ("body_subtreemass", "body_mass", "body_ipos")}
     seen: list[float] = []
 
@@ -170,8 +171,8 @@ class _Standing(Observer):
     def on_frame(self, frame) -> None:  # type: ignore[no-untyped-def]
         data = frame.data
         model = data.model
-        base = model.body(talos.BASE_BODY).id
-        legs = [model.actuator(talos.actuator_name(j)).id for j in talos.LEG_JOINT_NAMES]
+        base = model.body(TALOS.names.base_body).id
+        legs = [model.actuator(robot_model.actuator_name(j)).id for j in TALOS.leg_joints]
         share = np.abs(data.actuator_force[legs]) / model.actuator_forcerange[legs, 1]
         self.com_z[round(frame.time, 4)] = float(data.subtree_com[base, 2])
         self.load[round(frame.time, 4)] = float(share.max())

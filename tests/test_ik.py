@@ -7,19 +7,20 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
+from robot_fixtures import SIDES, TALOS, TALOS_JOINTS, TALOS_UPPER_BODY
 
 from steprot.errors import ConfigError, FrameNotFound, SolverError, SteprotError
 from steprot.geometry.constraints import Side
-from steprot.plants.mujoco import talos
+from steprot.plants.mujoco import robot as robot_model
 from steprot.plants.mujoco.world import World
-from steprot.plants.wholebody.ik import UPPER_BODY_JOINTS, IKSettings, JointMap, WholeBodyIK
+from steprot.plants.wholebody.ik import IKSettings, JointMap, WholeBodyIK
 from steprot.plants.wholebody.swing import SwingTrajectory, mean_yaw, pose_matrix
 
 StandState = tuple[np.ndarray, np.ndarray]
 
 
 def make_ik(stand: StandState, settings: IKSettings | None = None) -> WholeBodyIK:
-    ik = WholeBodyIK(settings=settings)
+    ik = WholeBodyIK(TALOS, settings)
     ik.set_state(*stand)
     ik.set_posture(stand[1])
     return ik
@@ -37,19 +38,19 @@ def yaw_of(T: np.ndarray) -> float:
 def test_loading_the_ik_model_prints_no_warning(capfd: pytest.CaptureFixture[str]) -> None:
     """Placo's HumanoidRobot warns on stderr (from C++) when the URDF lacks the frames it
     measures the legs and head from; robots/talos/talos_placo.urdf carries them all."""
-    WholeBodyIK()
+    WholeBodyIK(TALOS)
     out, err = capfd.readouterr()
     assert "WARNING" not in out + err
 
 
 def test_placo_and_mujoco_agree_on_feet_and_com(ik: WholeBodyIK, talos_world: World) -> None:
     data = talos_world.data
-    for side in talos.SIDES:
-        site = data.site(talos.FOOT_FRAMES[side])
+    for side in SIDES:
+        site = data.site(TALOS.foot_frames[side])
         T_world_foot = ik.T_world_foot(side)
         np.testing.assert_allclose(T_world_foot[:3, 3], site.xpos, atol=1e-9)
         np.testing.assert_allclose(T_world_foot[:3, :3], site.xmat.reshape(3, 3), atol=1e-9)
-    p_world_com = data.subtree_com[talos_world.model.body(talos.BASE_BODY).id]
+    p_world_com = data.subtree_com[talos_world.model.body(TALOS.names.base_body).id]
     np.testing.assert_allclose(ik.p_world_com(), p_world_com, atol=1e-6)
     np.testing.assert_allclose(ik.free_joint_qpos(), data.qpos[:7], atol=1e-12)
 
@@ -126,8 +127,8 @@ def test_tracks_a_swing_within_velocity_limits(stand_state: StandState) -> None:
 def test_solve_returns_mujoco_actuator_order(
     ik: WholeBodyIK, talos_world_model: mujoco.MjModel
 ) -> None:
-    assert ik.joint_map.mujoco_names == talos.actuated_joint_names(talos_world_model)
-    key = talos_world_model.key(talos.STAND_KEYFRAME)
+    assert ik.joint_map.mujoco_names == robot_model.actuated_joint_names(talos_world_model)
+    key = talos_world_model.key(TALOS.names.stand_keyframe)
     np.testing.assert_allclose(ik.joint_positions(), key.ctrl, atol=1e-12)
 
 
@@ -141,24 +142,24 @@ def test_infeasible_hard_target_raises_solver_error(ik: WholeBodyIK) -> None:
 
 
 def test_missing_or_broken_urdf_raises(tmp_path: Path) -> None:
-    with pytest.raises(SteprotError, match="build_talos.py"):
-        WholeBodyIK(tmp_path / "talos.urdf")
+    with pytest.raises(SteprotError, match="build_robot.py"):
+        WholeBodyIK(TALOS, urdf_path=tmp_path / "talos.urdf")
     (tmp_path / "broken.urdf").write_text("<robot><link></robot>")
     with pytest.raises(SteprotError, match="cannot parse the URDF"):
-        WholeBodyIK(tmp_path / "broken.urdf")
+        WholeBodyIK(TALOS, urdf_path=tmp_path / "broken.urdf")
     links = "".join(f'<link name="{n}"/>' for n in ("left_foot", "right_foot", "trunk"))
     two_roots = f'<robot name="x">{links}</robot>'
     (tmp_path / "two_roots.urdf").write_text(two_roots)
     with pytest.raises(SteprotError, match="Placo cannot load"):
-        WholeBodyIK(tmp_path / "two_roots.urdf")
+        WholeBodyIK(TALOS, urdf_path=tmp_path / "two_roots.urdf")
 
 
 def test_urdf_without_foot_frames_raises(tmp_path: Path) -> None:
-    urdf = talos.PLACO_URDF_PATH.read_text().replace('"left_foot"', '"left_toe"')
+    urdf = TALOS.placo_urdf_path.read_text().replace('"left_foot"', '"left_toe"')
     path = tmp_path / "talos.urdf"
     path.write_text(urdf)
     with pytest.raises(FrameNotFound, match=r"frames \['left_foot'\] missing"):
-        WholeBodyIK(path)
+        WholeBodyIK(TALOS, urdf_path=path)
 
 
 def test_unknown_joint_names_list_the_valid_ones(ik: WholeBodyIK) -> None:
@@ -211,9 +212,9 @@ def test_fixed_joints_never_move_and_the_legs_track_the_com(stand_state: StandSt
     The free IK bends the torso for the same target (the control case), which is what the
     walk locks out (docs/wholebody.md, IK).
     """
-    upper = [talos.JOINT_NAMES.index(n) for n in UPPER_BODY_JOINTS]
+    upper = [TALOS_JOINTS.index(n) for n in TALOS_UPPER_BODY]
     moved = {}
-    for label, fixed in (("locked", UPPER_BODY_JOINTS), ("free", ())):
+    for label, fixed in (("locked", TALOS_UPPER_BODY), ("free", ())):
         ik = make_ik(stand_state, IKSettings(fixed_joints=fixed))
         T_left, T_right = ik.T_world_foot(Side.LEFT), ik.T_world_foot(Side.RIGHT)
         target = ik.p_world_com() + np.array([0.05, 0.0, 0.0])
@@ -230,4 +231,4 @@ def test_fixed_joints_never_move_and_the_legs_track_the_com(stand_state: StandSt
 
 def test_unknown_fixed_joint_lists_the_valid_ones() -> None:
     with pytest.raises(FrameNotFound, match=r"fixed_joints \['elbow'\] are not joints"):
-        WholeBodyIK(settings=IKSettings(fixed_joints=("elbow",)))
+        WholeBodyIK(TALOS, IKSettings(fixed_joints=("elbow",)))

@@ -617,9 +617,9 @@ def test_step_region_rows_are_safe_and_bind():
     (rotated, mirrored) region for their actual yaws; a fast sideways reference drives the
     lateral step to the region's edge, past where the leg crossing alone would stop it."""
     from steprot.geometry.region import step_region_margin
-    from steprot.plants.wholebody.profile import talos_mpc
+    from steprot.plants.wholebody.profile import walk_mpc
 
-    settings = talos_mpc()
+    settings = walk_mpc()
     region = settings.robot.step_region
     assert region is not None
     rng = np.random.default_rng(17)

@@ -12,9 +12,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from robot_fixtures import TALOS
 
 from steprot.loop import Observer, Tick
-from steprot.plants.mujoco import talos
 from steprot.plants.wholebody.log import WalkLog
 from steprot.plants.wholebody.session import WalkRunner, case_from_scenario
 from steprot.scenario import load_scenario
@@ -59,8 +59,8 @@ def test_the_log_holds_the_references_and_the_sole(
     assert len(ticks) == len(a["mpc_t"]) > 10
     np.testing.assert_array_equal(a["mpc_reference"], [t.reference for t in ticks])
     np.testing.assert_array_equal(a["mpc_desired"], [t.desired for t in ticks])
-    # The MuJoCo sole box is the sole talos.SOLE measures from the collision mesh.
-    np.testing.assert_allclose(a["sole_size"], [talos.SOLE.length, talos.SOLE.width], atol=1e-9)
+    # The MuJoCo sole box is the sole TALOS.sole measures from the collision mesh.
+    np.testing.assert_allclose(a["sole_size"], [TALOS.sole.length, TALOS.sole.width], atol=1e-9)
 
 
 def test_walk_charts_are_the_log_series(walk: tuple[dict[str, np.ndarray], list[Tick]]) -> None:

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from robot_fixtures import TALOS
 
 from steprot.errors import ConfigError
 from steprot.geometry.constraints import Side, safe_margin
@@ -18,10 +19,9 @@ from steprot.geometry.region import (
     step_region_margin,
     step_region_toml,
 )
-from steprot.plants.mujoco import talos
 from steprot.scenario import load_robot_profile
 
-REGION_FILE = talos.ROBOT_DIR / "step_region.toml"
+REGION_FILE = TALOS.folder / "step_region.toml"
 THETAS = np.linspace(0.0, 1.0, 201)  # interval fractions sampled densely
 
 
@@ -355,7 +355,7 @@ def test_the_ik_reaches_every_vertex_and_not_beyond(region: StepRegion) -> None:
     swing, at the yaw range's ends and 0), a step 0.6 m to the side from rest is not."""
     from steprot.plants.wholebody.reachability import ReachProbe, SweepSettings, check_step
 
-    probe = ReachProbe()
+    probe = ReachProbe(TALOS)
     settings = SweepSettings()
     for vertex in region.vertices:
         for yaw in (region.yaw_range[0], 0.0, region.yaw_range[1]):

@@ -11,12 +11,12 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
+from robot_fixtures import TALOS
 
 from steprot.cli import main
 from steprot.errors import ConfigError
 from steprot.geometry.constraints import Side
 from steprot.loop import Stand
-from steprot.plants.mujoco import talos
 from steprot.plants.wholebody.estimator import (
     KinematicEstimator,
     SensedCom,
@@ -26,7 +26,7 @@ from steprot.plants.wholebody.estimator import (
 )
 from steprot.plants.wholebody.log import WalkLog
 from steprot.plants.wholebody.observer import ComObserver, steady_gain
-from steprot.plants.wholebody.profile import SensorNoise, sensor_noise, talos_mpc
+from steprot.plants.wholebody.profile import SensorNoise, sensor_noise, walk_mpc
 from steprot.plants.wholebody.session import WalkCase, WalkRunner
 from steprot.plants.wholebody.settings import WalkSettings
 
@@ -34,7 +34,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _walk(runner: WalkRunner, sensing: Sensing, **changes: object) -> dict[str, np.ndarray]:
-    case = WalkCase(mpc=talos_mpc(), walk=WalkSettings(), sensing=sensing, **changes)  # type: ignore[arg-type]
+    case = WalkCase(mpc=walk_mpc(), walk=WalkSettings(), sensing=sensing, **changes)  # type: ignore[arg-type]
     log = WalkLog()
     result = runner.run(case, observers=[log])
     assert result.outcome.value == "completed", result.outcome
@@ -184,10 +184,10 @@ def test_a_bad_value_raises_a_config_error() -> None:
 
 
 def test_the_model_has_the_base_imu() -> None:
-    model = talos.load_model()
-    site = model.site(talos.IMU_SITE)
-    assert int(site.bodyid[0]) == model.body(talos.BASE_BODY).id
-    for kind, name in talos.IMU_SENSORS.items():
+    model = TALOS.load_model()
+    site = model.site(TALOS.names.imu_site)
+    assert int(site.bodyid[0]) == model.body(TALOS.names.base_body).id
+    for kind, name in TALOS.imu_sensors.items():
         assert int(model.sensor(name).type[0]) == int(kind)
 
 
@@ -206,15 +206,17 @@ def test_the_builder_writes_the_committed_model(
 
 def _standing_estimate(noise: SensorNoise, key: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
     """The kinematic estimate at the stand keyframe, right foot stance, and the truth."""
-    model = talos.load_model()
+    model = TALOS.load_model()
     data = mujoco.MjData(model)
-    mujoco.mj_resetDataKeyframe(model, data, talos.stand_keyframe(model))
+    mujoco.mj_resetDataKeyframe(model, data, TALOS.stand_keyframe(model))
     mujoco.mj_forward(model, data)
     mujoco.mj_subtreeVel(model, data)
-    base = model.body(talos.BASE_BODY).id
-    site = model.site(talos.FOOT_FRAMES[Side.RIGHT]).id
+    base = model.body(TALOS.names.base_body).id
+    site = model.site(TALOS.foot_frames[Side.RIGHT]).id
     landed = np.array([*data.site_xpos[site, :2], 0.0])
-    estimator = KinematicEstimator(model, base, lambda: (Side.RIGHT, landed), noise, key)
+    estimator = KinematicEstimator(
+        model, base, lambda: (Side.RIGHT, landed), noise, key, robot=TALOS
+    )
     truth = np.array([data.subtree_com[base, :2], data.subtree_linvel[base, :2]])
     return estimator.estimate(model, data), truth
 
@@ -236,7 +238,7 @@ def test_the_sensors_table_is_read_and_checked(tmp_path: Path) -> None:
     bad = tmp_path / "wholebody.toml"
     bad.write_text("[sensors]\ngyro_radps = -1.0\n")
     with pytest.raises(ConfigError, match="sensors.gyro_radps"):
-        sensor_noise(bad)
+        sensor_noise(path=bad)
 
 
 # -- the controller's CoM observer ----------------------------------------------------------
@@ -319,7 +321,7 @@ def test_a_sensed_walk_with_the_observer_walks_straight(walk_runner: WalkRunner)
     sensing = Sensing(
         estimator="kinematic", delay_ms=10.0, com_noise_m=0.005, com_velocity_noise_mps=0.02
     )
-    case = WalkCase(mpc=talos_mpc(), walk=WalkSettings(), sensing=sensing, duration=6.0, speed=0.3)
+    case = WalkCase(mpc=walk_mpc(), walk=WalkSettings(), sensing=sensing, duration=6.0, speed=0.3)
     log = WalkLog()
     result = walk_runner.run(case, observers=[log])
     assert result.outcome.value == "completed", result.outcome

@@ -6,11 +6,11 @@ import math
 
 import numpy as np
 import pytest
+from robot_fixtures import TALOS
 
 from steprot.errors import ConfigError
 from steprot.geometry.footprints import rectangle_gap
 from steprot.geometry.rotation import wrap_angle
-from steprot.plants.mujoco.talos import SOLE
 from steprot.plants.wholebody.feet import slip_correction
 from steprot.plants.wholebody.swing import (
     Retargeted,
@@ -76,7 +76,7 @@ def test_outward_bow_clears_the_stance_sole() -> None:
     stance = np.array([0.0, 0.0, yaw])
     start = np.array([*(R_stance @ [-0.2, -0.13]), 0.0])
     end = np.array([*(R_stance @ [0.2, -0.13]), 2 * yaw])
-    sole = {"length": SOLE.length, "width": SOLE.width}
+    sole = {"length": TALOS.sole.length, "width": TALOS.sole.width}
     assert min(rectangle_gap(p, stance, **sole) for p in (start, end)) > 0.02
     assert min_planar_gap(SwingTrajectory(start, end, 0.8), stance, **sole) < 0.0
     bow = outward_bow(start, end, stance, clearance=0.02, **sole)

@@ -9,69 +9,77 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
+from robot_fixtures import SIDES, TALOS, TALOS_JOINTS
 
 from steprot.errors import FrameNotFound, SteprotError
 from steprot.geometry.constraints import Side
-from steprot.plants.mujoco import talos
+from steprot.plants.mujoco import robot as robot_model
 from steprot.plants.mujoco.world import FLOOR_GEOM, World, build_world
 
 
 def test_structure(talos_world_model: mujoco.MjModel) -> None:
     model = talos_world_model
     assert model.nu == 32
-    assert tuple(model.actuator(a).name for a in range(model.nu)) == talos.ACTUATOR_NAMES
-    assert talos.actuated_joint_names(model) == talos.JOINT_NAMES
+    assert tuple(model.actuator(a).name for a in range(model.nu)) == tuple(
+        robot_model.actuator_name(j) for j in TALOS_JOINTS
+    )
+    assert robot_model.actuated_joint_names(model) == TALOS_JOINTS
     assert model.opt.timestep == pytest.approx(0.002)
     assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    assert model.jnt_type[model.joint(talos.FREE_JOINT).id] == mujoco.mjtJoint.mjJNT_FREE
-    assert model.body(model.jnt_bodyid[model.joint(talos.FREE_JOINT).id]).name == talos.BASE_BODY
-    legs = talos.leg_qpos_indices(model)
+    assert model.jnt_type[model.joint(TALOS.names.free_joint).id] == mujoco.mjtJoint.mjJNT_FREE
+    assert (
+        model.body(model.jnt_bodyid[model.joint(TALOS.names.free_joint).id]).name
+        == TALOS.names.base_body
+    )
+    legs = TALOS.leg_qpos_indices(model)
     assert len(set(legs)) == 12 and min(legs) >= 7
-    dofs = talos.joint_dof_indices(model, talos.JOINT_NAMES)
+    dofs = robot_model.joint_dof_indices(model, TALOS_JOINTS)
     np.testing.assert_allclose(model.dof_armature[dofs], 0.1)
-    assert model.body_subtreemass[model.body(talos.BASE_BODY).id] == pytest.approx(90.27, abs=0.01)
+    assert model.body_subtreemass[model.body(TALOS.names.base_body).id] == pytest.approx(
+        90.27, abs=0.01
+    )
 
 
 def test_servos_use_urdf_effort_limits(talos_world_model: mujoco.MjModel) -> None:
     model = talos_world_model
-    urdf = talos.example_robot_data_dir() / "robots" / "talos_reduced.urdf"
+    urdf = TALOS.urdf_path()
     effort = {
         j.get("name"): float(j.find("limit").get("effort"))  # type: ignore[union-attr]
         for j in ET.parse(urdf).getroot().iter("joint")
         if j.get("type") == "revolute"
     }
-    for a, joint in enumerate(talos.JOINT_NAMES):
+    for a, joint in enumerate(TALOS_JOINTS):
         np.testing.assert_allclose(model.actuator_forcerange[a], [-effort[joint], effort[joint]])
         assert model.actuator_forcelimited[a]
-    legs = talos.actuator_ids(model, [talos.actuator_name(j) for j in talos.LEG_JOINT_NAMES])
+    legs = robot_model.actuator_ids(model, [robot_model.actuator_name(j) for j in TALOS.leg_joints])
     np.testing.assert_allclose(model.actuator_gainprm[legs, 0], 30000.0)
     np.testing.assert_allclose(model.actuator_biasprm[legs, 1], -30000.0)
 
 
 def test_sole_geometry(talos_world_model: mujoco.MjModel) -> None:
     model = talos_world_model
-    assert talos.SOLE.length == pytest.approx(0.221)
-    assert talos.SOLE.width == pytest.approx(0.134)
-    for side, geom_id in talos.sole_geom_ids(model).items():
+    assert TALOS.sole.length == pytest.approx(0.221)
+    assert TALOS.sole.width == pytest.approx(0.134)
+    for side, geom_id in TALOS.sole_geom_ids(model).items():
         geom = model.geom(geom_id)
-        assert model.body(geom.bodyid[0]).name == talos.ANKLE_BODIES[side]
+        assert model.body(geom.bodyid[0]).name == TALOS.ankle_bodies[side]
         assert geom.type[0] == mujoco.mjtGeom.mjGEOM_BOX
-        np.testing.assert_allclose(geom.pos[0] + geom.size[0], talos.SOLE.x_max)
-        np.testing.assert_allclose(geom.pos[0] - geom.size[0], talos.SOLE.x_min)
-        np.testing.assert_allclose(geom.size[1], talos.SOLE.half_width)
-        np.testing.assert_allclose(geom.pos[2] - geom.size[2], -talos.SOLE.depth)
-        site = model.site(talos.FOOT_FRAMES[side])
-        np.testing.assert_allclose(site.pos, talos.SOLE.p_ankle_center)
+        np.testing.assert_allclose(geom.pos[0] + geom.size[0], TALOS.sole.x_max)
+        np.testing.assert_allclose(geom.pos[0] - geom.size[0], TALOS.sole.x_min)
+        np.testing.assert_allclose(geom.size[1], TALOS.sole.half_width)
+        np.testing.assert_allclose(geom.pos[2] - geom.size[2], -TALOS.sole.depth)
+        site = model.site(TALOS.foot_frames[side])
+        np.testing.assert_allclose(site.pos, TALOS.sole.p_ankle_center)
 
 
 def test_mesh_paths_are_relative_and_meshes_not_copied() -> None:
-    root = ET.parse(talos.MJCF_PATH).getroot()
+    root = ET.parse(TALOS.mjcf_path).getroot()
     files = [m.get("file", "") for m in root.iter("mesh")]
     assert files and not any(Path(f).is_absolute() for f in files)
     assert all(c.get("meshdir") is None for c in root.iter("compiler"))
-    copied = [p for p in talos.ROBOT_DIR.rglob("*") if p.suffix.lower() in {".stl", ".dae", ".obj"}]
+    copied = [p for p in TALOS.folder.rglob("*") if p.suffix.lower() in {".stl", ".dae", ".obj"}]
     assert copied == []
-    urdf = talos.PLACO_URDF_PATH.read_text()
+    urdf = TALOS.placo_urdf_path.read_text()
     assert "<mesh" not in urdf and "package://" not in urdf
 
 
@@ -85,7 +93,7 @@ def _can_collide(model: mujoco.MjModel, g1: int, g2: int) -> bool:
 def test_only_the_soles_collide_with_each_other(talos_world_model: mujoco.MjModel) -> None:
     model = talos_world_model
     floor = model.geom(FLOOR_GEOM).id
-    soles = sorted(talos.sole_geom_ids(model).values())
+    soles = sorted(TALOS.sole_geom_ids(model).values())
     robot = [g for g in range(model.ngeom) if model.geom_bodyid[g] != 0]
     pairs = {
         (a, b) for i, a in enumerate(robot) for b in robot[i + 1 :] if _can_collide(model, a, b)
@@ -98,12 +106,12 @@ def test_only_the_soles_collide_with_each_other(talos_world_model: mujoco.MjMode
 
 def test_stand_keyframe_is_flat_with_com_above_feet(talos_world: World) -> None:
     data = talos_world.data
-    feet = [data.site(talos.FOOT_FRAMES[s]) for s in talos.SIDES]
+    feet = [data.site(TALOS.foot_frames[s]) for s in SIDES]
     for foot in feet:
         assert foot.xpos[2] == pytest.approx(0.0, abs=1e-6)
         np.testing.assert_allclose(foot.xmat.reshape(3, 3), np.eye(3), atol=1e-6)
     centre = 0.5 * (feet[0].xpos + feet[1].xpos)
-    p_world_com = data.subtree_com[talos_world.model.body(talos.BASE_BODY).id]
+    p_world_com = data.subtree_com[talos_world.model.body(TALOS.names.base_body).id]
     np.testing.assert_allclose(p_world_com[:2], centre[:2], atol=1e-5)
     assert p_world_com[2] == pytest.approx(0.877, abs=0.001)
 
@@ -111,7 +119,7 @@ def test_stand_keyframe_is_flat_with_com_above_feet(talos_world: World) -> None:
 def test_stands_still_for_two_seconds(talos_world: World) -> None:
     model, data = talos_world.model, talos_world.data
     floor = model.geom(FLOOR_GEOM).id
-    soles = set(talos.sole_geom_ids(model).values())
+    soles = set(TALOS.sole_geom_ids(model).values())
     z_base = data.qpos[2]
     non_foot_contacts = 0
     for _ in range(int(2.0 / model.opt.timestep)):
@@ -135,8 +143,8 @@ def sole_turn(world: World, moment: float) -> float:
     """
     model, data = world.model, world.data
     world.reset()
-    soles = list(talos.sole_geom_ids(model).values())
-    base = model.body(talos.BASE_BODY).id
+    soles = list(TALOS.sole_geom_ids(model).values())
+    base = model.body(TALOS.names.base_body).id
 
     def yaws() -> np.ndarray:
         return np.array([math.atan2(data.geom_xmat[g][3], data.geom_xmat[g][0]) for g in soles])
@@ -192,10 +200,10 @@ def test_stands_with_the_com_at_the_papers_height(talos_world: World) -> None:
     from steprot.plants.wholebody.ik import WholeBodyIK
 
     model, data = talos_world.model, talos_world.data
-    key = model.key(talos.STAND_KEYFRAME)
-    joints = talos.actuated_joint_names(model)
-    qpos_indices = talos.joint_qpos_indices(model, joints)
-    ik = WholeBodyIK(actuated_joint_names=joints)
+    key = model.key(TALOS.names.stand_keyframe)
+    joints = robot_model.actuated_joint_names(model)
+    qpos_indices = robot_model.joint_qpos_indices(model, joints)
+    ik = WholeBodyIK(TALOS, actuated_joint_names=joints)
     ik.set_state(key.qpos[:7], key.qpos[qpos_indices])
     ik.set_posture(key.qpos[qpos_indices])
     T_left, T_right = ik.T_world_foot(Side.LEFT), ik.T_world_foot(Side.RIGHT)
@@ -213,7 +221,7 @@ def test_stands_with_the_com_at_the_papers_height(talos_world: World) -> None:
     data.ctrl[:] = q
     mujoco.mj_forward(model, data)
     floor = model.geom(FLOOR_GEOM).id
-    soles = set(talos.sole_geom_ids(model).values())
+    soles = set(TALOS.sole_geom_ids(model).values())
     z_base = data.qpos[2]
     drift = 0.0
     non_foot_contacts = 0
@@ -231,37 +239,37 @@ def test_stands_with_the_com_at_the_papers_height(talos_world: World) -> None:
 
 
 def test_missing_mjcf_raises(tmp_path: Path) -> None:
-    with pytest.raises(SteprotError, match="build_talos.py"):
-        talos.load_spec(tmp_path / "nope.xml")
+    with pytest.raises(SteprotError, match="build_robot.py"):
+        TALOS.load_spec(tmp_path / "nope.xml")
 
 
 def test_unparsable_mjcf_raises(tmp_path: Path) -> None:
     bad = tmp_path / "bad.xml"
     bad.write_text("<mujoco><worldbody><body></mujoco>")
     with pytest.raises(SteprotError, match="cannot parse"):
-        talos.load_spec(bad)
+        TALOS.load_spec(bad)
 
 
 def test_missing_example_robot_data_raises(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(talos, "TALOS_DATA_SUBDIR", Path("no/such/talos_data"))
+    monkeypatch.setattr(robot_model, "ERD_SHARE", Path("no/such/example-robot-data"))
     with pytest.raises(SteprotError, match="pip install 'example-robot-data"):
-        talos.example_robot_data_dir()
+        robot_model.example_robot_data_dir()
 
 
 def test_unknown_names_raise_with_valid_names(talos_world_model: mujoco.MjModel) -> None:
     model = talos_world_model
     with pytest.raises(FrameNotFound, match=r"no joint named 'knee'.*leg_left_4_joint"):
-        talos.joint_qpos_indices(model, ["knee"])
+        robot_model.joint_qpos_indices(model, ["knee"])
     with pytest.raises(FrameNotFound, match=r"no actuator named 'leg_left_4_joint'.*leg_left_4"):
-        talos.actuator_ids(model, ["leg_left_4_joint"])
+        robot_model.actuator_ids(model, ["leg_left_4_joint"])
 
 
 def test_missing_keyframe_and_soles_raise() -> None:
     model = mujoco.MjModel.from_xml_string("<mujoco><worldbody/></mujoco>")
     with pytest.raises(FrameNotFound, match="no keyframe named 'stand'"):
-        talos.stand_keyframe(model)
+        TALOS.stand_keyframe(model)
     with pytest.raises(FrameNotFound, match="no geom named 'left_sole'"):
-        talos.sole_geom_ids(model)
+        TALOS.sole_geom_ids(model)
 
 
 def test_non_joint_actuator_raises() -> None:
@@ -270,4 +278,4 @@ def test_non_joint_actuator_raises() -> None:
         "<actuator><motor site='s' gear='1 0 0 0 0 0'/></actuator></mujoco>"
     )
     with pytest.raises(SteprotError, match="does not drive a joint"):
-        talos.actuated_joint_names(model)
+        robot_model.actuated_joint_names(model)

@@ -20,7 +20,7 @@ from steprot.mpc.controller import WalkingMPC
 from steprot.mpc.qp import QPBuilder
 from steprot.mpc.settings import MPCSettings, Weights
 from steprot.plants.reduced import simulate
-from steprot.plants.wholebody.profile import talos_mpc
+from steprot.plants.wholebody.profile import walk_mpc
 from steprot.plants.wholebody.session import WalkCase
 from steprot.plants.wholebody.settings import walk_settings
 from steprot.scenario import load_scenario
@@ -29,9 +29,9 @@ DURATION = 12.0  # [s] a walk from rest
 STEADY = 6.0  # [s] achieved = the mean velocity after this
 
 
-def _talos_mpc():  # type: ignore[no-untyped-def]
+def _walk_mpc():  # type: ignore[no-untyped-def]
     scenario = load_scenario("scenario_a")
-    return talos_mpc(scenario.mpc, scenario.walk.get("mpc"))
+    return walk_mpc(scenario.mpc, scenario.walk.get("mpc"))
 
 
 def _steady_velocity(com_path: np.ndarray, sampling_time: float) -> np.ndarray:
@@ -55,14 +55,14 @@ def test_talos_walk_compensates_the_reference_not_the_weights() -> None:
     # (docs/decisions.md): the weights stay the scenario's, the reference is scaled.
     scenario = load_scenario("scenario_a")
     assert scenario.mpc.reference_gain == 1.0  # the paper's scenario tracks its reference
-    mpc = _talos_mpc()
+    mpc = _walk_mpc()
     assert mpc.weights == Weights()
     assert mpc.reference_gain == pytest.approx(1.33)
 
 
 @pytest.mark.parametrize("velocity", [(0.3, 0.0), (-0.3, 0.0)])
 def test_reduced_talos_tracks_forward_and_backward(velocity: tuple[float, float]) -> None:
-    mpc = _talos_mpc()
+    mpc = _walk_mpc()
     run = simulate(WalkingMPC(mpc), reference_velocity=_script(velocity), duration=DURATION)
     achieved = _steady_velocity(run.loop.com_path, mpc.sampling_time)
     assert _within(velocity, achieved), achieved
@@ -97,7 +97,7 @@ def test_whole_body_tracks_backward_turning_and_turning_on_the_spot(
     velocity: tuple[float, float],
     turn_rate_deg: float,
 ) -> None:
-    mpc = _talos_mpc()
+    mpc = _walk_mpc()
     case = WalkCase(mpc=mpc, walk=walk_settings(), duration=DURATION)
     rate = math.radians(turn_rate_deg)
     script = Script([Walk(duration=DURATION, velocity=velocity, turn_rate=rate)])
@@ -114,7 +114,7 @@ def test_whole_body_tracks_backward_turning_and_turning_on_the_spot(
 
 
 def test_reduced_talos_side_steps_with_the_feet_forward() -> None:
-    mpc = _talos_mpc()
+    mpc = _walk_mpc()
     run = simulate(WalkingMPC(mpc), reference_velocity=_script((0.0, 0.1)), duration=10.0)
     assert run.loop.com_path[-1][1] - run.loop.com_path[0][1] >= 0.8
 
@@ -125,7 +125,7 @@ def test_reduced_talos_side_steps_with_the_feet_forward() -> None:
     "0.53 m in 10 s (docs/decisions.md)",
 )
 def test_reduced_talos_constant_sideways_reference() -> None:
-    mpc = _talos_mpc()
+    mpc = _walk_mpc()
     run = simulate(WalkingMPC(mpc), reference_velocity=(0.0, 0.1), duration=10.0)
     assert run.loop.com_path[-1][1] - run.loop.com_path[0][1] >= 0.8
 
@@ -133,7 +133,7 @@ def test_reduced_talos_constant_sideways_reference() -> None:
 @pytest.mark.parametrize("left", [0.1, -0.1])
 def test_whole_body_side_steps(walk_runner, left: float) -> None:  # type: ignore[no-untyped-def]
     # To the right the first swing foot (the left one) steps narrow first: 0.85 m, not 1.0.
-    mpc = _talos_mpc()
+    mpc = _walk_mpc()
     case = WalkCase(mpc=mpc, walk=walk_settings(), duration=10.0)
     result = walk_runner.run(case, reference=Script([Walk(duration=10.0, velocity=(0.0, left))]))
     assert not result.extras.fell
@@ -147,7 +147,7 @@ def test_a_scripted_diagonal_keeps_both_components_within_ten_percent(  # type: 
 ) -> None:
     # (0.3, 0.1) with the feet facing forward: before the footstep reference the lateral
     # part was dropped (0.22, -0.01 m/s).
-    mpc = _talos_mpc()
+    mpc = _walk_mpc()
     script = Script([Walk(duration=10.0, velocity=(0.3, 0.1))])
     if plant == "reduced":
         path = simulate(WalkingMPC(mpc), reference_velocity=script, duration=10.0).loop.com_path
@@ -184,7 +184,7 @@ def test_a_negative_footstep_cap_is_refused() -> None:
 def test_the_footstep_reference_asks_no_stride_beyond_its_caps() -> None:
     # Uncapped, 0.6-1.0 m/s forward and 0.5 backward asked strides the CoM box cannot follow
     # and Talos fell (docs/decisions.md): the strides are made of the capped reference.
-    mpc = _talos_mpc()
+    mpc = _walk_mpc()
     assert mpc.footstep_weight > 0.0
     caps = {"forward": mpc.footstep_forward, "backward": mpc.footstep_backward}
     assert caps == {"forward": pytest.approx(0.5), "backward": pytest.approx(0.4)}
@@ -206,7 +206,7 @@ def test_the_footstep_reference_asks_no_stride_beyond_its_caps() -> None:
 
 def test_reduced_talos_diagonal_keeps_both_components() -> None:
     # A constant reference: the feet turn towards the motion (18°) and walk it.
-    mpc = _talos_mpc()
+    mpc = _walk_mpc()
     run = simulate(WalkingMPC(mpc), reference_velocity=(0.3, 0.1), duration=10.0)
     moved = run.loop.com_path[-1] - run.loop.com_path[0]
     assert np.all(np.abs(moved - np.array([3.0, 1.0])) <= 0.1 * np.array([3.0, 1.0]))

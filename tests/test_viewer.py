@@ -23,11 +23,12 @@ import mujoco
 import numpy as np
 import pytest
 from PIL import Image
+from robot_fixtures import TALOS
 
 from steprot.errors import ConfigError
 from steprot.mpc.settings import MPCSettings
 from steprot.plants.wholebody.log import WalkLog
-from steprot.plants.wholebody.profile import talos_robot
+from steprot.plants.wholebody.profile import walk_robot
 from steprot.plants.wholebody.session import WalkCase, WalkRunner, case_from_scenario
 from steprot.scenario import load_scenario
 from steprot.viewer import ViewerUnavailable, require_viewer
@@ -93,7 +94,7 @@ def test_missing_viser_says_how_to_install(
 def test_robot_pose_matches_mujoco(talos_world_model: mujoco.MjModel) -> None:
     from scipy.spatial.transform import Rotation
 
-    from steprot.viewer.robot import QposMap, load_talos_urdf
+    from steprot.viewer.robot import QposMap, load_robot_urdf
 
     model = talos_world_model
     data = mujoco.MjData(model)
@@ -102,8 +103,8 @@ def test_robot_pose_matches_mujoco(talos_world_model: mujoco.MjModel) -> None:
     data.qpos[:3] = [0.4, -0.2, 1.0]
     data.qpos[3:7] = Rotation.from_euler("xyz", [0.1, -0.2, 0.7]).as_quat(scalar_first=True)
     mujoco.mj_forward(model, data)
-    urdf = load_talos_urdf()
-    qmap = QposMap(urdf.actuated_joint_names)
+    urdf = load_robot_urdf(TALOS)
+    qmap = QposMap(urdf.actuated_joint_names, TALOS)
     urdf.update_cfg(qmap.configuration(data.qpos))
     p, wxyz = qmap.base(data.qpos)
     T_world_base = np.eye(4)
@@ -171,7 +172,7 @@ def test_bad_run_files_are_rejected(tmp_path: Path) -> None:
 
 
 def test_scene_geometry_uses_reduced_sizes() -> None:
-    settings = MPCSettings(robot=talos_robot(), dtheta=math.radians(30.0))
+    settings = MPCSettings(robot=walk_robot(), dtheta=math.radians(30.0))
     g = SceneGeometry.from_settings(settings)
     c = math.cos(math.radians(15.0))
     assert g.reduced_foot == pytest.approx(settings.reduced_foot)

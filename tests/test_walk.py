@@ -8,17 +8,18 @@ import math
 import mujoco
 import numpy as np
 import pytest
+from robot_fixtures import TALOS, TALOS_JOINTS, TALOS_UPPER_BODY
 
 from steprot.crowd import crowd_for
 from steprot.errors import ConfigError
 from steprot.geometry.constraints import Side
 from steprot.loop import Observer, Outcome, Script, Turn, Walk
-from steprot.plants.mujoco import talos
+from steprot.plants.mujoco import robot as robot_model
 from steprot.plants.mujoco.world import World
 from steprot.plants.wholebody.checks import Monitor
-from steprot.plants.wholebody.ik import UPPER_BODY_JOINTS, IKSettings, WholeBodyIK
+from steprot.plants.wholebody.ik import IKSettings, WholeBodyIK
 from steprot.plants.wholebody.plant import Frame
-from steprot.plants.wholebody.profile import talos_mpc
+from steprot.plants.wholebody.profile import walk_mpc
 from steprot.plants.wholebody.result import WalkSummary
 from steprot.plants.wholebody.session import WalkCase, WalkRunner, case_from_scenario
 from steprot.plants.wholebody.settings import (
@@ -34,7 +35,7 @@ from steprot.scenario import load_scenario
 
 
 def case(duration: float, speed: float, **changes: object) -> WalkCase:
-    return WalkCase(mpc=talos_mpc(), walk=WalkSettings(), duration=duration, speed=speed, **changes)  # type: ignore[arg-type]
+    return WalkCase(mpc=walk_mpc(), walk=WalkSettings(), duration=duration, speed=speed, **changes)  # type: ignore[arg-type]
 
 
 def assert_clean(result) -> None:  # type: ignore[no-untyped-def]
@@ -83,9 +84,9 @@ def test_the_walk_moves_only_the_legs(walk_runner: WalkRunner) -> None:
     """``upper_body = "locked"`` (the default): torso, head and arm servo targets stay at the
     stand keyframe through settling and walking; ``"free"`` lets the IK move them."""
     model = walk_runner.world(case(1.6, 0.3)).model
-    upper = [talos.JOINT_NAMES.index(n) for n in UPPER_BODY_JOINTS]
-    legs = [talos.JOINT_NAMES.index(n) for n in talos.LEG_JOINT_NAMES]
-    stand = model.key(talos.STAND_KEYFRAME).ctrl
+    upper = [TALOS_JOINTS.index(n) for n in TALOS_UPPER_BODY]
+    legs = [TALOS_JOINTS.index(n) for n in TALOS.leg_joints]
+    stand = model.key(TALOS.names.stand_keyframe).ctrl
     spans = {}
     for mode in ("locked", "free"):
         ctrl: list[np.ndarray] = []
@@ -130,16 +131,16 @@ def test_push_is_reported_as_fall(walk_runner: WalkRunner) -> None:
 
 def test_crossed_feet_are_reported(talos_world: World, stand_state) -> None:  # type: ignore[no-untyped-def]
     """Left sole placed behind and to the right of the right one: a crossing."""
-    ik = WholeBodyIK(settings=IKSettings(velocity_limits=False))
+    ik = WholeBodyIK(TALOS, IKSettings(velocity_limits=False))
     ik.set_state(*stand_state)
     ik.set_posture(stand_state[1])
     T_right = ik.T_world_foot(Side.RIGHT)
     p_right = T_right[:3, 3]
     com = ik.p_world_com()
-    monitor = Monitor(talos_world.model)
+    monitor = Monitor(talos_world.model, None, TALOS)
     data = talos_world.data
-    qpos_idx = talos.joint_qpos_indices(
-        talos_world.model, talos.actuated_joint_names(talos_world.model)
+    qpos_idx = robot_model.joint_qpos_indices(
+        talos_world.model, robot_model.actuated_joint_names(talos_world.model)
     )
     targets = np.linspace(
         [p_right[0], p_right[1] + 0.2], [p_right[0] - 0.05, p_right[1] - 0.03], 300
@@ -295,13 +296,13 @@ def test_walk_case_is_reproducible(walk_runner: WalkRunner) -> None:
 
 
 def test_talos_profile_has_its_step_region_and_lock() -> None:
-    mpc = talos_mpc()
+    mpc = walk_mpc()
     assert mpc.step_lock >= 1
     assert mpc.step_retarget is not None and 0.0 < mpc.step_retarget <= 0.05  # wholebody.toml
     region = mpc.robot.step_region
     assert region is not None and not mpc.robot.step_box  # the derived region, not a box
     assert region.inner_distance == pytest.approx(mpc.robot.separation)
-    assert mpc.robot.foot_length < talos.SOLE.length  # effective sole inside the real one
+    assert mpc.robot.foot_length < TALOS.sole.length  # effective sole inside the real one
     # The walk's feedback is on by default (docs/wholebody.md).
     assert TrackingSettings().dcm_gain > 0.0 and StopSettings().dcm_gain > 0.0
 
@@ -313,10 +314,10 @@ def test_talos_profile_reads_the_robot_profile() -> None:
 
     profile = load_robot_profile("talos")  # the region is a robot (scenario) setting
     assert profile["step_region"] == load_step_region(robot_dir("talos") / "step_region.toml")
-    assert talos_mpc().robot.step_region == profile["step_region"]
+    assert walk_mpc().robot.step_region == profile["step_region"]
     # A scenario on the Talos profile keeps its own robot values in the whole-body walk.
     scenario = scenario_from_mapping({"robot": {"profile": "talos", "step_width": 0.25}})
-    assert talos_mpc(scenario.mpc).robot.step_width == 0.25
+    assert walk_mpc(scenario.mpc).robot.step_width == 0.25
     again = scenario_from_mapping(scenario.to_dict())
     assert again.mpc.robot.step_region == scenario.mpc.robot.step_region
 
@@ -369,11 +370,11 @@ def test_the_last_resort_walks_on_and_the_log_says_when(walk_runner: WalkRunner,
         # The soles' contact: on average they carry the robot's weight, and a loaded sole's
         # CoP lies inside it (the real sole, 0.221 x 0.134 m).
         model = walk_runner.world(walk).model
-        weight = float(model.body_subtreemass[model.body(talos.BASE_BODY).id]) * 9.81
+        weight = float(model.body_subtreemass[model.body(TALOS.names.base_body).id]) * 9.81
         force, cop = a["sole_force"], a["sole_cop"]
         assert force.sum(axis=1).mean() == pytest.approx(weight, rel=0.05)
         loaded = force > 0.0
-        half = np.array([talos.SOLE.length, talos.SOLE.width]) / 2
+        half = np.array([TALOS.sole.length, TALOS.sole.width]) / 2
         assert np.all(np.abs(cop[loaded]) <= half + 1e-3)
         assert np.isnan(cop[~loaded]).all() and loaded.all(axis=1).any()
 
@@ -621,7 +622,7 @@ def test_walk_footprint_overlaps_use_the_landing_definition(walk_runner: WalkRun
     start = (0.0, 0.0, 0.0)  # the right sole, moved to the origin before walking
     poses = [start] + [tuple(s.landed_pose) for s in result.landings]
     count, deepest = landing_overlaps(
-        poses, length=talos.SOLE.length, width=talos.SOLE.width, tolerance=1e-6
+        poses, length=TALOS.sole.length, width=TALOS.sole.width, tolerance=1e-6
     )
     assert (result.extras.footprint_overlaps, result.extras.max_footprint_overlap_m) == (
         count,
@@ -668,7 +669,7 @@ def test_crossing_pedestrian_walk_lands_inside_the_region(walk_runner: WalkRunne
     assert_clean(result)
     assert WalkSummary.of(result).passed and len(result.loop.close_pedestrians) == 0
     assert result.max_abs_yaw > math.radians(5.0)  # it turned to get round
-    region = talos_mpc().robot.step_region
+    region = walk_mpc().robot.step_region
     assert region is not None
     lo, hi = region.yaw_range
     poses = [np.array([0.0, 0.0, 0.0])] + [s.landed_pose for s in result.landings]

@@ -139,14 +139,14 @@ def tracking(
         feasible = bool(log["mpc_feasible"][m])
     share = None
     if "sole_cop" in log:
-        from steprot.plants.mujoco import talos  # the real sole's size; loads MuJoCo
+        from steprot.plants.mujoco.robot import log_sole  # the real sole's size; loads MuJoCo
 
         lifted = log["feet_ref"][:, :, 2] > LIFTED  # (T, 2) the swing sole's target is up
         single = inside & (lifted.sum(axis=1) == 1)
         if single.any():
             stance = np.argmin(lifted[single], axis=1)
             cop = log["sole_cop"][single][np.arange(stance.size), stance]  # (n, 2)
-            half = np.array([talos.SOLE.length, talos.SOLE.width]) / 2
+            half = log_sole(log) / 2
             margin = np.min(half - np.abs(cop), axis=1)  # NaN (unloaded) counts as not
             share = float(np.mean(margin <= edge))
     return Tracking(1e3 * rms, 1e3 * float(gap[inside].max(initial=0.0)), first, feasible, share)

@@ -22,14 +22,18 @@ from typing import Any
 
 from steprot.errors import ConfigError
 from steprot.options import add_parallel_arguments, output_file
+from steprot.resources import DEFAULT_ROBOT as DEFAULT
+from steprot.scenario.flags import robot_argument
 
 log = logging.getLogger(__name__)
+
 
 # The offscreen GL backend is chosen when mujoco is imported: pick one that works headless.
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 WRITE_COMMAND = "steprot envelope --json --write > docs/results/data/envelope_wholebody.json"
-"""How the generated ``robots/talos/envelope.toml`` is regenerated (its header says it)."""
+"""How the generated ``robots/talos/envelope.toml`` is regenerated (its header says it;
+another robot's adds ``--robot NAME`` and writes its own data file)."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -37,13 +41,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--model",
         default="wholebody",
-        help="what walks the cells: wholebody (Talos in MuJoCo) or reduced (default: wholebody)",
+        help="what walks the cells: wholebody (the robot in MuJoCo) or reduced (default: "
+        "wholebody)",
     )
+    robot_argument(parser, default=DEFAULT)
     parser.add_argument(
         "--robot-profile",
-        default="talos",
-        help="reduced-model profile of the MPC: talos, or paper (Table I, --model reduced "
-        "only) (default: talos)",
+        metavar="NAME",
+        help=f"reduced-model profile of the MPC: a robot (the same as --robot NAME), or paper "
+        f"(Table I, --model reduced only) (default: {DEFAULT})",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument(
@@ -54,8 +60,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         nargs="?",
         const="",
         metavar="FILE",
-        help="write the envelope file (default FILE: robots/talos/envelope.toml, which the "
-        "whole-body walk reads; --model reduced needs a FILE)",
+        help="write the envelope file (default FILE: robots/ROBOT/envelope.toml, which the "
+        "robot's whole-body walk reads; --model reduced needs a FILE)",
     )
     parser.add_argument(
         "--cells",
@@ -73,13 +79,13 @@ def _write_path(args: argparse.Namespace) -> Path | None:
     if args.write is None:
         return None
     if args.write == "":
-        if args.model != "wholebody" or args.robot_profile != "talos":
+        if args.model != "wholebody":
             raise ConfigError(
-                "--write without a FILE writes robots/talos/envelope.toml, the whole-body "
-                "walk's: give a FILE for another model or profile",
+                f"--write without a FILE writes robots/{args.robot_profile}/envelope.toml, the "
+                "whole-body walk's: give a FILE for the reduced model",
                 field="write",
             )
-        return profile.ENVELOPE_FILE
+        return profile.envelope_file(args.robot_profile)
     reason = unwritable(args.write)
     if reason is not None:
         raise ConfigError(f"--write {args.write} cannot be written: {reason}", field="write")
@@ -95,16 +101,27 @@ def _check(args: argparse.Namespace) -> None:
             field="model",
             value=args.model,
         )
-    if args.robot_profile not in ("talos", "paper"):
+    from steprot.resources import robot_names
+
+    if args.robot is not None and args.robot_profile not in (None, args.robot):
         raise ConfigError(
-            f"--robot-profile {args.robot_profile!r} is unknown; valid: talos, paper",
+            f"--robot {args.robot} and --robot-profile {args.robot_profile} name different "
+            "robots: give one",
             field="robot_profile",
             value=args.robot_profile,
         )
-    if args.model == "wholebody" and args.robot_profile != "talos":
+    args.robot_profile = args.robot or args.robot_profile or DEFAULT
+    robots = robot_names()
+    if args.robot_profile not in (*robots, "paper"):
         raise ConfigError(
-            f"--robot-profile {args.robot_profile!r} is not walkable by the whole body; "
-            "valid: talos (paper is for --model reduced)",
+            f"--robot {args.robot_profile!r} is unknown; valid: {', '.join(robots)}, paper",
+            field="robot_profile",
+            value=args.robot_profile,
+        )
+    if args.model == "wholebody" and args.robot_profile == "paper":
+        raise ConfigError(
+            "--robot-profile 'paper' is not walkable by the whole body; valid: "
+            f"{', '.join(robots)} (paper is for --model reduced)",
             field="robot_profile",
             value=args.robot_profile,
         )
@@ -161,7 +178,7 @@ def envelope_file_text(data: dict[str, Any]) -> str:
 
 
 def _robot_file(args: argparse.Namespace) -> Path | None:
-    """The robot's envelope file these cells are compared with (whole body, Talos), read now.
+    """The robot's envelope file these cells are compared with (whole body), read now.
 
     Raises:
         ConfigError: The file is missing or malformed (naming it), unless ``--write``
@@ -170,10 +187,11 @@ def _robot_file(args: argparse.Namespace) -> Path | None:
     from steprot.loop.envelope_file import load_envelope
     from steprot.plants.wholebody import profile
 
-    if args.model != "wholebody" or args.robot_profile != "talos" or args.write is not None:
+    if args.model != "wholebody" or args.write is not None:
         return None
-    load_envelope(profile.ENVELOPE_FILE)
-    return profile.ENVELOPE_FILE
+    path = profile.envelope_file(args.robot_profile)
+    load_envelope(path)
+    return path
 
 
 def run(args: argparse.Namespace) -> int:

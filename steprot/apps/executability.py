@@ -1,7 +1,7 @@
-"""``steprot executability``: which rotations Talos executes, per Δθ and case.
+"""``steprot executability``: which rotations a robot (Talos by default) executes, per Δθ and case.
 
 For every Δθ and case (straight, turning at the interval's limit Δθ/2 per step, crowd walks)
-the MPC plans with the Talos profile and the full robot walks it. A row reports the largest
+the MPC plans with the robot's profile and its full body walks it. A row reports the largest
 *planned* yaw change per step (what the reduced model allowed), the largest executed one,
 the landed-step errors, the closest foot-to-foot gap, the hip-yaw margin (the asymmetric
 limit −0.35…1.57 rad) and the tightest leg joint, and whether the walk passed. A planned
@@ -24,8 +24,7 @@ if TYPE_CHECKING:
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from steprot.options import integer, number, output_file  # noqa: E402
-
-HIP_YAW = ("leg_left_1_joint", "leg_right_1_joint")
+from steprot.scenario.flags import robot_argument  # noqa: E402
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -36,12 +35,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default="scenario_a",
         help="scenario giving the crowds and MPC (default: scenario_a)",
     )
+    robot_argument(parser, default="the scenario's [robot] profile, else talos")
     parser.add_argument(
         "--dtheta",
         type=number(low=0.0, unit="deg"),
         nargs="+",
         default=[0.0, 15.0, 30.0],
-        help="Δθ values [deg] (default: 0 15 30; Talos' stepping region is derived for "
+        help="Δθ values [deg] (default: 0 15 30; a robot's stepping region is derived for "
         "relative yaws up to 30°)",
     )
     parser.add_argument(
@@ -61,7 +61,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print the rows as JSON")
 
 
-def _row(label: str, dtheta_deg: float, result: Any) -> dict[str, Any]:
+def _row(label: str, dtheta_deg: float, result: Any, hip_yaws: tuple[str, ...]) -> dict[str, Any]:
     from steprot.plants.wholebody.result import WalkSummary
 
     steps = result.landings
@@ -71,8 +71,8 @@ def _row(label: str, dtheta_deg: float, result: Any) -> dict[str, Any]:
     ]
     x = result.extras
     margins = x.leg_joint_margins
-    hip = min((margins.get(j, math.inf) for j in HIP_YAW), default=math.inf)
-    legs = {k: v for k, v in margins.items() if k not in HIP_YAW}
+    hip = min((margins.get(j, math.inf) for j in hip_yaws), default=math.inf)
+    legs = {k: v for k, v in margins.items() if k not in hip_yaws}
     tight = min(legs, key=lambda k: legs[k]) if legs else ""
     return {
         "dtheta_deg": dtheta_deg,
@@ -100,12 +100,16 @@ def sweep(args: argparse.Namespace) -> list[dict[str, Any]]:
     Every case is built before the first walks, so a Δθ the robot's profile rejects (e.g.
     beyond the yaw range its stepping region was derived for) fails at once.
     """
+    from steprot.plants.mujoco.robot import load_robot
     from steprot.plants.wholebody.session import WalkRunner
 
     scenario = _scenario(args)
     cases = [case for dtheta in args.dtheta for case in _cases(args, scenario, dtheta)]
     runner = WalkRunner()
-    return [_row(label, dtheta, runner.run(case)) for label, dtheta, case in cases]
+    return [
+        _row(label, dtheta, runner.run(case), load_robot(case.robot).hip_yaws)
+        for label, dtheta, case in cases
+    ]
 
 
 def _scenario(args: argparse.Namespace) -> Scenario:
@@ -137,7 +141,9 @@ def _cases(
         scenario, mpc=dataclasses.replace(scenario.mpc, dtheta=math.radians(dtheta))
     )
     base = dataclasses.replace(
-        case_from_scenario(sc, crowd_id=None), speed=args.speed, duration=args.duration
+        case_from_scenario(sc, crowd_id=None, robot=args.robot),
+        speed=args.speed,
+        duration=args.duration,
     )
     cases = [("straight", dtheta, base)]
     if dtheta > 0:  # turn at the interval's limit: Δθ/2 per step, 90° in all

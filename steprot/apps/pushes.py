@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from steprot.options import add_parallel_arguments, number, output_file
+from steprot.scenario.flags import robot_argument
 
 # The offscreen GL backend is chosen when mujoco is imported: pick one that works headless.
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -30,6 +31,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=0.5,
         help="walking speed of the walking cells [m/s] (default: 0.5)",
     )
+    robot_argument(parser, default="talos")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument(
         "--plot", type=output_file, metavar="FILE", help="draw the polar table (PNG)"
@@ -43,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
 
     from steprot.campaign.pushes import measure_all, tasks_for
 
-    tasks = tasks_for(args.speed)
+    tasks = tasks_for(args.speed, robot=args.robot)
     workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
     with tqdm(total=len(tasks), unit="cell", disable=args.quiet, dynamic_ncols=True) as bar:
         cells = measure_all(

@@ -1,4 +1,4 @@
-"""``steprot walk``: Talos walking the MPC in MuJoCo, headless.
+"""``steprot walk``: a humanoid (Talos by default) walking the MPC in MuJoCo, headless.
 
 ``walk`` runs one scenario (default ``scenario_a``) on the full robot and prints a summary
 (``--json``: one JSON object); ``--check`` makes the exit status non-zero when a check fails
@@ -15,11 +15,11 @@ import json
 import math
 import os
 import sys
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal
 
 from steprot.errors import ConfigError
 from steprot.options import add_parallel_arguments, integer, number, output_file
-from steprot.scenario.flags import crowd_model_arguments, with_crowd_model
+from steprot.scenario.flags import crowd_model_arguments, robot_argument, with_crowd_model
 
 if TYPE_CHECKING:
     from steprot.apps.crowds import WalkTask
@@ -126,7 +126,10 @@ def _reference_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _mpc_arguments(parser: argparse.ArgumentParser) -> None:
-    """The MPC's method, Δθ, I and robot profile."""
+    """The robot, and the MPC's method, Δθ, I and robot profile."""
+    robot_argument(
+        parser, default="the scenario's [robot] profile when it is a robot folder, else talos"
+    )
     parser.add_argument("--method", choices=("safe", "sqp"), help="MPC constraints")
     parser.add_argument(
         "--dtheta", type=number(low=0.0, unit="deg"), help="rotation interval Δθ [deg]"
@@ -134,9 +137,29 @@ def _mpc_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--iterations", type=integer(low=1), help="Newton iterations I")
     parser.add_argument(
         "--robot-profile",
-        default="talos",
-        help="reduced-model profile of the MPC (default: talos; 'scenario' keeps the scenario's)",
+        metavar="NAME",
+        help="reduced-model profile of the MPC: the walking robot's (default), a robot name "
+        "(the same as --robot NAME), or 'scenario' to keep the scenario's",
     )
+
+
+def _robot(args: argparse.Namespace) -> tuple[str | None, Literal["walking", "scenario"]]:
+    """The robot of ``--robot`` / ``--robot-profile`` and whose profile the MPC plans with.
+
+    Raises:
+        ConfigError: The two options name different robots.
+    """
+    profile = args.robot_profile
+    if profile == "scenario":
+        return args.robot, "scenario"
+    if profile is not None and args.robot is not None and profile != args.robot:
+        raise ConfigError(
+            f"--robot {args.robot} and --robot-profile {profile} name different robots; the "
+            "MPC plans with the walking robot's profile (or --robot-profile scenario)",
+            field="robot_profile",
+            value=profile,
+        )
+    return (args.robot if profile is None else profile), "walking"
 
 
 def push_option(text: str) -> tuple[float, float, float, float]:
@@ -181,7 +204,8 @@ def _disturbance_arguments(parser: argparse.ArgumentParser) -> None:
         "--payload",
         type=number(unit="kg"),
         metavar="KG",
-        help="mass added to the chest (robots/talos/wholebody.toml [model]) that the MPC and "
+        help="mass added to the robot's payload body (robot.toml [model] payload_body, Talos's "
+        "chest) that the MPC and "
         "IK do not know [kg]",
     )
     parser.add_argument(
@@ -340,12 +364,12 @@ def _cases(args: argparse.Namespace) -> list[WalkTask]:
         except ConfigError as e:
             option = {"dtheta": "--dtheta", "iterations": "--iterations"}.get(e.field or "")
             raise ConfigError(f"{option or '--' + str(e.field)}: {e}", field=e.field) from e
-    profile = None if args.robot_profile == "scenario" else args.robot_profile
+    robot, mpc_robot = _robot(args)
     ids = _crowd_ids(args.crowd, scenario.crowd_count, scenario.name)
     script = None if args.script is None else load_script(args.script)
     cases = []
     for i in ids:
-        case = case_from_scenario(scenario, crowd_id=i, robot_profile=profile)
+        case = case_from_scenario(scenario, crowd_id=i, robot=robot, mpc_robot=mpc_robot)
         changes: dict[str, Any] = {
             "turn": math.radians(args.turn),
             "turn_rate": math.radians(args.turn_rate) / case.mpc.step_duration,

@@ -28,7 +28,12 @@ from steprot.errors import ConfigError
 from steprot.navigation import NAVIGATORS, NavigatorName
 from steprot.options import add_parallel_arguments, integer, output_folder, unwritable
 from steprot.scenario import Scenario, available_scenarios, load_scenario
-from steprot.scenario.flags import crowd_model_arguments, with_crowd_model
+from steprot.scenario.flags import (
+    crowd_model_arguments,
+    robot_argument,
+    with_crowd_model,
+    with_robot,
+)
 
 log = logging.getLogger(__name__)
 
@@ -93,10 +98,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--json", action="store_true", help='print {"runs", "wall_s", "summary": [...]} on stdout'
     )
     crowd_model_arguments(parser)
+    robot_argument(parser, default="the scenario's [robot] profile")
 
 
 def _scenario(args: argparse.Namespace) -> Scenario:
-    scenario = with_crowd_model(args, load_scenario(args.scenario))
+    scenario = with_robot(args, with_crowd_model(args, load_scenario(args.scenario)))
     changes: dict[str, Any] = {}
     if args.crowds is not None:
         changes["crowd_count"] = args.crowds

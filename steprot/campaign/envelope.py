@@ -34,6 +34,7 @@ from steprot.loop import Case, Envelope, Outcome, RunResult, Script, Walk, run
 from steprot.mpc.settings import MPCSettings, RobotParams
 from steprot.plants.reduced import ReducedPlant
 from steprot.plants.wholebody.session import WalkCase, WalkRunner, case_from_scenario
+from steprot.resources import robot_names
 from steprot.scenario import load_robot_profile, load_scenario
 
 MODELS: tuple[str, ...] = ("wholebody", "reduced")
@@ -91,14 +92,14 @@ def tasks_for(
 ) -> list[EnvelopeTask]:
     """The cells of a model and profile, on scenario A's MPC settings without its crowd.
 
-    The reduced model with the Talos profile runs the whole-body walk's MPC (its
+    The reduced model with a robot's profile runs that robot's whole-body walk MPC (its
     ``wholebody.toml`` settings: the reference gain, the footstep reference), so that its
     envelope is the controller's own and the whole body's tells what the body adds.
 
     Args:
         model: ``"wholebody"`` or ``"reduced"``.
-        robot_profile: The MPC's robot profile (``"talos"``; ``"paper"`` for Table I on the
-            reduced model).
+        robot_profile: The robot (a folder of ``robots/``), or ``"paper"`` for Table I on
+            the reduced model.
         grid: The asked cells (default: :func:`default_grid`).
 
     Raises:
@@ -111,11 +112,11 @@ def tasks_for(
     scenario = load_scenario("scenario_a")
     cells = tuple(default_grid() if grid is None else grid)
     if model == "wholebody":
-        base = case_from_scenario(scenario, crowd_id=None, robot_profile=robot_profile)
+        base = case_from_scenario(scenario, crowd_id=None, robot=robot_profile)
         walk = dataclasses.replace(base, navigation={}, duration=DURATION, limited=False)
         return [EnvelopeTask(_asked(a), model, walk=walk) for a in cells]
-    if robot_profile == "talos":  # the whole-body walk's MPC: the same controller, reduced
-        mpc = case_from_scenario(scenario, crowd_id=None, robot_profile="talos").mpc
+    if robot_profile in robot_names():  # the whole-body walk's MPC: the same controller, reduced
+        mpc = case_from_scenario(scenario, crowd_id=None, robot=robot_profile).mpc
     else:
         robot = RobotParams(**load_robot_profile(robot_profile))
         mpc = dataclasses.replace(scenario.mpc, robot=robot)

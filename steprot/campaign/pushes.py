@@ -75,8 +75,10 @@ def single_support(walk: WalkCase, step: int) -> tuple[float, float]:
     return step * period + half, (step + 1) * period - half
 
 
-def tasks_for(speed: float = 0.5) -> list[PushTask]:
+def tasks_for(speed: float = 0.5, *, robot: str | None = None) -> list[PushTask]:
     """The cells: 4 directions × 3 phases walking at ``speed``, and 4 standing directions.
+
+    ``robot`` walks them (default: :data:`~steprot.resources.DEFAULT_ROBOT`).
 
     Raises:
         ConfigError: A speed that is negative or not finite.
@@ -85,7 +87,7 @@ def tasks_for(speed: float = 0.5) -> list[PushTask]:
         raise ConfigError(
             f"--speed {speed!r} is invalid: expected a number >= 0 [m/s]", field="speed"
         )
-    base = case_from_scenario(load_scenario("scenario_a"), crowd_id=None)
+    base = case_from_scenario(load_scenario("scenario_a"), crowd_id=None, robot=robot)
     base = dataclasses.replace(base, navigation={}, disturbances=Disturbances(), script=())
     start, end = single_support(base, PUSH_STEP)
     # Step PUSH_STEP stands on the right foot (even): inward is to the right, -y.

@@ -2,6 +2,9 @@
 
 ``--crowd-model NAME`` sets ``[crowd] model``; ``--robot-invisible`` sets ``[crowd]
 robot_visible = false`` (the pedestrians do not react to the robot, CrowdNav's harder setting).
+``--robot NAME`` names the robot (a folder of ``robots/``, docs/robots.md): the one whose
+whole body walks, and whose profile the MPC plans with; for ``experiment`` it sets
+``[robot] profile``.
 """
 
 from __future__ import annotations
@@ -11,7 +14,34 @@ import dataclasses
 from typing import Any
 
 from steprot.crowd.params import MODELS
+from steprot.mpc.settings import RobotParams
+from steprot.resources import robot_names
 from steprot.scenario.config import Scenario
+from steprot.scenario.loader import load_robot_profile
+
+
+def robot_argument(parser: argparse.ArgumentParser, *, default: str) -> None:
+    """``--robot NAME`` (``default`` says in the help what happens without it)."""
+    parser.add_argument(
+        "--robot",
+        metavar="NAME",
+        help=f"the robot: {', '.join(robot_names())} (default: {default})",
+    )
+
+
+def with_robot(args: argparse.Namespace, scenario: Scenario) -> Scenario:
+    """``scenario`` with ``--robot``'s profile as its ``[robot]`` (a robot or ``paper``).
+
+    The profile replaces the scenario's whole ``[robot]`` table, its overrides included.
+
+    Raises:
+        ConfigError: An unknown profile (the valid ones are listed).
+    """
+    if args.robot is None:
+        return scenario
+    robot = RobotParams(**load_robot_profile(args.robot))
+    mpc = dataclasses.replace(scenario.mpc, robot=robot)
+    return dataclasses.replace(scenario, mpc=mpc, robot_profile=args.robot)
 
 
 def crowd_model_arguments(parser: argparse.ArgumentParser) -> None:

@@ -15,6 +15,7 @@ import numpy as np
 from steprot.geometry.constraints import reduced_sizes
 from steprot.mpc.plan import Plan
 from steprot.mpc.settings import MPCSettings
+from steprot.resources import DEFAULT_ROBOT
 
 
 @dataclass(frozen=True)
@@ -100,6 +101,7 @@ class SceneGeometry:
         fov_radius: ``R`` [m].
         pedestrian_radius: Cylinder radius [m].
         pedestrian_height: Cylinder height [m].
+        robot: The robot folder whose meshes are drawn (``robots/<robot>/``).
     """
 
     foot: tuple[float, float] = (0.25, 0.125)
@@ -110,6 +112,7 @@ class SceneGeometry:
     fov_radius: float = 4.0
     pedestrian_radius: float = 0.25
     pedestrian_height: float = 1.7
+    robot: str = DEFAULT_ROBOT
 
     @classmethod
     def from_settings(
@@ -118,6 +121,7 @@ class SceneGeometry:
         *,
         pedestrian_radius: float = 0.25,
         pedestrian_height: float = 1.7,
+        robot: str = DEFAULT_ROBOT,
     ) -> SceneGeometry:
         """The geometry of an MPC configuration (reduced sizes from its Δθ)."""
         r = settings.robot
@@ -133,6 +137,7 @@ class SceneGeometry:
             fov_radius=settings.fov_radius,
             pedestrian_radius=pedestrian_radius,
             pedestrian_height=pedestrian_height,
+            robot=robot,
         )
 
 

@@ -29,7 +29,6 @@ from steprot.loop import Observer, Tick
 from steprot.loop.segments import GoTo
 from steprot.mpc.diagnosis import total_relaxation
 from steprot.mpc.plan import Plan
-from steprot.plants.mujoco import talos
 from steprot.plants.wholebody.checks import Monitor
 from steprot.plants.wholebody.log import WalkLog
 from steprot.plants.wholebody.plant import Frame
@@ -59,7 +58,10 @@ class _Interrupt(Exception):
 
 def _geometry(case: WalkCase) -> SceneGeometry:
     return SceneGeometry.from_settings(
-        case.mpc, pedestrian_radius=case.pedestrian_radius, pedestrian_height=case.pedestrian_height
+        case.mpc,
+        pedestrian_radius=case.pedestrian_radius,
+        pedestrian_height=case.pedestrian_height,
+        robot=case.robot,
     )
 
 
@@ -166,7 +168,7 @@ class LiveViewer(Observer):
         self._reset_walk_state()
         self.log = WalkLog()
         world = self.runner.world(case)
-        self._base = world.model.body(talos.BASE_BODY).id
+        self._base = world.model.body(world.robot.names.base_body).id
         pushes = case.pushes()  # a push scheduled after a fall is never reached
         self._pushes = (
             np.array([p.at_s for p in pushes]),

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from steprot.plants.mujoco import talos
+from steprot.plants.mujoco.robot import log_sole
 from steprot.viewer.recording import Recording
 
 FAMILIES = (
@@ -225,11 +225,7 @@ def walk_support_side(a: dict[str, np.ndarray]) -> np.ndarray:
 
 
 def _walk_cop_chart(a: dict[str, np.ndarray], t: np.ndarray) -> Chart:
-    sole = (
-        np.asarray(a["sole_size"], float)
-        if "sole_size" in a
-        else np.array([talos.SOLE.length, talos.SOLE.width])
-    )  # logs before sole_size: the sole talos.SOLE describes, the MJCF's box
+    sole = log_sole(a)
     cop = np.asarray(a["sole_cop"], float).reshape(len(t), 2, 2)
     support = cop[np.arange(len(t)), walk_support_side(a)]
     mpc_edge = float(np.min(0.5 * (sole - np.asarray(a["foot_size"], float))))

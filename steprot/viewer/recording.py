@@ -14,6 +14,7 @@ Two formats are read:
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,6 +24,7 @@ import numpy as np
 
 from steprot.errors import ConfigError
 from steprot.geometry.constraints import reduced_sizes
+from steprot.resources import DEFAULT_ROBOT
 from steprot.viewer.frames import (
     FootView,
     RobotPose,
@@ -248,7 +250,7 @@ def _reduced_geometry(a: dict[str, np.ndarray]) -> SceneGeometry:
 
 
 def _walk_geometry(a: dict[str, np.ndarray], path: Path) -> SceneGeometry:
-    """The sizes a walk log carries (the same keys as a reduced run)."""
+    """The sizes a walk log carries (the same keys as a reduced run), and its robot."""
     missing = [k for k in SETTINGS_KEYS if k not in a]
     if missing:
         raise ConfigError(
@@ -257,7 +259,8 @@ def _walk_geometry(a: dict[str, np.ndarray], path: Path) -> SceneGeometry:
             field="run",
             value=str(path),
         )
-    return _reduced_geometry(a)
+    robot = str(a["robot"]) if "robot" in a else DEFAULT_ROBOT  # older logs: Talos's
+    return dataclasses.replace(_reduced_geometry(a), robot=robot)
 
 
 def load_recording(path: str | Path, *, geometry: SceneGeometry | None = None) -> Recording:

@@ -1,7 +1,8 @@
-"""Talos for the browser: the meshed URDF of example-robot-data, posed from MuJoCo's qpos.
+"""A robot for the browser: its meshed URDF of example-robot-data, posed from MuJoCo's qpos.
 
-The MuJoCo model (``robots/talos/talos.xml``) and the URDF share joint names and the base
-link, so a qpos maps to the URDF's configuration by name. The URDF refers to its meshes as
+The robot's MuJoCo model (e.g. ``robots/talos/talos.xml``) and its URDF (``robot.toml``
+``[files] urdf``) share joint names and the base link, so a qpos maps to the URDF's
+configuration by name. The URDF refers to its meshes as
 ``package://example-robot-data/...``; :func:`package_handler` maps them to the installed
 share folder.
 """
@@ -13,15 +14,15 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+import mujoco
 import numpy as np
 
 from steprot.errors import FrameNotFound
-from steprot.plants.mujoco import talos
+from steprot.plants.mujoco.robot import RobotModel, example_robot_data_dir
 
 logger = logging.getLogger(__name__)
 
 PACKAGE_PREFIX = "package://example-robot-data/"
-URDF_NAME = "talos_reduced.urdf"
 
 
 def package_handler(share_dir: Path) -> Callable[[str], str]:
@@ -42,22 +43,21 @@ def package_handler(share_dir: Path) -> Callable[[str], str]:
     return handler
 
 
-def load_talos_urdf() -> Any:
-    """Load Talos' meshed URDF with yourdfpy (visual meshes only, ~0.3 s).
+def load_robot_urdf(robot: RobotModel) -> Any:
+    """Load a robot's meshed URDF with yourdfpy (visual meshes only, ~0.3 s for Talos).
 
     Returns:
         The ``yourdfpy.URDF``.
 
     Raises:
-        SteprotError: example-robot-data is not installed.
+        SteprotError: example-robot-data is not installed, or lacks the URDF.
     """
     import yourdfpy
 
-    talos_dir = talos.example_robot_data_dir()
-    path = talos_dir / "robots" / URDF_NAME
+    path = robot.urdf_path()
     urdf = yourdfpy.URDF.load(
         str(path),
-        filename_handler=package_handler(talos_dir.parents[1]),
+        filename_handler=package_handler(example_robot_data_dir().parent),
         load_meshes=True,
         build_collision_scene_graph=False,
         load_collision_meshes=False,
@@ -67,22 +67,28 @@ def load_talos_urdf() -> Any:
 
 
 class QposMap:
-    """Maps a MuJoCo Talos qpos to a URDF configuration and base pose.
+    """Maps a robot's MuJoCo qpos to its URDF's configuration and base pose.
 
     Args:
         urdf_joint_names: The URDF's actuated joint names, in its order.
+        robot: The robot (its MJCF's joints and their qpos addresses).
 
     Raises:
         FrameNotFound: A URDF joint has no MuJoCo counterpart (the names are listed).
     """
 
-    def __init__(self, urdf_joint_names: Sequence[str]):
-        index = {name: 7 + i for i, name in enumerate(talos.JOINT_NAMES)}
+    def __init__(self, urdf_joint_names: Sequence[str], robot: RobotModel):
+        model = robot.load_model()
+        index = {
+            model.joint(j).name: int(model.jnt_qposadr[j])
+            for j in range(model.njnt)
+            if model.jnt_type[j] != mujoco.mjtJoint.mjJNT_FREE
+        }
         missing = [n for n in urdf_joint_names if n not in index]
         if missing:
             raise FrameNotFound(
-                f"URDF joints {missing} are not Talos MuJoCo joints; known: "
-                f"{', '.join(talos.JOINT_NAMES)}"
+                f"URDF joints {missing} are not {robot.label} MuJoCo joints; known: "
+                f"{', '.join(index)}"
             )
         self.qpos_index = np.array([index[n] for n in urdf_joint_names], dtype=int)
 

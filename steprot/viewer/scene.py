@@ -114,7 +114,8 @@ class WalkScene:
     Args:
         server: A running ``viser.ViserServer``.
         geometry: Fixed sizes.
-        full_robot: Draw Talos' meshes (else the robot is its CoM point).
+        full_robot: Draw the robot's meshes (``geometry.robot``; else the robot is its CoM
+            point).
     """
 
     def __init__(self, server: Any, geometry: SceneGeometry, *, full_robot: bool = True):
@@ -128,10 +129,12 @@ class WalkScene:
         if full_robot:
             from viser.extras import ViserUrdf
 
-            from steprot.viewer.robot import QposMap, load_talos_urdf
+            from steprot.plants.mujoco.robot import load_robot
+            from steprot.viewer.robot import QposMap, load_robot_urdf
 
-            self.urdf = ViserUrdf(server, load_talos_urdf(), root_node_name="/robot")
-            self._qmap = QposMap(self.urdf.get_actuated_joint_names())
+            robot = load_robot(geometry.robot)
+            self.urdf = ViserUrdf(server, load_robot_urdf(robot), root_node_name="/robot")
+            self._qmap = QposMap(self.urdf.get_actuated_joint_names(), robot)
         self._full_robot = full_robot
         self.show_pushes = self.show_estimate = True  # the "Layers" checkboxes
         self.layer_controls: dict[str, Any] = {}
@@ -201,7 +204,7 @@ class WalkScene:
         """A "Layers" folder in the GUI: show or hide the robot, pushes, estimated CoM."""
         gui = self.server.gui
         with gui.add_folder("Layers"):
-            robot = gui.add_checkbox("Robot", True, hint="Talos' meshes")
+            robot = gui.add_checkbox("Robot", True, hint="the robot's meshes")
             pushes = gui.add_checkbox(
                 "Pushes",
                 True,

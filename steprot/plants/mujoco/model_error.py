@@ -19,7 +19,7 @@ import numpy as np
 
 from steprot.config import check, setting
 from steprot.errors import ConfigError
-from steprot.plants.mujoco import talos
+from steprot.plants.mujoco.robot import RobotModel
 from steprot.plants.mujoco.world import FLOOR_GEOM
 
 
@@ -82,8 +82,7 @@ def check_payload(model: mujoco.MjModel, error: ModelError, body: str) -> None:
         )
 
 
-def _robot_bodies(model: mujoco.MjModel) -> np.ndarray:
-    base = model.body(talos.BASE_BODY).id
+def _robot_bodies(model: mujoco.MjModel, base: int) -> np.ndarray:
     ids = [b for b in range(model.nbody) if _is_below(model, b, base)]
     return np.array(ids, dtype=int)
 
@@ -117,13 +116,15 @@ def _add_point_mass(model: mujoco.MjModel, b: int, mass: float, p_body: np.ndarr
 
 
 @contextmanager
-def model_error_applied(model: mujoco.MjModel, error: ModelError, body: str) -> Iterator[float]:
+def model_error_applied(
+    model: mujoco.MjModel, error: ModelError, robot: RobotModel
+) -> Iterator[float]:
     """The model changed by ``error`` while the context lasts, restored on leaving it.
 
     Args:
         model: A compiled world model (changed in place).
         error: The changes.
-        body: The payload body.
+        robot: The robot in it (its base, payload body and soles).
 
     Yields:
         The robot's simulated mass [kg] (``body_subtreemass`` of the base).
@@ -131,7 +132,7 @@ def model_error_applied(model: mujoco.MjModel, error: ModelError, body: str) -> 
     Raises:
         ConfigError: A bad payload body or payload (:func:`check_payload`).
     """
-    base = model.body(talos.BASE_BODY).id
+    base, body = model.body(robot.names.base_body).id, robot.names.payload_body
     if error.nominal:
         yield float(model.body_subtreemass[base])
         return
@@ -142,14 +143,14 @@ def model_error_applied(model: mujoco.MjModel, error: ModelError, body: str) -> 
     }
     scratch = mujoco.MjData(model)
     try:
-        robot = _robot_bodies(model)
-        model.body_mass[robot] *= error.mass_scale
-        model.body_inertia[robot] *= error.mass_scale
+        bodies = _robot_bodies(model, base)
+        model.body_mass[bodies] *= error.mass_scale
+        model.body_inertia[bodies] *= error.mass_scale
         if error.payload_kg != 0.0:
             p = np.asarray(error.payload_offset_m, dtype=float)
             _add_point_mass(model, model.body(body).id, error.payload_kg, p)
         if error.friction is not None:
-            for name in (FLOOR_GEOM, *talos.SOLE_GEOMS.values()):
+            for name in (FLOOR_GEOM, *robot.sole_geoms.values()):
                 model.geom_friction[model.geom(name).id, 0] = error.friction
         mujoco.mj_setConst(model, scratch)
         if not math.isfinite(float(model.body_subtreemass[base])):  # pragma: no cover

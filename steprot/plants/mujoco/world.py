@@ -1,4 +1,4 @@
-"""The MuJoCo world: floor, Talos and K pedestrians as mocap cylinders.
+"""The MuJoCo world: floor, a robot and K pedestrians as mocap cylinders.
 
 Composed in code with ``mujoco.MjSpec`` (a scene file that ``<include>``s the robot would break
 the mesh paths, docs/design.md "Talos in MuJoCo"). The pedestrians are mocap bodies moved
@@ -18,7 +18,8 @@ import numpy as np
 import numpy.typing as npt
 
 from steprot.errors import ConfigError
-from steprot.plants.mujoco import talos
+from steprot.plants.mujoco.robot import RobotModel, load_robot
+from steprot.resources import DEFAULT_ROBOT
 
 logger = logging.getLogger(__name__)
 
@@ -35,15 +36,17 @@ class World:
 
     Attributes:
         model: The compiled model.
-        data: Its data, reset to the ``stand`` keyframe.
+        data: Its data, reset to the robot's stand keyframe.
         mocap_ids: Mocap index of each pedestrian, shape (K,).
         pedestrian_height: Cylinder height [m].
+        robot: The robot in it.
     """
 
     model: mujoco.MjModel
     data: mujoco.MjData
     mocap_ids: np.ndarray
     pedestrian_height: float
+    robot: RobotModel
 
     @property
     def n_pedestrians(self) -> int:
@@ -69,8 +72,8 @@ class World:
         self.data.mocap_pos[self.mocap_ids, 2] = 0.5 * self.pedestrian_height
 
     def reset(self) -> None:
-        """Reset the data to the ``stand`` keyframe, pedestrians parked far away."""
-        mujoco.mj_resetDataKeyframe(self.model, self.data, talos.stand_keyframe(self.model))
+        """Reset the data to the robot's stand keyframe, pedestrians parked far away."""
+        mujoco.mj_resetDataKeyframe(self.model, self.data, self.robot.stand_keyframe(self.model))
         self.set_pedestrian_xy(np.tile(PARKED_XY, (self.n_pedestrians, 1)))
         mujoco.mj_forward(self.model, self.data)
 
@@ -81,14 +84,16 @@ def build_world_spec(
     pedestrian_radius: float = 0.25,
     pedestrian_height: float = 1.7,
     robot_path: Path | None = None,
+    robot: RobotModel | None = None,
 ) -> mujoco.MjSpec:
-    """Compose the world spec: Talos (meshes resolved), a floor, light, K pedestrians.
+    """Compose the world spec: the robot (meshes resolved), a floor, light, K pedestrians.
 
     Args:
         n_pedestrians: Number K of pedestrian cylinders.
         pedestrian_radius: Cylinder radius [m].
         pedestrian_height: Cylinder height [m].
-        robot_path: Talos MJCF variant; defaults to ``robots/talos/talos.xml``.
+        robot_path: MJCF variant of the robot; defaults to its folder's.
+        robot: The robot (default: :data:`~steprot.plants.mujoco.robot.DEFAULT_ROBOT`).
 
     Returns:
         The spec, not compiled; pedestrian bodies are named ``pedestrian_<k>``.
@@ -109,7 +114,8 @@ def build_world_spec(
     ):
         if not value > 0.0:
             raise ConfigError(f"{name} must be > 0 m, got {value}", field=name, value=value)
-    spec = talos.load_spec(robot_path)
+    robot = load_robot(DEFAULT_ROBOT) if robot is None else robot
+    spec = robot.load_spec(robot_path)
     _add_floor_and_lights(spec)
     for k in range(n_pedestrians):
         body = spec.worldbody.add_body(
@@ -182,30 +188,34 @@ def build_world(
     pedestrian_radius: float = 0.25,
     pedestrian_height: float = 1.7,
     robot_path: Path | None = None,
+    robot: RobotModel | None = None,
 ) -> World:
-    """Compile the world of :func:`build_world_spec` and reset it to ``stand``.
+    """Compile the world of :func:`build_world_spec` and reset it to the stand keyframe.
 
     Args:
         n_pedestrians: Number K of pedestrian cylinders.
         pedestrian_radius: Cylinder radius [m].
         pedestrian_height: Cylinder height [m].
-        robot_path: Talos MJCF variant; defaults to ``robots/talos/talos.xml``.
+        robot_path: MJCF variant of the robot; defaults to its folder's.
+        robot: The robot (default: :data:`~steprot.plants.mujoco.robot.DEFAULT_ROBOT`).
 
     Returns:
-        The world, at the ``stand`` keyframe with the pedestrians parked far away.
+        The world, at the stand keyframe with the pedestrians parked far away.
     """
+    robot = load_robot(DEFAULT_ROBOT) if robot is None else robot
     spec = build_world_spec(
         n_pedestrians,
         pedestrian_radius=pedestrian_radius,
         pedestrian_height=pedestrian_height,
         robot_path=robot_path,
+        robot=robot,
     )
     model = spec.compile()
     mocap_ids = np.array(
         [model.body_mocapid[model.body(f"pedestrian_{k}").id] for k in range(n_pedestrians)],
         dtype=int,
     )
-    world = World(model, mujoco.MjData(model), mocap_ids, pedestrian_height)
+    world = World(model, mujoco.MjData(model), mocap_ids, pedestrian_height, robot)
     world.reset()
     logger.debug("world: %d bodies, %d pedestrians", model.nbody, n_pedestrians)
     return world

@@ -24,7 +24,12 @@ import numpy as np
 
 from steprot.geometry.constraints import Side
 from steprot.geometry.footprints import rectangle_gap
-from steprot.plants.mujoco import talos
+from steprot.plants.mujoco.robot import (
+    SIDES,
+    RobotModel,
+    actuated_joint_names,
+    joint_qpos_indices,
+)
 from steprot.plants.mujoco.world import FLOOR_GEOM
 from steprot.plants.wholebody.settings import CheckThresholds
 
@@ -59,29 +64,31 @@ class Monitor:
     """Accumulates the checks of one walk.
 
     Args:
-        model: The world model (floor, Talos, pedestrians).
+        model: The world model (floor, the robot, pedestrians).
         checks: What counts as a crossing, a fall and saturation.
+        robot: The robot in it (its soles, feet, base and legs).
     """
 
-    def __init__(self, model: mujoco.MjModel, checks: CheckThresholds | None = None):
+    def __init__(self, model: mujoco.MjModel, checks: CheckThresholds | None, robot: RobotModel):
         checks = CheckThresholds() if checks is None else checks
         crossing_gap, fall_height = checks.crossing_gap, checks.fall_height
         saturation_margin = checks.saturation_margin
         self.model = model
         self.floor = model.geom(FLOOR_GEOM).id
-        soles = talos.sole_geom_ids(model)
+        soles = robot.sole_geom_ids(model)
         self.soles = np.array([soles[Side.LEFT], soles[Side.RIGHT]])
-        self.sites = [model.site(talos.FOOT_FRAMES[s]).id for s in talos.SIDES]
-        self.base = model.body(talos.BASE_BODY).id
-        names = talos.actuated_joint_names(model)
-        self.joint_names = names
-        self.qpos_idx = talos.joint_qpos_indices(model, names)
+        self.sites = [model.site(robot.foot_frames[s]).id for s in SIDES]
+        self.base = model.body(robot.names.base_body).id
+        names = actuated_joint_names(model)
+        self.joint_names, self.leg_joints = names, robot.leg_joints
+        self.qpos_idx = joint_qpos_indices(model, names)
+        self.sole = robot.sole
         jids = [model.joint(n).id for n in names]
         self.q_lo, self.q_hi = model.jnt_range[jids, 0], model.jnt_range[jids, 1]
         self.f_max = np.abs(model.actuator_forcerange[:, 1])
         self._f_saturated = (1.0 - saturation_margin) * self.f_max
         self.crossing_gap = crossing_gap
-        self._diagonal = float(np.hypot(talos.SOLE.length, talos.SOLE.width)) + crossing_gap
+        self._diagonal = float(np.hypot(robot.sole.length, robot.sole.width)) + crossing_gap
         self.fall_height = fall_height
         self.saturation_margin = saturation_margin
         self.sole_contact = _Edge()
@@ -146,8 +153,8 @@ class Monitor:
             gap = rectangle_gap(
                 (lx, ly, math.atan2(ls, lc)),
                 (rx, ry, math.atan2(rs, rc)),
-                length=talos.SOLE.length,
-                width=talos.SOLE.width,
+                length=self.sole.length,
+                width=self.sole.width,
             )
             self.min_gap = min(self.min_gap, gap)
             overlap = gap < self.crossing_gap
@@ -184,7 +191,7 @@ class Monitor:
         return {
             n: float(m)
             for n, m in zip(self.joint_names, self.min_joint_margin, strict=True)
-            if n in talos.LEG_JOINT_NAMES
+            if n in self.leg_joints
         }
 
     def saturation(self) -> dict[str, float]:

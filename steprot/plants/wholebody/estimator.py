@@ -31,7 +31,13 @@ import numpy as np
 from steprot.config import check, load, setting
 from steprot.errors import ConfigError
 from steprot.geometry.constraints import Side
-from steprot.plants.mujoco import talos
+from steprot.plants.mujoco.robot import (
+    SIDES,
+    RobotModel,
+    actuated_joint_names,
+    joint_dof_indices,
+    joint_qpos_indices,
+)
 from steprot.plants.wholebody.profile import SensorNoise
 
 ESTIMATORS = ("simulator", "kinematic")
@@ -181,7 +187,7 @@ Stance = Callable[[], tuple[Side, np.ndarray]]
 
 
 class KinematicEstimator:
-    """The CoM from what a real Talos senses: its base IMU and its joint encoders.
+    """The CoM from what a real humanoid senses: its base IMU and its joint encoders.
 
     The stance sole is taken flat on the floor at its landed pose. The base orientation is
     the IMU's (``framequat``); the joint angles are the encoders' (the actuated joints'
@@ -192,11 +198,12 @@ class KinematicEstimator:
     stance sole still. The floating base is never read.
 
     Args:
-        model: The simulated robot's model (with the IMU of :data:`talos.IMU_SENSORS`).
+        model: The simulated robot's model (with the IMU of ``robot``).
         base: The base body id.
         stance: The stance foot and its landed pose (:data:`Stance`).
-        noise: Its sensors' noise (``robots/talos/wholebody.toml`` ``[sensors]``).
+        noise: Its sensors' noise (the robot's ``wholebody.toml`` ``[sensors]``).
         key: Entropy of the sensor noise's stream.
+        robot: The robot (its foot sites and IMU sensors).
     """
 
     def __init__(
@@ -206,16 +213,18 @@ class KinematicEstimator:
         stance: Stance,
         noise: SensorNoise | None = None,
         key: Sequence[int] = (0, SENSOR_STREAM),
+        *,
+        robot: RobotModel,
     ):
         self.model, self.base, self.stance = model, base, stance
         self.noise = SensorNoise() if noise is None else noise
         self.rng = np.random.default_rng([int(k) for k in key])
         self.scratch = mujoco.MjData(model)
-        self.sites = {s: model.site(talos.FOOT_FRAMES[s]).id for s in talos.SIDES}
-        names = talos.actuated_joint_names(model)
-        self.qpos_idx = talos.joint_qpos_indices(model, names)
-        self.dof_idx = talos.joint_dof_indices(model, names)
-        sensors = {k: model.sensor(n) for k, n in talos.IMU_SENSORS.items()}
+        self.sites = {s: model.site(robot.foot_frames[s]).id for s in SIDES}
+        names = actuated_joint_names(model)
+        self.qpos_idx = joint_qpos_indices(model, names)
+        self.dof_idx = joint_dof_indices(model, names)
+        sensors = {k: model.sensor(n) for k, n in robot.imu_sensors.items()}
         self.quat = _span(sensors[mujoco.mjtSensor.mjSENS_FRAMEQUAT])
         self.gyro = _span(sensors[mujoco.mjtSensor.mjSENS_GYRO])
 
@@ -270,15 +279,17 @@ def make_estimator(
     stance: Stance,
     noise: SensorNoise | None = None,
     key: Sequence[int] = (0,),
+    *,
+    robot: RobotModel,
 ) -> Estimator:
-    """The estimator ``sensing`` names, for the robot whose base body is ``base``.
+    """The estimator ``sensing`` names, for ``robot``, whose base body is ``base``.
 
     ``key`` is the run's noise entropy (:func:`noise_stream`); the sensors draw from it with
     :data:`SENSOR_STREAM` in place of its last word.
     """
     if sensing.estimator == "kinematic":
         stream = (*tuple(key)[:-1], SENSOR_STREAM)
-        return KinematicEstimator(model, base, stance, noise, stream)
+        return KinematicEstimator(model, base, stance, noise, stream, robot=robot)
     return SimulatorEstimator(base)
 
 

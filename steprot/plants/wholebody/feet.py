@@ -99,7 +99,9 @@ class Feet:
         now = phase * self.mpc_settings.sampling_time - 0.5 * self.settings.tracking.double_support
         current = state.current_swing
         if current is None or current[0] is not nxt.side or now <= 0.0:
-            state.current_swing = swing_to(nxt, state.landed, self.swing_time, self.settings)
+            state.current_swing = swing_to(
+                nxt, state.landed, self.swing_time, self.settings, self.world.robot.sole
+            )
         elif np.abs(current[1].end - end).max() > 1e-12:
             state.current_swing = (nxt.side, current[1].retarget(end, now))
         return state.current_swing

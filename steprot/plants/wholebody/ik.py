@@ -1,9 +1,9 @@
-"""Whole-body inverse kinematics of Talos with Placo.
+"""Whole-body inverse kinematics of a humanoid with Placo.
 
-One :class:`WholeBodyIK` wraps a Placo ``HumanoidRobot`` (loaded from the mesh-free
-``robots/talos/talos_placo.urdf``) and a ``KinematicsSolver`` with:
+One :class:`WholeBodyIK` wraps a Placo ``HumanoidRobot`` (loaded from the robot folder's
+mesh-free URDF, e.g. ``robots/talos/talos_placo.urdf``) and a ``KinematicsSolver`` with:
 
-- hard frame tasks on ``left_foot`` and ``right_foot`` (position and yaw, sole flat),
+- hard frame tasks on the two foot frames (position and yaw, sole flat),
 - a soft CoM task, a soft trunk orientation task (upright, given yaw),
 - a soft posture task towards the stand pose (weight ~1e-5, regularisation),
 - joint position limits and, optionally, joint velocity limits over ``dt``,
@@ -13,7 +13,7 @@ Each :meth:`WholeBodyIK.solve` is one QP step from the current state (call it at
 rate, 100-250 Hz); it returns joint positions in MuJoCo actuator order.
 
 Floating base: Placo (Pinocchio) stores the base as ``q[:7] = (x, y, z, qx, qy, qz, qw)``;
-the MuJoCo free joint is ``(x, y, z, qw, qx, qy, qz)``. Both are the pose of ``base_link``
+the MuJoCo free joint is ``(x, y, z, qw, qx, qy, qz)``. Both are the pose of the base body
 in the world; :meth:`WholeBodyIK.free_joint_qpos` and :meth:`WholeBodyIK.set_free_joint_qpos`
 convert. Joint names are the URDF's on both sides; :class:`JointMap` makes the
 actuator ↔ Placo correspondence explicit.
@@ -36,7 +36,8 @@ import placo
 from steprot.config import check, setting
 from steprot.errors import ConfigError, FrameNotFound, SolverError, SteprotError
 from steprot.geometry.constraints import Side
-from steprot.plants.mujoco import talos
+from steprot.plants.mujoco.robot import RobotModel
+from steprot.plants.mujoco.robot import actuated_joint_names as _actuated
 from steprot.plants.wholebody.swing import pose_matrix
 
 logger = logging.getLogger(__name__)
@@ -53,7 +54,7 @@ class IKSettings:
         joint_limits: Enforce joint position limits.
         velocity_limits: Enforce the URDF joint velocity limits over each step's ``dt``.
         fixed_joints: Joints (Placo names) the solver never moves: they keep the positions
-            last set (:meth:`WholeBodyIK.set_state`), e.g. :data:`UPPER_BODY_JOINTS`.
+            last set (:meth:`WholeBodyIK.set_state`), e.g. :func:`upper_body_joints`.
     """
 
     com_weight: float = setting(1.0, unit="1/m^2", low=0.0)
@@ -67,10 +68,21 @@ class IKSettings:
         check(self)
 
 
-UPPER_BODY_JOINTS: tuple[str, ...] = tuple(
-    n for n in talos.JOINT_NAMES if n not in set(talos.LEG_JOINT_NAMES)
-)
-"""Torso, head, arms and grippers: every actuated joint but the legs'."""
+def upper_body_joints(robot: RobotModel, actuated: Sequence[str]) -> tuple[str, ...]:
+    """Torso, head, arms, hands: every actuated joint but the legs', in actuator order.
+
+    Args:
+        robot: The robot (its leg joints).
+        actuated: The model's actuated joints, in actuator order
+            (:func:`~steprot.plants.mujoco.robot.actuated_joint_names`).
+    """
+    legs = set(robot.leg_joints)
+    return tuple(n for n in actuated if n not in legs)
+
+
+def actuated_joint_names_of(robot: RobotModel) -> tuple[str, ...]:
+    """The joints the robot's MJCF actuates, in actuator order (compiles the MJCF)."""
+    return _actuated(robot.load_model())
 
 
 @dataclass(frozen=True)
@@ -107,7 +119,7 @@ class JointMap:
 
     Args:
         actuated_joint_names: MuJoCo joint driven by each actuator, in actuator order (see
-            :func:`steprot.plants.mujoco.talos.actuated_joint_names`).
+            :func:`steprot.plants.mujoco.robot.actuated_joint_names`).
         placo_joint_names: Joint names of the Placo robot.
         rename: Optional MuJoCo joint name → Placo joint name overrides; by default the
             names are the URDF's on both sides.
@@ -158,17 +170,17 @@ def _rotation_angle(R: np.ndarray) -> float:
     return float(np.arccos(np.clip(0.5 * (np.trace(R) - 1.0), -1.0, 1.0)))
 
 
-def _check_frames(urdf_path: Path) -> None:
+def _check_frames(urdf_path: Path, robot: RobotModel) -> None:
     """Fail early, and clearly, when Placo's HumanoidRobot would miss its frames."""
     try:
         links = {link.get("name") for link in ET.parse(urdf_path).getroot().iter("link")}
     except ET.ParseError as e:
         raise SteprotError(f"cannot parse the URDF {urdf_path}: {e}") from e
-    needed = [*talos.FOOT_FRAMES.values(), talos.TRUNK_FRAME]
+    needed = [*robot.foot_frames.values(), robot.names.trunk_frame]
     if missing := [f for f in needed if f not in links]:
         raise FrameNotFound(
-            f"frames {missing} missing from {urdf_path}; Placo's HumanoidRobot needs "
-            f"{needed}. Rebuild it with scripts/build_talos.py."
+            f"frames {missing} missing from {urdf_path}; the IK needs {needed}. Rebuild it "
+            f"with `python scripts/build_robot.py {robot.name}`."
         )
 
 
@@ -177,36 +189,42 @@ class WholeBodyIK:
 
     The robot starts at Placo's neutral configuration (knees straight), which is also the
     initial posture target: call :meth:`set_state` and :meth:`set_posture` with the MuJoCo
-    ``stand`` keyframe before solving.
+    stand keyframe before solving.
 
     Args:
-        urdf_path: Placo-ready URDF; defaults to ``robots/talos/talos_placo.urdf``.
+        robot: The robot (its Placo URDF, foot and trunk frames).
         settings: Task weights and limits.
-        actuated_joint_names: MuJoCo joint of each actuator, in actuator order.
+        urdf_path: Placo-ready URDF; defaults to the robot folder's.
+        actuated_joint_names: MuJoCo joint of each actuator, in actuator order; default:
+            those of the robot's MJCF.
         rename: MuJoCo → Placo joint name overrides, see :class:`JointMap`.
 
     Raises:
-        SteprotError: The URDF is missing or Placo cannot load it, or it lacks the
-            ``left_foot``/``right_foot``/``trunk`` frames.
+        SteprotError: The URDF is missing or Placo cannot load it, or it lacks the foot or
+            trunk frames.
         FrameNotFound: An actuated joint is not in the Placo robot.
     """
 
     def __init__(
         self,
-        urdf_path: Path | None = None,
+        robot: RobotModel,
         settings: IKSettings | None = None,
         *,
-        actuated_joint_names: Sequence[str] = talos.JOINT_NAMES,
+        urdf_path: Path | None = None,
+        actuated_joint_names: Sequence[str] | None = None,
         rename: Mapping[str, str] | None = None,
     ):
-        urdf_path = talos.PLACO_URDF_PATH if urdf_path is None else Path(urdf_path)
+        urdf_path = robot.placo_urdf_path if urdf_path is None else Path(urdf_path)
         if not urdf_path.is_file():
             raise SteprotError(
                 f"Placo URDF {urdf_path} does not exist; regenerate it with "
-                "`python scripts/build_talos.py`."
+                f"`python scripts/build_robot.py {robot.name}`."
             )
+        if actuated_joint_names is None:
+            actuated_joint_names = actuated_joint_names_of(robot)
         self.settings = IKSettings() if settings is None else settings
-        _check_frames(urdf_path)
+        self.foot_frames, self.trunk_frame = robot.foot_frames, robot.names.trunk_frame
+        _check_frames(urdf_path, robot)
         try:
             self.robot = placo.HumanoidRobot(str(urdf_path))
         except (RuntimeError, ValueError) as e:
@@ -229,13 +247,13 @@ class WholeBodyIK:
         solver.enable_velocity_limits(s.velocity_limits)
         self.robot.update_kinematics()
         self._foot_tasks = {}
-        for side, frame in talos.FOOT_FRAMES.items():
+        for side, frame in self.foot_frames.items():
             task = solver.add_frame_task(frame, self.robot.get_T_world_frame(frame))
             task.configure(frame, "hard", 1.0, 1.0)
             self._foot_tasks[side] = task
         self._com_task = solver.add_com_task(self.robot.com_world())
         self._com_task.configure("com", "soft", s.com_weight)
-        self._trunk_task = solver.add_orientation_task(talos.TRUNK_FRAME, np.eye(3))
+        self._trunk_task = solver.add_orientation_task(self.trunk_frame, np.eye(3))
         self._trunk_task.configure("trunk", "soft", s.trunk_weight)
         self._posture_task = solver.add_joints_task()
         self._posture_task.configure("posture", "soft", s.posture_weight)
@@ -329,10 +347,10 @@ class WholeBodyIK:
         Raises:
             FrameNotFound: ``side`` is not a :class:`~steprot.geometry.constraints.Side`.
         """
-        if side not in talos.FOOT_FRAMES:
-            valid = ", ".join(f"Side.{s.name}" for s in talos.FOOT_FRAMES)
+        if side not in self.foot_frames:
+            valid = ", ".join(f"Side.{s.name}" for s in self.foot_frames)
             raise FrameNotFound(f"no foot side {side!r}; valid: {valid}")
-        return np.array(self.robot.get_T_world_frame(talos.FOOT_FRAMES[side]))
+        return np.array(self.robot.get_T_world_frame(self.foot_frames[side]))
 
     def p_world_com(self) -> np.ndarray:
         """Current centre of mass in the world [m], shape (3,)."""

@@ -60,7 +60,7 @@ name                   shape    content
 ``push_impulse``       (P, 2)   its impulse ``m Δv`` [N·s]
 ``push_force``         (P, 2)   the horizontal force it was applied as, ``m Δv / (n dt)``
                                 over its ``n = round(duration / dt)`` physics steps [N]
-``push_body``          ()       the body pushed (``base_link``)
+``push_body``          ()       the body pushed (the robot's base, e.g. ``base_link``)
 ``mass_kg``            ()       the simulated mass ``m`` the pushes were sized with [kg]
 =====================  =======  ===========================================================
 
@@ -110,7 +110,9 @@ result:
                                      (NaN: not measured, e.g. no goal)
 ==========================  =======  ======================================================
 
-``format`` (a scalar string) is :data:`LOG_FORMAT`. Version 2 added ``format``,
+``robot`` (a scalar string) is the robot folder that walked (``robots/<robot>/``; a log
+without it is Talos's). ``format`` (a scalar string) is :data:`LOG_FORMAT`. Version 2
+added ``format``,
 ``base_force``, the pushes and the sensing settings; a log without ``format`` is version 1
 (any earlier one). Logs written before ``mpc_reference``, ``mpc_desired``, ``sole_size``,
 ``com_velocity``, ``com_estimated`` and ``com_sensed`` existed lack them; readers
@@ -130,10 +132,11 @@ import numpy as np
 from steprot.loop import Observer, Tick
 from steprot.mpc.diagnosis import total_relaxation
 from steprot.mpc.settings import MPCSettings
-from steprot.plants.mujoco import talos
+from steprot.plants.mujoco.robot import SIDES
 from steprot.plants.mujoco.world import FLOOR_GEOM
 from steprot.plants.wholebody.plant import Frame
 from steprot.plants.wholebody.result import WalkResult
+from steprot.resources import DEFAULT_ROBOT
 
 LOG_FORMAT = "steprot-walk/2"
 """The ``format`` of the logs :class:`WalkLog` writes (module docstring)."""
@@ -193,6 +196,7 @@ class WalkLog(Observer):
         self._causes: list[str] = []
         self._settings: dict[str, np.ndarray] = {}
         self._sole_size: np.ndarray | None = None
+        self._robot = (DEFAULT_ROBOT, "")  # its folder name and base body, from the frames
         self._physics_dt: float | None = None  # [s]
         self._mass: float | None = None  # [kg]
         self._estimated = False  # a frame carried an estimate: the controller did not read truth
@@ -220,15 +224,19 @@ class WalkLog(Observer):
             return
         data = frame.data
         if self._ids is None:
-            model = data.model
-            sites = [model.site(talos.FOOT_FRAMES[s]).id for s in talos.SIDES]
-            geoms = talos.sole_geom_ids(model)
-            soles = [geoms[s] for s in talos.SIDES]
-            self._ids = sites, model.body(talos.BASE_BODY).id, soles, model.geom(FLOOR_GEOM).id
+            model, robot = data.model, frame.robot
+            if robot is None:
+                raise ValueError("a walking frame names its robot (Frame.robot)")
+            self._robot = robot.name, robot.names.base_body
+            sites = [model.site(robot.foot_frames[s]).id for s in SIDES]
+            geoms = robot.sole_geom_ids(model)
+            soles = [geoms[s] for s in SIDES]
+            base = model.body(robot.names.base_body).id
+            self._ids = sites, base, soles, model.geom(FLOOR_GEOM).id
             self._sole_size = 2.0 * model.geom_size[soles[0], :2]  # the box's half sizes
             self._physics_dt = float(model.opt.timestep)
             # The mass the pushes are sized with: the simulated one, a payload included.
-            self._mass = float(model.body_subtreemass[model.body(talos.BASE_BODY).id])
+            self._mass = float(model.body_subtreemass[base])
         sites, base, soles, floor = self._ids
         force, cop = self._sole_contacts(data, soles, floor)
         mujoco.mj_subtreeVel(data.model, data)
@@ -241,7 +249,7 @@ class WalkLog(Observer):
             R = data.site_xmat[sid]
             feet.append([*data.site_xpos[sid], np.arctan2(R[3], R[0])])
         ref = []
-        for side in talos.SIDES:
+        for side in SIDES:
             if frame.swing is not None and frame.swing[0] == side:
                 ref.append(_pose4(frame.swing[1]))
             else:
@@ -325,6 +333,7 @@ class WalkLog(Observer):
         out["step_measured"] = np.array([s.landed_pose for s in steps]).reshape(-1, 3)
         out["sensing_truth"] = np.array(not self._estimated)
         out["format"] = np.array(LOG_FORMAT)
+        out["robot"] = np.array(self._robot[0])
         if result is not None:
             out.update(self._disturbances(result.extras.disturbances))
             out.update(_social(result))
@@ -344,7 +353,7 @@ class WalkLog(Observer):
             "push_dv": dv,
             "push_impulse": mass * dv,
             "push_force": mass * dv / (physics_steps * dt)[:, None],
-            "push_body": np.array(talos.BASE_BODY),
+            "push_body": np.array(self._robot[1]),
             "mass_kg": np.array(mass),
         }
         sensing = echo.get("sensing")

@@ -47,7 +47,12 @@ from steprot.loop import Advance, Command, Event, LoopResult, Observer
 from steprot.mpc.model import cop
 from steprot.mpc.plan import Footstep
 from steprot.mpc.settings import MPCSettings
-from steprot.plants.mujoco import talos
+from steprot.plants.mujoco.robot import (
+    SIDES,
+    RobotModel,
+    actuated_joint_names,
+    joint_qpos_indices,
+)
 from steprot.plants.mujoco.world import World
 from steprot.plants.wholebody.checks import Monitor
 from steprot.plants.wholebody.estimator import SensedCom, Sensing, make_estimator
@@ -82,6 +87,7 @@ class Frame:
         com_estimated: (2, 2) the estimate of the CoM after this step's physics (noise
             included, not delayed); ``None`` while settling and when the controller reads
             the simulator's truth.
+        robot: The robot walking (what the model's names mean).
     """
 
     time: float
@@ -92,6 +98,7 @@ class Frame:
     monitor: Monitor | None = None
     com_sensed: np.ndarray | None = None
     com_estimated: np.ndarray | None = None
+    robot: RobotModel | None = None
 
 
 @dataclass(frozen=True)
@@ -150,10 +157,10 @@ class WholeBodyPlant:
         # Pedestrians are visual only (contype 0): moved every IK step only for an observer
         # of frames (a log, a video, a viewer), else once per MPC period.
         self.frames_seen = any(type(o).on_frame is not Observer.on_frame for o in observers)
-        model = world.model
-        self.qpos_idx = talos.joint_qpos_indices(model, talos.actuated_joint_names(model))
-        self.base = model.body(talos.BASE_BODY).id
-        self.sites = {s: model.site(talos.FOOT_FRAMES[s]).id for s in talos.SIDES}
+        model, robot = world.model, world.robot
+        self.qpos_idx = joint_qpos_indices(model, actuated_joint_names(model))
+        self.base = model.body(robot.names.base_body).id
+        self.sites = {s: model.site(robot.foot_frames[s]).id for s in SIDES}
         tr = settings.tracking
         self.dt = 1.0 / tr.ik_rate
         self.n_ik = ik_steps_per_period(mpc_settings.sampling_time, tr.ik_rate)
@@ -200,10 +207,10 @@ class WholeBodyPlant:
         self.state = WalkState(
             landed=landed,
             support=support,
-            monitor=Monitor(self.world.model, self.settings.checks),
+            monitor=Monitor(self.world.model, self.settings.checks, self.world.robot),
             dcm=DcmFeedback(self.dt, self.settings.tracking.dcm_filter),
             p_cop=self.world.data.subtree_com[self.base, :2].copy(),
-            moves={s: [] for s in talos.SIDES},
+            moves={s: [] for s in SIDES},
         )
         return support
 
@@ -273,7 +280,7 @@ class WholeBodyPlant:
         nxt = None if state.stopping else nxt
         if state.stopping and state.stand is None:
             state.stand = stop_on_both_feet(
-                x_start, state.landed, state.support, r.omega, self.settings
+                x_start, state.landed, state.support, r.omega, self.settings, self.world.robot.sole
             )
             state.t_stand = 0.0
             state.stop_started = True
@@ -336,6 +343,7 @@ class WholeBodyPlant:
                     state.monitor,
                     self.sensed.last.copy(),
                     self.sensed.newest,
+                    self.world.robot,
                 )
                 for observer in self.observers:
                     observer.on_frame(frame)
@@ -349,8 +357,9 @@ class WholeBodyPlant:
             self.world.model,
             self.base,
             self._stance,
-            sensor_noise(),
+            sensor_noise(self.world.robot.name),
             self.noise_stream,
+            robot=self.world.robot,
         )
         return SensedCom(self.sensing, estimator, self.dt, self.noise_stream)
 
@@ -362,6 +371,6 @@ class WholeBodyPlant:
         return side, self.state.landed[side]
 
     def _settling_frame(self, time_s: float) -> None:
-        frame = Frame(time_s, self.world.data)
+        frame = Frame(time_s, self.world.data, robot=self.world.robot)
         for observer in self.observers:
             observer.on_frame(frame)

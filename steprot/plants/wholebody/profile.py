@@ -1,12 +1,13 @@
-"""The MPC settings of the whole-body walk: the Talos robot profile and its overrides.
+"""The MPC settings of a robot's whole-body walk: its robot profile and its overrides.
 
-The reduced-model robot comes from ``robots/talos/profile.toml`` through the scenario
+The reduced-model robot comes from ``robots/<robot>/profile.toml`` through the scenario
 loader (:func:`steprot.scenario.load_robot_profile`), so the reduced and whole-body layers
 read the same numbers: the real sole, h, the spacing, the CoM box and the step box. On top
-of it ``robots/talos/wholebody.toml`` gives what only the whole-body walk uses: the
-effective sole (``[robot]``; the reduced model keeps the real one) and the step lock
-(``[mpc]``, an MPCSettings field, which a robot profile cannot hold), and the MuJoCo
-model's bodies the walk names (``[model]``: where a payload goes). The whole-body
+of it ``robots/<robot>/wholebody.toml`` gives what only the whole-body walk uses: the
+effective sole (``[robot]``; the reduced model keeps the real one), MPCSettings fields such
+as the step lock (``[mpc]``, which a robot profile cannot hold), the reference limits
+(``[reference]``) and the sensors' noise (``[sensors]``). ``robots/<robot>/envelope.toml``
+is what the walk was measured to track (``steprot envelope --write``). The whole-body
 settings themselves come from a scenario's ``[walk]`` table
 (:func:`steprot.plants.wholebody.settings.walk_settings`).
 """
@@ -25,25 +26,42 @@ from steprot.errors import ConfigError
 from steprot.loop import Envelope, ReferenceLimits
 from steprot.loop.envelope_file import load_envelope
 from steprot.mpc.settings import MPCSettings, RobotParams
-from steprot.resources import robot_dir
+from steprot.resources import DEFAULT_ROBOT, robot_dir
 from steprot.scenario import load_robot_profile, robot_values
 
-TALOS_PROFILE = "talos"
-WHOLEBODY_FILE = robot_dir(TALOS_PROFILE) / "wholebody.toml"
-"""Whole-body MPC overrides of the Talos profile (``[robot]``, ``[mpc]``), the reference
-limits of the walk (``[reference]``) and the model's named bodies (``[model]``)."""
-ENVELOPE_FILE = robot_dir(TALOS_PROFILE) / "envelope.toml"
-"""What the whole-body Talos tracks, measured and written by ``steprot envelope --write``."""
-_TABLES = ("robot", "mpc", "reference", "model", "sensors")
+WHOLEBODY_NAME = "wholebody.toml"
+"""A robot's whole-body MPC overrides (``[robot]``, ``[mpc]``), the reference limits of
+its walk (``[reference]``) and its sensors' noise (``[sensors]``)."""
+ENVELOPE_NAME = "envelope.toml"
+"""What a robot's whole body tracks, measured and written by ``steprot envelope --write``."""
+_TABLES = ("robot", "mpc", "reference", "sensors")
 _MPC_SKIP = ("robot", "weights")
 """:class:`MPCSettings` fields that ``wholebody.toml``'s ``[mpc]`` and a scenario's
 ``[walk.mpc]`` do not hold (the objective weights stay the scenario's)."""
 
 
-def _tables(path: Path = WHOLEBODY_FILE) -> dict[str, Mapping[str, Any]]:
-    """The tables of ``wholebody.toml`` (raw; a missing one empty)."""
+def wholebody_file(robot: str = DEFAULT_ROBOT) -> Path:
+    """``robots/<robot>/wholebody.toml``."""
+    return robot_dir(robot) / WHOLEBODY_NAME
+
+
+def envelope_file(robot: str = DEFAULT_ROBOT) -> Path:
+    """``robots/<robot>/envelope.toml``."""
+    return robot_dir(robot) / ENVELOPE_NAME
+
+
+def _tables(path: Path) -> dict[str, Mapping[str, Any]]:
+    """The tables of a ``wholebody.toml`` (raw; a missing table empty).
+
+    Raises:
+        ConfigError: The file is missing (a walkable robot folder has one), or holds an
+            unknown table.
+    """
     if not path.is_file():
-        return {name: {} for name in _TABLES}
+        raise ConfigError(
+            f"{path} is missing: a robot the whole body walks has one (docs/robots.md)",
+            field="robot",
+        )
     data = read_toml(path)
     tables = sorted(set(data) - set(_TABLES))
     if tables:
@@ -59,20 +77,6 @@ def _tables(path: Path = WHOLEBODY_FILE) -> dict[str, Mapping[str, Any]]:
                 f"{path}: {name} = {table!r} is invalid: expected a table [{name}]", field=name
             )
     return out
-
-
-@dataclass(frozen=True)
-class ModelBodies:
-    """Bodies of the robot's MuJoCo model that the walk names (``wholebody.toml`` ``[model]``).
-
-    Attributes:
-        payload_body: Where ``[model_error] payload_kg`` is added.
-    """
-
-    payload_body: str = "torso_2_link"
-
-    def __post_init__(self) -> None:
-        check(self)
 
 
 @dataclass(frozen=True)
@@ -106,22 +110,17 @@ class SensorNoise:
 T = TypeVar("T")
 
 
-def sensor_noise(path: Path = WHOLEBODY_FILE) -> SensorNoise:
-    """The ``[sensors]`` table of ``wholebody.toml`` (none: noise-free sensors).
+def sensor_noise(robot: str = DEFAULT_ROBOT, path: Path | None = None) -> SensorNoise:
+    """The ``[sensors]`` table of the robot's ``wholebody.toml`` (none: noise-free sensors).
+
+    Args:
+        robot: The robot folder.
+        path: Another whole-body file to read instead.
 
     Raises:
         ConfigError: An unknown key or a bad value, naming the file.
     """
-    return _table(SensorNoise, "sensors", path)
-
-
-def model_bodies(path: Path = WHOLEBODY_FILE) -> ModelBodies:
-    """The ``[model]`` table of ``wholebody.toml``.
-
-    Raises:
-        ConfigError: An unknown key or a bad value, naming the file.
-    """
-    return _table(ModelBodies, "model", path)
+    return _table(SensorNoise, "sensors", wholebody_file(robot) if path is None else path)
 
 
 def _table(cls: type[T], key: str, path: Path) -> T:
@@ -137,47 +136,55 @@ def _in_file(path: Path, e: ConfigError) -> ConfigError:
     return ConfigError(text, field=e.field, value=e.value)
 
 
-def talos_robot(base: RobotParams | None = None) -> RobotParams:
-    """The reduced-model Talos of the whole-body walk.
+def walk_robot(base: RobotParams | None = None, *, robot: str = DEFAULT_ROBOT) -> RobotParams:
+    """The reduced-model robot of a robot's whole-body walk.
 
     Args:
-        base: A Talos robot loaded from a scenario (``[robot] profile = "talos"`` plus the
-            scenario's own overrides); ``None`` loads ``robots/talos/profile.toml``.
+        base: That robot loaded from a scenario (``[robot] profile = "<robot>"`` plus the
+            scenario's own overrides); ``None`` loads ``robots/<robot>/profile.toml``.
+        robot: The robot folder.
 
     Returns:
-        ``base`` with the ``[robot]`` overrides of ``robots/talos/wholebody.toml``
+        ``base`` with the ``[robot]`` overrides of ``robots/<robot>/wholebody.toml``
         (effective sole).
     """
     if base is None:
-        base = RobotParams(**load_robot_profile(TALOS_PROFILE))
+        base = RobotParams(**load_robot_profile(robot))
+    path = wholebody_file(robot)
     try:
-        values = robot_values(_tables()["robot"], folder=WHOLEBODY_FILE.parent)
+        values = robot_values(_tables(path)["robot"], folder=path.parent)
         return build(RobotParams, values, key="robot", base=base)
     except ConfigError as e:
-        raise _in_file(WHOLEBODY_FILE, e) from e
+        raise _in_file(path, e) from e
 
 
-def talos_mpc(
-    base: MPCSettings | None = None, walk_mpc: Mapping[str, Any] | None = None
+def walk_mpc(
+    base: MPCSettings | None = None,
+    walk_table: Mapping[str, Any] | None = None,
+    *,
+    robot: str = DEFAULT_ROBOT,
 ) -> MPCSettings:
-    """``base`` (default: the paper's settings) for the whole-body walk of Talos.
+    """``base`` (default: the paper's settings) for the whole-body walk of ``robot``.
 
-    The robot is the Talos profile with the whole-body overrides (:func:`talos_robot`). A
-    ``base`` whose robot is already the Talos profile (a scenario with
-    ``[robot] profile = "talos"``) keeps that robot's values, its scenario overrides
+    The MPC's robot is the robot's profile with the whole-body overrides
+    (:func:`walk_robot`). A ``base`` whose robot is already that profile (a scenario with
+    ``[robot] profile = "<robot>"``) keeps that robot's values, its scenario overrides
     included, except the keys of ``wholebody.toml``'s ``[robot]`` (the effective sole),
     which are applied on top; any other robot (e.g. Table I's) is replaced. The ``[mpc]``
     overrides of ``wholebody.toml`` (step lock, retarget limits, fallback) are applied on top
-    too, and last ``walk_mpc``, a scenario's ``[walk.mpc]`` table (:func:`with_walk_mpc`).
+    too, and last ``walk_table``, a scenario's ``[walk.mpc]`` table (:func:`with_walk_mpc`).
     """
     base = base or MPCSettings()
-    robot = talos_robot(base.robot if base.robot.name == TALOS_PROFILE else None)
+    params = walk_robot(base.robot if base.robot.name == robot else None, robot=robot)
+    path = wholebody_file(robot)
     try:
-        table = _tables()["mpc"]
-        mpc = load(MPCSettings, table, key="mpc", base=base, skip=_MPC_SKIP, extra={"robot": robot})
+        table = _tables(path)["mpc"]
+        mpc = load(
+            MPCSettings, table, key="mpc", base=base, skip=_MPC_SKIP, extra={"robot": params}
+        )
     except ConfigError as e:
-        raise _in_file(WHOLEBODY_FILE, e) from e
-    return with_walk_mpc(mpc, walk_mpc)
+        raise _in_file(path, e) from e
+    return with_walk_mpc(mpc, walk_table)
 
 
 def with_walk_mpc(settings: MPCSettings, table: Any) -> MPCSettings:
@@ -195,8 +202,10 @@ def with_walk_mpc(settings: MPCSettings, table: Any) -> MPCSettings:
     return load(MPCSettings, table, key="walk.mpc", base=settings, skip=_MPC_SKIP)
 
 
-def reference_limits(settings: MPCSettings, path: Path = WHOLEBODY_FILE) -> ReferenceLimits:
-    """What the whole-body Talos walks: the ``[reference]`` speeds of ``wholebody.toml``.
+def reference_limits(
+    settings: MPCSettings, path: Path | None = None, *, robot: str = DEFAULT_ROBOT
+) -> ReferenceLimits:
+    """What a robot's whole body walks: the ``[reference]`` speeds of its ``wholebody.toml``.
 
     The direction of the reference turns at most as fast as the feet can, ``Δθ/2`` per step.
     :func:`envelope_limits` is the measured envelope that is to replace these hand-set
@@ -204,11 +213,13 @@ def reference_limits(settings: MPCSettings, path: Path = WHOLEBODY_FILE) -> Refe
 
     Args:
         settings: The walk's MPC settings (Δθ, step duration).
-        path: The whole-body file.
+        path: Another whole-body file to read instead of the robot's.
+        robot: The robot folder.
 
     Raises:
         ConfigError: A missing or bad ``[reference]`` speed.
     """
+    path = wholebody_file(robot) if path is None else path
     try:
         return load(
             ReferenceLimits,
@@ -229,21 +240,25 @@ def _turn_rate(settings: MPCSettings) -> float:
     return max(0.5 * settings.dtheta, math.radians(5.0)) / settings.step_duration
 
 
-def envelope_limits(settings: MPCSettings, path: Path | None = None) -> Envelope:
-    """What the whole-body Talos tracks: the measured envelope of ``envelope.toml``.
+def envelope_limits(
+    settings: MPCSettings, path: Path | None = None, *, robot: str = DEFAULT_ROBOT
+) -> Envelope:
+    """What a robot's whole body tracks: the measured envelope of its ``envelope.toml``.
 
     Its turn rate is at most what the rotation interval lets the feet turn
     (:func:`reference_limits`).
 
     Args:
         settings: The walk's MPC settings (Δθ, step duration).
-        path: The envelope file (default: :data:`ENVELOPE_FILE`).
+        path: Another envelope file to read instead of the robot's (:func:`envelope_file`).
+        robot: The robot folder.
 
     Raises:
         ConfigError: The file is missing or malformed (the message names it).
     """
-    path = ENVELOPE_FILE if path is None else path
-    source = f"robots/{TALOS_PROFILE}/envelope.toml" if path == ENVELOPE_FILE else str(path)
+    default = envelope_file(robot)
+    path = default if path is None else path
+    source = f"robots/{robot}/{ENVELOPE_NAME}" if path == default else str(path)
     envelope = load_envelope(path, source=source)
     turn_rate = min(envelope.turn_rate, _turn_rate(settings))
     return dataclasses.replace(envelope, turn_rate=turn_rate)

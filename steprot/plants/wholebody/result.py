@@ -16,7 +16,6 @@ import numpy as np
 
 from steprot.geometry.footprints import landing_overlaps
 from steprot.loop import LoopResult, Outcome, RunResult
-from steprot.plants.mujoco import talos
 from steprot.plants.reduced import VIOLATION_TOLERANCE
 from steprot.plants.wholebody.checks import Monitor
 from steprot.plants.wholebody.settings import CheckThresholds
@@ -97,7 +96,10 @@ class WholeBodyExtras:
         feet = [] if start is None else [(*start.position, start.yaw)]
         feet += [(*g.landed.position, g.landed.yaw) for g in loop.landings]
         overlaps, deepest = landing_overlaps(
-            feet, length=talos.SOLE.length, width=talos.SOLE.width, tolerance=VIOLATION_TOLERANCE
+            feet,
+            length=monitor.sole.length,
+            width=monitor.sole.width,
+            tolerance=VIOLATION_TOLERANCE,
         )
         joint, margin = monitor.tightest_joint()
         return cls(

@@ -3,8 +3,8 @@
 The runner runs the :class:`~steprot.plants.wholebody.plant.WholeBodyPlant` with the shared
 loop (:func:`steprot.loop.run`); the walk's counters observe it
 (:class:`~steprot.plants.wholebody.counters.WalkCounters`).
-Worlds are cached per pedestrian count and cylinder size (compiling Talos takes ~0.3 s), and
-the Placo robot is reused.
+Worlds are cached per robot, pedestrian count and cylinder size (compiling Talos takes
+~0.3 s), and the Placo robots are reused.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import logging
 from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -26,23 +26,27 @@ from steprot.loop.disturbances import Disturbances, Push, disturbances_from_tabl
 from steprot.loop.segments import DEFAULT_TURN_RATE, Segment
 from steprot.mpc.settings import MPCSettings
 from steprot.navigation import navigator_from_table
-from steprot.plants.mujoco import talos
 from steprot.plants.mujoco.model_error import ModelError, check_payload, model_error_applied
+from steprot.plants.mujoco.robot import (
+    RobotModel,
+    actuated_joint_names,
+    load_robot,
+)
 from steprot.plants.mujoco.world import World, build_world
 from steprot.plants.wholebody.counters import WalkCounters
 from steprot.plants.wholebody.estimator import Sensing, noise_stream, sensing_from_table
-from steprot.plants.wholebody.ik import UPPER_BODY_JOINTS, IKSettings, WholeBodyIK
+from steprot.plants.wholebody.ik import IKSettings, WholeBodyIK, upper_body_joints
 from steprot.plants.wholebody.plant import WholeBodyPlant
 from steprot.plants.wholebody.profile import (
     envelope_limits,
-    model_bodies,
     reference_limits,
-    talos_mpc,
+    walk_mpc,
     with_walk_mpc,
 )
 from steprot.plants.wholebody.result import WalkResult
 from steprot.plants.wholebody.settings import WalkSettings, ik_steps_per_period, walk_settings
 from steprot.plants.wholebody.stepping import BasePushes, Disturbance
+from steprot.resources import DEFAULT_ROBOT, robot_names
 from steprot.scenario import Scenario
 
 logger = logging.getLogger(__name__)
@@ -53,7 +57,8 @@ class WalkCase:
     """Everything one walk depends on.
 
     Attributes:
-        mpc: MPC settings (robot = the Talos profile unless the scenario says otherwise).
+        mpc: MPC settings (their robot: the walking robot's profile, unless asked otherwise,
+            :func:`case_from_scenario`).
         walk: Whole-body settings.
         duration: Walking time [s].
         speed: Norm of the reference velocity [m/s].
@@ -67,8 +72,8 @@ class WalkCase:
         script: Segments of a scripted walk (:mod:`steprot.loop.script`); when given they
             replace ``speed`` and ``turn``, and the walk ends once they have all run (or
             after ``duration``).
-        limited: Keep the reference within the measured envelope
-            (``robots/talos/envelope.toml``,
+        limited: Keep the reference within the robot's limits (``wholebody.toml``
+            ``[reference]``, the envelope of ``envelope.toml`` quoted;
             :func:`~steprot.plants.wholebody.profile.reference_limits`); ``False`` hands it
             to the MPC as asked (``steprot envelope`` measuring beyond the envelope it
             writes).
@@ -83,6 +88,7 @@ class WalkCase:
         noise_stream: Entropy of the sensing noise's stream
             (:func:`~steprot.plants.wholebody.estimator.noise_stream` of the crowd's seed
             and index).
+        robot: The robot folder that walks (``robots/<robot>/``, ``--robot``).
     """
 
     mpc: MPCSettings
@@ -102,6 +108,7 @@ class WalkCase:
     model_error: ModelError = field(default_factory=ModelError)
     sensing: Sensing = field(default_factory=Sensing)
     noise_stream: tuple[int, ...] = (0, 0)
+    robot: str = DEFAULT_ROBOT
 
     def pushes(self) -> tuple[Push, ...]:
         """Every push of the walk, in time order (the random ones drawn for its duration)."""
@@ -142,30 +149,59 @@ class WalkCase:
         return Turning(self.speed, self.turn, self.turn_rate)
 
 
+def walking_robot(scenario: Scenario, robot: str | None = None) -> str:
+    """The robot folder whose whole body walks ``scenario``.
+
+    ``robot`` (``--robot``) when given; else the scenario's ``[robot] profile`` when it names
+    a robot folder; else :data:`~steprot.plants.mujoco.robot.DEFAULT_ROBOT` (a profile such
+    as ``paper``, Table I, is for the reduced model only).
+
+    Raises:
+        ConfigError: ``robot`` names no robot folder (the valid ones are listed).
+    """
+    names = robot_names()
+    if robot is not None:
+        if robot not in names:
+            raise ConfigError(
+                f"--robot {robot!r} is unknown; valid robots: {', '.join(names)}",
+                field="robot",
+                value=robot,
+            )
+        return robot
+    return scenario.robot_profile if scenario.robot_profile in names else DEFAULT_ROBOT
+
+
 def case_from_scenario(
-    scenario: Scenario, *, crowd_id: int | None = 0, robot_profile: str | None = "talos"
+    scenario: Scenario,
+    *,
+    crowd_id: int | None = 0,
+    robot: str | None = None,
+    mpc_robot: Literal["walking", "scenario"] = "walking",
 ) -> WalkCase:
     """The walk of a scenario for one of its stored crowds.
 
     Args:
         scenario: Loaded scenario (its ``[walk]`` table gives the whole-body settings).
         crowd_id: Which stored crowd (``rng([seed, id])``), or ``None`` for no crowd.
-        robot_profile: ``"talos"`` replaces the scenario's robot by the Talos profile
-            (scenario A keeps Table I for the reduced experiments); ``None`` keeps it.
+        robot: The robot that walks (:func:`walking_robot`).
+        mpc_robot: ``"walking"`` plans with the walking robot's profile and whole-body
+            overrides (:func:`~steprot.plants.wholebody.profile.walk_mpc`; scenario A keeps
+            Table I for the reduced experiments); ``"scenario"`` keeps the scenario's robot.
 
     Raises:
-        ConfigError: Bad ``[walk]`` table, crowd id out of range, unknown profile.
+        ConfigError: Bad ``[walk]`` table, crowd id out of range, unknown robot.
     """
+    name = walking_robot(scenario, robot)
     mpc = scenario.mpc
-    if robot_profile == "talos":
-        mpc = talos_mpc(mpc, scenario.walk.get("mpc"))
-    elif robot_profile is None:
+    if mpc_robot == "walking":
+        mpc = walk_mpc(mpc, scenario.walk.get("mpc"), robot=name)
+    elif mpc_robot == "scenario":
         mpc = with_walk_mpc(mpc, scenario.walk.get("mpc"))
     else:
         raise ConfigError(
-            f"robot profile {robot_profile!r} is not walkable; valid: talos",
-            field="robot_profile",
-            value=robot_profile,
+            f"mpc_robot {mpc_robot!r} is invalid; valid: walking, scenario",
+            field="mpc_robot",
+            value=mpc_robot,
         )
     crowd = None
     if crowd_id is not None:
@@ -184,7 +220,7 @@ def case_from_scenario(
     speed = float(np.linalg.norm(scenario.reference_velocity))
     script = scenario.script
     disturbances = disturbances_from_table(scenario.extras.get("disturbances"))
-    model_error = model_error_from_table(scenario.extras.get("model_error"))
+    model_error = model_error_from_table(scenario.extras.get("model_error"), robot=name)
     return WalkCase(
         mpc=mpc,
         walk=walk_settings(scenario.walk),
@@ -200,10 +236,13 @@ def case_from_scenario(
         model_error=model_error,
         sensing=sensing_from_table(scenario.extras.get("sensing")),
         noise_stream=noise_stream(scenario.seed, crowd_id),
+        robot=name,
     )
 
 
-def model_error_from_table(table: Any, *, key: str = "model_error") -> ModelError:
+def model_error_from_table(
+    table: Any, *, key: str = "model_error", robot: str = DEFAULT_ROBOT
+) -> ModelError:
     """A scenario's ``[model_error]`` table (``None``: the nominal robot), checked.
 
     Raises:
@@ -212,7 +251,8 @@ def model_error_from_table(table: Any, *, key: str = "model_error") -> ModelErro
     """
     error = ModelError() if table is None else load(ModelError, table, key=key)
     if error.payload_kg < 0.0:
-        check_payload(talos.load_spec().compile(), error, model_bodies().payload_body)
+        model = load_robot(robot)
+        check_payload(model.load_model(), error, model.names.payload_body)
     return error
 
 
@@ -220,40 +260,46 @@ class WalkRunner:
     """Runs :class:`WalkCase` s, reusing compiled worlds and the Placo robot."""
 
     def __init__(self) -> None:
-        self._worlds: dict[tuple[int, float, float], World] = {}
-        self._iks: dict[str, WholeBodyIK] = {}
+        self._worlds: dict[tuple[str, int, float, float], World] = {}
+        self._iks: dict[tuple[str, str], WholeBodyIK] = {}
         # The envelope notices given (Limited): a batch's walks ask the same reference.
         self.quoted: set[str] = set()
-        self._envelopes: dict[MPCSettings, Envelope] = {}  # envelope.toml, read once
+        self._envelopes: dict[tuple[str, MPCSettings], Envelope] = {}  # envelope.toml, read once
 
-    def _envelope(self, settings: MPCSettings) -> Envelope:
-        """The measured envelope for these settings (its turn rate depends on Δθ), cached."""
-        if settings not in self._envelopes:
-            self._envelopes[settings] = envelope_limits(settings)
-        return self._envelopes[settings]
+    def _envelope(self, case: WalkCase) -> Envelope:
+        """The measured envelope of the case's robot and settings, cached.
+
+        Its turn rate depends on Δθ.
+        """
+        key = (case.robot, case.mpc)
+        if key not in self._envelopes:
+            self._envelopes[key] = envelope_limits(case.mpc, robot=case.robot)
+        return self._envelopes[key]
 
     def world(self, case: WalkCase) -> World:
-        """The (cached) world with as many cylinders as the case's crowd."""
+        """The (cached) world of the case's robot with as many cylinders as its crowd."""
         k = 0 if case.crowd is None else case.crowd.size
-        key = (k, case.pedestrian_radius, case.pedestrian_height)
+        key = (case.robot, k, case.pedestrian_radius, case.pedestrian_height)
         if key not in self._worlds:
             self._worlds[key] = build_world(
                 k,
                 pedestrian_radius=case.pedestrian_radius,
                 pedestrian_height=case.pedestrian_height,
+                robot=load_robot(case.robot),
             )
         return self._worlds[key]
 
     def ik(self, case: WalkCase, world: World) -> WholeBodyIK:
-        """The (cached) whole-body IK for the case's ``upper_body`` setting."""
+        """The (cached) whole-body IK of the case's robot for its ``upper_body`` setting."""
         mode = case.walk.tracking.upper_body
-        if mode not in self._iks:
-            fixed = UPPER_BODY_JOINTS if mode == "locked" else ()
-            self._iks[mode] = WholeBodyIK(
-                settings=IKSettings(fixed_joints=fixed),
-                actuated_joint_names=talos.actuated_joint_names(world.model),
+        robot: RobotModel = world.robot
+        if (robot.name, mode) not in self._iks:
+            actuated = actuated_joint_names(world.model)
+            fixed = upper_body_joints(robot, actuated) if mode == "locked" else ()
+            self._iks[robot.name, mode] = WholeBodyIK(
+                robot, IKSettings(fixed_joints=fixed), actuated_joint_names=actuated
             )
-        return self._iks[mode]
+        return self._iks[robot.name, mode]
 
     def run(
         self,
@@ -286,7 +332,7 @@ class WalkRunner:
             "pushes": [p.to_json(mass) for p in pushes.applied],
             "random_pushes": case.disturbances.to_json()["random_pushes"],
             "mass_kg": round(mass, 4),
-            "model_error": case.model_error.to_json(model_bodies().payload_body),
+            "model_error": case.model_error.to_json(world.robot.names.payload_body),
             "sensing": case.sensing.to_json(),
         }
         return dataclasses.replace(
@@ -298,8 +344,7 @@ class WalkRunner:
         self, case: WalkCase, world: World, disturbance: Disturbance | None
     ) -> Iterator[tuple[BasePushes, float]]:
         """The case's model error applied to the world while the walk lasts, its pushes."""
-        body = model_bodies().payload_body
-        with model_error_applied(world.model, case.model_error, body) as mass:
+        with model_error_applied(world.model, case.model_error, world.robot) as mass:
             yield BasePushes(case.pushes(), mass, then=disturbance), mass
 
     def _run(
@@ -324,7 +369,7 @@ class WalkRunner:
             noise_stream=case.noise_stream,
         )
         asked = case.reference() if reference is None else reference
-        limits = reference_limits(case.mpc) if case.limited else None
+        limits = reference_limits(case.mpc, robot=case.robot) if case.limited else None
         loop_case = Case(
             case.mpc,
             case.duration,
@@ -334,8 +379,8 @@ class WalkRunner:
                 asked,
                 limits,
                 sampling_time=case.mpc.sampling_time,
-                robot="Talos",
-                tracked=self._envelope(case.mpc),
+                robot=world.robot.label,
+                tracked=self._envelope(case),
                 quoted=self.quoted,
             ),
             crowd=case.crowd,

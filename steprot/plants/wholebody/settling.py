@@ -9,7 +9,7 @@ import numpy as np
 
 from steprot.geometry.constraints import Side
 from steprot.mpc.settings import MPCSettings
-from steprot.plants.mujoco import talos
+from steprot.plants.mujoco.robot import SIDES
 from steprot.plants.mujoco.world import World
 from steprot.plants.wholebody.checks import site_pose
 from steprot.plants.wholebody.ik import WholeBodyIK
@@ -56,7 +56,7 @@ def settle(
     mujoco.mj_forward(model, data)
     ik.set_state(data.qpos[:7], data.qpos[qpos_idx])
     ik.set_posture(data.qpos[qpos_idx])
-    feet = {s: site_pose(data, sites[s]) for s in talos.SIDES}
+    feet = {s: site_pose(data, sites[s]) for s in SIDES}
     # From the IK's own CoM: the simulated robot's differs when the model is wrong (a payload
     # unknown to the IK lifts it 2.1 cm with 10 kg), and a first target at the simulated CoM
     # is a jump of the servo targets that saturates the legs and throws the robot up.

@@ -31,7 +31,7 @@ from steprot.geometry.constraints import Side
 from steprot.geometry.footprints import rectangle_corners
 from steprot.mpc.model import integrate
 from steprot.mpc.plan import Footstep
-from steprot.plants.mujoco.talos import SOLE
+from steprot.plants.mujoco.robot import SoleGeometry
 
 if TYPE_CHECKING:
     from steprot.plants.wholebody.settings import WalkSettings
@@ -205,6 +205,7 @@ def stop_on_both_feet(
     support: Footstep,
     omega: float,
     settings: WalkSettings,
+    sole: SoleGeometry,
 ) -> StopTrajectory:
     """Stop on both feet from ``x_start``: capture, then rest over the last foot.
 
@@ -214,12 +215,13 @@ def stop_on_both_feet(
         support: The last support foot.
         omega: Pendulum frequency ``sqrt(g/h)`` [1/s].
         settings: Whole-body settings (the stop's, and the rest offset of the tracking).
+        sole: The robot's sole (the support polygon's feet).
     """
     stop = settings.stop
     polygon = support_polygon(
         [landed[support.side], landed[support.side.other]],
-        length=SOLE.length,
-        width=SOLE.width,
+        length=sole.length,
+        width=sole.width,
         margin=stop.margin,
     )
     xi = x_start[:, 0] + x_start[:, 1] / omega

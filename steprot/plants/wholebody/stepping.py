@@ -18,7 +18,7 @@ import numpy as np
 from steprot.errors import SolverError
 from steprot.geometry.constraints import Side
 from steprot.loop.disturbances import Push
-from steprot.plants.mujoco import talos
+from steprot.plants.mujoco.robot import floating_base
 from steprot.plants.mujoco.world import World
 from steprot.plants.wholebody.checks import Monitor
 from steprot.plants.wholebody.ik import WholeBodyIK
@@ -40,7 +40,7 @@ def base_push(force: tuple[float, float], start: float, length: float) -> Distur
     def disturb(data: mujoco.MjData, t: float) -> None:
         nonlocal model, base
         if data.model is not model:  # looked up once per world, not every physics step
-            model, base = data.model, data.model.body(talos.BASE_BODY).id
+            model, base = data.model, floating_base(data.model)
         data.xfrc_applied[base, :3] = push if start <= t < start + length else 0.0
 
     return disturb
@@ -77,7 +77,7 @@ class BasePushes:
     def __call__(self, data: mujoco.MjData, t: float) -> None:
         """Set the base's applied force for the physics step ending at ``t`` [s]."""
         if data.model is not self._model:  # looked up once per world
-            self._model, self._base = data.model, data.model.body(talos.BASE_BODY).id
+            self._model, self._base = data.model, floating_base(data.model)
         dt = float(data.model.opt.timestep)
         start = t - dt  # the step's start
         force = np.zeros(3)

@@ -24,7 +24,7 @@ from steprot.geometry.constraints import Side
 from steprot.geometry.footprints import rectangle_gap
 from steprot.geometry.rotation import wrap_angle
 from steprot.mpc.plan import Footstep
-from steprot.plants.mujoco.talos import SOLE
+from steprot.plants.mujoco.robot import SoleGeometry
 
 if TYPE_CHECKING:
     from steprot.plants.wholebody.settings import WalkSettings
@@ -352,12 +352,16 @@ Swing = SwingTrajectory | Retargeted
 
 
 def swing_to(
-    nxt: Footstep, landed: dict[Side, np.ndarray], duration: float, settings: WalkSettings
+    nxt: Footstep,
+    landed: dict[Side, np.ndarray],
+    duration: float,
+    settings: WalkSettings,
+    sole: SoleGeometry,
 ) -> tuple[Side, SwingTrajectory]:
     """The swing of the foot that lands on ``nxt``, from its landed pose: ``(side, swing)``.
 
     It bows outwards when the straight path would pass closer than ``swing_clearance`` to
-    the stance sole.
+    the stance sole (the robot's ``sole``).
     """
     tracking = settings.tracking
     end = np.array([*nxt.position, nxt.yaw])
@@ -366,8 +370,8 @@ def swing_to(
         start,
         end,
         landed[nxt.side.other],
-        length=SOLE.length,
-        width=SOLE.width,
+        length=sole.length,
+        width=sole.width,
         clearance=tracking.swing_clearance,
         samples=25,
     )

@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from steprot.mpc.settings import MPCSettings
-from steprot.plants.mujoco import talos
+from steprot.plants.mujoco.robot import SIDES
 from steprot.plants.mujoco.world import World
 from steprot.plants.wholebody.compensation import SwingFeedforward
 from steprot.plants.wholebody.estimator import SensedCom
@@ -168,7 +168,7 @@ class Tracking:
         if gain <= 0.0:
             return offsets
         feet = []
-        for side in talos.SIDES:
+        for side in SIDES:
             moves = list(state.moves[side])
             for move in (state.current_move, state.next_move):
                 if move is not None and move[0] is side:

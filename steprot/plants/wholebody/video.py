@@ -14,14 +14,14 @@ import numpy as np
 
 from steprot.errors import SteprotError
 from steprot.loop import Observer
-from steprot.plants.mujoco import talos
+from steprot.plants.mujoco.robot import floating_base
 from steprot.plants.wholebody.plant import Frame
 
 logger = logging.getLogger(__name__)
 
 
 class VideoRecorder(Observer):
-    """Renders frames at a fixed rate from a camera tracking Talos' base.
+    """Renders frames at a fixed rate from a camera tracking the robot's base.
 
     Args:
         model: World model.
@@ -65,7 +65,7 @@ class VideoRecorder(Observer):
         # point started at the world origin, below the robot's base).
         self.camera = mujoco.MjvCamera()
         self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
-        self.base = model.body(talos.BASE_BODY).id
+        self.base = floating_base(model)
         self.camera.distance, self.camera.elevation, self.camera.azimuth = 4.5, -20.0, 135.0
         self.last: np.ndarray | None = None
 

@@ -21,7 +21,7 @@ The derivation, one concept a module (their public names are re-exported here):
   fitted inside it (:func:`fit_region`).
 """
 
-from steprot.plants.wholebody.reachability.probe import KNEES, ReachCheck, ReachProbe
+from steprot.plants.wholebody.reachability.probe import ReachCheck, ReachProbe
 from steprot.plants.wholebody.reachability.reach import ReachRay, ReachSweep, fit_region
 from steprot.plants.wholebody.reachability.search import sweep
 from steprot.plants.wholebody.reachability.settings import ReachCriteria, SweepSettings
@@ -29,7 +29,6 @@ from steprot.plants.wholebody.reachability.step import check_step, swing_poses
 from steprot.plants.wholebody.reachability.touchdown import touchdown_coms
 
 __all__ = [
-    "KNEES",
     "ReachCheck",
     "ReachCriteria",
     "ReachProbe",

@@ -20,11 +20,9 @@ import numpy.typing as npt
 
 from steprot.errors import SolverError, SteprotError
 from steprot.geometry.constraints import Side
-from steprot.plants.mujoco import talos
+from steprot.plants.mujoco.robot import RobotModel, actuated_joint_names, joint_qpos_indices
 from steprot.plants.wholebody.ik import IKSettings, WholeBodyIK
 from steprot.plants.wholebody.reachability.settings import ReachCriteria
-
-KNEES = ("leg_left_4_joint", "leg_right_4_joint")
 
 
 def _pose(x: float, y: float, yaw: float, z: float = 0.0) -> np.ndarray:
@@ -59,17 +57,19 @@ class ReachProbe:
     """Placo IK checks of the next foot's pose, right stance foot at the origin.
 
     Args:
+        robot: The robot.
         com_height: CoM height above the soles [m].
         criteria: When the IK counts as reaching.
         ik: A whole-body IK to use (its state is overwritten); by default a new one without
             velocity limits (a static reach, not a motion).
 
     Raises:
-        SteprotError: The Talos model files are missing, or the nominal pose is not reached.
+        SteprotError: The robot's model files are missing, or the nominal pose is not reached.
     """
 
     def __init__(
         self,
+        robot: RobotModel,
         com_height: float = 0.80,
         criteria: ReachCriteria | None = None,
         *,
@@ -77,18 +77,20 @@ class ReachProbe:
     ):
         self.com_height = com_height
         self.criteria = criteria or ReachCriteria()
-        model = talos.load_model()
-        names = talos.actuated_joint_names(model)
+        self.trunk_frame, self.leg_joints = robot.names.trunk_frame, robot.leg_joints
+        self.knees = robot.knees
+        model = robot.load_model()
+        names = actuated_joint_names(model)
         self.ik = ik or WholeBodyIK(
-            settings=IKSettings(velocity_limits=False), actuated_joint_names=names
+            robot, IKSettings(velocity_limits=False), actuated_joint_names=names
         )
         names = self.ik.joint_map.mujoco_names
-        self._legs = np.array([names.index(n) for n in talos.LEG_JOINT_NAMES])
-        self._knees = np.array([names.index(n) for n in KNEES])
+        self._legs = np.array([names.index(n) for n in robot.leg_joints])
+        self._knees = np.array([names.index(n) for n in robot.knees])
         lower, upper = self.ik.joint_limits()
         self._lower, self._upper = lower[self._legs], upper[self._legs]
-        key = model.key(talos.STAND_KEYFRAME)
-        qpos = key.qpos[talos.joint_qpos_indices(model, names)]
+        key = model.key(robot.names.stand_keyframe)
+        qpos = key.qpos[joint_qpos_indices(model, names)]
         self.ik.set_state(key.qpos[:7], qpos)
         self.ik.set_posture(qpos)
         # Shift the base so that the right sole centre is at the origin.
@@ -125,14 +127,14 @@ class ReachProbe:
             _pose(0.0, 0.0, 0.0),
             [*com, self.com_height],
         )
-        R_trunk = np.asarray(ik.robot.get_T_world_frame(talos.TRUNK_FRAME))[:3, :3]
+        R_trunk = np.asarray(ik.robot.get_T_world_frame(self.trunk_frame))[:3, :3]
         R_target = _pose(0.0, 0.0, 0.5 * float(foot[2]))[:3, :3]
         cos_trunk = 0.5 * (np.trace(R_target.T @ R_trunk) - 1.0)
         trunk = math.acos(min(1.0, max(-1.0, cos_trunk)))
         q = ik.joint_positions()
         margins = np.minimum(q[self._legs] - self._lower, self._upper - q[self._legs])
         tight = int(np.argmin(margins))
-        joint = talos.LEG_JOINT_NAMES[tight]
+        joint = self.leg_joints[tight]
         knee = int(np.argmin(q[self._knees]))
         if res.max_foot_position > cr.foot_position or res.max_foot_angle > cr.foot_angle:
             limit = "foot residual"
@@ -143,7 +145,7 @@ class ReachProbe:
         elif margins[tight] < cr.joint_margin:
             limit = f"joint {joint}"
         elif q[self._knees][knee] < cr.knee_bend:
-            limit = f"knee {KNEES[knee]} straight"
+            limit = f"knee {self.knees[knee]} straight"
         else:
             limit = ""
         return ReachCheck(
