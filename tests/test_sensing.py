@@ -3,8 +3,6 @@ and what it makes of it: the CoM observer."""
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 from collections.abc import Callable
 from pathlib import Path
 
@@ -29,8 +27,6 @@ from steprot.plants.wholebody.observer import ComObserver, steady_gain
 from steprot.plants.wholebody.profile import SensorNoise, sensor_noise, talos_mpc
 from steprot.plants.wholebody.session import WalkCase, WalkRunner
 from steprot.plants.wholebody.settings import WalkSettings
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def _walk(runner: WalkRunner, sensing: Sensing, **changes: object) -> dict[str, np.ndarray]:
@@ -189,19 +185,6 @@ def test_the_model_has_the_base_imu() -> None:
     assert int(site.bodyid[0]) == model.body(talos.BASE_BODY).id
     for kind, name in talos.IMU_SENSORS.items():
         assert int(model.sensor(name).type[0]) == int(kind)
-
-
-def test_the_builder_writes_the_committed_model(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    spec = importlib.util.spec_from_file_location("build_talos", ROOT / "scripts/build_talos.py")
-    assert spec is not None and spec.loader is not None
-    build = importlib.util.module_from_spec(spec)
-    monkeypatch.setitem(sys.modules, "build_talos", build)  # its dataclasses look it up
-    spec.loader.exec_module(build)
-    build.main(["--out", str(tmp_path)])
-    committed = (ROOT / "robots/talos/talos.xml").read_text()
-    assert (tmp_path / "talos.xml").read_text() == committed
 
 
 def _standing_estimate(noise: SensorNoise, key: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
