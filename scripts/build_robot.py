@@ -279,6 +279,8 @@ class Recipe:
         urdf: The source URDF, relative to ``data_dir``.
         groups: Joint groups, covering every revolute joint once.
         legs: The 12 leg joints, left leg first, each from hip to ankle.
+        knees: The knee joints, left first.
+        hip_yaws: The hip yaw joints, left first.
         sole: How the sole is derived (step 2).
         stand: Where the stand pose comes from (step 8).
         free_joint: Name of the free joint on the base.
@@ -299,6 +301,8 @@ class Recipe:
     urdf: str
     groups: tuple[JointGroup, ...]
     legs: tuple[str, ...]
+    knees: tuple[str, str]
+    hip_yaws: tuple[str, str]
     sole: MeshSole | SphereSole
     stand: SrdfStand | ComputedStand
     free_joint: str
@@ -355,6 +359,8 @@ TALOS = Recipe(
         JointGroup("gripper", ("gripper_left_joint", "gripper_right_joint"), 100.0, 0.1),
     ),
     legs=_talos_joints("leg", 6),
+    knees=("leg_left_4_joint", "leg_right_4_joint"),
+    hip_yaws=("leg_left_1_joint", "leg_right_1_joint"),
     sole=MeshSole(
         sole=Sole(x_min=-0.116, x_max=0.105, half_width=0.067, depth=0.107),
         mesh="v2/ankle_X_collision.stl",
@@ -377,7 +383,7 @@ TALOS = Recipe(
         Frame("camera", "rgbd_link"),
     ),
     copyright="Original copyright: PAL Robotics (see README.md).",
-    loader="steprot.plants.mujoco.talos.load_spec",
+    loader="steprot.plants.mujoco.robot.RobotModel.load_spec",
     write_robot_toml=False,
 )
 
@@ -425,6 +431,8 @@ G1 = Recipe(
         JointGroup("wrists", _g1_joints("wrist_pitch", "wrist_yaw"), 50.0, ARMATURE_4010),
     ),
     legs=_g1_joints(*G1_LEG_JOINTS),
+    knees=("left_knee_joint", "right_knee_joint"),
+    hip_yaws=("left_hip_yaw_joint", "right_hip_yaw_joint"),
     sole=SphereSole(),
     stand=ComputedStand(
         posture={
@@ -451,7 +459,7 @@ G1 = Recipe(
         Frame("camera", "d435_link"),
     ),
     copyright="Original: Unitree Robotics, BSD-3-Clause (see README.md).",
-    loader="steprot from robot.toml [files] meshes",
+    loader="steprot.plants.mujoco.robot.RobotModel.load_spec",
     write_robot_toml=True,
 )
 
@@ -822,7 +830,8 @@ def robot_toml(recipe: Recipe, sole: Sole) -> str:
         f'mjcf = "{recipe.mjcf_name}"\n'
         f'placo_urdf = "{recipe.placo_name}"\n'
         f'meshes = "{recipe.data_dir}/meshes"  # relative to example-robot-data\'s'
-        " share/example-robot-data/robots/\n\n"
+        " share/example-robot-data/robots/\n"
+        f'urdf = "{recipe.data_dir}/{recipe.urdf}"  # the meshed URDF the viewer draws\n\n'
         "[model]\n"
         f'free_joint = "{recipe.free_joint}"\n'
         f'base_body = "{recipe.base_body}"\n'
@@ -842,6 +851,8 @@ def robot_toml(recipe: Recipe, sole: Sole) -> str:
         f"thickness = {sole.thickness!r}\n\n"
         "[joints]\n"
         f"legs = {names(recipe.legs)}  # left leg first, each from hip to ankle\n"
+        f"knees = {names(recipe.knees)}\n"
+        f"hip_yaws = {names(recipe.hip_yaws)}\n"
     )
 
 

@@ -47,6 +47,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--yaw-step-deg", type=float, default=7.5, help="yaws measured [deg]")
     parser.add_argument("--directions", type=int, default=48, help="rays per yaw")
     parser.add_argument(
+        "--origin-y",
+        type=float,
+        default=0.30,
+        help="lateral distance of the rays' origin from the stance foot [m]: inside the "
+        "region at every yaw (default: 0.30, Talos's; G1: 0.24, its hip spacing)",
+    )
+    parser.add_argument(
         "--sweep", type=Path, default=None, help=".npz sweep: loaded if it exists, else saved"
     )
     parser.add_argument(
@@ -69,6 +76,7 @@ def conditions(args: argparse.Namespace) -> SweepSettings:
         separation=robot["foot_separation"],
         yaws=tuple(math.radians(args.yaw_step_deg * k) for k in range(-n, n + 1)),
         directions=args.directions,
+        origin=(0.0, args.origin_y),
     )
 
 

@@ -220,16 +220,40 @@ def reference_limits(
         ConfigError: A missing or bad ``[reference]`` speed.
     """
     path = wholebody_file(robot) if path is None else path
+    table = {k: v for k, v in _tables(path)["reference"].items() if k != "speed"}
     try:
         return load(
             ReferenceLimits,
-            _tables(path)["reference"],
+            table,
             key="reference",
             skip=("turn_rate",),
             extra={"turn_rate": _turn_rate(settings)},
         )
     except ConfigError as e:
         raise _in_file(path, e) from e
+
+
+def reference_speed(robot: str = DEFAULT_ROBOT, path: Path | None = None) -> float | None:
+    """The robot's walking speed, ``[reference] speed`` of its ``wholebody.toml`` [m/s].
+
+    It replaces the speed of a scenario's reference velocity in the robot's whole-body walks
+    (a smaller robot walks scenario A at its own speed); ``None`` (no such key, Talos): the
+    scenario's speed.
+
+    Raises:
+        ConfigError: A speed that is not a number > 0, naming the file.
+    """
+    path = wholebody_file(robot) if path is None else path
+    speed = _tables(path)["reference"].get("speed")
+    if speed is None:
+        return None
+    if isinstance(speed, bool) or not isinstance(speed, int | float) or not speed > 0.0:
+        raise ConfigError(
+            f"{path}: reference.speed = {speed!r} is invalid: expected a number > 0 [m/s]",
+            field="reference.speed",
+            value=speed,
+        )
+    return float(speed)
 
 
 def _turn_rate(settings: MPCSettings) -> float:

@@ -38,8 +38,10 @@ from steprot.plants.wholebody.estimator import Sensing, noise_stream, sensing_fr
 from steprot.plants.wholebody.ik import IKSettings, WholeBodyIK, upper_body_joints
 from steprot.plants.wholebody.plant import WholeBodyPlant
 from steprot.plants.wholebody.profile import (
+    envelope_file,
     envelope_limits,
     reference_limits,
+    reference_speed,
     walk_mpc,
     with_walk_mpc,
 )
@@ -217,7 +219,8 @@ def case_from_scenario(
             period=mpc.sampling_time,
             robot_radius=mpc.robot.body_radius,
         )
-    speed = float(np.linalg.norm(scenario.reference_velocity))
+    speed = reference_speed(name)
+    speed = float(np.linalg.norm(scenario.reference_velocity)) if speed is None else speed
     script = scenario.script
     disturbances = disturbances_from_table(scenario.extras.get("disturbances"))
     model_error = model_error_from_table(scenario.extras.get("model_error"), robot=name)
@@ -264,16 +267,20 @@ class WalkRunner:
         self._iks: dict[tuple[str, str], WholeBodyIK] = {}
         # The envelope notices given (Limited): a batch's walks ask the same reference.
         self.quoted: set[str] = set()
-        self._envelopes: dict[tuple[str, MPCSettings], Envelope] = {}  # envelope.toml, read once
+        self._envelopes: dict[tuple[str, MPCSettings], Envelope | None] = {}  # envelope.toml, read once
 
-    def _envelope(self, case: WalkCase) -> Envelope:
+    def _envelope(self, case: WalkCase) -> Envelope | None:
         """The measured envelope of the case's robot and settings, cached.
 
-        Its turn rate depends on Δθ.
+        Its turn rate depends on Δθ. ``None`` for a robot whose envelope is not measured
+        yet (no ``envelope.toml``): its walks give no envelope notice.
         """
         key = (case.robot, case.mpc)
         if key not in self._envelopes:
-            self._envelopes[key] = envelope_limits(case.mpc, robot=case.robot)
+            if not envelope_file(case.robot).is_file():
+                self._envelopes[key] = None
+            else:
+                self._envelopes[key] = envelope_limits(case.mpc, robot=case.robot)
         return self._envelopes[key]
 
     def world(self, case: WalkCase) -> World:

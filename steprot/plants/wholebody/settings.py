@@ -76,7 +76,7 @@ class TrackingSettings:
         swing_compensation: ``κ`` [s²]: the contact CoP shift per swing-foot acceleration
             that a CoM offset cancels (:mod:`steprot.plants.wholebody.compensation`); 0 disables it.
         upper_body: ``"locked"``: the IK moves only the legs, the torso, head and arms hold
-            the stand pose (:data:`steprot.plants.wholebody.ik.UPPER_BODY_JOINTS`); ``"free"``: the
+            the stand pose (:func:`steprot.plants.wholebody.ik.upper_body_joints`); ``"free"``: the
             IK may move them too, held only by its posture regularisation.
     """
 
@@ -197,7 +197,7 @@ def walk_settings(table: Mapping[str, Any] | None = None) -> WalkSettings:
     The table holds the sub-tables ``tracking``, ``stop`` and ``checks``, each with the
     fields of :class:`TrackingSettings`, :class:`StopSettings` and :class:`CheckThresholds`
     (``step_yaw_tolerance_deg`` in degrees). A ``mpc`` sub-table (MPC settings of the walk
-    only) is allowed and left to :func:`steprot.plants.wholebody.profile.talos_mpc`.
+    only) is allowed and left to :func:`steprot.plants.wholebody.profile.walk_mpc`.
 
     Args:
         table: Raw ``[walk]`` table (``Scenario.walk``); ``None`` or empty for defaults.
