@@ -1,0 +1,93 @@
+"""Every robot folder is a robot the whole body walks: it stands, steps straight and turns.
+
+The folders are found as ``--robot`` finds them (a ``robots/<name>/robot.toml``), so a new
+robot is tested by adding its folder.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from steprot.errors import ConfigError
+from steprot.loop import Outcome, Stand, Turn, Walk
+from steprot.plants.mujoco.robot import load_robot
+from steprot.plants.wholebody.profile import reference_speed, walk_mpc
+from steprot.plants.wholebody.result import WalkSummary
+from steprot.plants.wholebody.session import WalkCase, WalkRunner, case_from_scenario
+from steprot.plants.wholebody.settings import WalkSettings
+from steprot.resources import robot_dir, robot_names
+from steprot.scenario import load_scenario
+
+ROBOTS = robot_names()
+REQUIRED = ("robot.toml", "profile.toml", "wholebody.toml", "step_region.toml", "README.md")
+
+
+def test_the_robot_folders_are_talos_and_g1() -> None:
+    assert set(ROBOTS) >= {"talos", "g1"}
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_a_robot_folder_holds_its_required_files(name: str) -> None:
+    folder = robot_dir(name)
+    robot = load_robot(name)
+    missing = [f for f in REQUIRED if not (folder / f).is_file()]
+    assert not missing, f"robots/{name} lacks {missing}"
+    assert robot.mjcf_path.is_file() and robot.placo_urdf_path.is_file()
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_every_robot_stands_steps_straight_and_turns(name: str) -> None:
+    """Stand 1 s, walk 3 s at the robot's speed, turn 45° on the spot: no fall, no crossing,
+    every landing within 2 cm and 2° of its plan."""
+    speed = reference_speed(name) or 0.3
+    script = (
+        Stand(1.0),
+        Walk(3.2, velocity=(speed, 0.0)),
+        Turn(math.radians(45.0), rate=math.radians(15.0)),
+    )
+    mpc = walk_mpc(robot=name)
+    case = WalkCase(
+        mpc=mpc, walk=WalkSettings(), duration=12.0, script=script, robot=name, navigation={}
+    )
+    result = WalkRunner().run(case)
+    summary = WalkSummary.of(result)
+    assert result.outcome is Outcome.COMPLETED, result.event
+    assert not result.extras.fell and result.extras.foot_crossings == 0
+    assert len(result.landings) >= 6
+    assert summary.max_step_position_error_m <= 0.02
+    assert summary.max_step_yaw_error_deg <= 2.0
+    # It walked forward, then turned the asked 45° (within the tolerance of a turn segment).
+    reports = result.script
+    assert reports[1].final_position[0] > 0.5 * speed * 3.2
+    assert reports[2].reached
+    heading = reports[2].final_heading_deg - reports[1].final_heading_deg
+    assert abs(heading - 45.0) < 5.0
+
+
+def test_an_unknown_robot_is_a_one_line_error_naming_the_valid_ones() -> None:
+    with pytest.raises(ConfigError, match=r"--robot 'nao' is unknown; valid robots: .*talos"):
+        case_from_scenario(load_scenario("scenario_a"), robot="nao")
+
+
+def test_the_walking_robot_comes_from_the_option_then_the_scenario() -> None:
+    scenario = load_scenario("scenario_a")  # [robot] profile = "paper": Talos walks it
+    assert case_from_scenario(scenario, crowd_id=None).robot == "talos"
+    g1 = case_from_scenario(scenario, crowd_id=None, robot="g1")
+    assert g1.robot == "g1" and g1.mpc.robot.name == "g1"
+    assert g1.speed == pytest.approx(reference_speed("g1"))
+    assert g1.mpc.safety_distance == scenario.mpc.safety_distance  # the same D
+    square = load_scenario("square_walk")  # [robot] profile = "talos"
+    assert case_from_scenario(square, crowd_id=None).robot == "talos"
+
+
+def test_g1_is_a_different_robot_in_every_layer() -> None:
+    talos, g1 = load_robot("talos"), load_robot("g1")
+    assert g1.sole.length < talos.sole.length and g1.names.base_body != talos.names.base_body
+    mass = [float(r.load_model().body_subtreemass[1]) for r in (talos, g1)]
+    assert mass[1] == pytest.approx(33.34, abs=0.05) and mass[0] > 2 * mass[1]
+    h = [walk_mpc(robot=r).robot.com_height for r in ("talos", "g1")]
+    assert h[1] < h[0]
+    assert np.isfinite(h).all()
