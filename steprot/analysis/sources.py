@@ -255,3 +255,57 @@ def load_social(data: Path) -> tuple[list[SocialBatch], dict[str, float]]:
         scene, variant, seed = match.group(1), match.group(2), int(match.group(3))
         batches.append(SocialBatch(scene, variant, seed, runs))
     return batches, alone
+
+
+SCRIPTS = ("square_walk", "side_step")
+"""The scripted scenes a robot's results page reports (``SCENE.json`` in its folder)."""
+
+
+@dataclass(frozen=True)
+class RobotResults:
+    """The saved outputs of one robot other than the crowd pages' (``robots/NAME/``).
+
+    Attributes:
+        name: The robot folder (``--robot``).
+        walks: Its ``walk_S.json`` crowd batches (scenario A), by seed.
+        scripts: Each scripted scene's ``steprot walk SCENE --robot NAME --json`` run.
+        executability: The rows of ``steprot executability --robot NAME --json``.
+    """
+
+    name: str
+    walks: list[WalkBatch]
+    scripts: dict[str, dict[str, Any]]
+    executability: list[dict[str, Any]]
+
+
+def load_robots(data: Path) -> list[RobotResults]:
+    """Every robot folder of ``data/robots/`` (walk batches, scripted walks, executability).
+
+    Raises:
+        InputError: A missing or malformed file (the message names it).
+    """
+    results = []
+    for folder in sorted(p for p in (data / "robots").glob("*") if p.is_dir()):
+        scripts = {}
+        for scene in SCRIPTS:
+            path = folder / f"{scene}.json"
+            if path.is_file():
+                run = read_json(path)
+                missing = [k for k in ("script", "passed", "fell") if k not in run]
+                if not isinstance(run, dict) or missing:
+                    raise InputError(
+                        f"{path}: not a `steprot walk {scene} --robot NAME --json` output",
+                        path=path,
+                    )
+                scripts[scene] = run
+        rows: list[dict[str, Any]] = []
+        path = folder / "executability.json"
+        if path.is_file():
+            value = read_json(path)
+            if not isinstance(value, list):
+                raise InputError(
+                    f"{path}: expected the rows of `steprot executability --json`", path=path
+                )
+            rows = value
+        results.append(RobotResults(folder.name, load_walks(folder), scripts, rows))
+    return results

@@ -19,6 +19,7 @@ from typing import Any
 from steprot.analysis.pool import crowd_summary as crowd_summary
 from steprot.plants.wholebody.result import WalkSummary
 from steprot.plants.wholebody.session import WalkCase, WalkRunner
+from steprot.resources import DEFAULT_ROBOT
 
 
 @dataclass(frozen=True)
@@ -73,6 +74,13 @@ def walk_all(
     return run_in_order(walk_task, tasks, workers=workers, scheduler=scheduler, on_result=on_result)
 
 
+def _label(summary: dict[str, Any]) -> str:
+    """How the walk's robot is named (its ``robot.toml`` label)."""
+    from steprot.plants.mujoco.robot import load_robot
+
+    return load_robot(str(summary.get("robot", DEFAULT_ROBOT))).label
+
+
 def describe_walk(summary: dict[str, Any], *, safety_distance: float) -> str:
     """A walk's summary in words (what ``steprot walk`` prints first)."""
     s = summary
@@ -81,7 +89,7 @@ def describe_walk(summary: dict[str, Any], *, safety_distance: float) -> str:
     relaxed, blind = int(s["relaxed_plans"]), int(s["plans_without_pedestrians"])
     worst = float(s["max_relaxation_m"])
     lines = [
-        f"Talos walked {s['duration']:.1f} s ({s['case']}): {s['steps']} steps, "
+        f"{_label(s)} walked {s['duration']:.1f} s ({s['case']}): {s['steps']} steps, "
         f"{s['distance_m']:.2f} m from the start ({s['path_length_m']:.2f} m of path); its "
         f"feet turned up to {s['max_abs_yaw_deg']:.0f}° from the start heading.",
         f"It stopped on both feet {s['stops']} time{'s' * (s['stops'] != 1)} "

@@ -32,6 +32,7 @@ from steprot.analysis.pages import (
     paper_page,
     pushes_page,
     readme_block,
+    robots_page,
     social_page,
     walks_page,
 )
@@ -39,6 +40,7 @@ from steprot.analysis.sources import (
     load_campaign,
     load_envelopes,
     load_pushes,
+    load_robots,
     load_social,
     load_walks,
     read_bench,
@@ -87,6 +89,9 @@ def generate(data: Path, out: Path, readme: Path | None) -> dict[Path, str]:
     pushes = load_pushes(data)
     if pushes:
         pages[out / "pushes.md"] = lambda: pushes_page(pushes)
+    robots = load_robots(data)
+    if robots:
+        pages[out / "robots.md"] = lambda: robots_page(robots)
     social, alone = load_social(data)
     if social:
         pages[out / "crowds.md"] = lambda: social_page(social, alone)

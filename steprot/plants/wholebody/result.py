@@ -19,6 +19,7 @@ from steprot.loop import LoopResult, Outcome, RunResult
 from steprot.plants.reduced import VIOLATION_TOLERANCE
 from steprot.plants.wholebody.checks import Monitor
 from steprot.plants.wholebody.settings import CheckThresholds
+from steprot.resources import DEFAULT_ROBOT
 
 
 @dataclass(frozen=True)
@@ -69,6 +70,7 @@ class WholeBodyExtras:
         disturbances: What the walk ran with: the pushes applied (times, Δv, impulse), the
             random pushes' settings, the simulated mass and the model error (JSON-ready;
             ``steprot walk --json``'s ``disturbances``).
+        robot: The robot folder that walked (``--robot``).
     """
 
     fell: bool
@@ -88,6 +90,7 @@ class WholeBodyExtras:
     counts: WalkCounts = field(default_factory=WalkCounts)
     settle_s: float = 0.0
     disturbances: dict[str, Any] = field(default_factory=dict)
+    robot: str = DEFAULT_ROBOT
 
     @classmethod
     def of(cls, loop: LoopResult, monitor: Monitor, checks: CheckThresholds) -> WholeBodyExtras:
@@ -240,6 +243,7 @@ class WalkSummary:
     crowd_cpu_share: float = 0.0
     script: tuple[dict[str, Any], ...] = ()
     disturbances: dict[str, Any] = field(default_factory=dict)
+    robot: str = DEFAULT_ROBOT
 
     @classmethod
     def of(cls, result: WalkResult) -> WalkSummary:
@@ -318,6 +322,7 @@ class WalkSummary:
             crowd_cpu_share=social.crowd_cpu_s / result.cpu_time if result.cpu_time else 0.0,
             script=tuple(segment.to_json() for segment in result.script),
             disturbances=dict(x.disturbances),
+            robot=x.robot,
         )
 
     def to_json(self) -> dict[str, Any]:

@@ -267,7 +267,8 @@ class WalkRunner:
         self._iks: dict[tuple[str, str], WholeBodyIK] = {}
         # The envelope notices given (Limited): a batch's walks ask the same reference.
         self.quoted: set[str] = set()
-        self._envelopes: dict[tuple[str, MPCSettings], Envelope | None] = {}  # envelope.toml, read once
+        # envelope.toml, read once per robot and settings
+        self._envelopes: dict[tuple[str, MPCSettings], Envelope | None] = {}
 
     def _envelope(self, case: WalkCase) -> Envelope | None:
         """The measured envelope of the case's robot and settings, cached.
@@ -342,9 +343,8 @@ class WalkRunner:
             "model_error": case.model_error.to_json(world.robot.names.payload_body),
             "sensing": case.sensing.to_json(),
         }
-        return dataclasses.replace(
-            result, extras=dataclasses.replace(result.extras, disturbances=echo)
-        )
+        extras = dataclasses.replace(result.extras, disturbances=echo, robot=case.robot)
+        return dataclasses.replace(result, extras=extras)
 
     @contextmanager
     def _disturbed(
