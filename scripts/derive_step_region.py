@@ -47,11 +47,18 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--yaw-step-deg", type=float, default=7.5, help="yaws measured [deg]")
     parser.add_argument("--directions", type=int, default=48, help="rays per yaw")
     parser.add_argument(
+        "--swing-time",
+        type=float,
+        default=0.7,
+        help="single support of a step [s]: the walk's step minus its 0.1 s double support "
+        "(default: 0.7, the 0.8 s steps of Talos)",
+    )
+    parser.add_argument(
         "--origin-y",
         type=float,
         default=0.30,
         help="lateral distance of the rays' origin from the stance foot [m]: inside the "
-        "region at every yaw (default: 0.30, Talos's; G1: 0.24, its hip spacing)",
+        "region at every yaw (default: 0.30, Talos's; G1: 0.20)",
     )
     parser.add_argument(
         "--sweep", type=Path, default=None, help=".npz sweep: loaded if it exists, else saved"
@@ -77,6 +84,7 @@ def conditions(args: argparse.Namespace) -> SweepSettings:
         yaws=tuple(math.radians(args.yaw_step_deg * k) for k in range(-n, n + 1)),
         directions=args.directions,
         origin=(0.0, args.origin_y),
+        swing_time=args.swing_time,
     )
 
 
@@ -142,15 +150,16 @@ def plot(sw: ReachSweep, region: StepRegion, path: Path, name: str) -> None:
     v = region.vertices
     ax.fill(*v.T, color="tab:green", alpha=0.25, label="step region (margin inside the reach)")
     ax.plot(*np.vstack([v, v[:1]]).T, "g-", lw=2)
-    box = np.array(
-        [
-            [-robot["step_backward"], robot["foot_separation"]],
-            [robot["step_forward"], robot["foot_separation"]],
-            [robot["step_forward"], robot["step_width"]],
-            [-robot["step_backward"], robot["step_width"]],
-        ]
-    )
-    ax.plot(*np.vstack([box, box[:1]]).T, "m--", lw=1.5, label="step box (profile.toml)")
+    if all(k in robot for k in ("step_forward", "step_backward", "step_width")):
+        box = np.array(
+            [
+                [-robot["step_backward"], robot["foot_separation"]],
+                [robot["step_forward"], robot["foot_separation"]],
+                [robot["step_forward"], robot["step_width"]],
+                [-robot["step_backward"], robot["step_width"]],
+            ]
+        )
+        ax.plot(*np.vstack([box, box[:1]]).T, "m--", lw=1.5, label="step box (profile.toml)")
     sole = load_robot(name).sole
     foot = np.array(
         [

@@ -22,18 +22,18 @@ from steprot.options import OneLineParser
 # name -> (module, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
     "bench": ("steprot.apps.bench", "time the MPC iteration (build and solve) per QP solver"),
-    "walk": ("steprot.apps.walk", "walk Talos through a scenario in MuJoCo (whole-body IK)"),
+    "walk": ("steprot.apps.walk", "walk a robot (Talos, G1) through a scenario in MuJoCo (whole-body IK)"),
     "envelope": (
         "steprot.apps.envelope",
         "asked against achieved motion over a grid of constant references: the envelope",
     ),
     "pushes": (
         "steprot.apps.pushes",
-        "the push-recovery table: the largest push Talos walks out of, by direction and phase",
+        "the push-recovery table: the largest push a robot walks out of, by direction and phase",
     ),
     "executability": (
         "steprot.apps.executability",
-        "sweep Δθ and turning/crowd cases on the full robot: which rotations Talos executes",
+        "sweep Δθ and turning/crowd cases on the full robot: which rotations it executes",
     ),
     "experiment": (
         "steprot.campaign.cli",

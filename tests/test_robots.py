@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from steprot.errors import ConfigError
+from steprot.errors import ConfigError, FrameNotFound
 from steprot.loop import Outcome, Stand, Turn, Walk
 from steprot.plants.mujoco.robot import load_robot
 from steprot.plants.wholebody.profile import reference_speed, walk_mpc
@@ -59,6 +59,15 @@ def test_every_robot_stands_steps_straight_and_turns(name: str) -> None:
     assert len(result.landings) >= 6
     assert summary.max_step_position_error_m <= 0.02
     assert summary.max_step_yaw_error_deg <= 2.0
+    # Every step lands inside the robot's stepping region (a convex polygon: StepRegion
+    # rejects any other), the turn's and the straight walk's alike.
+    region = mpc.robot.step_region
+    assert region is not None
+    for g in result.landings:
+        prev, c, si = g.previous, math.cos(g.previous.yaw), math.sin(g.previous.yaw)
+        d = np.asarray(g.landed.position) - np.asarray(prev.position)
+        q = np.array([c * d[0] + si * d[1], -si * d[0] + c * d[1]])
+        assert region.for_stance(prev.side).contains(q, tolerance=0.005), (g.time, q)
     # It walked forward, then turned the asked 45° (within the tolerance of a turn segment).
     reports = result.script
     assert reports[1].final_position[0] > 0.5 * speed * 3.2
@@ -91,3 +100,49 @@ def test_g1_is_a_different_robot_in_every_layer() -> None:
     h = [walk_mpc(robot=r).robot.com_height for r in ("talos", "g1")]
     assert h[1] < h[0]
     assert np.isfinite(h).all()
+
+
+def test_a_g1_walk_log_names_its_robot_and_the_viewer_draws_g1(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    from steprot.plants.wholebody.log import WalkLog
+    from steprot.viewer.recording import load_recording
+    from steprot.viewer.robot import QposMap, load_robot_urdf
+
+    g1 = load_robot("g1")
+    case = WalkCase(
+        mpc=walk_mpc(robot="g1"), walk=WalkSettings(), duration=1.0, speed=0.2, robot="g1"
+    )
+    log = WalkLog()
+    result = WalkRunner().run(case, observers=[log])
+    assert WalkSummary.of(result).to_json()["robot"] == "g1"
+    path = log.save(tmp_path / "g1.npz", result)
+    with np.load(path) as a:
+        assert str(a["robot"]) == "g1" and str(a["push_body"]) == "pelvis"
+        np.testing.assert_allclose(a["sole_size"], [g1.sole.length, g1.sole.width], atol=1e-9)
+        qpos = a["qpos"][-1]
+    rec = load_recording(path)
+    assert rec.geometry.robot == "g1"
+    urdf = load_robot_urdf(g1)
+    qmap = QposMap(urdf.actuated_joint_names, g1)
+    q = qmap.configuration(qpos)
+    assert len(q) == len(urdf.actuated_joint_names) == 29
+    knee = urdf.actuated_joint_names.index("left_knee_joint")
+    assert q[knee] == pytest.approx(qpos[g1.load_model().joint("left_knee_joint").qposadr[0]])
+    with pytest.raises(FrameNotFound, match="not Talos MuJoCo joints"):
+        QposMap(urdf.actuated_joint_names, load_robot("talos"))
+
+
+def test_the_g1_profile_drives_the_reduced_model() -> None:
+    """The reduced model walks G1's MPC (its profile, step region and 0.6 s steps) with every
+    true constraint kept, at its own reference speed."""
+    from steprot.loop import Outcome
+    from steprot.mpc.controller import WalkingMPC
+    from steprot.plants.reduced import simulate
+
+    settings = walk_mpc(robot="g1")
+    assert settings.step_duration == pytest.approx(0.6)
+    speed = reference_speed("g1")
+    assert speed is not None
+    run = simulate(WalkingMPC(settings), duration=8.0, reference_velocity=(speed, 0.0))
+    assert run.outcome is Outcome.COMPLETED and run.n_infeasible == 0
+    assert run.extras.max_violation <= 1e-6
+    assert run.extras.com[-1, 0] > 0.5 * speed * 8.0
