@@ -22,7 +22,10 @@ from steprot.options import OneLineParser
 # name -> (module, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
     "bench": ("steprot.apps.bench", "time the MPC iteration (build and solve) per QP solver"),
-    "walk": ("steprot.apps.walk", "walk a robot (Talos, G1) through a scenario in MuJoCo (whole-body IK)"),
+    "walk": (
+        "steprot.apps.walk",
+        "walk a robot (Talos, G1) through a scenario in MuJoCo (whole-body IK)",
+    ),
     "envelope": (
         "steprot.apps.envelope",
         "asked against achieved motion over a grid of constant references: the envelope",
