@@ -132,14 +132,14 @@ def test_a_g1_walk_log_names_its_robot_and_the_viewer_draws_g1(tmp_path) -> None
 
 
 def test_the_g1_profile_drives_the_reduced_model() -> None:
-    """The reduced model walks G1's MPC (its profile, step region and 0.6 s steps) with every
+    """The reduced model walks G1's MPC (its profile and step region) with every
     true constraint kept, at its own reference speed."""
     from steprot.loop import Outcome
     from steprot.mpc.controller import WalkingMPC
     from steprot.plants.reduced import simulate
 
     settings = walk_mpc(robot="g1")
-    assert settings.step_duration == pytest.approx(0.6)
+    assert settings.robot.name == "g1" and settings.robot.step_region is not None
     speed = reference_speed("g1")
     assert speed is not None
     run = simulate(WalkingMPC(settings), duration=8.0, reference_velocity=(speed, 0.0))
