@@ -58,7 +58,7 @@ def test_robot_profile_with_overrides():
     assert s.mpc.robot.name == "talos"
     assert (s.mpc.robot.foot_length, s.mpc.robot.com_height) == (0.221, 0.85)
     assert s.robot_profile == "talos"
-    with pytest.raises(ConfigError, match="robot.profile = 'nao' is unknown.*paper, talos"):
+    with pytest.raises(ConfigError, match="robot.profile = 'nao' is unknown.*paper, g1, talos"):
         scenario_from_mapping({"robot": {"profile": "nao"}})
 
 

@@ -14,6 +14,7 @@ import dataclasses
 from typing import Any
 
 from steprot.crowd.params import MODELS
+from steprot.errors import ConfigError
 from steprot.mpc.settings import RobotParams
 from steprot.resources import robot_names
 from steprot.scenario.config import Scenario
@@ -39,7 +40,10 @@ def with_robot(args: argparse.Namespace, scenario: Scenario) -> Scenario:
     """
     if args.robot is None:
         return scenario
-    robot = RobotParams(**load_robot_profile(args.robot))
+    try:
+        robot = RobotParams(**load_robot_profile(args.robot))
+    except ConfigError as e:
+        raise ConfigError(f"--robot: {e}", field="robot", value=args.robot) from e
     mpc = dataclasses.replace(scenario.mpc, robot=robot)
     return dataclasses.replace(scenario, mpc=mpc, robot_profile=args.robot)
 
