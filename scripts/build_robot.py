@@ -33,6 +33,7 @@ import placo
 
 from steprot.errors import SteprotError
 from steprot.geometry.constraints import Side
+from steprot.plants.mujoco.robot import SoleGeometry as Sole
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -70,35 +71,6 @@ IK_TOLERANCE = 1e-5  # [m], [rad]
 
 
 # -- recipes ----------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class Sole:
-    """A rectangular sole in its ankle body's frame [m].
-
-    Attributes:
-        x_min: Heel edge.
-        x_max: Toe edge.
-        half_width: Half the sole width.
-        depth: Distance from the ankle body's origin down to the sole plane.
-        thickness: Thickness of the MuJoCo box geom standing for the sole.
-    """
-
-    x_min: float
-    x_max: float
-    half_width: float
-    depth: float
-    thickness: float = SOLE_THICKNESS
-
-    @property
-    def length(self) -> float:
-        """Sole length along the foot's x axis [m]."""
-        return self.x_max - self.x_min
-
-    @property
-    def p_ankle_center(self) -> np.ndarray:
-        """Sole centre on the sole plane, in the ankle frame [m], shape (3,)."""
-        return np.array([0.5 * (self.x_min + self.x_max), 0.0, -self.depth])
 
 
 @dataclass(frozen=True)
