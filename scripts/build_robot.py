@@ -53,7 +53,6 @@ STAND_KEYFRAME = "stand"
 DAMPRATIO = 1.0
 IMPRATIO = 10.0  # friction-to-normal impedance ratio of the elliptic cone (set_options)
 SOLE_FRICTION = (1.0, 0.02, 0.001)
-SOLE_THICKNESS = 0.01  # [m] the MuJoCo box standing for a sole
 
 # Collision bits: floor (1, 3), soles (1, 1) touch the floor and each other, the remaining
 # collision geoms (2, 0) touch the floor only, so a fall shows as a non-foot contact.
