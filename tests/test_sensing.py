@@ -21,6 +21,7 @@ from steprot.plants.wholebody.estimator import (
     KinematicEstimator,
     SensedCom,
     Sensing,
+    make_estimator,
     noise_stream,
     sensing_from_table,
 )
@@ -134,6 +135,7 @@ def test_the_defaults_read_the_truth() -> None:
         "com_velocity_noise_mps",
     ]
     assert Sensing(com_noise_m=0.01).to_json()["filter"] == "kalman"
+    assert Sensing(com_noise_m=0.01).to_json()["contact"] == "force"
 
 
 BAD_TABLES = [
@@ -144,6 +146,7 @@ BAD_TABLES = [
     ("[sensing]\nfilter = 'median'\n", "sensing.filter = 'median' is not one of kalman, none"),
     ("[sensing]\nprocess_noise_mps2 = 0.0\n", "sensing.process_noise_mps2"),
     ("[sensing]\ndcm_filter_s = -0.1\n", "sensing.dcm_filter_s"),
+    ("[sensing]\ncontact = 'both'\n", "sensing.contact = 'both' is not one of force, stance"),
 ]
 
 
@@ -330,3 +333,56 @@ def test_a_sensed_walk_with_the_observer_walks_straight(walk_runner: WalkRunner)
     assert np.sqrt((acted**2).mean()) < 0.8 * np.sqrt((raw**2).mean())
     raw_velocity = np.linalg.norm(a["com_estimated"][:, 1] - a["com_velocity"], axis=1)
     assert np.sqrt((raw_velocity**2).mean()) < 0.05
+
+
+# -- the force-weighted leg odometry --------------------------------------------------------
+class _BothOdometries:
+    """The plant's force-weighted estimator, with the support-foot one run on the same
+    states: the errors of each against the simulator's CoM velocity [m/s]."""
+
+    def __init__(self, force: KinematicEstimator) -> None:
+        self.force = force
+        self.stance = KinematicEstimator(
+            force.model, force.base, force.stance, force.noise, contact="stance"
+        )
+        self.errors: dict[str, list[float]] = {"force": [], "stance": []}
+
+    def estimate(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+        mujoco.mj_subtreeVel(model, data)
+        truth = data.subtree_linvel[self.force.base, :2].copy()
+        stance = self.stance.estimate(model, data)
+        force = self.force.estimate(model, data)
+        for name, x in (("force", force), ("stance", stance)):
+            self.errors[name].append(float(np.linalg.norm(x[1] - truth)))
+        return force
+
+
+def test_weighting_the_feet_by_their_load_cuts_the_velocity_error(
+    walk_runner: WalkRunner, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Kinematic estimator, 5 mm / 0.02 m/s noise, 10 ms delay, 0.4 m/s straight for 8 s:
+    on the same states, the feet held still in proportion to their soles' normal force
+    give a CoM velocity closer to the truth than the support foot alone, at the touchdowns
+    above all, where the landing foot still slides and the other one lifts off (measured
+    p95 14.8 against 23.1 mm/s, peak 0.117 against 0.143 m/s, median 4.2 against 4.4)."""
+    from steprot.plants.wholebody import plant
+
+    made: list[_BothOdometries] = []
+
+    def both(*args: object, **kwargs: object) -> object:
+        estimator = make_estimator(*args, **kwargs)  # type: ignore[arg-type]
+        if isinstance(estimator, KinematicEstimator):
+            made.append(_BothOdometries(estimator))
+            return made[-1]
+        return estimator
+
+    monkeypatch.setattr(plant, "make_estimator", both)
+    sensing = Sensing(
+        estimator="kinematic", delay_ms=10.0, com_noise_m=0.005, com_velocity_noise_mps=0.02
+    )
+    _walk(walk_runner, sensing, duration=8.0, speed=0.4)
+    errors = {k: np.array(v) for k, v in made[-1].errors.items()}
+    p95 = {k: float(np.percentile(v, 95)) for k, v in errors.items()}
+    assert p95["force"] < 0.02
+    assert p95["force"] < 0.75 * p95["stance"]
+    assert errors["force"].max() < errors["stance"].max()

@@ -41,6 +41,11 @@ SENSOR_STREAM = 5_318_009
 NOISE_STREAM = 5_318_008
 """The last entropy word of the sensing noise's stream (so that it is neither the crowd's
 nor the random pushes')."""
+CONTACTS = ("force", "stance")
+"""Which feet the kinematic estimator holds still (:class:`KinematicEstimator`)."""
+FORCE_FLOOR = 10.0
+"""Below this total normal force on the soles [N] (about 1 % of Talos's weight) the
+force-weighted odometry falls back on the support foot: no sole bears the robot."""
 FILTERS = ("kalman", "none")
 """What the controller does with the sensed CoM: its observer (:mod:`~.observer`), or nothing."""
 PROCESS_NOISE = 1.5
@@ -70,6 +75,9 @@ class Sensing:
             CoM acceleration the commanded motion does not explain [m/s²].
         dcm_filter_s: Time constant of the DCM feedback's low-pass while the observer
             runs, in place of the walk's ``dcm_filter`` [s].
+        contact: Which feet the kinematic estimator takes as still on the floor (one of
+            :data:`CONTACTS`): ``"force"`` both, weighted by the normal force on each sole
+            (Talos's ankle force-torque sensors); ``"stance"`` the planned support foot.
     """
 
     estimator: str = setting("simulator")
@@ -79,21 +87,22 @@ class Sensing:
     filter: str = setting("kalman")
     process_noise_mps2: float = setting(PROCESS_NOISE, unit="m/s²", low=0.0, strict=True)
     dcm_filter_s: float = setting(DCM_FILTER, unit="s", low=0.0)
+    contact: str = setting("force")
 
     def __post_init__(self) -> None:
         check(self)
-        if self.estimator not in ESTIMATORS:
-            raise ConfigError(
-                f"sensing.estimator = {self.estimator!r} is not one of {', '.join(ESTIMATORS)}",
-                field="estimator",
-                value=self.estimator,
-            )
-        if self.filter not in FILTERS:
-            raise ConfigError(
-                f"sensing.filter = {self.filter!r} is not one of {', '.join(FILTERS)}",
-                field="filter",
-                value=self.filter,
-            )
+        for name, allowed in (
+            ("estimator", ESTIMATORS),
+            ("filter", FILTERS),
+            ("contact", CONTACTS),
+        ):
+            value = getattr(self, name)
+            if value not in allowed:
+                raise ConfigError(
+                    f"sensing.{name} = {value!r} is not one of {', '.join(allowed)}",
+                    field=name,
+                    value=value,
+                )
 
     @property
     def truth(self) -> bool:
@@ -125,8 +134,8 @@ class Sensing:
     def to_json(self) -> dict[str, Any]:
         """The settings as ``--json`` echoes them.
 
-        The observer's keys are left out with the simulator's truth and their defaults
-        (nothing is filtered then), so that such a walk's echo is what it always was.
+        The observer's and the odometry's keys are left out with the simulator's truth and
+        their defaults (neither runs then), so that such a walk's echo is what it always was.
         """
         echo: dict[str, Any] = {
             "estimator": self.estimator,
@@ -134,11 +143,12 @@ class Sensing:
             "com_noise_m": self.com_noise_m,
             "com_velocity_noise_mps": self.com_velocity_noise_mps,
         }
-        observer = (self.filter, self.process_noise_mps2, self.dcm_filter_s)
-        if not self.truth or observer != ("kalman", PROCESS_NOISE, DCM_FILTER):
+        observer = (self.filter, self.process_noise_mps2, self.dcm_filter_s, self.contact)
+        if not self.truth or observer != ("kalman", PROCESS_NOISE, DCM_FILTER, "force"):
             echo["filter"] = self.filter
             echo["process_noise_mps2"] = self.process_noise_mps2
             echo["dcm_filter_s"] = self.dcm_filter_s
+            echo["contact"] = self.contact
         return echo
 
 
@@ -181,15 +191,18 @@ Stance = Callable[[], tuple[Side, np.ndarray]]
 
 
 class KinematicEstimator:
-    """The CoM from what a real Talos senses: its base IMU and its joint encoders.
+    """The CoM from what a real Talos senses: its base IMU, joint encoders and ankle forces.
 
-    The stance sole is taken flat on the floor at its landed pose. The base orientation is
-    the IMU's (``framequat``); the joint angles are the encoders' (the actuated joints'
-    ``qpos``). With these, the leg's forward kinematics from a base at the origin place the
-    stance sole; the base is then moved so that the sole is at its landed position, and the
-    CoM is the model's at that configuration. The CoM velocity comes from the joint
-    velocities and the IMU's gyro, with the base's linear velocity the one that keeps the
-    stance sole still. The floating base is never read.
+    Leg odometry: the feet on the floor are taken as still. The base orientation is the
+    IMU's (``framequat``); the joint angles are the encoders' (the actuated joints'
+    ``qpos``). With these, the legs' forward kinematics from a base at the origin place the
+    soles; the base is then moved so that the support sole is at its landed position (flat
+    on the floor), and the CoM is the model's at that configuration. The CoM velocity comes
+    from the joint velocities and the IMU's gyro, with the base's linear velocity the one
+    that keeps the feet on the floor still: with ``contact = "force"`` both soles, each
+    weighted by its share of the soles' normal force (what the ankle force-torque sensors
+    measure), so that a foot that is only touching down or lifting off counts little; with
+    ``"stance"`` the planned support foot alone. The floating base is never read.
 
     Args:
         model: The simulated robot's model (with the IMU of :data:`talos.IMU_SENSORS`).
@@ -197,6 +210,7 @@ class KinematicEstimator:
         stance: The stance foot and its landed pose (:data:`Stance`).
         noise: Its sensors' noise (``robots/talos/wholebody.toml`` ``[sensors]``).
         key: Entropy of the sensor noise's stream.
+        contact: Which feet are held still (one of :data:`CONTACTS`).
     """
 
     def __init__(
@@ -206,21 +220,26 @@ class KinematicEstimator:
         stance: Stance,
         noise: SensorNoise | None = None,
         key: Sequence[int] = (0, SENSOR_STREAM),
+        *,
+        contact: str = "force",
     ):
         self.model, self.base, self.stance = model, base, stance
         self.noise = SensorNoise() if noise is None else noise
+        self.contact = contact
         self.rng = np.random.default_rng([int(k) for k in key])
         self.scratch = mujoco.MjData(model)
         self.sites = {s: model.site(talos.FOOT_FRAMES[s]).id for s in talos.SIDES}
+        self.soles = {g: s for s, g in talos.sole_geom_ids(model).items()}
         names = talos.actuated_joint_names(model)
         self.qpos_idx = talos.joint_qpos_indices(model, names)
         self.dof_idx = talos.joint_dof_indices(model, names)
         sensors = {k: model.sensor(n) for k, n in talos.IMU_SENSORS.items()}
         self.quat = _span(sensors[mujoco.mjtSensor.mjSENS_FRAMEQUAT])
         self.gyro = _span(sensors[mujoco.mjtSensor.mjSENS_GYRO])
+        self._force = np.zeros(6)
 
     def estimate(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
-        """(2, 2) the CoM's position and velocity from the IMU, the encoders and the stance."""
+        """(2, 2) the CoM's position and velocity from the IMU, the encoders and the feet."""
         d = self.scratch
         side, landed = self.stance()
         d.qpos[:] = self.model.qpos0
@@ -237,16 +256,32 @@ class KinematicEstimator:
         mujoco.mj_comPos(self.model, d)
         mujoco.mj_comVel(self.model, d)
         mujoco.mj_subtreeVel(self.model, d)
-        site = self.sites[side]
+        weights = {side: 1.0}
+        if self.contact == "force":
+            weights = self._load_shares(model, data) or weights
+        v_feet = np.zeros(2)  # (2,) the held feet's velocity with the base's linear one 0
         sole = np.zeros(6)
-        mujoco.mj_objectVelocity(self.model, d, mujoco.mjtObj.mjOBJ_SITE, site, sole, 0)
-        shift = np.array([landed[0], landed[1]]) - d.site_xpos[site, :2]
+        for s, w in weights.items():
+            mujoco.mj_objectVelocity(
+                self.model, d, mujoco.mjtObj.mjOBJ_SITE, self.sites[s], sole, 0
+            )
+            v_feet += w * sole[3:5]
+        shift = np.array([landed[0], landed[1]]) - d.site_xpos[self.sites[side], :2]
         return np.array(
-            [
-                d.subtree_com[self.base, :2] + shift,
-                d.subtree_linvel[self.base, :2] - sole[3:5],
-            ]
+            [d.subtree_com[self.base, :2] + shift, d.subtree_linvel[self.base, :2] - v_feet]
         )
+
+    def _load_shares(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict[Side, float]:
+        """Each sole's share of the soles' normal force; empty below :data:`FORCE_FLOOR`."""
+        force = dict.fromkeys(talos.SIDES, 0.0)
+        for i in range(data.ncon):
+            contact = data.contact[i]
+            side = self.soles.get(int(contact.geom1), self.soles.get(int(contact.geom2)))
+            if side is not None:
+                mujoco.mj_contactForce(model, data, i, self._force)
+                force[side] += float(self._force[0])
+        total = sum(force.values())
+        return {} if total < FORCE_FLOOR else {s: f / total for s, f in force.items()}
 
     def _add_noise(self, d: mujoco.MjData, quat: np.ndarray) -> None:
         """Each sensor's white noise: encoders, joint velocities, the gyro, the orientation."""
@@ -278,7 +313,7 @@ def make_estimator(
     """
     if sensing.estimator == "kinematic":
         stream = (*tuple(key)[:-1], SENSOR_STREAM)
-        return KinematicEstimator(model, base, stance, noise, stream)
+        return KinematicEstimator(model, base, stance, noise, stream, contact=sensing.contact)
     return SimulatorEstimator(base)
 
 
