@@ -316,9 +316,10 @@ def test_without_noise_the_gain_trusts_the_measurement() -> None:
 def test_a_sensed_walk_with_the_observer_walks_straight(walk_runner: WalkRunner) -> None:
     """Kinematic estimator, 5 mm / 0.02 m/s noise, 10 ms delay, 0.3 m/s straight for 6 s:
     no fall, 7 steps landed; the CoM the controller acted on is closer to the truth than the
-    raw estimate (position rms 4.4 against 7.1 mm), and the robot sways so little that the
-    raw estimate's velocity stays within 0.05 m/s rms of the truth (measured 0.032; with
-    ``filter = "none"`` the walk sways and it is 0.079)."""
+    raw estimate (position rms 4.3 against 7.1 mm; 4.4 holding the support foot alone), and
+    the robot sways so little that the raw estimate's velocity stays within 0.05 m/s rms of
+    the truth (measured 0.032 either way, the noise's own 0.028 included; with
+    ``filter = "none"`` and the support foot alone the walk sways and it is 0.079)."""
     sensing = Sensing(
         estimator="kinematic", delay_ms=10.0, com_noise_m=0.005, com_velocity_noise_mps=0.02
     )

@@ -12,6 +12,9 @@ as it was ``delay_ms`` ago (a ring buffer of the estimates of every IK step)::
     com_noise_m = 0.005
     com_velocity_noise_mps = 0.02
 
+The kinematic estimator's leg odometry holds the feet still in proportion to their soles'
+normal force (``contact = "force"``) or holds the support foot alone (``"stance"``).
+
 With the defaults (simulator, no delay, no noise) the controller reads the simulator's CoM
 where and when it always did. Otherwise the controller runs its CoM observer on what it is
 handed (:mod:`~steprot.plants.wholebody.observer`; ``filter``, ``process_noise_mps2``,
