@@ -3,6 +3,7 @@ and what it makes of it: the CoM observer."""
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
 import sys
 from collections.abc import Callable
@@ -26,7 +27,7 @@ from steprot.plants.wholebody.estimator import (
     sensing_from_table,
 )
 from steprot.plants.wholebody.log import WalkLog
-from steprot.plants.wholebody.observer import ComObserver, steady_gain
+from steprot.plants.wholebody.observer import ComObserver, pendulum, steady_gain
 from steprot.plants.wholebody.profile import SensorNoise, sensor_noise, talos_mpc
 from steprot.plants.wholebody.session import WalkCase, WalkRunner
 from steprot.plants.wholebody.settings import WalkSettings
@@ -136,6 +137,7 @@ def test_the_defaults_read_the_truth() -> None:
     ]
     assert Sensing(com_noise_m=0.01).to_json()["filter"] == "kalman"
     assert Sensing(com_noise_m=0.01).to_json()["contact"] == "force"
+    assert Sensing(com_noise_m=0.01).to_json()["prediction"] == "cop"
 
 
 BAD_TABLES = [
@@ -147,6 +149,7 @@ BAD_TABLES = [
     ("[sensing]\nprocess_noise_mps2 = 0.0\n", "sensing.process_noise_mps2"),
     ("[sensing]\ndcm_filter_s = -0.1\n", "sensing.dcm_filter_s"),
     ("[sensing]\ncontact = 'both'\n", "sensing.contact = 'both' is not one of force, stance"),
+    ("[sensing]\nprediction = 'lqr'\n", "sensing.prediction = 'lqr' is not one of cop, command"),
 ]
 
 
@@ -316,7 +319,8 @@ def test_without_noise_the_gain_trusts_the_measurement() -> None:
 def test_a_sensed_walk_with_the_observer_walks_straight(walk_runner: WalkRunner) -> None:
     """Kinematic estimator, 5 mm / 0.02 m/s noise, 10 ms delay, 0.3 m/s straight for 6 s:
     no fall, 7 steps landed; the CoM the controller acted on is closer to the truth than the
-    raw estimate (position rms 4.3 against 7.1 mm; 4.4 holding the support foot alone), and
+    raw estimate (position rms 4.2 against 7.1 mm; 4.3 predicting on the commanded motion,
+    4.4 on it holding the support foot alone), and
     the robot sways so little that the raw estimate's velocity stays within 0.05 m/s rms of
     the truth (measured 0.032 either way, the noise's own 0.028 included; with
     ``filter = "none"`` and the support foot alone the walk sways and it is 0.079)."""
@@ -361,11 +365,13 @@ class _BothOdometries:
 def test_weighting_the_feet_by_their_load_cuts_the_velocity_error(
     walk_runner: WalkRunner, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """Kinematic estimator, 5 mm / 0.02 m/s noise, 10 ms delay, 0.4 m/s straight for 8 s:
-    on the same states, the feet held still in proportion to their soles' normal force
-    give a CoM velocity closer to the truth than the support foot alone, at the touchdowns
-    above all, where the landing foot still slides and the other one lifts off (measured
-    p95 14.8 against 23.1 mm/s, peak 0.117 against 0.143 m/s, median 4.2 against 4.4)."""
+    """Kinematic estimator, 5 mm / 0.02 m/s noise, 10 ms delay, 0.4 m/s straight for 8 s,
+    the observer on the commanded motion: on the same states, the feet held still in
+    proportion to their soles' normal force give a CoM velocity closer to the truth than the
+    support foot alone, at the touchdowns above all, where the landing foot still slides and
+    the other one lifts off (measured p95 14.8 against 23.1 mm/s, peak 0.117 against 0.143
+    m/s, median 4.2 against 4.4; with the default observer on the measured CoP the walk sways
+    less and the two are closer, p95 16.2 against 20.1 mm/s, peaks 0.123 and 0.124)."""
     from steprot.plants.wholebody import plant
 
     made: list[_BothOdometries] = []
@@ -379,7 +385,11 @@ def test_weighting_the_feet_by_their_load_cuts_the_velocity_error(
 
     monkeypatch.setattr(plant, "make_estimator", both)
     sensing = Sensing(
-        estimator="kinematic", delay_ms=10.0, com_noise_m=0.005, com_velocity_noise_mps=0.02
+        estimator="kinematic",
+        delay_ms=10.0,
+        com_noise_m=0.005,
+        com_velocity_noise_mps=0.02,
+        prediction="command",
     )
     _walk(walk_runner, sensing, duration=8.0, speed=0.4)
     errors = {k: np.array(v) for k, v in made[-1].errors.items()}
@@ -387,3 +397,64 @@ def test_weighting_the_feet_by_their_load_cuts_the_velocity_error(
     assert p95["force"] < 0.02
     assert p95["force"] < 0.75 * p95["stance"]
     assert errors["force"].max() < errors["stance"].max()
+
+
+# -- the observer on the pendulum -----------------------------------------------------------
+OMEGA = float(np.sqrt(9.81 / 0.8))
+
+
+def _pendulum_walk(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """A CoM on the pendulum, its CoP a sway (3 cm at 0.6 Hz) about the capture point so
+    that it stays bounded, with 0.5 m/s² of unmodelled acceleration: (n, 2, 2) states after
+    each step and the (n, 2) CoPs of the steps."""
+    A, b = pendulum(DT, OMEGA)
+    G = np.array([0.5 * DT * DT, DT])
+    x, cop = np.zeros((n, 2, 2)), np.zeros((n, 2))
+    state = np.zeros((2, 2))
+    for k in range(n):
+        sway = 0.03 * np.sin(2 * np.pi * 0.6 * DT * k + np.array([0.0, np.pi / 2]))
+        cop[k] = state[0] + state[1] / OMEGA + sway
+        state = A @ state + np.outer(b, cop[k]) + np.outer(G, 0.5 * rng.standard_normal(2))
+        x[k] = state
+    return x, cop
+
+
+def test_the_observer_on_the_measured_cop_follows_the_pendulum() -> None:
+    """Noisy measurements (5 mm, 0.02 m/s) of a CoM on the pendulum, nothing commanded: the
+    observer predicting with the measured CoP is much closer to the truth than the
+    measurement (measured 0.26 / 0.61 of its rms position / velocity error)."""
+    rng = np.random.default_rng(3)
+    x, cop = _pendulum_walk(800, rng)
+    z = x + np.array([[0.005], [0.02]]) * rng.standard_normal(x.shape)
+    observer = ComObserver(DT, 0, 1.5, 0.005, 0.02, omega=OMEGA)
+    out = np.zeros_like(x)
+    for k in range(len(x)):
+        observer.command(np.zeros(2))
+        observer.measure(z[k], cop[k])
+        out[k] = observer.estimate()
+    raw, filtered = _rms(z - x), _rms(out - x)
+    assert filtered[0] < 0.5 * raw[0]
+    assert filtered[1] < 0.7 * raw[1]
+
+
+def _acted_xi_error(runner: WalkRunner, sensing: Sensing) -> float:
+    """Rms planar error [m] of the capture point ξ = c + ċ/ω the controller acted on."""
+    a = _walk(runner, sensing, duration=8.0, speed=0.4)
+    xi = a["com"][:, :2] + a["com_velocity"] / OMEGA
+    acted = a["com_sensed"][:, 0] + a["com_sensed"][:, 1] / OMEGA
+    return float(np.sqrt((np.linalg.norm(acted - xi, axis=1) ** 2).mean()))
+
+
+def test_the_pendulum_observer_hands_the_dcm_feedback_a_closer_capture_point(
+    walk_runner: WalkRunner,
+) -> None:
+    """Kinematic estimator, 5 mm / 0.02 m/s noise, 10 ms delay, 0.4 m/s straight for 8 s:
+    the capture point the DCM feedback acts on is closer to the truth when the observer
+    predicts on the pendulum with the measured CoP than with the commanded motion (measured
+    9.2 against 10.5 mm rms)."""
+    sensing = Sensing(
+        estimator="kinematic", delay_ms=10.0, com_noise_m=0.005, com_velocity_noise_mps=0.02
+    )
+    cop = _acted_xi_error(walk_runner, sensing)
+    command = _acted_xi_error(walk_runner, dataclasses.replace(sensing, prediction="command"))
+    assert cop < 0.95 * command

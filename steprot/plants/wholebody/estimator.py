@@ -51,6 +51,9 @@ FORCE_FLOOR = 10.0
 force-weighted odometry falls back on the support foot: no sole bears the robot."""
 FILTERS = ("kalman", "none")
 """What the controller does with the sensed CoM: its observer (:mod:`~.observer`), or nothing."""
+PREDICTIONS = ("cop", "command")
+"""What the observer predicts the CoM with (:mod:`~.observer`): the pendulum on the measured
+CoP, or the commanded motion."""
 PROCESS_NOISE = 1.5
 """Default process noise of the CoM observer [m/s²] (docs/sensing.md)."""
 DCM_FILTER = 0.1
@@ -81,6 +84,9 @@ class Sensing:
         contact: Which feet the kinematic estimator takes as still on the floor (one of
             :data:`CONTACTS`): ``"force"`` both, weighted by the normal force on each sole
             (Talos's ankle force-torque sensors); ``"stance"`` the planned support foot.
+        prediction: The observer's model (one of :data:`PREDICTIONS`): ``"cop"`` the
+            pendulum driven by the CoP the soles' forces give; ``"command"`` the double
+            integrator driven by the commanded CoM acceleration.
     """
 
     estimator: str = setting("simulator")
@@ -91,6 +97,7 @@ class Sensing:
     process_noise_mps2: float = setting(PROCESS_NOISE, unit="m/s²", low=0.0, strict=True)
     dcm_filter_s: float = setting(DCM_FILTER, unit="s", low=0.0)
     contact: str = setting("force")
+    prediction: str = setting("cop")
 
     def __post_init__(self) -> None:
         check(self)
@@ -98,6 +105,7 @@ class Sensing:
             ("estimator", ESTIMATORS),
             ("filter", FILTERS),
             ("contact", CONTACTS),
+            ("prediction", PREDICTIONS),
         ):
             value = getattr(self, name)
             if value not in allowed:
@@ -146,12 +154,19 @@ class Sensing:
             "com_noise_m": self.com_noise_m,
             "com_velocity_noise_mps": self.com_velocity_noise_mps,
         }
-        observer = (self.filter, self.process_noise_mps2, self.dcm_filter_s, self.contact)
-        if not self.truth or observer != ("kalman", PROCESS_NOISE, DCM_FILTER, "force"):
+        observer = (
+            self.filter,
+            self.process_noise_mps2,
+            self.dcm_filter_s,
+            self.contact,
+            self.prediction,
+        )
+        if not self.truth or observer != ("kalman", PROCESS_NOISE, DCM_FILTER, "force", "cop"):
             echo["filter"] = self.filter
             echo["process_noise_mps2"] = self.process_noise_mps2
             echo["dcm_filter_s"] = self.dcm_filter_s
             echo["contact"] = self.contact
+            echo["prediction"] = self.prediction
         return echo
 
 
@@ -294,6 +309,26 @@ class KinematicEstimator:
         d.qvel[3:6] += n.gyro_radps * rng.standard_normal(3)
         turn = n.imu_orientation_rad * rng.standard_normal(3)
         mujoco.mju_quatIntegrate(quat, turn, 1.0)  # a small rotation in the IMU's frame
+
+
+def sole_cop(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    soles: Sequence[int],
+    force_floor: float = FORCE_FLOOR,
+) -> np.ndarray | None:
+    """(2,) the CoP of the floor's normal forces on the soles [m], both feet together.
+
+    What the ankle force-torque sensors give; ``None`` below ``force_floor`` [N].
+    """
+    total, moment, force = 0.0, np.zeros(2), np.zeros(6)
+    for i in range(data.ncon):
+        contact = data.contact[i]
+        if int(contact.geom1) in soles or int(contact.geom2) in soles:
+            mujoco.mj_contactForce(model, data, i, force)
+            total += float(force[0])
+            moment += float(force[0]) * contact.pos[:2]
+    return None if total < force_floor else moment / total
 
 
 def _span(sensor: Any) -> slice:

@@ -18,13 +18,15 @@
 
 from __future__ import annotations
 
+from collections import deque
+
 import numpy as np
 
 from steprot.mpc.settings import MPCSettings
 from steprot.plants.mujoco import talos
 from steprot.plants.mujoco.world import World
 from steprot.plants.wholebody.compensation import SwingFeedforward
-from steprot.plants.wholebody.estimator import SensedCom
+from steprot.plants.wholebody.estimator import SensedCom, sole_cop
 from steprot.plants.wholebody.feedback import partial_state, stop_fade
 from steprot.plants.wholebody.observer import ComObserver
 from steprot.plants.wholebody.settings import WalkSettings
@@ -76,13 +78,17 @@ class Tracking:
         self.observer: ComObserver | None = None
         self._measured = 0  # the sensed records the observer has taken
         self.dcm_alpha: float | None = None  # the walk's DCM filter
+        # The CoPs measured with the sensed records, as old as the record handed on.
+        self._cops: deque[np.ndarray | None] = deque(maxlen=sensed.delay_steps + 1)
         s = sensed.sensing
         if s.filtered:
             sigma_p, sigma_v = s.measurement_noise
+            omega = self.mpc_settings.robot.omega if s.prediction == "cop" else None
             self.observer = ComObserver(
-                self.dt, sensed.delay_steps, s.process_noise_mps2, sigma_p, sigma_v
+                self.dt, sensed.delay_steps, s.process_noise_mps2, sigma_p, sigma_v, omega=omega
             )
             self.dcm_alpha = self.dt / (s.dcm_filter_s + self.dt)
+            self._soles = tuple(talos.sole_geom_ids(self.world.model).values())
 
     def sensed_com(self) -> np.ndarray:
         """(2, 2) the CoM position [m] and velocity [m/s] the controller acts on now.
@@ -94,7 +100,12 @@ class Tracking:
         if self.observer is None:
             return sensed.read(self.world.model, self.world.data)
         if sensed.count > self._measured:
-            self.observer.measure(sensed.read(self.world.model, self.world.data))
+            if self.observer.pendulum is not None:  # the world is as at the record
+                self._cops.append(sole_cop(self.world.model, self.world.data, self._soles))
+            self.observer.measure(
+                sensed.read(self.world.model, self.world.data),
+                self._cops[0] if self._cops else None,
+            )
             self._measured = sensed.count
         sensed.last = self.observer.estimate()
         return sensed.last.copy()
