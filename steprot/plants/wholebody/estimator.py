@@ -18,7 +18,7 @@ normal force (``contact = "force"``) or holds the support foot alone (``"stance"
 With the defaults (simulator, no delay, no noise) the controller reads the simulator's CoM
 where and when it always did. Otherwise the controller runs its CoM observer on what it is
 handed (:mod:`~steprot.plants.wholebody.observer`; ``filter``, ``process_noise_mps2``,
-``dcm_filter_s``), unless ``filter = "none"``.
+``dcm_filter_s``, ``prediction``), unless ``filter = "none"``.
 """
 
 from __future__ import annotations
