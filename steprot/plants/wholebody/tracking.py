@@ -11,7 +11,8 @@
 - :meth:`Tracking.com_offsets`: the swing legs' CoP feed-forward
   (:mod:`steprot.plants.wholebody.compensation`) over a period's IK steps;
 - :meth:`Tracking.sensed_com`: what both read of the CoM, the sensed state or, when it is not
-  the simulator's truth, the CoM observer's estimate from it and the commanded motion
+  the simulator's truth, the CoM observer's estimate from it and the soles' measured CoP
+  (``[sensing] prediction = "cop"``) or the commanded motion
   (:mod:`steprot.plants.wholebody.observer`), with the DCM low-pass ``[sensing]
   dcm_filter_s`` while the observer runs.
 """
