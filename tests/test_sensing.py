@@ -3,6 +3,7 @@ and what it makes of it: the CoM observer."""
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from pathlib import Path
 
@@ -19,11 +20,12 @@ from steprot.plants.wholebody.estimator import (
     KinematicEstimator,
     SensedCom,
     Sensing,
+    make_estimator,
     noise_stream,
     sensing_from_table,
 )
 from steprot.plants.wholebody.log import WalkLog
-from steprot.plants.wholebody.observer import ComObserver, steady_gain
+from steprot.plants.wholebody.observer import ComObserver, pendulum, steady_gain
 from steprot.plants.wholebody.profile import SensorNoise, sensor_noise, walk_mpc
 from steprot.plants.wholebody.session import WalkCase, WalkRunner
 from steprot.plants.wholebody.settings import WalkSettings
@@ -130,6 +132,8 @@ def test_the_defaults_read_the_truth() -> None:
         "com_velocity_noise_mps",
     ]
     assert Sensing(com_noise_m=0.01).to_json()["filter"] == "kalman"
+    assert Sensing(com_noise_m=0.01).to_json()["contact"] == "force"
+    assert Sensing(com_noise_m=0.01).to_json()["prediction"] == "cop"
 
 
 BAD_TABLES = [
@@ -140,6 +144,8 @@ BAD_TABLES = [
     ("[sensing]\nfilter = 'median'\n", "sensing.filter = 'median' is not one of kalman, none"),
     ("[sensing]\nprocess_noise_mps2 = 0.0\n", "sensing.process_noise_mps2"),
     ("[sensing]\ndcm_filter_s = -0.1\n", "sensing.dcm_filter_s"),
+    ("[sensing]\ncontact = 'both'\n", "sensing.contact = 'both' is not one of force, stance"),
+    ("[sensing]\nprediction = 'lqr'\n", "sensing.prediction = 'lqr' is not one of cop, command"),
 ]
 
 
@@ -298,9 +304,11 @@ def test_without_noise_the_gain_trusts_the_measurement() -> None:
 def test_a_sensed_walk_with_the_observer_walks_straight(walk_runner: WalkRunner) -> None:
     """Kinematic estimator, 5 mm / 0.02 m/s noise, 10 ms delay, 0.3 m/s straight for 6 s:
     no fall, 7 steps landed; the CoM the controller acted on is closer to the truth than the
-    raw estimate (position rms 4.4 against 7.1 mm), and the robot sways so little that the
-    raw estimate's velocity stays within 0.05 m/s rms of the truth (measured 0.032; with
-    ``filter = "none"`` the walk sways and it is 0.079)."""
+    raw estimate (position rms 4.2 against 7.1 mm; 4.3 predicting on the commanded motion,
+    4.4 on it holding the support foot alone), and
+    the robot sways so little that the raw estimate's velocity stays within 0.05 m/s rms of
+    the truth (measured 0.032 either way, the noise's own 0.028 included; with
+    ``filter = "none"`` and the support foot alone the walk sways and it is 0.079)."""
     sensing = Sensing(
         estimator="kinematic", delay_ms=10.0, com_noise_m=0.005, com_velocity_noise_mps=0.02
     )
@@ -315,3 +323,123 @@ def test_a_sensed_walk_with_the_observer_walks_straight(walk_runner: WalkRunner)
     assert np.sqrt((acted**2).mean()) < 0.8 * np.sqrt((raw**2).mean())
     raw_velocity = np.linalg.norm(a["com_estimated"][:, 1] - a["com_velocity"], axis=1)
     assert np.sqrt((raw_velocity**2).mean()) < 0.05
+
+
+# -- the force-weighted leg odometry --------------------------------------------------------
+class _BothOdometries:
+    """The plant's force-weighted estimator, with the support-foot one run on the same
+    states: the errors of each against the simulator's CoM velocity [m/s]."""
+
+    def __init__(self, force: KinematicEstimator) -> None:
+        self.force = force
+        self.stance = KinematicEstimator(
+            force.model, force.base, force.stance, force.noise, robot=TALOS, contact="stance"
+        )
+        self.errors: dict[str, list[float]] = {"force": [], "stance": []}
+
+    def estimate(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+        mujoco.mj_subtreeVel(model, data)
+        truth = data.subtree_linvel[self.force.base, :2].copy()
+        stance = self.stance.estimate(model, data)
+        force = self.force.estimate(model, data)
+        for name, x in (("force", force), ("stance", stance)):
+            self.errors[name].append(float(np.linalg.norm(x[1] - truth)))
+        return force
+
+
+def test_weighting_the_feet_by_their_load_cuts_the_velocity_error(
+    walk_runner: WalkRunner, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Kinematic estimator, 5 mm / 0.02 m/s noise, 10 ms delay, 0.4 m/s straight for 8 s,
+    the observer on the commanded motion: on the same states, the feet held still in
+    proportion to their soles' normal force give a CoM velocity closer to the truth than the
+    support foot alone, at the touchdowns above all, where the landing foot still slides and
+    the other one lifts off (measured p95 14.8 against 23.1 mm/s, peak 0.117 against 0.143
+    m/s, median 4.2 against 4.4; with the default observer on the measured CoP the walk sways
+    less and the two are closer, p95 16.2 against 20.1 mm/s, peaks 0.123 and 0.124)."""
+    from steprot.plants.wholebody import plant
+
+    made: list[_BothOdometries] = []
+
+    def both(*args: object, **kwargs: object) -> object:
+        estimator = make_estimator(*args, **kwargs)  # type: ignore[arg-type]
+        if isinstance(estimator, KinematicEstimator):
+            made.append(_BothOdometries(estimator))
+            return made[-1]
+        return estimator
+
+    monkeypatch.setattr(plant, "make_estimator", both)
+    sensing = Sensing(
+        estimator="kinematic",
+        delay_ms=10.0,
+        com_noise_m=0.005,
+        com_velocity_noise_mps=0.02,
+        prediction="command",
+    )
+    _walk(walk_runner, sensing, duration=8.0, speed=0.4)
+    errors = {k: np.array(v) for k, v in made[-1].errors.items()}
+    p95 = {k: float(np.percentile(v, 95)) for k, v in errors.items()}
+    assert p95["force"] < 0.02
+    assert p95["force"] < 0.75 * p95["stance"]
+    assert errors["force"].max() < errors["stance"].max()
+
+
+# -- the observer on the pendulum -----------------------------------------------------------
+OMEGA = float(np.sqrt(9.81 / 0.8))
+
+
+def _pendulum_walk(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """A CoM on the pendulum, its CoP a sway (3 cm at 0.6 Hz) about the capture point so
+    that it stays bounded, with 0.5 m/s² of unmodelled acceleration: (n, 2, 2) states after
+    each step and the (n, 2) CoPs of the steps."""
+    A, b = pendulum(DT, OMEGA)
+    G = np.array([0.5 * DT * DT, DT])
+    x, cop = np.zeros((n, 2, 2)), np.zeros((n, 2))
+    state = np.zeros((2, 2))
+    for k in range(n):
+        sway = 0.03 * np.sin(2 * np.pi * 0.6 * DT * k + np.array([0.0, np.pi / 2]))
+        cop[k] = state[0] + state[1] / OMEGA + sway
+        state = A @ state + np.outer(b, cop[k]) + np.outer(G, 0.5 * rng.standard_normal(2))
+        x[k] = state
+    return x, cop
+
+
+def test_the_observer_on_the_measured_cop_follows_the_pendulum() -> None:
+    """Noisy measurements (5 mm, 0.02 m/s) of a CoM on the pendulum, nothing commanded: the
+    observer predicting with the measured CoP is much closer to the truth than the
+    measurement (measured 0.26 / 0.61 of its rms position / velocity error)."""
+    rng = np.random.default_rng(3)
+    x, cop = _pendulum_walk(800, rng)
+    z = x + np.array([[0.005], [0.02]]) * rng.standard_normal(x.shape)
+    observer = ComObserver(DT, 0, 1.5, 0.005, 0.02, omega=OMEGA)
+    out = np.zeros_like(x)
+    for k in range(len(x)):
+        observer.command(np.zeros(2))
+        observer.measure(z[k], cop[k])
+        out[k] = observer.estimate()
+    raw, filtered = _rms(z - x), _rms(out - x)
+    assert filtered[0] < 0.5 * raw[0]
+    assert filtered[1] < 0.7 * raw[1]
+
+
+def _acted_xi_error(runner: WalkRunner, sensing: Sensing) -> float:
+    """Rms planar error [m] of the capture point ξ = c + ċ/ω the controller acted on."""
+    a = _walk(runner, sensing, duration=8.0, speed=0.4)
+    xi = a["com"][:, :2] + a["com_velocity"] / OMEGA
+    acted = a["com_sensed"][:, 0] + a["com_sensed"][:, 1] / OMEGA
+    return float(np.sqrt((np.linalg.norm(acted - xi, axis=1) ** 2).mean()))
+
+
+def test_the_pendulum_observer_hands_the_dcm_feedback_a_closer_capture_point(
+    walk_runner: WalkRunner,
+) -> None:
+    """Kinematic estimator, 5 mm / 0.02 m/s noise, 10 ms delay, 0.4 m/s straight for 8 s:
+    the capture point the DCM feedback acts on is closer to the truth when the observer
+    predicts on the pendulum with the measured CoP than with the commanded motion (measured
+    9.2 against 10.5 mm rms)."""
+    sensing = Sensing(
+        estimator="kinematic", delay_ms=10.0, com_noise_m=0.005, com_velocity_noise_mps=0.02
+    )
+    cop = _acted_xi_error(walk_runner, sensing)
+    command = _acted_xi_error(walk_runner, dataclasses.replace(sensing, prediction="command"))
+    assert cop < 0.95 * command

@@ -12,10 +12,13 @@ as it was ``delay_ms`` ago (a ring buffer of the estimates of every IK step)::
     com_noise_m = 0.005
     com_velocity_noise_mps = 0.02
 
+The kinematic estimator's leg odometry holds the feet still in proportion to their soles'
+normal force (``contact = "force"``) or holds the support foot alone (``"stance"``).
+
 With the defaults (simulator, no delay, no noise) the controller reads the simulator's CoM
 where and when it always did. Otherwise the controller runs its CoM observer on what it is
 handed (:mod:`~steprot.plants.wholebody.observer`; ``filter``, ``process_noise_mps2``,
-``dcm_filter_s``), unless ``filter = "none"``.
+``dcm_filter_s``, ``prediction``), unless ``filter = "none"``.
 """
 
 from __future__ import annotations
@@ -47,8 +50,16 @@ SENSOR_STREAM = 5_318_009
 NOISE_STREAM = 5_318_008
 """The last entropy word of the sensing noise's stream (so that it is neither the crowd's
 nor the random pushes')."""
+CONTACTS = ("force", "stance")
+"""Which feet the kinematic estimator holds still (:class:`KinematicEstimator`)."""
+FORCE_FLOOR = 10.0
+"""Below this total normal force on the soles [N] (about 1 % of Talos's weight) the
+force-weighted odometry falls back on the support foot: no sole bears the robot."""
 FILTERS = ("kalman", "none")
 """What the controller does with the sensed CoM: its observer (:mod:`~.observer`), or nothing."""
+PREDICTIONS = ("cop", "command")
+"""What the observer predicts the CoM with (:mod:`~.observer`): the pendulum on the measured
+CoP, or the commanded motion."""
 PROCESS_NOISE = 1.5
 """Default process noise of the CoM observer [m/s²] (docs/sensing.md)."""
 DCM_FILTER = 0.1
@@ -76,6 +87,12 @@ class Sensing:
             CoM acceleration the commanded motion does not explain [m/s²].
         dcm_filter_s: Time constant of the DCM feedback's low-pass while the observer
             runs, in place of the walk's ``dcm_filter`` [s].
+        contact: Which feet the kinematic estimator takes as still on the floor (one of
+            :data:`CONTACTS`): ``"force"`` both, weighted by the normal force on each sole
+            (Talos's ankle force-torque sensors); ``"stance"`` the planned support foot.
+        prediction: The observer's model (one of :data:`PREDICTIONS`): ``"cop"`` the
+            pendulum driven by the CoP the soles' forces give; ``"command"`` the double
+            integrator driven by the commanded CoM acceleration.
     """
 
     estimator: str = setting("simulator")
@@ -85,21 +102,24 @@ class Sensing:
     filter: str = setting("kalman")
     process_noise_mps2: float = setting(PROCESS_NOISE, unit="m/s²", low=0.0, strict=True)
     dcm_filter_s: float = setting(DCM_FILTER, unit="s", low=0.0)
+    contact: str = setting("force")
+    prediction: str = setting("cop")
 
     def __post_init__(self) -> None:
         check(self)
-        if self.estimator not in ESTIMATORS:
-            raise ConfigError(
-                f"sensing.estimator = {self.estimator!r} is not one of {', '.join(ESTIMATORS)}",
-                field="estimator",
-                value=self.estimator,
-            )
-        if self.filter not in FILTERS:
-            raise ConfigError(
-                f"sensing.filter = {self.filter!r} is not one of {', '.join(FILTERS)}",
-                field="filter",
-                value=self.filter,
-            )
+        for name, allowed in (
+            ("estimator", ESTIMATORS),
+            ("filter", FILTERS),
+            ("contact", CONTACTS),
+            ("prediction", PREDICTIONS),
+        ):
+            value = getattr(self, name)
+            if value not in allowed:
+                raise ConfigError(
+                    f"sensing.{name} = {value!r} is not one of {', '.join(allowed)}",
+                    field=name,
+                    value=value,
+                )
 
     @property
     def truth(self) -> bool:
@@ -131,8 +151,8 @@ class Sensing:
     def to_json(self) -> dict[str, Any]:
         """The settings as ``--json`` echoes them.
 
-        The observer's keys are left out with the simulator's truth and their defaults
-        (nothing is filtered then), so that such a walk's echo is what it always was.
+        The observer's and the odometry's keys are left out with the simulator's truth and
+        their defaults (neither runs then), so that such a walk's echo is what it always was.
         """
         echo: dict[str, Any] = {
             "estimator": self.estimator,
@@ -140,11 +160,19 @@ class Sensing:
             "com_noise_m": self.com_noise_m,
             "com_velocity_noise_mps": self.com_velocity_noise_mps,
         }
-        observer = (self.filter, self.process_noise_mps2, self.dcm_filter_s)
-        if not self.truth or observer != ("kalman", PROCESS_NOISE, DCM_FILTER):
+        observer = (
+            self.filter,
+            self.process_noise_mps2,
+            self.dcm_filter_s,
+            self.contact,
+            self.prediction,
+        )
+        if not self.truth or observer != ("kalman", PROCESS_NOISE, DCM_FILTER, "force", "cop"):
             echo["filter"] = self.filter
             echo["process_noise_mps2"] = self.process_noise_mps2
             echo["dcm_filter_s"] = self.dcm_filter_s
+            echo["contact"] = self.contact
+            echo["prediction"] = self.prediction
         return echo
 
 
@@ -187,15 +215,18 @@ Stance = Callable[[], tuple[Side, np.ndarray]]
 
 
 class KinematicEstimator:
-    """The CoM from what a real humanoid senses: its base IMU and its joint encoders.
+    """The CoM from what a real humanoid senses: its base IMU, joint encoders, ankle forces.
 
-    The stance sole is taken flat on the floor at its landed pose. The base orientation is
-    the IMU's (``framequat``); the joint angles are the encoders' (the actuated joints'
-    ``qpos``). With these, the leg's forward kinematics from a base at the origin place the
-    stance sole; the base is then moved so that the sole is at its landed position, and the
-    CoM is the model's at that configuration. The CoM velocity comes from the joint
-    velocities and the IMU's gyro, with the base's linear velocity the one that keeps the
-    stance sole still. The floating base is never read.
+    Leg odometry: the feet on the floor are taken as still. The base orientation is the
+    IMU's (``framequat``); the joint angles are the encoders' (the actuated joints'
+    ``qpos``). With these, the legs' forward kinematics from a base at the origin place the
+    soles; the base is then moved so that the support sole is at its landed position (flat
+    on the floor), and the CoM is the model's at that configuration. The CoM velocity comes
+    from the joint velocities and the IMU's gyro, with the base's linear velocity the one
+    that keeps the feet on the floor still: with ``contact = "force"`` both soles, each
+    weighted by its share of the soles' normal force (what the ankle force-torque sensors
+    measure), so that a foot that is only touching down or lifting off counts little; with
+    ``"stance"`` the planned support foot alone. The floating base is never read.
 
     Args:
         model: The simulated robot's model (with the IMU of ``robot``).
@@ -203,7 +234,8 @@ class KinematicEstimator:
         stance: The stance foot and its landed pose (:data:`Stance`).
         noise: Its sensors' noise (the robot's ``wholebody.toml`` ``[sensors]``).
         key: Entropy of the sensor noise's stream.
-        robot: The robot (its foot sites and IMU sensors).
+        robot: The robot (its foot sites, soles and IMU sensors).
+        contact: Which feet are held still (one of :data:`CONTACTS`).
     """
 
     def __init__(
@@ -215,21 +247,25 @@ class KinematicEstimator:
         key: Sequence[int] = (0, SENSOR_STREAM),
         *,
         robot: RobotModel,
+        contact: str = "force",
     ):
         self.model, self.base, self.stance = model, base, stance
         self.noise = SensorNoise() if noise is None else noise
+        self.contact = contact
         self.rng = np.random.default_rng([int(k) for k in key])
         self.scratch = mujoco.MjData(model)
         self.sites = {s: model.site(robot.foot_frames[s]).id for s in SIDES}
+        self.soles = {g: s for s, g in robot.sole_geom_ids(model).items()}
         names = actuated_joint_names(model)
         self.qpos_idx = joint_qpos_indices(model, names)
         self.dof_idx = joint_dof_indices(model, names)
         sensors = {k: model.sensor(n) for k, n in robot.imu_sensors.items()}
         self.quat = _span(sensors[mujoco.mjtSensor.mjSENS_FRAMEQUAT])
         self.gyro = _span(sensors[mujoco.mjtSensor.mjSENS_GYRO])
+        self._force = np.zeros(6)
 
     def estimate(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
-        """(2, 2) the CoM's position and velocity from the IMU, the encoders and the stance."""
+        """(2, 2) the CoM's position and velocity from the IMU, the encoders and the feet."""
         d = self.scratch
         side, landed = self.stance()
         d.qpos[:] = self.model.qpos0
@@ -246,16 +282,32 @@ class KinematicEstimator:
         mujoco.mj_comPos(self.model, d)
         mujoco.mj_comVel(self.model, d)
         mujoco.mj_subtreeVel(self.model, d)
-        site = self.sites[side]
+        weights = {side: 1.0}
+        if self.contact == "force":
+            weights = self._load_shares(model, data) or weights
+        v_feet = np.zeros(2)  # (2,) the held feet's velocity with the base's linear one 0
         sole = np.zeros(6)
-        mujoco.mj_objectVelocity(self.model, d, mujoco.mjtObj.mjOBJ_SITE, site, sole, 0)
-        shift = np.array([landed[0], landed[1]]) - d.site_xpos[site, :2]
+        for s, w in weights.items():
+            mujoco.mj_objectVelocity(
+                self.model, d, mujoco.mjtObj.mjOBJ_SITE, self.sites[s], sole, 0
+            )
+            v_feet += w * sole[3:5]
+        shift = np.array([landed[0], landed[1]]) - d.site_xpos[self.sites[side], :2]
         return np.array(
-            [
-                d.subtree_com[self.base, :2] + shift,
-                d.subtree_linvel[self.base, :2] - sole[3:5],
-            ]
+            [d.subtree_com[self.base, :2] + shift, d.subtree_linvel[self.base, :2] - v_feet]
         )
+
+    def _load_shares(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict[Side, float]:
+        """Each sole's share of the soles' normal force; empty below :data:`FORCE_FLOOR`."""
+        force = dict.fromkeys(SIDES, 0.0)
+        for i in range(data.ncon):
+            contact = data.contact[i]
+            side = self.soles.get(int(contact.geom1), self.soles.get(int(contact.geom2)))
+            if side is not None:
+                mujoco.mj_contactForce(model, data, i, self._force)
+                force[side] += float(self._force[0])
+        total = sum(force.values())
+        return {} if total < FORCE_FLOOR else {s: f / total for s, f in force.items()}
 
     def _add_noise(self, d: mujoco.MjData, quat: np.ndarray) -> None:
         """Each sensor's white noise: encoders, joint velocities, the gyro, the orientation."""
@@ -265,6 +317,26 @@ class KinematicEstimator:
         d.qvel[3:6] += n.gyro_radps * rng.standard_normal(3)
         turn = n.imu_orientation_rad * rng.standard_normal(3)
         mujoco.mju_quatIntegrate(quat, turn, 1.0)  # a small rotation in the IMU's frame
+
+
+def sole_cop(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    soles: Sequence[int],
+    force_floor: float = FORCE_FLOOR,
+) -> np.ndarray | None:
+    """(2,) the CoP of the floor's normal forces on the soles [m], both feet together.
+
+    What the ankle force-torque sensors give; ``None`` below ``force_floor`` [N].
+    """
+    total, moment, force = 0.0, np.zeros(2), np.zeros(6)
+    for i in range(data.ncon):
+        contact = data.contact[i]
+        if int(contact.geom1) in soles or int(contact.geom2) in soles:
+            mujoco.mj_contactForce(model, data, i, force)
+            total += float(force[0])
+            moment += float(force[0]) * contact.pos[:2]
+    return None if total < force_floor else moment / total
 
 
 def _span(sensor: Any) -> slice:
@@ -289,7 +361,9 @@ def make_estimator(
     """
     if sensing.estimator == "kinematic":
         stream = (*tuple(key)[:-1], SENSOR_STREAM)
-        return KinematicEstimator(model, base, stance, noise, stream, robot=robot)
+        return KinematicEstimator(
+            model, base, stance, noise, stream, robot=robot, contact=sensing.contact
+        )
     return SimulatorEstimator(base)
 
 
