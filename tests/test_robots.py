@@ -129,6 +129,18 @@ def test_a_g1_walk_log_names_its_robot_and_the_viewer_draws_g1(tmp_path) -> None
     assert q[knee] == pytest.approx(qpos[g1.load_model().joint("left_knee_joint").qposadr[0]])
     with pytest.raises(FrameNotFound, match="not Talos MuJoCo joints"):
         QposMap(urdf.actuated_joint_names, load_robot("talos"))
+    # The scene the viewer builds for this recording draws G1's meshes, posed by its joints.
+    import viser
+
+    from steprot.viewer.scene import WalkScene
+
+    server = viser.ViserServer(port=0, verbose=False)
+    try:
+        scene = WalkScene(server, rec.geometry, full_robot=True)
+        names = scene.urdf.get_actuated_joint_names()
+        assert "left_knee_joint" in names and "leg_left_4_joint" not in names
+    finally:
+        server.stop()
 
 
 def test_the_g1_profile_drives_the_reduced_model() -> None:
