@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from steprot.options import add_parallel_arguments, number, output_file
+from steprot.resources import DEFAULT_ROBOT
 from steprot.scenario.flags import robot_argument
 
 # The offscreen GL backend is chosen when mujoco is imported: pick one that works headless.
@@ -51,7 +52,8 @@ def run(args: argparse.Namespace) -> int:
         cells = measure_all(
             tasks, workers=workers, scheduler=args.scheduler, on_result=lambda _: bar.update()
         )
-    data: dict[str, Any] = {"speed": args.speed, "cells": cells}
+    robot = args.robot or DEFAULT_ROBOT
+    data: dict[str, Any] = {"speed": args.speed, "robot": robot, "cells": cells}
     if args.plot:
         from steprot.campaign.figures import pushes_figure
 
