@@ -16,10 +16,8 @@ from __future__ import annotations
 import argparse
 import logging
 import re
-import site
 import struct
 import sys
-import sysconfig
 import tempfile
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping
@@ -33,7 +31,9 @@ import placo
 
 from steprot.errors import SteprotError
 from steprot.geometry.constraints import Side
+from steprot.plants.mujoco.robot import SIDES
 from steprot.plants.mujoco.robot import SoleGeometry as Sole
+from steprot.plants.mujoco.robot import example_robot_data_dir as installed_robots_dir
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -43,9 +43,6 @@ else:  # pragma: no cover - Python 3.10
 logger = logging.getLogger("build_robot")
 
 ROBOTS_DIR = Path(__file__).resolve().parents[1] / "robots"
-DATA_SUBDIR = Path("cmeel.prefix/share/example-robot-data/robots")
-"""Where example-robot-data installs its robots, relative to site-packages."""
-SIDES: tuple[Side, Side] = (Side.LEFT, Side.RIGHT)
 FOOT_FRAMES: dict[Side, str] = {Side.LEFT: "left_foot", Side.RIGHT: "right_foot"}
 SOLE_GEOMS: dict[Side, str] = {Side.LEFT: "left_sole", Side.RIGHT: "right_sole"}
 TRUNK_FRAME = "trunk"
@@ -452,17 +449,13 @@ def example_robot_data_dir(recipe: Recipe) -> Path:
     Raises:
         SteprotError: example-robot-data, or this robot's URDF in it, is not installed.
     """
-    candidates = [Path(sysconfig.get_paths()["purelib"])]
-    candidates += [Path(p) for p in site.getsitepackages()]
-    candidates += [Path(p) for p in sys.path if p]
-    for root in candidates:
-        data_dir = root / DATA_SUBDIR / recipe.data_dir
-        if (data_dir / recipe.urdf).is_file():
-            return data_dir
-    raise SteprotError(
-        f"example-robot-data with {recipe.data_dir}/{recipe.urdf} is not installed (looked "
-        f"under {[str(c) for c in candidates[:3]]}); `pip install 'example-robot-data>=6.0'`."
-    )
+    data_dir = installed_robots_dir() / recipe.data_dir
+    if not (data_dir / recipe.urdf).is_file():
+        raise SteprotError(
+            f"example-robot-data has no {recipe.data_dir}/{recipe.urdf} (in {data_dir}); "
+            "`pip install 'example-robot-data>=6.0'`."
+        )
+    return data_dir
 
 
 def stl_bounds(path: Path) -> tuple[np.ndarray, np.ndarray]:
