@@ -98,8 +98,7 @@ def test_g1_is_a_different_robot_in_every_layer() -> None:
     mass = [float(r.load_model().body_subtreemass[1]) for r in (talos, g1)]
     assert mass[1] == pytest.approx(33.34, abs=0.05) and mass[0] > 2 * mass[1]
     h = [walk_mpc(robot=r).robot.com_height for r in ("talos", "g1")]
-    assert h[1] < h[0]
-    assert np.isfinite(h).all()
+    assert h == [0.80, 0.64]  # each robot's profile.toml, not a shared default
 
 
 def test_a_g1_walk_log_names_its_robot_and_the_viewer_draws_g1(tmp_path) -> None:  # type: ignore[no-untyped-def]
