@@ -24,7 +24,7 @@ handed (:mod:`~steprot.plants.wholebody.observer`; ``filter``, ``process_noise_m
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
 
@@ -262,7 +262,6 @@ class KinematicEstimator:
         sensors = {k: model.sensor(n) for k, n in robot.imu_sensors.items()}
         self.quat = _span(sensors[mujoco.mjtSensor.mjSENS_FRAMEQUAT])
         self.gyro = _span(sensors[mujoco.mjtSensor.mjSENS_GYRO])
-        self._force = np.zeros(6)
 
     def estimate(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
         """(2, 2) the CoM's position and velocity from the IMU, the encoders and the feet."""
@@ -299,13 +298,7 @@ class KinematicEstimator:
 
     def _load_shares(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict[Side, float]:
         """Each sole's share of the soles' normal force; empty below :data:`FORCE_FLOOR`."""
-        force = dict.fromkeys(SIDES, 0.0)
-        for i in range(data.ncon):
-            contact = data.contact[i]
-            side = self.soles.get(int(contact.geom1), self.soles.get(int(contact.geom2)))
-            if side is not None:
-                mujoco.mj_contactForce(model, data, i, self._force)
-                force[side] += float(self._force[0])
+        force = sole_loads(model, data, self.soles)[0]
         total = sum(force.values())
         return {} if total < FORCE_FLOOR else {s: f / total for s, f in force.items()}
 
@@ -319,23 +312,38 @@ class KinematicEstimator:
         mujoco.mju_quatIntegrate(quat, turn, 1.0)  # a small rotation in the IMU's frame
 
 
+def sole_loads(
+    model: mujoco.MjModel, data: mujoco.MjData, soles: Mapping[int, Side]
+) -> tuple[dict[Side, float], float, np.ndarray]:
+    """The normal forces of the soles' contacts: per side, in all [N], and their moment [N m].
+
+    ``soles`` maps each sole geom to its side; a contact counts once, for the first of its
+    geoms that is a sole. The moment is ``Σ f p`` over the contacts' planar positions, (2,).
+    """
+    force, total, moment = dict.fromkeys(SIDES, 0.0), 0.0, np.zeros(2)
+    wrench = np.zeros(6)
+    for i in range(data.ncon):
+        contact = data.contact[i]
+        side = soles.get(int(contact.geom1), soles.get(int(contact.geom2)))
+        if side is not None:
+            mujoco.mj_contactForce(model, data, i, wrench)
+            force[side] += float(wrench[0])
+            total += float(wrench[0])
+            moment += float(wrench[0]) * contact.pos[:2]
+    return force, total, moment
+
+
 def sole_cop(
     model: mujoco.MjModel,
     data: mujoco.MjData,
-    soles: Sequence[int],
+    soles: Mapping[int, Side],
     force_floor: float = FORCE_FLOOR,
 ) -> np.ndarray | None:
     """(2,) the CoP of the floor's normal forces on the soles [m], both feet together.
 
     What the ankle force-torque sensors give; ``None`` below ``force_floor`` [N].
     """
-    total, moment, force = 0.0, np.zeros(2), np.zeros(6)
-    for i in range(data.ncon):
-        contact = data.contact[i]
-        if int(contact.geom1) in soles or int(contact.geom2) in soles:
-            mujoco.mj_contactForce(model, data, i, force)
-            total += float(force[0])
-            moment += float(force[0]) * contact.pos[:2]
+    _, total, moment = sole_loads(model, data, soles)
     return None if total < force_floor else moment / total
 
 

@@ -89,7 +89,8 @@ class Tracking:
                 self.dt, sensed.delay_steps, s.process_noise_mps2, sigma_p, sigma_v, omega=omega
             )
             self.dcm_alpha = self.dt / (s.dcm_filter_s + self.dt)
-            self._soles = tuple(self.world.robot.sole_geom_ids(self.world.model).values())
+            ids = self.world.robot.sole_geom_ids(self.world.model)
+            self._soles = {g: side for side, g in ids.items()}
 
     def sensed_com(self) -> np.ndarray:
         """(2, 2) the CoM position [m] and velocity [m/s] the controller acts on now.
