@@ -157,3 +157,31 @@ def test_the_g1_profile_drives_the_reduced_model() -> None:
     assert run.outcome is Outcome.COMPLETED and run.n_infeasible == 0
     assert run.extras.max_violation <= 1e-6
     assert run.extras.com[-1, 0] > 0.5 * speed * 8.0
+
+
+@pytest.mark.parametrize(
+    ("edit", "match"),
+    [
+        (lambda t: t.replace('sole_geom = "left_sole"\n', ""), "missing key feet.left.sole_geom"),
+        (lambda t: t.replace("depth = 0.107", ""), "missing key sole.depth"),
+        (lambda t: t + "\n[hands]\nleft = 1\n", "unknown key 'hands'"),
+        (lambda t: t.replace('"leg_right_6_joint",\n]', "]"), "joints.legs"),
+    ],
+)
+def test_a_bad_robot_toml_is_an_error_naming_the_file_and_key(
+    tmp_path, monkeypatch, edit, match
+) -> None:  # type: ignore[no-untyped-def]
+    from steprot.plants.mujoco import robot as robot_module
+
+    folder = tmp_path / "bad"
+    folder.mkdir()
+    text = (robot_dir("talos") / "robot.toml").read_text()
+    (folder / "robot.toml").write_text(edit(text))
+    monkeypatch.setattr(robot_module, "robot_dir", lambda name: tmp_path / name)
+    robot_module.load_robot.cache_clear()
+    try:
+        with pytest.raises(ConfigError, match=match) as e:
+            load_robot("bad")
+        assert str(folder / "robot.toml") in str(e.value)
+    finally:
+        robot_module.load_robot.cache_clear()

@@ -53,10 +53,10 @@ class SoleGeometry:
         thickness: Thickness of the MuJoCo box geom standing for the sole [m].
     """
 
-    x_min: float = setting(-0.1, unit="m", high=0.0)
-    x_max: float = setting(0.1, unit="m", low=0.0)
-    half_width: float = setting(0.05, unit="m", low=0.005)
-    depth: float = setting(0.1, unit="m", low=0.0)
+    x_min: float = setting(unit="m", high=0.0)
+    x_max: float = setting(unit="m", low=0.0)
+    half_width: float = setting(unit="m", low=0.005)
+    depth: float = setting(unit="m", low=0.0)
     thickness: float = setting(0.01, unit="m", low=0.001)
 
     def __post_init__(self) -> None:
@@ -89,10 +89,10 @@ class Files:
         urdf: The meshed URDF the viewer draws, relative to the same folder.
     """
 
-    mjcf: str = setting("")
-    placo_urdf: str = setting("")
-    meshes: str = setting("")
-    urdf: str = setting("")
+    mjcf: str = setting()
+    placo_urdf: str = setting()
+    meshes: str = setting()
+    urdf: str = setting()
 
     def __post_init__(self) -> None:
         check(self)
@@ -106,23 +106,23 @@ class ModelNames:
         free_joint: The MJCF's floating base joint.
         base_body: The body the free joint moves (pushes act on it).
         trunk_frame: The Placo frame the IK keeps upright.
-        stand_keyframe: The MJCF keyframe a walk starts from.
         imu_site: The IMU's site (the base origin, axes the base's).
         imu_quat: Its orientation sensor (``framequat``).
         imu_gyro: Its angular-rate sensor.
         imu_accel: Its accelerometer.
         payload_body: Where ``[model_error] payload_kg`` is added.
+        stand_keyframe: The MJCF keyframe a walk starts from.
     """
 
-    free_joint: str = setting("")
-    base_body: str = setting("")
-    trunk_frame: str = setting("")
+    free_joint: str = setting()
+    base_body: str = setting()
+    trunk_frame: str = setting()
+    imu_site: str = setting()
+    imu_quat: str = setting()
+    imu_gyro: str = setting()
+    imu_accel: str = setting()
+    payload_body: str = setting()
     stand_keyframe: str = setting("stand")
-    imu_site: str = setting("")
-    imu_quat: str = setting("")
-    imu_gyro: str = setting("")
-    imu_accel: str = setting("")
-    payload_body: str = setting("")
 
     def __post_init__(self) -> None:
         check(self)
@@ -139,9 +139,9 @@ class FootNames:
         ankle_body: The body the sole is fixed to (its frame is :class:`SoleGeometry`'s).
     """
 
-    frame: str = setting("")
-    sole_geom: str = setting("")
-    ankle_body: str = setting("")
+    frame: str = setting()
+    sole_geom: str = setting()
+    ankle_body: str = setting()
 
     def __post_init__(self) -> None:
         check(self)
@@ -344,10 +344,6 @@ def _robot(name: str, folder: Path, data: Mapping[str, Any]) -> RobotModel:
     hip_yaws = _names(joints, "hip_yaws", 2, "the two hip yaw joints, left first")
     if not set(knees + hip_yaws) <= set(legs):
         raise ConfigError("joints.knees and joints.hip_yaws must be leg joints", field="joints")
-    for table, obj in (("files", files), ("model", names)):
-        for key, value in vars(obj).items():
-            if not value:
-                raise ConfigError(f"{table}.{key} is missing", field=f"{table}.{key}")
     return RobotModel(
         name=name,
         label=label,
