@@ -16,7 +16,12 @@ from steprot.cli import main
 from steprot.errors import ConfigError
 from steprot.loop import Constant, Envelope, Limited, Script, Walk
 from steprot.loop.envelope_file import load_envelope
-from steprot.plants.wholebody.profile import envelope_file, envelope_limits, walk_mpc
+from steprot.plants.wholebody.profile import (
+    envelope_file,
+    envelope_limits,
+    script_mpc,
+    walk_mpc,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 SAVED = ROOT / "docs" / "results" / "data" / "envelope_wholebody.json"
@@ -200,13 +205,8 @@ def test_the_reduced_talos_side_steps_at_a_tenth_of_a_metre_per_second() -> None
     assert path[-1, 1] - path[0, 1] >= 0.8
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="asked (0.15, 0.15) the reduced Talos walks (0.161, 0.099): sideways the step "
-    "region allows at most (0.433 - 0.239) / 1.6 s = 0.12 m/s at 0.8 s steps, and forward the "
-    "footstep reference and the reference gain overshoot by 7 % (docs/envelope.md)",
-)
 def test_a_diagonal_keeps_both_components_within_ten_percent() -> None:
+    """At the script gait's 0.6 s steps (at 0.8 s the step region held it to 0.10 sideways)."""
     cell = _reduced((0.15, 0.15, 0.0))
     vx, vy, _ = cell["achieved"]
     assert vx == pytest.approx(0.15, rel=0.1) and vy == pytest.approx(0.15, rel=0.1)
@@ -264,3 +264,66 @@ def test_walks_sharing_their_notices_quote_the_envelope_once(caplog) -> None:
         walk.command(0.0, ORIGIN, 0.0)
         assert walk.noticed_envelope
     assert len([r for r in caplog.records if "beyond what" in r.getMessage()]) == 1
+
+
+# -- the script gait ---------------------------------------------------------------------------
+def _walk_case():
+    from steprot.plants.wholebody.session import case_from_scenario
+    from steprot.scenario import load_scenario
+
+    return case_from_scenario(load_scenario("scenario_a"), crowd_id=None)
+
+
+def test_a_scripted_walk_takes_the_robots_script_gait() -> None:
+    import dataclasses
+
+    case = _walk_case()
+    gait = script_mpc(case.mpc)
+    assert (case.mpc.samples_per_step, case.mpc.robot.stride_length) == (8, 0.30)
+    assert (gait.samples_per_step, gait.robot.stride_length) == (6, 0.35)
+    assert gait.step_duration == pytest.approx(0.6)
+    assert gait.robot.foot_length == case.mpc.robot.foot_length  # the effective sole kept
+    script = (Walk(2.0, (0.1, 0.0)),)
+    assert dataclasses.replace(case, script=script, navigation={}).scripted
+    assert dataclasses.replace(case, script=script, navigation={"name": "none"}).scripted
+    assert not dataclasses.replace(case, script=script, navigation={"name": "sampling"}).scripted
+    assert not dataclasses.replace(case, script=(), navigation={}).scripted
+
+
+@pytest.mark.parametrize(
+    ("text", "match"),
+    [
+        ("[script]\nsamples_per_stepp = 6\n", "unknown key 'script.samples_per_stepp'"),
+        ("[script]\nsamples_per_step = 0\n", "script.samples_per_step = 0 is invalid"),
+        ("[script.robot]\nstride_length = -1.0\n", "script.robot.stride_length = -1.0"),
+        ("[script]\nrobot = 3\n", "expected a table \\[script.robot\\]"),
+    ],
+)
+def test_a_bad_script_table_is_one_error_naming_the_file_and_key(tmp_path, text, match) -> None:
+    path = tmp_path / "wholebody.toml"
+    path.write_text(text)
+    with pytest.raises(ConfigError, match=match) as e:
+        script_mpc(_walk_case().mpc, path=path)
+    assert str(e.value).startswith(str(path))
+
+
+@pytest.mark.slow
+def test_a_scripted_walk_beyond_the_envelope_walks_its_boundary_with_the_notice(caplog) -> None:
+    import dataclasses
+
+    from steprot.plants.wholebody.session import WalkRunner
+
+    caplog.set_level(logging.WARNING)
+    reach = envelope_limits(script_mpc(_walk_case().mpc)).scale(np.array([1.0, 0.0]), 0.0)
+    script = (Walk(8.0, (0.9, 0.0)),)
+    case = dataclasses.replace(_walk_case(), duration=8.0, script=script, navigation={})
+    result = WalkRunner().run(case)
+    assert result.outcome.value == "completed"  # 0.9 m/s asked as it is falls (envelope.md)
+    notices = [r.getMessage() for r in caplog.records if "beyond what" in r.getMessage()]
+    assert (
+        len(notices) == 1 and "limited to the envelope of robots/talos/envelope.toml" in notices[0]
+    )
+    path, tau = result.com_path, result.loop.end_time / (len(result.com_path) - 1)
+    last = int(round(4.0 / tau))
+    speed = (path[-1, 0] - path[-1 - last, 0]) / 4.0
+    assert speed == pytest.approx(reach, rel=0.1)  # 1 m/s asked: the factor is the reach

@@ -33,6 +33,7 @@ from steprot.geometry.rotation import wrap_angle
 from steprot.loop import Case, Envelope, Outcome, RunResult, Script, Walk, run
 from steprot.mpc.settings import MPCSettings, RobotParams
 from steprot.plants.reduced import ReducedPlant
+from steprot.plants.wholebody.profile import script_mpc
 from steprot.plants.wholebody.session import WalkCase, WalkRunner, case_from_scenario
 from steprot.resources import robot_names
 from steprot.scenario import load_robot_profile, load_scenario
@@ -92,9 +93,11 @@ def tasks_for(
 ) -> list[EnvelopeTask]:
     """The cells of a model and profile, on scenario A's MPC settings without its crowd.
 
-    The reduced model with a robot's profile runs that robot's whole-body walk MPC (its
-    ``wholebody.toml`` settings: the reference gain, the footstep reference), so that its
-    envelope is the controller's own and the whole body's tells what the body adds.
+    The cells are scripted walks, so the whole body walks the robot's script gait
+    (``wholebody.toml`` ``[script]``, :func:`~steprot.plants.wholebody.profile.script_mpc`).
+    The reduced model with a robot's profile runs that same MPC (the reference gain, the
+    footstep reference, the script gait), so that its envelope is the controller's own and
+    the whole body's tells what the body adds.
 
     Args:
         model: ``"wholebody"`` or ``"reduced"``.
@@ -115,8 +118,9 @@ def tasks_for(
         base = case_from_scenario(scenario, crowd_id=None, robot=robot_profile)
         walk = dataclasses.replace(base, navigation={}, duration=DURATION, limited=False)
         return [EnvelopeTask(_asked(a), model, walk=walk) for a in cells]
-    if robot_profile in robot_names():  # the whole-body walk's MPC: the same controller, reduced
-        mpc = case_from_scenario(scenario, crowd_id=None, robot=robot_profile).mpc
+    if robot_profile in robot_names():  # the scripted whole-body walk's MPC, reduced
+        walk_mpc = case_from_scenario(scenario, crowd_id=None, robot=robot_profile).mpc
+        mpc = script_mpc(walk_mpc, robot=robot_profile)
     else:
         robot = RobotParams(**load_robot_profile(robot_profile))
         mpc = dataclasses.replace(scenario.mpc, robot=robot)

@@ -5,7 +5,8 @@ loader (:func:`steprot.scenario.load_robot_profile`), so the reduced and whole-b
 read the same numbers: the real sole, h, the spacing, the CoM box and the step box. On top
 of it ``robots/<robot>/wholebody.toml`` gives what only the whole-body walk uses: the
 effective sole (``[robot]``; the reduced model keeps the real one), MPCSettings fields such
-as the step lock (``[mpc]``, which a robot profile cannot hold), the reference limits
+as the step lock (``[mpc]``, which a robot profile cannot hold), what a scripted walk
+changes on top (``[script]``, e.g. its step duration), the reference limits
 (``[reference]``) and the sensors' noise (``[sensors]``). ``robots/<robot>/envelope.toml``
 is what the walk was measured to track (``steprot envelope --write``). The whole-body
 settings themselves come from a scenario's ``[walk]`` table
@@ -30,11 +31,11 @@ from steprot.resources import DEFAULT_ROBOT, robot_dir
 from steprot.scenario import load_robot_profile, robot_values
 
 WHOLEBODY_NAME = "wholebody.toml"
-"""A robot's whole-body MPC overrides (``[robot]``, ``[mpc]``), the reference limits of
-its walk (``[reference]``) and its sensors' noise (``[sensors]``)."""
+"""A robot's whole-body MPC overrides (``[robot]``, ``[mpc]``, ``[script]``), the reference
+limits of its walk (``[reference]``) and its sensors' noise (``[sensors]``)."""
 ENVELOPE_NAME = "envelope.toml"
 """What a robot's whole body tracks, measured and written by ``steprot envelope --write``."""
-_TABLES = ("robot", "mpc", "reference", "sensors")
+_TABLES = ("robot", "mpc", "script", "reference", "sensors")
 _MPC_SKIP = ("robot", "weights")
 """:class:`MPCSettings` fields that ``wholebody.toml``'s ``[mpc]`` and a scenario's
 ``[walk.mpc]`` do not hold (the objective weights stay the scenario's)."""
@@ -185,6 +186,50 @@ def walk_mpc(
     except ConfigError as e:
         raise _in_file(path, e) from e
     return with_walk_mpc(mpc, walk_table)
+
+
+def script_mpc(
+    settings: MPCSettings, *, robot: str = DEFAULT_ROBOT, path: Path | None = None
+) -> MPCSettings:
+    """``settings`` for a scripted walk of ``robot``: its ``wholebody.toml`` ``[script]``.
+
+    A scripted walk (a script and no navigator: ``steprot walk --script FILE --navigation
+    none``, a scene's ``[[script]]``, the envelope's cells) walks the robot's script gait:
+    the ``[script]`` table's MPCSettings keys on top of the walk's settings, its
+    ``[script.robot]`` RobotParams keys on top of their robot. For Talos it is
+    0.6 s steps, which track 0.6 m/s forward and 0.15 m/s sideways, where the crowd walk's
+    0.8 s steps saturate at 0.42 and 0.12 (docs/envelope.md); the navigated walks keep the
+    0.8 s steps their settings were chosen with. No table: ``settings`` unchanged.
+
+    Args:
+        settings: The walk's MPC settings (:func:`walk_mpc`).
+        robot: The robot folder.
+        path: Another whole-body file to read instead of the robot's.
+
+    Raises:
+        ConfigError: An unknown key or a bad value, naming the file and ``script.<key>``.
+    """
+    path = wholebody_file(robot) if path is None else path
+    table = dict(_tables(path)["script"])
+    if not table:
+        return settings
+    try:
+        params = settings.robot
+        robot_table = table.pop("robot", None)
+        if robot_table is not None:
+            if not isinstance(robot_table, Mapping):
+                raise ConfigError(
+                    f"script.robot = {robot_table!r} is invalid: expected a table "
+                    "[script.robot] of RobotParams keys",
+                    field="script.robot",
+                )
+            values = robot_values(robot_table, folder=path.parent, key="script.robot")
+            params = build(RobotParams, values, key="script.robot", base=params)
+        return load(
+            MPCSettings, table, key="script", base=settings, skip=_MPC_SKIP, extra={"robot": params}
+        )
+    except ConfigError as e:
+        raise _in_file(path, e) from e
 
 
 def with_walk_mpc(settings: MPCSettings, table: Any) -> MPCSettings:

@@ -21,7 +21,17 @@ import numpy as np
 from steprot.config import load
 from steprot.crowd import Pedestrians, crowd_for, crowd_model
 from steprot.errors import ConfigError
-from steprot.loop import Case, Envelope, Limited, Observer, Reference, Script, Turning, run
+from steprot.loop import (
+    Case,
+    Envelope,
+    Limited,
+    Observer,
+    Reference,
+    Script,
+    SpeedLimits,
+    Turning,
+    run,
+)
 from steprot.loop.disturbances import Disturbances, Push, disturbances_from_table, push_stream
 from steprot.loop.segments import DEFAULT_TURN_RATE, Segment
 from steprot.mpc.settings import MPCSettings
@@ -42,6 +52,7 @@ from steprot.plants.wholebody.profile import (
     envelope_limits,
     reference_limits,
     reference_speed,
+    script_mpc,
     walk_mpc,
     with_walk_mpc,
 )
@@ -73,10 +84,13 @@ class WalkCase:
             settings; :func:`steprot.navigation.navigator_from_table`); empty: none.
         script: Segments of a scripted walk (:mod:`steprot.loop.script`); when given they
             replace ``speed`` and ``turn``, and the walk ends once they have all run (or
-            after ``duration``).
-        limited: Keep the reference within the robot's limits (``wholebody.toml``
-            ``[reference]``, the envelope of ``envelope.toml`` quoted;
-            :func:`~steprot.plants.wholebody.profile.reference_limits`); ``False`` hands it
+            after ``duration``). Without a navigator the walk takes the robot's script gait
+            (:attr:`scripted`).
+        limited: Keep the reference within the robot's limits: a scripted walk
+            (:attr:`scripted`) within the measured envelope of ``envelope.toml``
+            (:func:`~steprot.plants.wholebody.profile.envelope_limits`), any other walk
+            within the hand-set ``[reference]`` of ``wholebody.toml``
+            (:func:`~steprot.plants.wholebody.profile.reference_limits`); ``False`` hands it
             to the MPC as asked (``steprot envelope`` measuring beyond the envelope it
             writes).
         disturbances: Pushes (:mod:`steprot.loop.disturbances`), a scenario's
@@ -111,6 +125,15 @@ class WalkCase:
     sensing: Sensing = field(default_factory=Sensing)
     noise_stream: tuple[int, ...] = (0, 0)
     robot: str = DEFAULT_ROBOT
+
+    @property
+    def scripted(self) -> bool:
+        """Whether this is a scripted walk: a script and no navigator.
+
+        It walks with the robot's script gait, ``wholebody.toml`` ``[script]`` on top of
+        :attr:`mpc` (:func:`~steprot.plants.wholebody.profile.script_mpc`).
+        """
+        return bool(self.script) and (self.navigation or {}).get("name", "none") == "none"
 
     def pushes(self) -> tuple[Push, ...]:
         """Every push of the walk, in time order (the random ones drawn for its duration)."""
@@ -265,8 +288,6 @@ class WalkRunner:
     def __init__(self) -> None:
         self._worlds: dict[tuple[str, int, float, float], World] = {}
         self._iks: dict[tuple[str, str], WholeBodyIK] = {}
-        # The envelope notices given (Limited): a batch's walks ask the same reference.
-        self.quoted: set[str] = set()
         # envelope.toml, read once per robot and settings
         self._envelopes: dict[tuple[str, MPCSettings], Envelope | None] = {}
 
@@ -274,7 +295,7 @@ class WalkRunner:
         """The measured envelope of the case's robot and settings, cached.
 
         Its turn rate depends on Δθ. ``None`` for a robot whose envelope is not measured
-        yet (no ``envelope.toml``): its walks give no envelope notice.
+        yet (no ``envelope.toml``): its scripted walks keep the hand-set limits.
         """
         key = (case.robot, case.mpc)
         if key not in self._envelopes:
@@ -332,10 +353,16 @@ class WalkRunner:
         Returns:
             The :data:`~steprot.plants.wholebody.result.WalkResult`; a fall or an IK failure
             ends the walk early.
+
+        A scripted walk (:attr:`WalkCase.scripted`, its reference not replaced) walks the
+        robot's script gait (:func:`~steprot.plants.wholebody.profile.script_mpc`).
         """
+        scripted = reference is None and case.scripted
+        if scripted:
+            case = dataclasses.replace(case, mpc=script_mpc(case.mpc, robot=case.robot))
         world = self.world(case)
         with self._disturbed(case, world, disturbance) as (pushes, mass):
-            result = self._run(case, world, reference, observers, pushes, settle)
+            result = self._run(case, world, reference, observers, pushes, settle, scripted)
         echo = {
             "pushes": [p.to_json(mass) for p in pushes.applied],
             "random_pushes": case.disturbances.to_json()["random_pushes"],
@@ -362,6 +389,7 @@ class WalkRunner:
         observers: Sequence[Observer],
         pushes: BasePushes,
         settle: float,
+        scripted: bool,
     ) -> WalkResult:
         plant = WholeBodyPlant(
             world,
@@ -376,7 +404,15 @@ class WalkRunner:
             noise_stream=case.noise_stream,
         )
         asked = case.reference() if reference is None else reference
-        limits = reference_limits(case.mpc, robot=case.robot) if case.limited else None
+        # The envelope was measured on the scripted walk's gait: a scripted walk is kept
+        # within it; the other walks (another gait) within the hand-set [reference] limits
+        # (docs/envelope.md).
+        envelope = self._envelope(case) if scripted else None
+        limits: SpeedLimits | None = None
+        if case.limited:
+            limits = (
+                envelope if envelope is not None else reference_limits(case.mpc, robot=case.robot)
+            )
         loop_case = Case(
             case.mpc,
             case.duration,
@@ -387,8 +423,6 @@ class WalkRunner:
                 limits,
                 sampling_time=case.mpc.sampling_time,
                 robot=world.robot.label,
-                tracked=self._envelope(case),
-                quoted=self.quoted,
             ),
             crowd=case.crowd,
             navigator=navigator_from_table(case.navigation, mpc=case.mpc),
