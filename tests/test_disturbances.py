@@ -240,6 +240,24 @@ def test_a_push_of_0_3_at_45_percent_of_a_single_support_is_walked_out_of(
         assert walk["passed"], (task.direction, walk)
 
 
+def test_an_early_outward_push_is_caught_by_the_soft_balance_plan(
+    walk_runner: WalkRunner,
+) -> None:
+    """Outward at 20 % of a single support, 0.25 m/s: with ``soft_balance`` the steps that
+    have no plan step out to catch the CoM; with the last plan executed instead the sway
+    grows from step to step and Talos falls (docs/disturbances.md)."""
+    import dataclasses
+
+    from steprot.campaign.pushes import _walk, tasks_for
+
+    (task,) = [t for t in tasks_for(0.5) if t.phase == "20%" and t.direction == "outward"]
+    walk = _walk(walk_runner, task, 0.25)
+    assert walk["passed"], walk
+    old = dataclasses.replace(task.walk, mpc=dataclasses.replace(task.walk.mpc, soft_balance=None))
+    walk = _walk(walk_runner, dataclasses.replace(task, walk=old), 0.25)
+    assert walk["outcome"] == "fell", walk
+
+
 def test_tables_are_read_and_checked() -> None:
     d = disturbances_from_table(
         {"pushes": [{"at_s": 4, "dv": [0, 0.3]}], "random_pushes": {"dv_max": 0.2}}

@@ -688,3 +688,65 @@ def test_cop_tightening_keeps_later_cops_inside_and_checks_the_whole_foot():
         per_sample = true["cop"].reshape(2, -1).min(axis=0)
         np.testing.assert_allclose(per_sample, margins[tightening], atol=1e-9)
     assert margins[0.0][3:].min() < 0.02  # the plan without it uses the zone it keeps free
+
+
+def _pushed() -> tuple[np.ndarray, Footstep]:
+    """A robot on its right foot early in the step (phase 2), its CoM thrown 0.5 m/s to the
+    left as by a push: the paper's MPC has no plan (checked)."""
+    state = np.zeros((2, 3))
+    state[1, 0], state[0, 1], state[1, 1] = 0.05, 0.3, 0.5
+    support = Footstep(np.zeros(2), 0.0, Side.RIGHT, (0.0, 0.0))
+    paper = WalkingMPC(MPCSettings()).step(state, support, 2, (0.3, 0.0))
+    assert not paper.feasible and not paper.executable
+    return state, support
+
+
+def test_soft_balance_plans_the_step_that_catches_a_pushed_com():
+    """With ``soft_balance`` the step's QP is solved again with its balance rows soft: an
+    executable plan from the pushed state whose next foot lands out towards the push, the
+    leg crossing and the footsteps' own constraints kept hard and only balance violated."""
+    state, support = _pushed()
+    mpc = WalkingMPC(MPCSettings(soft_balance=0.02))
+    plan = mpc.step(state, support, 2, (0.3, 0.0))
+    assert not plan.feasible and plan.relaxed and plan.executable
+    assert plan.iterates[-1].status is QPStatus.INFEASIBLE  # the hard QP, as it was
+    it = Iterate(
+        plan.jerk,
+        np.array([f.position for f in plan.footsteps[1:]]),
+        np.array([f.yaw for f in plan.footsteps[1:]]),
+    )
+    v = mpc.violations(state, Support(support.position, support.yaw, int(support.side)), it, 2)
+    assert v.crossing <= TOL and v.step <= TOL  # hard
+    assert max(v.cop, v.com, v.capture) > TOL  # it could not be balanced: the soft rows give
+    assert plan.footsteps[1].position[1] > 0.5  # the left foot steps out under the CoM
+    # A calm state is not touched: the same plan with and without the setting.
+    calm = np.zeros((2, 3))
+    calm[1, 0] = 0.05
+    a = WalkingMPC(MPCSettings(soft_balance=0.02)).step(calm, support, 2, (0.3, 0.0))
+    b = WalkingMPC(MPCSettings()).step(calm, support, 2, (0.3, 0.0))
+    assert a.feasible and not a.relaxed
+    np.testing.assert_array_equal(a.jerk, b.jerk)
+
+
+def test_soften_turns_only_the_chosen_families_into_penalties():
+    from steprot.mpc.relaxation import BALANCE, soften
+
+    state, support = _pushed()
+    mpc = WalkingMPC(MPCSettings())
+    qps = keep_qps(mpc)
+    mpc.step(state, support, 2, (0.3, 0.0))
+    qp = qps[-1][0]
+    assert solve(qp, "qpmad").status is QPStatus.INFEASIBLE
+    soft, k = soften(qp, BALANCE)
+    balance_rows = np.concatenate([qp.rows[f] for f in BALANCE if f in qp.rows])
+    sides = np.isfinite(qp.upper[balance_rows]).sum() + np.isfinite(qp.lower[balance_rows]).sum()
+    assert k == sides and soft.n_variables == qp.n_variables + k
+    result = solve(soft, "qpmad")
+    assert result.status is QPStatus.OPTIMAL
+    z, s = result.x[: qp.n_variables], result.x[qp.n_variables :]
+    assert s.min() >= -TOL and s.max() > TOL  # something is violated, by the slacks only
+    others = np.setdiff1d(np.arange(qp.A.shape[0]), balance_rows)
+    row = qp.A[others] @ z
+    assert (row <= qp.upper[others] + 1e-7).all() and (row >= qp.lower[others] - 1e-7).all()
+    unchanged, none = soften(qp, ())
+    assert none == 0 and unchanged is qp

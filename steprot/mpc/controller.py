@@ -21,7 +21,7 @@ from steprot.mpc.model import cop as cop_of
 from steprot.mpc.pedestrians import pedestrians_in_view
 from steprot.mpc.plan import Footstep, IterateReport, Plan, QPStatus, Violations
 from steprot.mpc.qp import QP, QPBuilder
-from steprot.mpc.relaxation import soften_pedestrians
+from steprot.mpc.relaxation import BALANCE, soften, soften_pedestrians, without
 from steprot.mpc.schedule import step_start_sample
 from steprot.mpc.settings import MPCSettings
 from steprot.mpc.solvers import QPResult, solve
@@ -99,12 +99,15 @@ class WalkingMPC:
         """Called with every QP and its result (inspection, benchmarks, tests)."""
         # Last solution: (phase it was computed at, solution, failed calls since then).
         self._previous: tuple[int, Iterate, int] | None = None
+        # The CoM states the last solution planned (sample 0: the state it started from).
+        self._planned: np.ndarray | None = None
         # CoM at the last 2 S calls, oldest first, for the heading of the alignment term.
         self._past_com: deque[np.ndarray] = deque(maxlen=2 * self.settings.samples_per_step)
 
     def reset(self) -> None:
         """Forget the warm start."""
         self._previous = None
+        self._planned = None
         self._past_com.clear()
 
     # ------------------------------------------------------------------ warm start
@@ -227,6 +230,9 @@ class WalkingMPC:
             if walk_on.solution is not None:
                 solution, plan_intervals = walk_on.solution, walk_on.intervals
                 relaxed = without_pedestrians = True
+        if solution is None and self._off_the_plan(problem.state):
+            solution = self._soft_balance_solution()
+            relaxed = solution is not None
         if solution is not None:
             self._previous = (phase, solution, 0)
             plan_iterate = solution
@@ -235,7 +241,7 @@ class WalkingMPC:
                 p0, old, age = self._previous
                 self._previous = (p0, old, age + 1)
             plan_iterate = newton.iterate
-        return self._plan(
+        plan = self._plan(
             time_s,
             phase,
             problem.state,
@@ -247,6 +253,29 @@ class WalkingMPC:
             relaxed,
             without_pedestrians,
         )
+        if solution is not None:
+            self._planned = plan.states
+        return plan
+
+    def _off_the_plan(self, state: np.ndarray) -> bool:
+        """Whether a step without a plan takes the soft-balance plan instead of the last.
+
+        When the capture point of ``state`` is more than
+        :attr:`~steprot.mpc.settings.MPCSettings.soft_balance` from the one the last plan
+        predicted for now (the robot was pushed off it), or there is no last plan.
+        """
+        threshold = self.settings.soft_balance
+        if threshold is None:
+            return False
+        if self._planned is None or self._previous is None:
+            return True
+        samples = self._previous[2] + 1  # since the last plan started
+        if samples >= len(self._planned):
+            return True
+        omega = self.settings.robot.omega
+        predicted = self._planned[samples]
+        error = (state[:, 0] - predicted[:, 0]) + (state[:, 1] - predicted[:, 1]) / omega
+        return bool(np.hypot(*error) > threshold)
 
     def _problem(
         self,
@@ -440,6 +469,22 @@ class WalkingMPC:
         """The last QP with its pedestrian half-planes soft (balance kept hard), solved."""
         soft, k = soften_pedestrians(self._last_qp, self.settings.horizon)
         if not k:  # infeasible without any pedestrian: nothing to soften
+            return None
+        result = solve(soft, self.settings.solver)
+        if result.status is not QPStatus.OPTIMAL or result.x is None:
+            return None
+        return Iterate.from_vector(result.x[: self.layout.size], self.layout)
+
+    def _soft_balance_solution(self) -> Iterate | None:
+        """The last QP with its balance rows soft (every other constraint hard), solved.
+
+        Without its pedestrian rows when the last resort gives them up: balance comes first.
+        """
+        qp = self._last_qp
+        if self.settings.last_resort == "no_pedestrians" and len(qp.rows.get("pedestrians", ())):
+            qp = without(qp, ["pedestrians"])
+        soft, k = soften(qp, BALANCE)
+        if not k:
             return None
         result = solve(soft, self.settings.solver)
         if result.status is not QPStatus.OPTIMAL or result.x is None:

@@ -18,7 +18,20 @@ import numpy as np
 from steprot.errors import ConfigError
 from steprot.mpc.qp import QP, BoundSource
 
-__all__ = ["YAW_LEVER", "elastic_qp", "families_of", "relax", "without"]
+__all__ = [
+    "BALANCE",
+    "YAW_LEVER",
+    "elastic_qp",
+    "families_of",
+    "relax",
+    "soften",
+    "soften_pedestrians",
+    "without",
+]
+
+BALANCE = ("cop", "com", "capture")
+"""The row families that keep the robot balanced: the CoP (3), the CoM box (10), the
+terminal capture point (15)/(16)."""
 
 YAW_LEVER = 0.1
 """Default ``ℓ`` [m/rad]: about half a foot's length."""
@@ -257,6 +270,59 @@ def soften_pedestrians(
         A=A,
         lower=qp.lower,
         upper=qp.upper,
+        lb=np.concatenate([qp.lb, np.zeros(k)]),
+        ub=np.concatenate([qp.ub, np.full(k, np.inf)]),
+        rows=qp.rows,
+        hessian_factor=factor,
+        n_constraints=qp.n_constraints + k,
+    )
+    return soft, k
+
+
+def soften(
+    qp: QP, families: Iterable[str], *, weight: float = 1e3, quadratic: float = 1e3
+) -> tuple[QP, int]:
+    """The QP with the rows of some families soft, one slack per row and side.
+
+    A row ``lower_r <= A_r z <= upper_r`` of a softened family becomes
+    ``A_r z - s <= upper_r`` and ``A_r z + s' >= lower_r`` (each finite side its own slack
+    ``>= 0`` [m]); the objective is the QP's plus ``weight Σ s + quadratic ½ Σ s²``. Every
+    other row and every bound is kept hard, so the solution violates only those families,
+    and only as much and where the objective finds cheapest.
+
+    Args:
+        qp: The problem.
+        families: Keys of :attr:`QP.rows` to soften (a family the QP lacks is skipped).
+        weight: Cost of a metre of violation [1/m].
+        quadratic: Cost of its square [1/m²] (> 0: qpmad needs a positive definite Hessian).
+
+    Returns:
+        The soft QP (its last ``k`` variables the slacks) and ``k``.
+    """
+    rows = [qp.rows[name] for name in families if name in qp.rows]
+    chosen = np.concatenate(rows) if rows else np.zeros(0, int)
+    up = chosen[np.isfinite(qp.upper[chosen])]
+    down = chosen[np.isfinite(qp.lower[chosen])]
+    k = len(up) + len(down)
+    if k == 0:
+        return qp, 0
+    n, m = qp.n_variables, qp.A.shape[0]
+    # A two-sided row is split: its upper side stays in place, its lower side is a new row.
+    A = np.zeros((m + len(down), n + k), order="F")
+    A[:m, :n] = qp.A
+    A[m:, :n] = qp.A[down]
+    lower = np.concatenate([qp.lower, qp.lower[down]])
+    upper = np.concatenate([qp.upper, np.full(len(down), np.inf)])
+    lower[down] = -np.inf  # the softened rows' lower sides live in the new rows
+    A[up, n + np.arange(len(up))] = -1.0
+    A[m + np.arange(len(down)), n + len(up) + np.arange(len(down))] = 1.0
+    H, factor = _with_slacks(qp, 1.0, k, quadratic)
+    soft = QP(
+        H=H,
+        g=np.concatenate([qp.g, np.full(k, weight)]),
+        A=A,
+        lower=lower,
+        upper=upper,
         lb=np.concatenate([qp.lb, np.zeros(k)]),
         ub=np.concatenate([qp.ub, np.full(k, np.inf)]),
         rows=qp.rows,

@@ -239,6 +239,16 @@ class MPCSettings:
             walk, instead of an old plan executed open loop that ends standing in their path;
             :attr:`Plan.relaxed` and :attr:`Plan.without_pedestrians`). Not with
             ``"soft_pedestrians"``, whose QP is infeasible only when this one is too.
+        soft_balance: When not even the last resort has a plan and the state's capture
+            point is more than this [m] from the one the last plan predicted for now (the
+            robot was pushed off its plan), solve the step's last QP again with its balance
+            rows soft (the CoP (3), the CoM box (10) and the terminal capture point
+            (15)/(16); one slack per row, costing ``1e3 s + 1e3 s²/2``; without the
+            pedestrian rows when ``last_resort`` gives them up), every other constraint
+            kept: the plan closest to balance from the current state, its footsteps placed
+            to catch the CoM, instead of the last plan executed open loop
+            (:attr:`Plan.relaxed`). ``0``: whenever no plan is found. ``None`` (the
+            paper's): always the last plan.
         diagnose: Diagnose every infeasible QP (:func:`steprot.mpc.diagnosis.diagnose`, the
             least relaxation only: ≈ 0.7 ms, against ≈ 0.1 ms for a solve); the families it
             relaxes are the iterate report's ``causes``.
@@ -266,6 +276,7 @@ class MPCSettings:
     fallback: Fallback = "last_plan"
     fallback_distance: float = setting(0.8, unit="m", low=0.0, strict=True)
     last_resort: LastResort = "last_plan"
+    soft_balance: float | None = setting(None, unit="m", low=0.0)
     diagnose: bool = True
     step_lock: int = setting(0, low=0)
     step_retarget: float | None = setting(None, unit="m", low=0.0, strict=True)
