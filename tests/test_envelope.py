@@ -288,6 +288,10 @@ def test_a_scripted_walk_takes_the_robots_script_gait() -> None:
     assert dataclasses.replace(case, script=script, navigation={"name": "none"}).scripted
     assert not dataclasses.replace(case, script=script, navigation={"name": "sampling"}).scripted
     assert not dataclasses.replace(case, script=(), navigation={}).scripted
+    scripted = dataclasses.replace(case, script=script, navigation={})
+    assert scripted.walking_mpc == gait  # what the runner and the live viewer walk
+    navigated = dataclasses.replace(case, script=script, navigation={"name": "sampling"})
+    assert navigated.walking_mpc == case.mpc
 
 
 @pytest.mark.parametrize(

@@ -58,7 +58,7 @@ class _Interrupt(Exception):
 
 def _geometry(case: WalkCase) -> SceneGeometry:
     return SceneGeometry.from_settings(
-        case.mpc,
+        case.walking_mpc,
         pedestrian_radius=case.pedestrian_radius,
         pedestrian_height=case.pedestrian_height,
         robot=case.robot,
@@ -181,8 +181,9 @@ class LiveViewer(Observer):
             f"{math.degrees(case.mpc.dtheta):.0f}°, I = "
             f"{case.mpc.iterations})"
         )
-        # A scripted walk runs as written; otherwise the sliders set the speed and heading.
-        reference = case.reference() if case.script else self.controls.reference(case.reference())
+        # A scripted walk runs as written (the runner's own reference, so that it walks the
+        # script gait); otherwise the sliders set the speed and heading.
+        reference = None if case.script else self.controls.reference(case.reference())
         # The log first: a frame is in it when this viewer charts the walk.
         result = self.runner.run(case, reference=reference, observers=[self.log, self])
         self._draw(world.data, self.sim_time, force=True)

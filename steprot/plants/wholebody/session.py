@@ -135,6 +135,11 @@ class WalkCase:
         """
         return bool(self.script) and (self.navigation or {}).get("name", "none") == "none"
 
+    @property
+    def walking_mpc(self) -> MPCSettings:
+        """The MPC settings the walk runs: the script gait's when :attr:`scripted`."""
+        return script_mpc(self.mpc, robot=self.robot) if self.scripted else self.mpc
+
     def pushes(self) -> tuple[Push, ...]:
         """Every push of the walk, in time order (the random ones drawn for its duration)."""
         return self.disturbances.schedule(self.duration, self.push_stream)
@@ -359,7 +364,7 @@ class WalkRunner:
         """
         scripted = reference is None and case.scripted
         if scripted:
-            case = dataclasses.replace(case, mpc=script_mpc(case.mpc, robot=case.robot))
+            case = dataclasses.replace(case, mpc=case.walking_mpc)
         world = self.world(case)
         with self._disturbed(case, world, disturbance) as (pushes, mass):
             result = self._run(case, world, reference, observers, pushes, settle, scripted)
