@@ -249,7 +249,8 @@ def envelope_page(outputs: Sequence[dict[str, Any]]) -> str:
         "",
         "Input: `steprot envelope [--model reduced] [--robot-profile paper] --json > "
         "envelope_NAME.json`. Each cell walks 12 s from rest on one `Walk` segment (no crowd, "
-        "no navigator); *achieved* is the mean of its last 6 s in the heading frame. Within: "
+        "no navigator: a scripted walk, in the robot's script gait, for Talos 0.6 s steps); "
+        "*achieved* is the mean of its last 6 s in the heading frame. Within: "
         "velocity error <= 10 % of the asked planar speed + 0.02 m/s, turn-rate error <= 10 % "
         "of the asked rate + 2°/s, no fall, and for the whole body landings within 2 cm / 2° "
         "([envelope.md](../envelope.md)).",
