@@ -70,8 +70,11 @@ class PushTask:
 
 
 def single_support(walk: WalkCase, step: int) -> tuple[float, float]:
-    """Start and end [s] of the single support of step ``step`` (the plan's timing)."""
-    period, half = walk.mpc.step_duration, 0.5 * walk.walk.tracking.double_support
+    """Start and end [s] of the single support of step ``step``: the plan's timing.
+
+    In the gait the walk takes (:attr:`~steprot.plants.wholebody.session.WalkCase.walking_mpc`).
+    """
+    period, half = walk.walking_mpc.step_duration, 0.5 * walk.walk.tracking.double_support
     return step * period + half, (step + 1) * period - half
 
 
