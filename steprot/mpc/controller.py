@@ -467,13 +467,8 @@ class WalkingMPC:
 
     def _soft_solution(self) -> Iterate | None:
         """The last QP with its pedestrian half-planes soft (balance kept hard), solved."""
-        soft, k = soften_pedestrians(self._last_qp, self.settings.horizon)
-        if not k:  # infeasible without any pedestrian: nothing to soften
-            return None
-        result = solve(soft, self.settings.solver)
-        if result.status is not QPStatus.OPTIMAL or result.x is None:
-            return None
-        return Iterate.from_vector(result.x[: self.layout.size], self.layout)
+        # Infeasible without any pedestrian (k = 0): nothing to soften.
+        return self._solved(*soften_pedestrians(self._last_qp, self.settings.horizon))
 
     def _soft_balance_solution(self) -> Iterate | None:
         """The last QP with its balance rows soft (every other constraint hard), solved.
@@ -483,7 +478,13 @@ class WalkingMPC:
         qp = self._last_qp
         if self.settings.last_resort == "no_pedestrians" and len(qp.rows.get("pedestrians", ())):
             qp = without(qp, ["pedestrians"])
-        soft, k = soften(qp, BALANCE)
+        return self._solved(*soften(qp, BALANCE))
+
+    def _solved(self, soft: QP, k: int) -> Iterate | None:
+        """A softened QP's solution without its ``k`` slacks.
+
+        ``None`` when nothing was softened (``k = 0``) or the QP has no solution.
+        """
         if not k:
             return None
         result = solve(soft, self.settings.solver)

@@ -263,20 +263,7 @@ def soften_pedestrians(
     A = np.zeros((qp.A.shape[0], n + k), order="F")
     A[:, :n] = qp.A
     A[rows, n + np.arange(len(rows)) // horizon] = -1.0
-    H, factor = _with_slacks(qp, 1.0, k, quadratic)
-    soft = QP(
-        H=H,
-        g=np.concatenate([qp.g, np.full(k, weight)]),
-        A=A,
-        lower=qp.lower,
-        upper=qp.upper,
-        lb=np.concatenate([qp.lb, np.zeros(k)]),
-        ub=np.concatenate([qp.ub, np.full(k, np.inf)]),
-        rows=qp.rows,
-        hessian_factor=factor,
-        n_constraints=qp.n_constraints + k,
-    )
-    return soft, k
+    return _penalised(qp, A, qp.lower, qp.upper, k, weight, quadratic), k
 
 
 def soften(
@@ -316,8 +303,25 @@ def soften(
     lower[down] = -np.inf  # the softened rows' lower sides live in the new rows
     A[up, n + np.arange(len(up))] = -1.0
     A[m + np.arange(len(down)), n + len(up) + np.arange(len(down))] = 1.0
+    return _penalised(qp, A, lower, upper, k, weight, quadratic), k
+
+
+def _penalised(
+    qp: QP,
+    A: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    k: int,
+    weight: float,
+    quadratic: float,
+) -> QP:
+    """``qp`` over ``(z, s)`` with ``k`` slacks ``s >= 0`` appended, its rows ``A``.
+
+    The objective is the QP's plus ``weight Σ s + quadratic ½ Σ s²``; the rows (the QP's
+    with their slack columns, and any added) and their bounds are the caller's.
+    """
     H, factor = _with_slacks(qp, 1.0, k, quadratic)
-    soft = QP(
+    return QP(
         H=H,
         g=np.concatenate([qp.g, np.full(k, weight)]),
         A=A,
@@ -329,4 +333,3 @@ def soften(
         hessian_factor=factor,
         n_constraints=qp.n_constraints + k,
     )
-    return soft, k

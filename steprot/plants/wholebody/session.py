@@ -412,9 +412,9 @@ class WalkRunner:
         # The envelope was measured on the scripted walk's gait: a scripted walk is kept
         # within it; the other walks (another gait) within the hand-set [reference] limits
         # (docs/envelope.md).
-        envelope = self._envelope(case) if scripted else None
         limits: SpeedLimits | None = None
         if case.limited:
+            envelope = self._envelope(case) if scripted else None
             limits = (
                 envelope if envelope is not None else reference_limits(case.mpc, robot=case.robot)
             )
