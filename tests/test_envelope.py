@@ -147,6 +147,7 @@ def test_the_command_says_whether_the_robots_file_is_up_to_date(capsys) -> None:
     ("argv", "match"),
     [
         (["envelope", "--model", "legs"], "--model 'legs' is unknown; valid: wholebody, reduced"),
+        (["envelope", "--gait", "run"], "--gait 'run' is unknown; valid: script, navigated"),
         (["envelope", "--workers", "0"], "argument --workers: 0 is invalid: expected an integer"),
         (["envelope", "--robot-profile", "paper"], "--robot-profile 'paper' is not walkable"),
         (["envelope", "--model", "reduced", "--write"], "give a FILE for the reduced model"),
@@ -331,3 +332,131 @@ def test_a_scripted_walk_beyond_the_envelope_walks_its_boundary_with_the_notice(
     last = int(round(4.0 / tau))
     speed = (path[-1, 0] - path[-1 - last, 0]) / 4.0
     assert speed == pytest.approx(reach, rel=0.1)  # 1 m/s asked: the factor is the reach
+
+
+# -- the navigated gait ------------------------------------------------------------------------
+NAVIGATED = ROOT / "docs" / "results" / "data" / "envelope_wholebody_navigated.json"
+
+
+def _cell(speed: float, *, within: bool, fell: bool = False) -> dict:
+    outcome = "fell" if fell else "completed"
+    return {"asked": [speed, 0.0, 0.0], "within": within, "fell": fell, "outcome": outcome}
+
+
+def test_the_navigated_gait_gives_the_speed_it_tracks_and_the_speed_it_walks() -> None:
+    from steprot.campaign.envelope import navigated_grid, navigated_of
+
+    cells = [_cell(0.1, within=True), _cell(0.2, within=True), _cell(0.3, within=False)]
+    cells += [_cell(0.4, within=True), _cell(0.5, within=False, fell=True)]
+    assert navigated_of(cells) == (0.2, 0.4)  # 0.4 within, but beyond the first miss
+    with pytest.raises(ConfigError, match="no navigated cell straight ahead is within"):
+        navigated_of([*cells, _cell(0.05, within=False)])  # the slowest misses
+    grid = navigated_grid()
+    assert grid[0] == (0.05, 0.0, 0.0) and grid[-1] == (1.0, 0.0, 0.0)
+    assert all(vy == 0.0 and wz == 0.0 for _, vy, wz in grid)
+
+
+def test_the_generated_navigated_file_matches_the_commands_output() -> None:
+    from steprot.loop.envelope_file import load_navigated
+    from steprot.plants.wholebody.profile import navigated_file
+
+    data = json.loads(NAVIGATED.read_text())
+    assert (data["model"], data["robot_profile"], data["gait"]) == (
+        "wholebody",
+        "talos",
+        "navigated",
+    )
+    assert navigated_file().read_text() == envelope_file_text(data)
+    speeds = load_navigated(navigated_file())
+    assert (speeds.tracked, speeds.walked) == (
+        data["envelope"]["tracked_mps"],
+        data["envelope"]["walked_mps"],
+    )
+
+
+def test_a_navigated_walk_is_cut_to_what_its_gait_walks_with_a_notice_beyond_what_it_tracks(
+    caplog,
+) -> None:
+    from steprot.plants.wholebody.profile import navigated_limits
+
+    caplog.set_level(logging.WARNING)
+    limits, tracked = navigated_limits(walk_mpc())
+    data = json.loads(NAVIGATED.read_text())["envelope"]
+    # One speed whichever way: the feet face the motion.
+    for angle in (0.0, 0.5 * math.pi, math.pi):
+        v = 2.0 * np.array([math.cos(angle), math.sin(angle)])
+        assert np.hypot(*(limits.scale(v, 0.0) * v)) == pytest.approx(data["walked_mps"])
+    fast = Limited(
+        Constant(np.array([0.5, 0.0])), limits, sampling_time=0.1, robot="Talos", tracked=tracked
+    )
+    np.testing.assert_allclose(fast.velocity(0.0, ORIGIN, 0.0), [0.5, 0.0])  # asked as it is
+    (notice,) = [r.getMessage() for r in caplog.records if "beyond what" in r.getMessage()]
+    assert (
+        f"robots/talos/envelope_navigated.toml: {data['tracked_mps']:.2f} m/s whichever way"
+        in notice
+    )
+    caplog.clear()
+    beyond = Limited(Constant(np.array([3.0, 0.0])), limits, sampling_time=0.1, tracked=tracked)
+    np.testing.assert_allclose(beyond.velocity(0.0, ORIGIN, 0.0), [data["walked_mps"], 0.0])
+    assert beyond.noticed
+
+
+@pytest.mark.parametrize(
+    ("text", "match"),
+    [
+        (None, "is missing: measure it with `steprot envelope --gait navigated --write`"),
+        ("[navigated]\nmodel = 'wholebody'\n", "\\[navigated\\] has no 'robot_profile'"),
+        (
+            "[navigated]\nmodel = 'wholebody'\nrobot_profile = 'talos'\n"
+            "tracked_mps = 0.5\nwalked_mps = 0.4\n",
+            "expected 0 < tracked_mps <= walked_mps",
+        ),
+        (
+            "[navigated]\nmodel = 'wholebody'\nrobot_profile = 'talos'\n"
+            "tracked_mps = 'fast'\nwalked_mps = 0.4\n",
+            "expected a number, got 'fast'",
+        ),
+    ],
+)
+def test_a_missing_or_malformed_navigated_file_is_one_error_naming_it(
+    tmp_path, text, match
+) -> None:
+    from steprot.plants.wholebody.profile import navigated_limits
+
+    path = tmp_path / "envelope_navigated.toml"
+    if text is not None:
+        path.write_text(text)
+    with pytest.raises(ConfigError, match=match) as info:
+        navigated_limits(walk_mpc(), path)
+    assert str(path) in str(info.value) and "\n" not in str(info.value)
+
+
+def test_the_hand_set_reference_limits_are_no_longer_read(tmp_path) -> None:
+    from steprot.plants.wholebody.profile import reference_speed
+
+    path = tmp_path / "wholebody.toml"
+    path.write_text("[reference]\nforward = 1.0\n")
+    with pytest.raises(ConfigError, match="reference.forward is not a key") as info:
+        reference_speed(path=path)
+    assert "envelope_navigated.toml" in str(info.value)
+
+
+def test_the_navigated_cells_walk_a_constant_reference_facing_the_motion() -> None:
+    (task,) = tasks_for("reduced", grid=[(0.3, 0.0, 0.0)], gait="navigated")
+    (scripted,) = tasks_for("reduced", grid=[(0.3, 0.0, 0.0)])
+    assert task.mpc is not None and scripted.mpc is not None
+    assert task.mpc.step_duration == pytest.approx(0.8)  # the walk's own gait, not the script's
+    assert scripted.mpc.step_duration == pytest.approx(0.6)
+    cell = measure_cell(task)
+    assert cell["within"] and cell["achieved"][0] == pytest.approx(0.3, abs=0.03)
+    with pytest.raises(ConfigError, match="--gait 'run' is unknown; valid: script, navigated"):
+        tasks_for("reduced", gait="run")
+
+
+def test_the_command_checks_the_navigated_file_too(capsys) -> None:
+    assert main(["envelope", "--gait", "navigated", "--cells", str(NAVIGATED)]) == 0
+    out = capsys.readouterr().out
+    assert "navigated gait: tracks" in out
+    assert out.strip().endswith("envelope_navigated.toml: up to date")
+    assert main(["envelope", "--cells", str(NAVIGATED)]) == 2  # a navigated output, not script
+    assert "gait navigated: asked wholebody, talos, script" in capsys.readouterr().err

@@ -247,10 +247,12 @@ def envelope_page(outputs: Sequence[dict[str, Any]]) -> str:
         "",
         GENERATED,
         "",
-        "Input: `steprot envelope [--model reduced] [--robot-profile paper] --json > "
-        "envelope_NAME.json`. Each cell walks 12 s from rest on one `Walk` segment (no crowd, "
-        "no navigator: a scripted walk, in the robot's script gait, for Talos 0.6 s steps); "
-        "*achieved* is the mean of its last 6 s in the heading frame. Within: "
+        "Input: `steprot envelope [--model reduced] [--robot-profile paper] [--gait navigated] "
+        "--json > envelope_NAME.json`. Each cell walks 12 s from rest; the script gait's on "
+        "one `Walk` segment (no crowd, no navigator: a scripted walk, for Talos 0.6 s steps), "
+        "the navigated gait's on a constant reference straight ahead (the gait of the walks "
+        "that are not scripted, for Talos 0.8 s steps). *achieved* is the mean of its last "
+        "6 s in the heading frame. Within: "
         "velocity error <= 10 % of the asked planar speed + 0.02 m/s, turn-rate error <= 10 % "
         "of the asked rate + 2°/s, no fall, and for the whole body landings within 2 cm / 2° "
         "([envelope.md](../envelope.md)).",
@@ -259,13 +261,23 @@ def envelope_page(outputs: Sequence[dict[str, Any]]) -> str:
         e = out["envelope"]
         cells = out["cells"]
         within = sum(bool(c["within"]) for c in cells)
+        gait = out.get("gait", "script")
+        if "tracked_mps" in e:
+            summary = (
+                f"{within} of {len(cells)} cells within; tracks {e['tracked_mps']:.2f} m/s "
+                f"straight ahead, walks {e['walked_mps']:.2f} without a fall."
+            )
+        else:
+            summary = (
+                f"{within} of {len(cells)} cells within; envelope {e['forward_mps']:.2f} m/s "
+                f"forward, {e['backward_mps']:.2f} backward, {e['left_mps']:.2f} left, "
+                f"{e['right_mps']:.2f} right, turning at {e['turn_rate_dps']:.1f}°/s."
+            )
         lines += [
             "",
-            f"## {out['model']}, {out['robot_profile']} profile",
+            f"## {out['model']}, {out['robot_profile']} profile, {gait} gait",
             "",
-            f"{within} of {len(cells)} cells within; envelope {e['forward_mps']:.2f} m/s "
-            f"forward, {e['backward_mps']:.2f} backward, {e['left_mps']:.2f} left, "
-            f"{e['right_mps']:.2f} right, turning at {e['turn_rate_dps']:.1f}°/s.",
+            summary,
             "",
             "| asked [m/s, m/s, °/s] | achieved | velocity error [m/s] | turn-rate error [°/s] "
             "| fell | within |",

@@ -7,7 +7,8 @@ achieved (``--plot FILE``) and writes the envelope file the whole-body walk read
 (``--write [FILE]``, default ``robots/talos/envelope.toml``); without ``--write`` the whole
 body's cells are compared with that file (up to date or not; a missing or malformed file is
 an error naming it). ``--cells FILE`` rebuilds the output and the file from a saved
-``--json`` instead of walking.
+``--json`` instead of walking. ``--gait navigated`` measures the gait of the walks that are
+not scripted instead (straight ahead only; its file is ``envelope_navigated.toml``).
 """
 
 from __future__ import annotations
@@ -35,19 +36,23 @@ WRITE_COMMAND = "steprot envelope --json --write > docs/results/data/envelope_wh
 """How the generated ``robots/talos/envelope.toml`` is regenerated (its header says it)."""
 
 
-def write_command(robot: str, model: str = "wholebody") -> str:
+def write_command(robot: str, model: str = "wholebody", gait: str = "script") -> str:
     """How a robot's generated envelope file is regenerated.
 
     :data:`WRITE_COMMAND` for Talos's whole body; with ``--robot NAME`` and its own data
-    file for another robot; with ``--model reduced`` and a FILE for the reduced model.
+    file for another robot; with ``--gait navigated`` and its data file for the navigated
+    gait; with ``--model reduced`` and a FILE for the reduced model.
     """
+    flag = "" if gait == "script" else f" --gait {gait}"
     if model != "wholebody":
-        return f"steprot envelope --model {model} --robot {robot} --write FILE"
-    if robot == DEFAULT:
+        return f"steprot envelope --model {model} --robot {robot}{flag} --write FILE"
+    if robot == DEFAULT and gait == "script":
         return WRITE_COMMAND
+    robot_flag = "" if robot == DEFAULT else f" --robot {robot}"
+    suffix = ("" if gait == "script" else f"_{gait}") + ("" if robot == DEFAULT else f"_{robot}")
     return (
-        f"steprot envelope --robot {robot} --json --write > "
-        f"docs/results/data/envelope_wholebody_{robot}.json"
+        f"steprot envelope{robot_flag}{flag} --json --write > "
+        f"docs/results/data/envelope_wholebody{suffix}.json"
     )
 
 
@@ -60,6 +65,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "wholebody)",
     )
     robot_argument(parser, default=DEFAULT)
+    parser.add_argument(
+        "--gait",
+        default="script",
+        help="which gait walks the cells: script (a script's walk segments, the full grid) "
+        "or navigated (the walks that are not scripted, straight ahead) (default: script)",
+    )
     parser.add_argument(
         "--robot-profile",
         metavar="NAME",
@@ -75,8 +86,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         nargs="?",
         const="",
         metavar="FILE",
-        help="write the envelope file (default FILE: robots/ROBOT/envelope.toml, which the "
-        "robot's whole-body walk reads; --model reduced needs a FILE)",
+        help="write the envelope file (default FILE: robots/ROBOT/envelope.toml, or "
+        "envelope_navigated.toml with --gait navigated, which the robot's whole-body walk "
+        "reads; --model reduced needs a FILE)",
     )
     parser.add_argument(
         "--cells",
@@ -89,32 +101,47 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def _write_path(args: argparse.Namespace) -> Path | None:
     """Where ``--write`` writes, checked before any cell walks."""
     from steprot.options import unwritable
-    from steprot.plants.wholebody import profile
 
     if args.write is None:
         return None
     if args.write == "":
+        default = _robot_path(args)
         if args.model != "wholebody":
             raise ConfigError(
-                f"--write without a FILE writes robots/{args.robot_profile}/envelope.toml, the "
+                f"--write without a FILE writes robots/{args.robot_profile}/{default.name}, the "
                 "whole-body walk's: give a FILE for the reduced model",
                 field="write",
             )
-        return profile.envelope_file(args.robot_profile)
+        return default
     reason = unwritable(args.write)
     if reason is not None:
         raise ConfigError(f"--write {args.write} cannot be written: {reason}", field="write")
     return Path(args.write)
 
 
+def _robot_path(args: argparse.Namespace) -> Path:
+    """The robot's file of the gait: ``envelope.toml`` or ``envelope_navigated.toml``."""
+    from steprot.plants.wholebody import profile
+
+    if args.gait == "navigated":
+        return profile.navigated_file(args.robot_profile)
+    return profile.envelope_file(args.robot_profile)
+
+
 def _check(args: argparse.Namespace) -> None:
-    from steprot.campaign.envelope import MODELS
+    from steprot.campaign.envelope import GAITS, MODELS
 
     if args.model not in MODELS:
         raise ConfigError(
             f"--model {args.model!r} is unknown; valid: {', '.join(MODELS)}",
             field="model",
             value=args.model,
+        )
+    if args.gait not in GAITS:
+        raise ConfigError(
+            f"--gait {args.gait!r} is unknown; valid: {', '.join(GAITS)}",
+            field="gait",
+            value=args.gait,
         )
     from steprot.resources import robot_names
 
@@ -142,46 +169,80 @@ def _check(args: argparse.Namespace) -> None:
         )
 
 
-def _saved_cells(path: str, model: str, profile: str) -> list[dict[str, Any]]:
-    """The cells of a saved ``--json`` output of the same model and profile."""
+def _saved_cells(path: str, model: str, profile: str, gait: str) -> list[dict[str, Any]]:
+    """The cells of a saved ``--json`` output of the same model, profile and gait."""
     file = Path(path)
     try:
         data = json.loads(file.read_text())
         cells = data["cells"]
-        saved = (data["model"], data["robot_profile"])
-    except (OSError, ValueError, KeyError, TypeError) as e:
+        saved = (data["model"], data["robot_profile"], data.get("gait", "script"))
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as e:
         raise ConfigError(
             f"--cells {path}: not a saved `steprot envelope --json` output ({e})", field="cells"
         ) from e
-    if saved != (model, profile):
+    if saved != (model, profile, gait):
         raise ConfigError(
-            f"--cells {path} holds model {saved[0]}, profile {saved[1]}: asked {model}, {profile}",
+            f"--cells {path} holds model {saved[0]}, profile {saved[1]}, gait {saved[2]}: asked "
+            f"{model}, {profile}, {gait}",
             field="cells",
         )
     return list(cells)
 
 
-def output(cells: list[dict[str, Any]], model: str, profile: str) -> dict[str, Any]:
+def output(
+    cells: list[dict[str, Any]], model: str, profile: str, gait: str = "script"
+) -> dict[str, Any]:
     """The ``--json`` object of measured cells."""
-    from steprot.campaign.envelope import envelope_json, envelope_of
+    from steprot.campaign.envelope import envelope_json, envelope_of, navigated_of
 
+    envelope: dict[str, Any] | None
     try:
-        envelope: dict[str, Any] | None = envelope_json(envelope_of(cells))
+        if gait == "navigated":
+            tracked, walked = navigated_of(cells)
+            envelope = {
+                "shape": "circle",
+                "tracked_mps": round(tracked, 3),
+                "walked_mps": round(walked, 3),
+            }
+        else:
+            envelope = envelope_json(envelope_of(cells))
     except ConfigError as e:  # the cells stay worth printing; --write says why it cannot
         log.warning("no envelope: %s", e)
         envelope = None
-    return {"model": model, "robot_profile": profile, "cells": cells, "envelope": envelope}
+    return {
+        "model": model,
+        "robot_profile": profile,
+        "gait": gait,
+        "cells": cells,
+        "envelope": envelope,
+    }
 
 
 def envelope_file_text(data: dict[str, Any]) -> str:
     """The envelope file of a ``--json`` object (what ``--write`` writes)."""
-    from steprot.campaign.envelope import envelope_of
-    from steprot.loop.envelope_file import envelope_text
+    from steprot.campaign.envelope import envelope_of, navigated_of
+    from steprot.loop.envelope_file import envelope_text, navigated_text
 
+    gait = data.get("gait", "script")
     header = (
         "Generated by `steprot envelope --write`: do not edit, regenerate with\n"
-        f"  {write_command(data['robot_profile'], data['model'])}\n"
-        f"(model {data['model']}, robot profile {data['robot_profile']}; docs/envelope.md). "
+        f"  {write_command(data['robot_profile'], data['model'], gait)}\n"
+        f"(model {data['model']}, robot profile {data['robot_profile']}, {gait} gait; "
+        "docs/envelope.md). "
+    )
+    if gait == "navigated":
+        tracked, walked = navigated_of(data["cells"])
+        return navigated_text(
+            tracked,
+            walked,
+            model=data["model"],
+            robot_profile=data["robot_profile"],
+            header=header
+            + "The largest\nspeed straight ahead below which every cell is within tolerance "
+            "(tracked),\nand below which none falls (walked: a walk that is not scripted is "
+            "cut to it).",
+        )
+    header += (
         "The polygon of\nthe cells within tolerance in the robot's heading frame, and its turn "
         "rate."
     )
@@ -200,13 +261,12 @@ def _robot_file(args: argparse.Namespace) -> Path | None:
         ConfigError: The file is missing or malformed (naming it), unless ``--write``
             rewrites it.
     """
-    from steprot.loop.envelope_file import load_envelope
-    from steprot.plants.wholebody import profile
+    from steprot.loop.envelope_file import load_envelope, load_navigated
 
     if args.model != "wholebody" or args.write is not None:
         return None
-    path = profile.envelope_file(args.robot_profile)
-    load_envelope(path)
+    path = _robot_path(args)
+    (load_navigated if args.gait == "navigated" else load_envelope)(path)
     return path
 
 
@@ -216,10 +276,10 @@ def run(args: argparse.Namespace) -> int:
     target = _write_path(args)
     current = _robot_file(args)
     if args.cells is not None:
-        cells = _saved_cells(args.cells, args.model, args.robot_profile)
+        cells = _saved_cells(args.cells, args.model, args.robot_profile, args.gait)
     else:
         cells = _measure(args)
-    data = output(cells, args.model, args.robot_profile)
+    data = output(cells, args.model, args.robot_profile, args.gait)
     if target is not None:
         target.write_text(envelope_file_text(data))
     if args.plot:
@@ -246,7 +306,7 @@ def _measure(args: argparse.Namespace) -> list[dict[str, Any]]:
 
     from steprot.campaign.envelope import measure_all, tasks_for
 
-    tasks = tasks_for(args.model, robot_profile=args.robot_profile)
+    tasks = tasks_for(args.model, robot_profile=args.robot_profile, gait=args.gait)
     workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
     with tqdm(total=len(tasks), unit="cell", disable=args.quiet, dynamic_ncols=True) as bar:
         return measure_all(
@@ -255,7 +315,8 @@ def _measure(args: argparse.Namespace) -> list[dict[str, Any]]:
 
 
 def _print(data: dict[str, Any]) -> None:
-    print(f"{data['model']} ({data['robot_profile']} profile): asked -> achieved")
+    gait = data.get("gait", "script")
+    print(f"{data['model']} ({data['robot_profile']} profile, {gait} gait): asked -> achieved")
     for c in data["cells"]:
         ax, ay, aw = c["asked"]
         vx, vy, wz = c["achieved"]
@@ -268,6 +329,12 @@ def _print(data: dict[str, Any]) -> None:
     e = data["envelope"]
     if e is None:
         print("envelope: none (no turn on the spot within both ways, or too few directions)")
+        return
+    if "tracked_mps" in e:
+        print(
+            f"navigated gait: tracks {e['tracked_mps']:.2f} m/s straight ahead, walks "
+            f"{e['walked_mps']:.2f} without a fall"
+        )
         return
     print(
         f"envelope: {e['forward_mps']:.2f} m/s forward, {e['backward_mps']:.2f} backward, "

@@ -15,6 +15,13 @@ rate + 2°/s, and (the whole body) every landing is within 2 cm and 2° of its p
 the grid, the largest asked speed below which every cell is within (0 when the slowest is
 not); and the largest turn rate on the spot within both ways. Every cell is a pure function
 of its task, so the worker count never changes a result.
+
+That is the *script* gait's envelope (``--gait script``). The walks that are not scripted
+(a navigator's, a constant or turning reference: the *navigated* gait, ``--gait navigated``)
+walk another gait and face their motion, so a reference's direction is a turn for them, not
+a side step: their cells walk straight ahead at a constant reference (forward 0.05 … 1.0
+m/s), and :func:`navigated_of` gives two speeds, the largest asked below which every cell
+is within (*tracked*) and the largest below which no cell falls (*walked*).
 """
 
 from __future__ import annotations
@@ -30,7 +37,7 @@ import numpy as np
 
 from steprot.errors import ConfigError
 from steprot.geometry.rotation import wrap_angle
-from steprot.loop import Case, Envelope, Outcome, RunResult, Script, Walk, run
+from steprot.loop import Case, Constant, Envelope, Outcome, Reference, RunResult, Script, Walk, run
 from steprot.mpc.settings import MPCSettings, RobotParams
 from steprot.plants.reduced import ReducedPlant
 from steprot.plants.wholebody.profile import script_mpc
@@ -39,6 +46,7 @@ from steprot.resources import robot_names
 from steprot.scenario import load_robot_profile, load_scenario
 
 MODELS: tuple[str, ...] = ("wholebody", "reduced")
+GAITS: tuple[str, ...] = ("script", "navigated")
 
 DURATION = 12.0
 """Walking time of a cell [s]."""
@@ -68,6 +76,11 @@ def default_grid() -> tuple[tuple[float, float, float], ...]:
     return tuple(cells)
 
 
+def navigated_grid() -> tuple[tuple[float, float, float], ...]:
+    """The navigated gait's cells: straight ahead at 0.05 … 1.0 m/s."""
+    return tuple((round(0.05 * k, 2), 0.0, 0.0) for k in range(1, 21))
+
+
 @dataclass(frozen=True)
 class EnvelopeTask:
     """One cell to walk.
@@ -77,12 +90,15 @@ class EnvelopeTask:
         model: ``"wholebody"`` or ``"reduced"``.
         mpc: The reduced model's MPC settings (``None`` for the whole body).
         walk: The whole body's walk (its script replaced by the cell's), or ``None``.
+        gait: ``"script"`` (a script's walk segment) or ``"navigated"`` (a constant
+            reference, the feet facing the motion).
     """
 
     asked: tuple[float, float, float]
     model: str
     mpc: MPCSettings | None = None
     walk: WalkCase | None = None
+    gait: str = "script"
 
 
 def tasks_for(
@@ -90,41 +106,51 @@ def tasks_for(
     *,
     robot_profile: str = "talos",
     grid: Iterable[tuple[float, float, float]] | None = None,
+    gait: str = "script",
 ) -> list[EnvelopeTask]:
-    """The cells of a model and profile, on scenario A's MPC settings without its crowd.
+    """The cells of a model, profile and gait, on scenario A's MPC settings without its crowd.
 
-    The cells are scripted walks, so the whole body walks the robot's script gait
-    (``wholebody.toml`` ``[script]``, :func:`~steprot.plants.wholebody.profile.script_mpc`).
-    The reduced model with a robot's profile runs that same MPC (the reference gain, the
-    footstep reference, the script gait), so that its envelope is the controller's own and
-    the whole body's tells what the body adds.
+    The script gait's cells are scripted walks, so the whole body walks the robot's script
+    gait (``wholebody.toml`` ``[script]``,
+    :func:`~steprot.plants.wholebody.profile.script_mpc`); the navigated gait's walk a
+    constant reference on the walk's own settings. The reduced model with a robot's profile
+    runs the same MPC as the whole body (the reference gain, the footstep reference, the
+    gait), so that its envelope is the controller's own and the whole body's tells what the
+    body adds.
 
     Args:
         model: ``"wholebody"`` or ``"reduced"``.
         robot_profile: The robot (a folder of ``robots/``), or ``"paper"`` for Table I on
             the reduced model.
-        grid: The asked cells (default: :func:`default_grid`).
+        grid: The asked cells (default: :func:`default_grid`, or :func:`navigated_grid`).
+        gait: ``"script"`` or ``"navigated"`` (module docstring).
 
     Raises:
-        ConfigError: An unknown model, or a profile the model cannot walk.
+        ConfigError: An unknown model or gait, or a profile the model cannot walk.
     """
     if model not in MODELS:
         raise ConfigError(
             f"--model {model!r} is unknown; valid: {', '.join(MODELS)}", field="model", value=model
         )
+    if gait not in GAITS:
+        raise ConfigError(
+            f"--gait {gait!r} is unknown; valid: {', '.join(GAITS)}", field="gait", value=gait
+        )
     scenario = load_scenario("scenario_a")
-    cells = tuple(default_grid() if grid is None else grid)
+    default = default_grid() if gait == "script" else navigated_grid()
+    cells = tuple(default if grid is None else grid)
     if model == "wholebody":
         base = case_from_scenario(scenario, crowd_id=None, robot=robot_profile)
         walk = dataclasses.replace(base, navigation={}, duration=DURATION, limited=False)
-        return [EnvelopeTask(_asked(a), model, walk=walk) for a in cells]
-    if robot_profile in robot_names():  # the scripted whole-body walk's MPC, reduced
-        walk_mpc = case_from_scenario(scenario, crowd_id=None, robot=robot_profile).mpc
-        mpc = script_mpc(walk_mpc, robot=robot_profile)
+        return [EnvelopeTask(_asked(a), model, walk=walk, gait=gait) for a in cells]
+    if robot_profile in robot_names():  # the whole-body walk's MPC, reduced
+        mpc = case_from_scenario(scenario, crowd_id=None, robot=robot_profile).mpc
+        if gait == "script":
+            mpc = script_mpc(mpc, robot=robot_profile)
     else:
         robot = RobotParams(**load_robot_profile(robot_profile))
         mpc = dataclasses.replace(scenario.mpc, robot=robot)
-    return [EnvelopeTask(_asked(a), model, mpc=mpc) for a in cells]
+    return [EnvelopeTask(_asked(a), model, mpc=mpc, gait=gait) for a in cells]
 
 
 def _asked(cell: Sequence[float]) -> tuple[float, float, float]:
@@ -144,14 +170,27 @@ _runners = threading.local()
 def measure_cell(task: EnvelopeTask) -> dict[str, Any]:
     """Walk one cell; its JSON entry (:func:`cell_entry`)."""
     segment = _segment(task.asked)
+    if task.gait == "navigated":  # a constant world velocity: the feet face the motion
+        if task.asked[2] != 0.0:
+            raise ConfigError(
+                f"a navigated cell walks straight ahead: {task.asked!r} asks a turn",
+                field="cells",
+                value=task.asked,
+            )
+        reference: Reference = Constant(np.array(task.asked[:2]))
+    else:
+        reference = Script((segment,))
     if task.walk is not None:
         runner = getattr(_runners, "runner", None)
         if runner is None:
             runner = _runners.runner = WalkRunner()
-        result: RunResult[Any] = runner.run(dataclasses.replace(task.walk, script=(segment,)))
+        if task.gait == "navigated":
+            result: RunResult[Any] = runner.run(task.walk, reference=reference)
+        else:
+            result = runner.run(dataclasses.replace(task.walk, script=(segment,)))
         return cell_entry(task.asked, result, whole_body=True)
     assert task.mpc is not None
-    case = Case(task.mpc, DURATION, Script((segment,)))
+    case = Case(task.mpc, DURATION, reference)
     return cell_entry(task.asked, run(case, ReducedPlant(task.mpc)), whole_body=False)
 
 
@@ -310,6 +349,32 @@ def _reach(ray: Sequence[tuple[float, bool]]) -> float:
             break
         best = size
     return best
+
+
+def navigated_of(cells: Sequence[Mapping[str, Any]]) -> tuple[float, float]:
+    """The navigated gait's ``(tracked, walked)`` speeds of its cells [m/s].
+
+    *tracked*: the largest asked forward speed below which every cell is within; *walked*:
+    the largest below which no cell falls or stops short.
+
+    Raises:
+        ConfigError: No cell walks straight ahead, or the slowest is not within.
+    """
+    ray = sorted(
+        (float(c["asked"][0]), bool(c["within"]), bool(c["fell"]) or c["outcome"] != "completed")
+        for c in cells
+        if float(c["asked"][0]) > 0.0
+        and float(c["asked"][1]) == 0.0
+        and float(c["asked"][2]) == 0.0
+    )
+    tracked = _reach([(speed, within) for speed, within, _ in ray])
+    walked = _reach([(speed, not failed) for speed, _, failed in ray])
+    if tracked <= 0.0:
+        raise ConfigError(
+            "no navigated cell straight ahead is within tolerance: the gait tracks nothing",
+            field="cells",
+        )
+    return tracked, walked
 
 
 def envelope_json(envelope: Envelope) -> dict[str, Any]:

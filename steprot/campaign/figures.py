@@ -228,7 +228,10 @@ def envelope_figure(data: dict[str, Any], *, dpi: int = 110) -> bytes:
         elif aw != 0.0:
             turns.plot([aw], [wz], "s", color=colour)
     envelope = data.get("envelope")
-    if envelope:
+    if envelope and "tracked_mps" in envelope:  # the navigated gait: two speeds ahead
+        plane.axhline(envelope["tracked_mps"], color="tab:blue", lw=1.5)
+        plane.axhline(envelope["walked_mps"], color="tab:blue", lw=1.0, ls="--")
+    elif envelope:
         angles = np.radians(envelope["directions_deg"])
         reach = np.asarray(envelope["reach_mps"])
         xs, ys = reach * np.cos(angles), reach * np.sin(angles)
@@ -247,7 +250,8 @@ def envelope_figure(data: dict[str, Any], *, dpi: int = 110) -> bytes:
     turns.set_xlabel("asked turn rate [°/s] (dot: on the spot, square: walking)")
     turns.set_ylabel("achieved [°/s]")
     turns.grid(alpha=0.3)
-    fig.suptitle(f"steprot envelope: {data['model']}, {data['robot_profile']} profile")
+    gait = data.get("gait", "script")
+    fig.suptitle(f"steprot envelope: {data['model']}, {data['robot_profile']} profile, {gait} gait")
     fig.tight_layout()
     return _png(fig, dpi)
 

@@ -156,12 +156,19 @@ class ReferenceLimits:
         backward: Largest backward speed [m/s].
         lateral: Largest sideways speed [m/s].
         turn_rate: Largest rate of the reference's direction [rad/s].
+        source: Where the speeds come from, for a notice (``""``: not said).
     """
 
     forward: float = setting(unit="m/s", low=0.0, strict=True)
     backward: float = setting(unit="m/s", low=0.0, strict=True)
     lateral: float = setting(unit="m/s", low=0.0, strict=True)
     turn_rate: float = setting(unit="rad/s", low=0.0, strict=True)
+    source: str = ""
+
+    @classmethod
+    def circle(cls, speed: float, *, turn_rate: float, source: str = "") -> ReferenceLimits:
+        """The same speed whichever way: the limits of a walk whose feet face its motion."""
+        return cls(speed, speed, speed, turn_rate, source)
 
     def __post_init__(self) -> None:
         check(self)
@@ -177,10 +184,15 @@ class ReferenceLimits:
 
     def describe(self, velocity: np.ndarray | None = None, heading: float = 0.0) -> str:
         """The limits in words, for a notice (the same whatever the velocity)."""
-        return (
-            f"{self.forward:.2f} m/s forward, {self.lateral:.2f} sideways, {self.backward:.2f} "
-            f"backward, turning at {math.degrees(self.turn_rate):.1f}°/s"
-        )
+        rate = f"turning at {math.degrees(self.turn_rate):.1f}°/s"
+        if self.forward == self.backward == self.lateral:
+            words = f"{self.forward:.2f} m/s whichever way the feet face, {rate}"
+        else:
+            words = (
+                f"{self.forward:.2f} m/s forward, {self.lateral:.2f} sideways, "
+                f"{self.backward:.2f} backward, {rate}"
+            )
+        return f"{self.source}: {words}" if self.source else words
 
 
 @dataclass(frozen=True)
@@ -312,18 +324,17 @@ class Limited(Reference):
     or the direction lags the asked one by more than 10°, a warning says to what (once per
     walk).
 
-    When ``tracked`` (the robot's measured envelope) is given, a command within the limits
-    but beyond it gets a notice too, once per walk: the robot walks it, but saturates at
-    the envelope's speed in that direction (it is not cut there: a crowd walk's gait, whose
-    feet turn with the motion, reaches further than the envelope's, measured with the feet
-    held forward).
+    When ``tracked`` (what the robot was measured to track) is given, a command within the
+    limits but beyond it gets a notice too, once per walk: the robot walks it, but
+    saturates near that speed (it is not cut there: a navigated walk asks scenario A's
+    0.5 m/s of Talos, whose navigated gait tracks 0.4).
 
     Args:
         reference: The reference to limit.
         limits: The robot's limits.
         sampling_time: Time between two calls (the MPC period) [s].
         robot: The robot's name, for the notice.
-        tracked: The robot's measured envelope, for its notice; ``None``: no such notice.
+        tracked: What the robot tracks, for its notice; ``None``: no such notice.
         quoted: Envelope notices already given, shared by the walks of one runner (a batch's
             walks ask the same reference: one notice, not one per walk); ``None``: this
             walk's own.
@@ -336,7 +347,7 @@ class Limited(Reference):
         *,
         sampling_time: float,
         robot: str = "the robot",
-        tracked: Envelope | None = None,
+        tracked: SpeedLimits | None = None,
         quoted: set[str] | None = None,
     ):
         self.reference, self.limits, self.tracked = reference, limits, tracked

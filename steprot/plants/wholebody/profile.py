@@ -6,9 +6,10 @@ read the same numbers: the real sole, h, the spacing, the CoM box and the step b
 of it ``robots/<robot>/wholebody.toml`` gives what only the whole-body walk uses: the
 effective sole (``[robot]``; the reduced model keeps the real one), MPCSettings fields such
 as the step lock (``[mpc]``, which a robot profile cannot hold), what a scripted walk
-changes on top (``[script]``, e.g. its step duration), the reference limits
+changes on top (``[script]``, e.g. its step duration), the robot's walking speed
 (``[reference]``) and the sensors' noise (``[sensors]``). ``robots/<robot>/envelope.toml``
-is what the walk was measured to track (``steprot envelope --write``). The whole-body
+and ``envelope_navigated.toml`` are what its two gaits were measured to walk
+(``steprot envelope --write``), and the limits of its references. The whole-body
 settings themselves come from a scenario's ``[walk]`` table
 (:func:`steprot.plants.wholebody.settings.walk_settings`).
 """
@@ -25,16 +26,20 @@ from typing import Any, TypeVar
 from steprot.config import build, check, load, read_toml, setting
 from steprot.errors import ConfigError
 from steprot.loop import Envelope, ReferenceLimits
-from steprot.loop.envelope_file import load_envelope
+from steprot.loop.envelope_file import load_envelope, load_navigated
 from steprot.mpc.settings import MPCSettings, RobotParams
 from steprot.resources import DEFAULT_ROBOT, robot_dir
 from steprot.scenario import load_robot_profile, robot_values
 
 WHOLEBODY_NAME = "wholebody.toml"
-"""A robot's whole-body MPC overrides (``[robot]``, ``[mpc]``, ``[script]``), the reference
-limits of its walk (``[reference]``) and its sensors' noise (``[sensors]``)."""
+"""A robot's whole-body MPC overrides (``[robot]``, ``[mpc]``, ``[script]``), its walking
+speed (``[reference]``) and its sensors' noise (``[sensors]``)."""
 ENVELOPE_NAME = "envelope.toml"
 """What a robot's whole body tracks, measured and written by ``steprot envelope --write``."""
+NAVIGATED_NAME = "envelope_navigated.toml"
+"""What its navigated gait walks straight ahead (``steprot envelope --gait navigated
+--write``)."""
+_REFERENCE_KEYS = ("speed",)
 _TABLES = ("robot", "mpc", "script", "reference", "sensors")
 _MPC_SKIP = ("robot", "weights")
 """:class:`MPCSettings` fields that ``wholebody.toml``'s ``[mpc]`` and a scenario's
@@ -49,6 +54,11 @@ def wholebody_file(robot: str = DEFAULT_ROBOT) -> Path:
 def envelope_file(robot: str = DEFAULT_ROBOT) -> Path:
     """``robots/<robot>/envelope.toml``."""
     return robot_dir(robot) / ENVELOPE_NAME
+
+
+def navigated_file(robot: str = DEFAULT_ROBOT) -> Path:
+    """``robots/<robot>/envelope_navigated.toml``."""
+    return robot_dir(robot) / NAVIGATED_NAME
 
 
 def _tables(path: Path) -> dict[str, Mapping[str, Any]]:
@@ -77,6 +87,14 @@ def _tables(path: Path) -> dict[str, Mapping[str, Any]]:
             raise ConfigError(
                 f"{path}: {name} = {table!r} is invalid: expected a table [{name}]", field=name
             )
+    stale = sorted(set(out["reference"]) - set(_REFERENCE_KEYS))
+    if stale:
+        raise ConfigError(
+            f"{path}: reference.{stale[0]} is not a key: [reference] holds only speed; a walk's "
+            f"limits are measured, in {ENVELOPE_NAME} (scripted walks) and {NAVIGATED_NAME} "
+            "(the others; `steprot envelope --gait navigated --write`)",
+            field=f"reference.{stale[0]}",
+        )
     return out
 
 
@@ -247,35 +265,34 @@ def with_walk_mpc(settings: MPCSettings, table: Any) -> MPCSettings:
     return load(MPCSettings, table, key="walk.mpc", base=settings, skip=_MPC_SKIP)
 
 
-def reference_limits(
+def navigated_limits(
     settings: MPCSettings, path: Path | None = None, *, robot: str = DEFAULT_ROBOT
-) -> ReferenceLimits:
-    """What a robot's whole body walks: the ``[reference]`` speeds of its ``wholebody.toml``.
+) -> tuple[ReferenceLimits, ReferenceLimits]:
+    """What a robot's navigated gait walks: ``(limits, tracked)``, from its measured speeds.
 
-    The direction of the reference turns at most as fast as the feet can, ``Δθ/2`` per step.
-    :func:`envelope_limits` is the measured envelope that is to replace these hand-set
-    speeds (docs/envelope.md says when).
+    A walk that is not scripted (a navigator's, a constant or turning reference) faces its
+    motion, so its limits are one speed whichever way: it is cut to the fastest the gait
+    walked without a fall (``walked_mps`` of ``envelope_navigated.toml``), and asking more
+    than it tracks (``tracked_mps``) gets a notice. The reference's direction turns at most
+    as fast as the feet can, ``Δθ/2`` per step.
 
     Args:
         settings: The walk's MPC settings (Δθ, step duration).
-        path: Another whole-body file to read instead of the robot's.
+        path: Another file to read instead of the robot's (:func:`navigated_file`).
         robot: The robot folder.
 
     Raises:
-        ConfigError: A missing or bad ``[reference]`` speed.
+        ConfigError: The file is missing or malformed (the message names it).
     """
-    path = wholebody_file(robot) if path is None else path
-    table = {k: v for k, v in _tables(path)["reference"].items() if k != "speed"}
-    try:
-        return load(
-            ReferenceLimits,
-            table,
-            key="reference",
-            skip=("turn_rate",),
-            extra={"turn_rate": _turn_rate(settings)},
-        )
-    except ConfigError as e:
-        raise _in_file(path, e) from e
+    default = navigated_file(robot)
+    path = default if path is None else path
+    source = f"robots/{robot}/{NAVIGATED_NAME}" if path == default else str(path)
+    speeds = load_navigated(path, source=source)
+    rate = _turn_rate(settings)
+    return (
+        ReferenceLimits.circle(speeds.walked, turn_rate=rate, source=source),
+        ReferenceLimits.circle(speeds.tracked, turn_rate=rate, source=source),
+    )
 
 
 def reference_speed(robot: str = DEFAULT_ROBOT, path: Path | None = None) -> float | None:
@@ -314,8 +331,8 @@ def envelope_limits(
 ) -> Envelope:
     """What a robot's whole body tracks: the measured envelope of its ``envelope.toml``.
 
-    Its turn rate is at most what the rotation interval lets the feet turn
-    (:func:`reference_limits`).
+    Its turn rate is at most what the rotation interval lets the feet turn, ``Δθ/2`` per
+    step.
 
     Args:
         settings: The walk's MPC settings (Δθ, step duration).

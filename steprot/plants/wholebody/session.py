@@ -23,7 +23,6 @@ from steprot.crowd import Pedestrians, crowd_for, crowd_model
 from steprot.errors import ConfigError
 from steprot.loop import (
     Case,
-    Envelope,
     Limited,
     Observer,
     Reference,
@@ -48,9 +47,8 @@ from steprot.plants.wholebody.estimator import Sensing, noise_stream, sensing_fr
 from steprot.plants.wholebody.ik import IKSettings, WholeBodyIK, upper_body_joints
 from steprot.plants.wholebody.plant import WholeBodyPlant
 from steprot.plants.wholebody.profile import (
-    envelope_file,
     envelope_limits,
-    reference_limits,
+    navigated_limits,
     reference_speed,
     script_mpc,
     walk_mpc,
@@ -89,8 +87,8 @@ class WalkCase:
         limited: Keep the reference within the robot's limits: a scripted walk
             (:attr:`scripted`) within the measured envelope of ``envelope.toml``
             (:func:`~steprot.plants.wholebody.profile.envelope_limits`), any other walk
-            within the hand-set ``[reference]`` of ``wholebody.toml``
-            (:func:`~steprot.plants.wholebody.profile.reference_limits`); ``False`` hands it
+            within the navigated gait's measured speeds of ``envelope_navigated.toml``
+            (:func:`~steprot.plants.wholebody.profile.navigated_limits`); ``False`` hands it
             to the MPC as asked (``steprot envelope`` measuring beyond the envelope it
             writes).
         disturbances: Pushes (:mod:`steprot.loop.disturbances`), a scenario's
@@ -293,22 +291,29 @@ class WalkRunner:
     def __init__(self) -> None:
         self._worlds: dict[tuple[str, int, float, float], World] = {}
         self._iks: dict[tuple[str, str], WholeBodyIK] = {}
-        # envelope.toml, read once per robot and settings
-        self._envelopes: dict[tuple[str, MPCSettings], Envelope | None] = {}
+        # envelope.toml and envelope_navigated.toml, read once per robot, settings and gait
+        self._limits: dict[tuple[str, MPCSettings, bool], tuple[SpeedLimits, SpeedLimits]] = {}
+        # tracked notices already given: one per batch of walks asking the same
+        self._quoted: set[str] = set()
 
-    def _envelope(self, case: WalkCase) -> Envelope | None:
-        """The measured envelope of the case's robot and settings, cached.
+    def _speed_limits(self, case: WalkCase, scripted: bool) -> tuple[SpeedLimits, SpeedLimits]:
+        """``(limits, tracked)`` of the case's robot, settings and gait, cached.
 
-        Its turn rate depends on Δθ. ``None`` for a robot whose envelope is not measured
-        yet (no ``envelope.toml``): its scripted walks keep the hand-set limits.
+        A scripted walk is cut to the script gait's envelope (which it also tracks); the
+        others to the navigated gait's walked speed, with a notice beyond its tracked one.
+        Each turn rate depends on Δθ.
+
+        Raises:
+            ConfigError: The robot's file of that gait is missing or malformed.
         """
-        key = (case.robot, case.mpc)
-        if key not in self._envelopes:
-            if not envelope_file(case.robot).is_file():
-                self._envelopes[key] = None
+        key = (case.robot, case.mpc, scripted)
+        if key not in self._limits:
+            if scripted:
+                envelope = envelope_limits(case.mpc, robot=case.robot)
+                self._limits[key] = (envelope, envelope)
             else:
-                self._envelopes[key] = envelope_limits(case.mpc, robot=case.robot)
-        return self._envelopes[key]
+                self._limits[key] = navigated_limits(case.mpc, robot=case.robot)
+        return self._limits[key]
 
     def world(self, case: WalkCase) -> World:
         """The (cached) world of the case's robot with as many cylinders as its crowd."""
@@ -409,15 +414,11 @@ class WalkRunner:
             noise_stream=case.noise_stream,
         )
         asked = case.reference() if reference is None else reference
-        # The envelope was measured on the scripted walk's gait: a scripted walk is kept
-        # within it; the other walks (another gait) within the hand-set [reference] limits
-        # (docs/envelope.md).
+        # Each gait is kept within what it was measured to walk (docs/envelope.md).
         limits: SpeedLimits | None = None
+        tracked: SpeedLimits | None = None
         if case.limited:
-            envelope = self._envelope(case) if scripted else None
-            limits = (
-                envelope if envelope is not None else reference_limits(case.mpc, robot=case.robot)
-            )
+            limits, tracked = self._speed_limits(case, scripted)
         loop_case = Case(
             case.mpc,
             case.duration,
@@ -428,6 +429,8 @@ class WalkRunner:
                 limits,
                 sampling_time=case.mpc.sampling_time,
                 robot=world.robot.label,
+                tracked=None if tracked is limits else tracked,
+                quoted=self._quoted,
             ),
             crowd=case.crowd,
             navigator=navigator_from_table(case.navigation, mpc=case.mpc),
