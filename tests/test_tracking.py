@@ -2,9 +2,8 @@
 
 Each walk lasts 12 s from rest; what it achieved is its CoM's mean velocity over the last
 6 s. A cell passes when the error is within 10 % of the asked speed + 0.02 m/s. Cells Talos
-does not yet walk are strict xfails with the measured figures (docs/decisions.md, "What Talos
-walks when it is told", says what binds): a change that makes one pass turns it into a failure,
-to be promoted to a plain test.
+does not yet walk would be strict xfails with the measured figures (docs/decisions.md, "What
+Talos walks when it is told", says what binds); none is left.
 """
 
 from __future__ import annotations
@@ -15,7 +14,7 @@ import numpy as np
 import pytest
 
 from steprot.errors import ConfigError
-from steprot.loop import Script, Walk
+from steprot.loop import Constant, Script, Walk
 from steprot.mpc.controller import WalkingMPC
 from steprot.mpc.qp import QPBuilder
 from steprot.mpc.settings import MPCSettings, Weights
@@ -119,15 +118,32 @@ def test_reduced_talos_side_steps_with_the_feet_forward() -> None:
     assert run.loop.com_path[-1][1] - run.loop.com_path[0][1] >= 0.8
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="without a heading the feet turn towards the motion (85°) and the CoM moves "
-    "0.53 m in 10 s (docs/decisions.md)",
-)
-def test_reduced_talos_constant_sideways_reference() -> None:
+def test_reduced_talos_constant_sideways_reference_holding_the_heading() -> None:
+    mpc = _walk_mpc()
+    sideways = Constant(np.array([0.0, 0.1]), heading=0.0)
+    run = simulate(WalkingMPC(mpc), reference_velocity=sideways, duration=10.0)
+    assert run.loop.com_path[-1][1] - run.loop.com_path[0][1] >= 0.8
+    assert max(abs(g.landed.yaw) for g in run.loop.landings) < math.radians(5.0)
+
+
+def test_whole_body_constant_sideways_reference_holding_the_heading(walk_runner) -> None:  # type: ignore[no-untyped-def]
+    case = WalkCase(mpc=_walk_mpc(), walk=walk_settings(), duration=10.0)
+    result = walk_runner.run(case, reference=Constant(np.array([0.0, 0.1]), heading=0.0))
+    assert not result.extras.fell
+    assert result.loop.com_path[-1][1] - result.loop.com_path[0][1] >= 0.8
+
+
+def test_a_constant_reference_without_a_heading_turns_the_feet_to_the_motion() -> None:
+    """The paper's alignment term: a sideways velocity turns the robot, which walks forward."""
     mpc = _walk_mpc()
     run = simulate(WalkingMPC(mpc), reference_velocity=(0.0, 0.1), duration=10.0)
-    assert run.loop.com_path[-1][1] - run.loop.com_path[0][1] >= 0.8
+    assert abs(run.loop.landings[-1].landed.yaw) > math.radians(60.0)
+
+
+@pytest.mark.parametrize("heading", [math.nan, math.inf])
+def test_a_constant_reference_heading_must_be_finite(heading: float) -> None:
+    with pytest.raises(ConfigError, match="a reference heading is a finite yaw"):
+        Constant(np.array([0.0, 0.1]), heading=heading)
 
 
 @pytest.mark.parametrize("left", [0.1, -0.1])

@@ -65,13 +65,9 @@ def load_envelope(path: Path, *, source: str | None = None) -> Envelope:
         ConfigError: The file is missing, not TOML, or not an ``[envelope]`` table of the
             keys above; the message names the file.
     """
-    if not path.is_file():
-        raise ConfigError(
-            f"{path} is missing: measure the envelope with `steprot envelope --write {path}`",
-            field="envelope",
-            value=str(path),
-        )
-    table = _table(path, "envelope", _KEYS)
+    table = _table(
+        path, "envelope", _KEYS, f"measure the envelope with `steprot envelope --write {path}`"
+    )
     if table["shape"] != "polygon":
         raise ConfigError(
             f"{path} is malformed: shape = {table['shape']!r}; valid: 'polygon'",
@@ -98,13 +94,12 @@ def load_navigated(path: Path, *, source: str | None = None) -> NavigatedSpeeds:
         ConfigError: The file is missing, not TOML, or not a ``[navigated]`` table of the
             keys above with ``0 < tracked_mps <= walked_mps``; the message names the file.
     """
-    if not path.is_file():
-        raise ConfigError(
-            f"{path} is missing: measure it with `steprot envelope --gait navigated --write`",
-            field="envelope",
-            value=str(path),
-        )
-    table = _table(path, "navigated", _NAVIGATED_KEYS)
+    table = _table(
+        path,
+        "navigated",
+        _NAVIGATED_KEYS,
+        "measure it with `steprot envelope --gait navigated --write`",
+    )
     try:
         tracked, walked = _number(table["tracked_mps"]), _number(table["walked_mps"])
     except TypeError as e:
@@ -119,8 +114,10 @@ def load_navigated(path: Path, *, source: str | None = None) -> NavigatedSpeeds:
     return NavigatedSpeeds(tracked, walked, source or str(path))
 
 
-def _table(path: Path, name: str, keys: tuple[str, ...]) -> Mapping[str, Any]:
-    """The one table ``[name]`` of a file, with exactly ``keys``."""
+def _table(path: Path, name: str, keys: tuple[str, ...], how: str) -> Mapping[str, Any]:
+    """The one table ``[name]`` of a file, with exactly ``keys``; ``how`` to make a missing one."""
+    if not path.is_file():
+        raise ConfigError(f"{path} is missing: {how}", field="envelope", value=str(path))
     data = read_toml(path, field="envelope")
     table = data.get(name)
     if set(data) != {name} or not isinstance(table, Mapping):

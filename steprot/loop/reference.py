@@ -79,13 +79,25 @@ class Reference(abc.ABC):
 class Constant(Reference):
     """The same velocity all along.
 
+    Without a heading the feet turn towards the motion (the paper's alignment term): a
+    sideways velocity turns the robot and it walks forward that way. With one, the feet
+    hold it and the robot side-steps, as in a script's walk segment.
+
     Attributes:
         value: (2,) world-frame velocity [m/s].
+        heading: World yaw the feet face [rad], or ``None`` (they face the motion).
     """
 
     value: np.ndarray
+    heading: float | None = None
 
     def __post_init__(self) -> None:
+        if self.heading is not None and not math.isfinite(self.heading):
+            raise ConfigError(
+                f"a reference heading is a finite yaw [rad], got {self.heading!r}",
+                field="heading",
+                value=self.heading,
+            )
         v = np.array(self.value, dtype=float).reshape(-1)
         if v.shape != (2,) or not np.all(np.isfinite(v)):
             raise ConfigError(
@@ -94,6 +106,12 @@ class Constant(Reference):
                 value=self.value,
             )
         object.__setattr__(self, "value", v)
+
+    def command(self, time_s: float, p_world_com: np.ndarray, heading: float) -> ReferenceCommand:
+        """Walk at the velocity, the feet facing ``heading`` when it is given."""
+        if self.heading is None:
+            return ReferenceCommand(self.value)
+        return ReferenceCommand(self.value, float(self.heading), side_steps=True)
 
     def velocity(self, time_s: float, p_world_com: np.ndarray, heading: float) -> np.ndarray:
         """The constant (2,) velocity [m/s]."""
