@@ -280,8 +280,9 @@ def test_a_scripted_walk_takes_the_robots_script_gait() -> None:
 
     case = _walk_case()
     gait = script_mpc(case.mpc)
-    assert (case.mpc.samples_per_step, case.mpc.robot.stride_length) == (8, 0.30)
+    assert (case.mpc.samples_per_step, case.mpc.robot.stride_length) == (8, 0.35)
     assert (gait.samples_per_step, gait.robot.stride_length) == (6, 0.35)
+    assert (case.mpc.footstep_forward, gait.footstep_forward) == (0.5, 0.55)
     assert gait.step_duration == pytest.approx(0.6)
     assert gait.robot.foot_length == case.mpc.robot.foot_length  # the effective sole kept
     script = (Walk(2.0, (0.1, 0.0)),)
@@ -374,31 +375,25 @@ def test_the_generated_navigated_file_matches_the_commands_output() -> None:
     )
 
 
-def test_a_navigated_walk_is_cut_to_what_its_gait_walks_with_a_notice_beyond_what_it_tracks(
+def test_a_navigated_walk_is_cut_to_what_its_gait_tracks_whichever_way_with_the_notice(
     caplog,
 ) -> None:
     from steprot.plants.wholebody.profile import navigated_limits
 
     caplog.set_level(logging.WARNING)
-    limits, tracked = navigated_limits(walk_mpc())
-    data = json.loads(NAVIGATED.read_text())["envelope"]
+    limits = navigated_limits(walk_mpc())
+    tracked = json.loads(NAVIGATED.read_text())["envelope"]["tracked_mps"]
     # One speed whichever way: the feet face the motion.
     for angle in (0.0, 0.5 * math.pi, math.pi):
         v = 2.0 * np.array([math.cos(angle), math.sin(angle)])
-        assert np.hypot(*(limits.scale(v, 0.0) * v)) == pytest.approx(data["walked_mps"])
-    fast = Limited(
-        Constant(np.array([0.5, 0.0])), limits, sampling_time=0.1, robot="Talos", tracked=tracked
-    )
-    np.testing.assert_allclose(fast.velocity(0.0, ORIGIN, 0.0), [0.5, 0.0])  # asked as it is
-    (notice,) = [r.getMessage() for r in caplog.records if "beyond what" in r.getMessage()]
-    assert (
-        f"robots/talos/envelope_navigated.toml: {data['tracked_mps']:.2f} m/s whichever way"
-        in notice
-    )
-    caplog.clear()
-    beyond = Limited(Constant(np.array([3.0, 0.0])), limits, sampling_time=0.1, tracked=tracked)
-    np.testing.assert_allclose(beyond.velocity(0.0, ORIGIN, 0.0), [data["walked_mps"], 0.0])
-    assert beyond.noticed
+        assert np.hypot(*(limits.scale(v, 0.0) * v)) == pytest.approx(tracked)
+    within = Limited(Constant(np.array([tracked, 0.0])), limits, sampling_time=0.1)
+    np.testing.assert_allclose(within.velocity(0.0, ORIGIN, 0.0), [tracked, 0.0])
+    assert not within.noticed
+    beyond = Limited(Constant(np.array([3.0, 0.0])), limits, sampling_time=0.1, robot="Talos")
+    np.testing.assert_allclose(beyond.velocity(0.0, ORIGIN, 0.0), [tracked, 0.0])
+    (notice,) = [r.getMessage() for r in caplog.records if "beyond what Talos" in r.getMessage()]
+    assert f"robots/talos/envelope_navigated.toml: {tracked:.2f} m/s whichever way" in notice
 
 
 @pytest.mark.parametrize(

@@ -344,8 +344,8 @@ class Limited(Reference):
 
     When ``tracked`` (what the robot was measured to track) is given, a command within the
     limits but beyond it gets a notice too, once per walk: the robot walks it, but
-    saturates near that speed (it is not cut there: a navigated walk asks scenario A's
-    0.5 m/s of Talos, whose navigated gait tracks 0.4).
+    saturates near that speed (limits wider than what is tracked: what a robot walks
+    without a fall, say).
 
     Args:
         reference: The reference to limit.

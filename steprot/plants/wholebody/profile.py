@@ -267,14 +267,13 @@ def with_walk_mpc(settings: MPCSettings, table: Any) -> MPCSettings:
 
 def navigated_limits(
     settings: MPCSettings, path: Path | None = None, *, robot: str = DEFAULT_ROBOT
-) -> tuple[ReferenceLimits, ReferenceLimits]:
-    """What a robot's navigated gait walks: ``(limits, tracked)``, from its measured speeds.
+) -> ReferenceLimits:
+    """What a robot's navigated gait tracks: its measured speed, whichever way.
 
     A walk that is not scripted (a navigator's, a constant or turning reference) faces its
-    motion, so its limits are one speed whichever way: it is cut to the fastest the gait
-    walked without a fall (``walked_mps`` of ``envelope_navigated.toml``), and asking more
-    than it tracks (``tracked_mps``) gets a notice. The reference's direction turns at most
-    as fast as the feet can, ``Δθ/2`` per step.
+    motion, so its limit is one speed whichever way it goes: the fastest its gait tracks
+    straight ahead (``tracked_mps`` of ``envelope_navigated.toml``). The reference's
+    direction turns at most as fast as the feet can, ``Δθ/2`` per step.
 
     Args:
         settings: The walk's MPC settings (Δθ, step duration).
@@ -288,11 +287,7 @@ def navigated_limits(
     path = default if path is None else path
     source = f"robots/{robot}/{NAVIGATED_NAME}" if path == default else str(path)
     speeds = load_navigated(path, source=source)
-    rate = _turn_rate(settings)
-    return (
-        ReferenceLimits.circle(speeds.walked, turn_rate=rate, source=source),
-        ReferenceLimits.circle(speeds.tracked, turn_rate=rate, source=source),
-    )
+    return ReferenceLimits.circle(speeds.tracked, turn_rate=_turn_rate(settings), source=source)
 
 
 def reference_speed(robot: str = DEFAULT_ROBOT, path: Path | None = None) -> float | None:

@@ -292,16 +292,13 @@ class WalkRunner:
         self._worlds: dict[tuple[str, int, float, float], World] = {}
         self._iks: dict[tuple[str, str], WholeBodyIK] = {}
         # envelope.toml and envelope_navigated.toml, read once per robot, settings and gait
-        self._limits: dict[tuple[str, MPCSettings, bool], tuple[SpeedLimits, SpeedLimits]] = {}
-        # tracked notices already given: one per batch of walks asking the same
-        self._quoted: set[str] = set()
+        self._limits: dict[tuple[str, MPCSettings, bool], SpeedLimits] = {}
 
-    def _speed_limits(self, case: WalkCase, scripted: bool) -> tuple[SpeedLimits, SpeedLimits]:
-        """``(limits, tracked)`` of the case's robot, settings and gait, cached.
+    def _speed_limits(self, case: WalkCase, scripted: bool) -> SpeedLimits:
+        """The limits of the case's robot, settings and gait, cached.
 
-        A scripted walk is cut to the script gait's envelope (which it also tracks); the
-        others to the navigated gait's walked speed, with a notice beyond its tracked one.
-        Each turn rate depends on Δθ.
+        A scripted walk is cut to the script gait's envelope, the others to the speed the
+        navigated gait tracks. Each turn rate depends on Δθ.
 
         Raises:
             ConfigError: The robot's file of that gait is missing or malformed.
@@ -309,8 +306,7 @@ class WalkRunner:
         key = (case.robot, case.mpc, scripted)
         if key not in self._limits:
             if scripted:
-                envelope = envelope_limits(case.mpc, robot=case.robot)
-                self._limits[key] = (envelope, envelope)
+                self._limits[key] = envelope_limits(case.mpc, robot=case.robot)
             else:
                 self._limits[key] = navigated_limits(case.mpc, robot=case.robot)
         return self._limits[key]
@@ -415,10 +411,7 @@ class WalkRunner:
         )
         asked = case.reference() if reference is None else reference
         # Each gait is kept within what it was measured to walk (docs/envelope.md).
-        limits: SpeedLimits | None = None
-        tracked: SpeedLimits | None = None
-        if case.limited:
-            limits, tracked = self._speed_limits(case, scripted)
+        limits = self._speed_limits(case, scripted) if case.limited else None
         loop_case = Case(
             case.mpc,
             case.duration,
@@ -429,8 +422,6 @@ class WalkRunner:
                 limits,
                 sampling_time=case.mpc.sampling_time,
                 robot=world.robot.label,
-                tracked=None if tracked is limits else tracked,
-                quoted=self._quoted,
             ),
             crowd=case.crowd,
             navigator=navigator_from_table(case.navigation, mpc=case.mpc),
