@@ -216,7 +216,7 @@ def script_mpc(
     the ``[script]`` table's MPCSettings keys on top of the walk's settings, its
     ``[script.robot]`` RobotParams keys on top of their robot. For Talos it is
     0.6 s steps, which track 0.6 m/s forward and 0.15 m/s sideways, where the crowd walk's
-    0.8 s steps saturate at 0.42 and 0.12 (docs/envelope.md); the navigated walks keep the
+    0.8 s steps saturate at 0.49 and 0.12 (docs/envelope.md); the navigated walks keep the
     0.8 s steps their settings were chosen with. No table: ``settings`` unchanged.
 
     Args:
