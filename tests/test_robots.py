@@ -22,7 +22,15 @@ from steprot.resources import robot_dir, robot_names
 from steprot.scenario import load_scenario
 
 ROBOTS = robot_names()
-REQUIRED = ("robot.toml", "profile.toml", "wholebody.toml", "step_region.toml", "README.md")
+REQUIRED = (
+    "robot.toml",
+    "profile.toml",
+    "wholebody.toml",
+    "step_region.toml",
+    "envelope.toml",
+    "envelope_navigated.toml",
+    "README.md",
+)
 
 
 def test_the_robot_folders_are_talos_and_g1() -> None:
