@@ -113,11 +113,15 @@ def test_the_generated_limits_file_matches_the_commands_output() -> None:
     ],
 )
 def test_a_missing_or_malformed_envelope_file_is_one_error_naming_it(tmp_path, text, match) -> None:
-    path = tmp_path / "envelope.toml"
+    _one_error_naming_the_file(tmp_path / "envelope.toml", text, match, envelope_limits)
+
+
+def _one_error_naming_the_file(path: Path, text: str | None, match: str, read) -> None:  # type: ignore[no-untyped-def]
+    """``read(settings, path)`` of ``text`` (``None``: no file) raises one line naming it."""
     if text is not None:
         path.write_text(text)
     with pytest.raises(ConfigError, match=match) as info:
-        envelope_limits(walk_mpc(), path)
+        read(walk_mpc(), path)
     assert str(path) in str(info.value) and "\n" not in str(info.value)
 
 
@@ -418,12 +422,7 @@ def test_a_missing_or_malformed_navigated_file_is_one_error_naming_it(
 ) -> None:
     from steprot.plants.wholebody.profile import navigated_limits
 
-    path = tmp_path / "envelope_navigated.toml"
-    if text is not None:
-        path.write_text(text)
-    with pytest.raises(ConfigError, match=match) as info:
-        navigated_limits(walk_mpc(), path)
-    assert str(path) in str(info.value) and "\n" not in str(info.value)
+    _one_error_naming_the_file(tmp_path / "envelope_navigated.toml", text, match, navigated_limits)
 
 
 def test_the_hand_set_reference_limits_are_no_longer_read(tmp_path) -> None:

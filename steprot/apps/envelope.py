@@ -32,22 +32,18 @@ log = logging.getLogger(__name__)
 # The offscreen GL backend is chosen when mujoco is imported: pick one that works headless.
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-WRITE_COMMAND = "steprot envelope --json --write > docs/results/data/envelope_wholebody.json"
-"""How the generated ``robots/talos/envelope.toml`` is regenerated (its header says it)."""
-
 
 def write_command(robot: str, model: str = "wholebody", gait: str = "script") -> str:
-    """How a robot's generated envelope file is regenerated.
+    """How a robot's generated envelope file is regenerated (its header says it).
 
-    :data:`WRITE_COMMAND` for Talos's whole body; with ``--robot NAME`` and its own data
-    file for another robot; with ``--gait navigated`` and its data file for the navigated
-    gait; with ``--model reduced`` and a FILE for the reduced model.
+    For Talos's whole body ``steprot envelope --json --write >
+    docs/results/data/envelope_wholebody.json``; with ``--robot NAME`` and ``--gait
+    navigated`` their data files suffixed ``_navigated``, ``_NAME``; with ``--model
+    reduced`` and a FILE for the reduced model.
     """
     flag = "" if gait == "script" else f" --gait {gait}"
     if model != "wholebody":
         return f"steprot envelope --model {model} --robot {robot}{flag} --write FILE"
-    if robot == DEFAULT and gait == "script":
-        return WRITE_COMMAND
     robot_flag = "" if robot == DEFAULT else f" --robot {robot}"
     suffix = ("" if gait == "script" else f"_{gait}") + ("" if robot == DEFAULT else f"_{robot}")
     return (

@@ -169,27 +169,26 @@ _runners = threading.local()
 
 def measure_cell(task: EnvelopeTask) -> dict[str, Any]:
     """Walk one cell; its JSON entry (:func:`cell_entry`)."""
+    if task.gait == "navigated" and task.asked[2] != 0.0:
+        raise ConfigError(
+            f"a navigated cell walks straight ahead: {task.asked!r} asks a turn",
+            field="cells",
+            value=task.asked,
+        )
     segment = _segment(task.asked)
-    if task.gait == "navigated":  # a constant world velocity: the feet face the motion
-        if task.asked[2] != 0.0:
-            raise ConfigError(
-                f"a navigated cell walks straight ahead: {task.asked!r} asks a turn",
-                field="cells",
-                value=task.asked,
-            )
-        reference: Reference = Constant(np.array(task.asked[:2]))
-    else:
-        reference = Script((segment,))
+    # The navigated gait walks a constant world velocity, the feet facing the motion.
+    constant = Constant(np.array(task.asked[:2])) if task.gait == "navigated" else None
     if task.walk is not None:
         runner = getattr(_runners, "runner", None)
         if runner is None:
             runner = _runners.runner = WalkRunner()
-        if task.gait == "navigated":
-            result: RunResult[Any] = runner.run(task.walk, reference=reference)
-        else:
+        if constant is not None:
+            result: RunResult[Any] = runner.run(task.walk, reference=constant)
+        else:  # the walk's own script: the runner gives it the script gait
             result = runner.run(dataclasses.replace(task.walk, script=(segment,)))
         return cell_entry(task.asked, result, whole_body=True)
     assert task.mpc is not None
+    reference: Reference = Script((segment,)) if constant is None else constant
     case = Case(task.mpc, DURATION, reference)
     return cell_entry(task.asked, run(case, ReducedPlant(task.mpc)), whole_body=False)
 

@@ -19,7 +19,7 @@ envelope_navigated.toml``, one ``[navigated]`` table of two speeds (:func:`load_
     [navigated]
     model = "wholebody"
     robot_profile = "talos"
-    tracked_mps = 0.45      # every cell straight ahead up to it within tolerance [m/s]
+    tracked_mps = 0.5       # every cell straight ahead up to it within tolerance [m/s]
     walked_mps = 1.0        # every cell up to it without a fall [m/s]
 """
 

@@ -61,6 +61,14 @@ def navigated_file(robot: str = DEFAULT_ROBOT) -> Path:
     return robot_dir(robot) / NAVIGATED_NAME
 
 
+def _measured_file(robot: str, name: str, path: Path | None) -> tuple[Path, str]:
+    """A generated file of the robot (or ``path`` instead) and how a notice names it."""
+    default = robot_dir(robot) / name
+    if path is None or path == default:
+        return default, f"robots/{robot}/{name}"
+    return path, str(path)
+
+
 def _tables(path: Path) -> dict[str, Mapping[str, Any]]:
     """The tables of a ``wholebody.toml`` (raw; a missing table empty).
 
@@ -283,9 +291,7 @@ def navigated_limits(
     Raises:
         ConfigError: The file is missing or malformed (the message names it).
     """
-    default = navigated_file(robot)
-    path = default if path is None else path
-    source = f"robots/{robot}/{NAVIGATED_NAME}" if path == default else str(path)
+    path, source = _measured_file(robot, NAVIGATED_NAME, path)
     speeds = load_navigated(path, source=source)
     return ReferenceLimits.circle(speeds.tracked, turn_rate=_turn_rate(settings), source=source)
 
@@ -337,9 +343,7 @@ def envelope_limits(
     Raises:
         ConfigError: The file is missing or malformed (the message names it).
     """
-    default = envelope_file(robot)
-    path = default if path is None else path
-    source = f"robots/{robot}/{ENVELOPE_NAME}" if path == default else str(path)
+    path, source = _measured_file(robot, ENVELOPE_NAME, path)
     envelope = load_envelope(path, source=source)
     turn_rate = min(envelope.turn_rate, _turn_rate(settings))
     return dataclasses.replace(envelope, turn_rate=turn_rate)
