@@ -7,12 +7,14 @@ import dataclasses
 import math
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
 import pytest
 from robot_fixtures import TALOS
 
+from steprot.campaign.pushes import PushTask, _walk, tasks_for
 from steprot.cli import main
 from steprot.errors import ConfigError
 from steprot.loop import Observer, Outcome, Stand
@@ -229,11 +231,28 @@ def test_the_reduced_plant_takes_a_push_as_a_velocity_jump() -> None:
     assert b[11, 1, 1] - a[11, 1, 1] == pytest.approx(0.2, abs=1e-9)
 
 
+def test_the_reduced_plant_walks_out_of_a_push_with_a_step_cut_short() -> None:
+    """Pushed forward by 0.5 m/s at 1.05 s (the second step, 0.8–1.6 s): at the step's own
+    time the MPC has no plan and the CoP leaves the foot; with ``early_touchdown`` the loop
+    lands the step 0.2 s sooner, takes the cut plan's phase, and the later steps keep their
+    0.8 s, every constraint held."""
+    from steprot.loop import Case, run
+
+    push = Push(1.05, (0.5, 0.0))
+    fixed = MPCSettings()
+    result = run(Case(fixed, 4.0, (0.3, 0.0)), ReducedPlant(fixed, pushes=(push,)))
+    assert result.loop.event is not None and "CoP" in result.loop.event.message
+    cut = MPCSettings(early_touchdown=2)
+    result = run(Case(cut, 4.0, (0.3, 0.0)), ReducedPlant(cut, pushes=(push,)))
+    assert result.loop.event is None
+    assert result.loop.early_touchdowns == 1
+    times = [landing.time for landing in result.loop.landings]
+    np.testing.assert_allclose(times, [0.8, 1.4, 2.2, 3.0, 3.8], atol=1e-9)
+
+
 def test_a_push_of_0_3_at_45_percent_of_a_single_support_is_walked_out_of(
     walk_runner: WalkRunner,
 ) -> None:
-    from steprot.campaign.pushes import _walk, tasks_for
-
     cells = [t for t in tasks_for(0.5) if t.phase == "45%" and t.direction in ("inward", "outward")]
     for task in cells:
         walk = _walk(walk_runner, task, 0.3)
@@ -243,19 +262,35 @@ def test_a_push_of_0_3_at_45_percent_of_a_single_support_is_walked_out_of(
 def test_an_early_outward_push_is_caught_by_the_soft_balance_plan(
     walk_runner: WalkRunner,
 ) -> None:
-    """Outward at 20 % of a single support, 0.25 m/s: with ``soft_balance`` the steps that
-    have no plan step out to catch the CoM; with the last plan executed instead the sway
-    grows from step to step and Talos falls (docs/disturbances.md)."""
-    import dataclasses
-
-    from steprot.campaign.pushes import _walk, tasks_for
-
+    """Outward at 20 % of a single support, 0.25 m/s, the step timing fixed: with
+    ``soft_balance`` the steps that have no plan step out to catch the CoM; with the last
+    plan executed instead the sway grows from step to step and Talos falls
+    (docs/disturbances.md)."""
     (task,) = [t for t in tasks_for(0.5) if t.phase == "20%" and t.direction == "outward"]
-    walk = _walk(walk_runner, task, 0.25)
+    fixed = _with_mpc(task, early_touchdown=None)
+    walk = _walk(walk_runner, fixed, 0.25)
     assert walk["passed"], walk
-    old = dataclasses.replace(task.walk, mpc=dataclasses.replace(task.walk.mpc, soft_balance=None))
-    walk = _walk(walk_runner, dataclasses.replace(task, walk=old), 0.25)
+    walk = _walk(walk_runner, _with_mpc(fixed, soft_balance=None), 0.25)
     assert walk["outcome"] == "fell", walk
+
+
+def test_an_early_outward_push_of_0_4_is_caught_by_a_step_cut_short(
+    walk_runner: WalkRunner,
+) -> None:
+    """Outward at 20 % of a single support, 0.4 m/s: with ``early_touchdown`` the swing foot
+    lands sooner, where it catches the CoM, and Talos walks on; at the step's own time it
+    falls, ``soft_balance`` or not (docs/disturbances.md)."""
+    (task,) = [t for t in tasks_for(0.5) if t.phase == "20%" and t.direction == "outward"]
+    walk = _walk(walk_runner, task, 0.4)
+    assert walk["passed"], walk
+    walk = _walk(walk_runner, _with_mpc(task, early_touchdown=None), 0.4)
+    assert walk["outcome"] == "fell", walk
+
+
+def _with_mpc(task: PushTask, **changes: Any) -> PushTask:
+    """A push cell whose walk's MPC settings are changed."""
+    mpc = dataclasses.replace(task.walk.mpc, **changes)
+    return dataclasses.replace(task, walk=dataclasses.replace(task.walk, mpc=mpc))
 
 
 def test_tables_are_read_and_checked() -> None:

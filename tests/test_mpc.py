@@ -728,6 +728,41 @@ def test_soft_balance_plans_the_step_that_catches_a_pushed_com():
     np.testing.assert_array_equal(a.jerk, b.jerk)
 
 
+def test_early_touchdown_cuts_the_step_where_a_quicker_step_catches_a_pushed_com():
+    """With ``early_touchdown`` a step with no plan is solved again as if its touchdown came
+    sooner: the pushed CoM of :func:`_pushed` (no plan at phase 2) has a plan at a later
+    phase, every original constraint satisfied, the swing foot landing out towards the
+    push; the smallest such cut, no sooner than ``early_touchdown`` samples from now; a calm
+    state is not touched."""
+    state, support = _pushed()
+    mpc = WalkingMPC(MPCSettings(early_touchdown=2))
+    plan = mpc.step(state, support, 2, (0.3, 0.0))
+    assert plan.feasible and not plan.relaxed and plan.cut > 0
+    assert plan.phase == 2 + plan.cut <= 8 - 2
+    assert plan.iterates[-1].status is QPStatus.INFEASIBLE  # the step's own QP, as it was
+    it = Iterate(
+        plan.jerk,
+        np.array([f.position for f in plan.footsteps[1:]]),
+        np.array([f.yaw for f in plan.footsteps[1:]]),
+    )
+    sup = Support(support.position, support.yaw, int(support.side))
+    assert mpc.violations(state, sup, it, plan.phase).max <= TOL
+    assert plan.footsteps[1].start_sample == 8 - plan.phase  # it lands sooner
+    assert plan.footsteps[1].position[1] > 0.3  # out towards the push
+    # The smallest cut with a plan is taken; forbidding it (more samples left) leaves none.
+    left = 8 - plan.phase + 1
+    tight = WalkingMPC(MPCSettings(early_touchdown=left)).step(state, support, 2, (0.3, 0.0))
+    assert tight.cut == 0 and not tight.executable
+    calm = np.zeros((2, 3))
+    calm[1, 0] = 0.05
+    a = WalkingMPC(MPCSettings(early_touchdown=2)).step(calm, support, 2, (0.3, 0.0))
+    b = WalkingMPC(MPCSettings()).step(calm, support, 2, (0.3, 0.0))
+    assert a.feasible and a.cut == 0 and a.phase == 2
+    np.testing.assert_array_equal(a.jerk, b.jerk)
+    with pytest.raises(ConfigError, match="early_touchdown"):
+        MPCSettings(early_touchdown=8)
+
+
 def test_soften_turns_only_the_chosen_families_into_penalties():
     from steprot.mpc.relaxation import BALANCE, soften
 

@@ -14,6 +14,7 @@ from steprot.geometry.rotation import wrap_angle
 from steprot.plants.wholebody.feet import slip_correction
 from steprot.plants.wholebody.swing import (
     Retargeted,
+    Retimed,
     SwingTrajectory,
     mean_yaw,
     min_planar_gap,
@@ -141,6 +142,32 @@ def test_planar_path_matches_the_poses_also_retargeted(swing: SwingTrajectory) -
     for trajectory in (swing, moved):
         expected = np.array([trajectory.pose_at(float(time))[:2] for time in t])
         np.testing.assert_allclose(trajectory.planar_path(t), expected, atol=1e-12)
+
+
+def test_a_swing_cut_short_goes_on_from_where_the_foot_is_and_lands_on_time(
+    swing: SwingTrajectory,
+) -> None:
+    """The step cut by 2 samples at t = 0.25 s: the swing's clock jumps to 0.45 s, the foot
+    does not (its target at 0.45 s is where it was at 0.25 s), and the rest of the swing is
+    played faster: at the end it is down at the touch-down pose; a retarget then still
+    blends in without a jump and lands at the new pose."""
+    cut = Retimed(swing, 0.25, 0.45)
+    np.testing.assert_allclose(cut.pose_at(0.45), swing.pose_at(0.25), atol=1e-12)
+    np.testing.assert_allclose(cut.pose_at(0.8), swing.pose_at(0.8), atol=1e-12)
+    assert cut.pose_at(0.8)[2] == pytest.approx(0.0, abs=1e-12)  # down at touch-down
+    mid = cut.pose_at(0.45 + 0.5 * 0.35)  # half the time left: half the rest of the swing
+    np.testing.assert_allclose(mid, swing.pose_at(0.25 + 0.5 * 0.55), atol=1e-12)
+    t = np.linspace(0.0, 0.8, 17)
+    expected = np.array([cut.pose_at(float(time))[:2] for time in t])
+    np.testing.assert_allclose(cut.planar_path(t), expected, atol=1e-12)
+    moved = cut.retarget(END + [0.0, 0.1, 0.0], 0.45)
+    np.testing.assert_allclose(moved.pose_at(0.45), cut.pose_at(0.45), atol=1e-12)
+    np.testing.assert_allclose(moved.pose_at(0.8)[:2], END[:2] + [0.0, 0.1], atol=1e-12)
+    for trajectory in (cut, moved):  # continuous at the cut: no jump of the target
+        after = np.array(trajectory.pose_at(0.45 + 1e-7))
+        assert np.abs(after - np.array(trajectory.pose_at(0.45))).max() < 1e-6
+    with pytest.raises(ValueError, match="t_from < t_to"):
+        Retimed(swing, 0.5, 0.4)
 
 
 def test_slip_correction_puts_the_swing_foot_where_the_world_wants_it() -> None:

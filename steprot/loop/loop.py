@@ -57,6 +57,7 @@ class _Tally:
     relaxed: int = 0
     without_pedestrians: int = 0
     max_relaxation: float = 0.0
+    cuts: int = 0
 
     def count(self, plan: Plan) -> None:
         self.n_qps += len(plan.iterates)
@@ -191,6 +192,9 @@ class _Run:
             side_steps=asked.side_steps and bool(np.array_equal(vref, desired)),
         )
         tally.count(plan)
+        if plan.cut:  # the MPC cut the step short: the swing foot lands sooner
+            self.phase = plan.phase
+            tally.cuts += 1
         self.execution.update(plan)
         command = self.execution.command(self.phase, stop=asked.stand)
         advance = self.plant.advance(command, t, t1)
@@ -281,6 +285,7 @@ class _Run:
             relaxed_plans=tally.relaxed,
             plans_without_pedestrians=tally.without_pedestrians,
             max_relaxation=tally.max_relaxation,
+            early_touchdowns=tally.cuts,
             social=self._social(),
         )
 

@@ -138,6 +138,8 @@ class LoopResult:
             largest sum of its QP's least relaxation [m]
             (:func:`~steprot.mpc.diagnosis.total_relaxation`; 0 when every QP was feasible
             or none was diagnosed).
+        early_touchdowns: MPC steps whose plan cut the current step short
+            (:attr:`~steprot.mpc.plan.Plan.cut`).
         social: The walk's social-navigation figures (body contact, personal space,
             prediction error, pedestrian detour; :mod:`steprot.crowd.metrics`).
     """
@@ -161,6 +163,7 @@ class LoopResult:
     relaxed_plans: int = 0
     plans_without_pedestrians: int = 0
     max_relaxation: float = 0.0
+    early_touchdowns: int = 0
     social: SocialMetrics = NO_CROWD
 
     @property

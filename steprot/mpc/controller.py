@@ -68,6 +68,13 @@ class _Newton(NamedTuple):
     iterate: Iterate  # the last iterate the QPs were built around
 
 
+class _Cut(NamedTuple):
+    """A step cut short (``early_touchdown``): the phase it was planned at, its iterations."""
+
+    phase: int
+    newton: _Newton
+
+
 class WalkingMPC:
     """Walking MPC choosing CoM jerks, footstep positions and yaws (paper §IV).
 
@@ -230,6 +237,14 @@ class WalkingMPC:
             if walk_on.solution is not None:
                 solution, plan_intervals = walk_on.solution, walk_on.intervals
                 relaxed = without_pedestrians = True
+        cut = 0
+        if solution is None and self.settings.early_touchdown is not None:
+            sooner = self._cut_step(problem, prep, time_s)
+            if sooner is not None:
+                quick, dropped = sooner
+                cut, phase = quick.phase - phase, quick.phase
+                solution, plan_intervals = quick.newton.solution, quick.newton.intervals
+                relaxed = without_pedestrians = dropped
         if solution is None and self._off_the_plan(problem.state):
             solution = self._soft_balance_solution()
             relaxed = solution is not None
@@ -252,10 +267,36 @@ class WalkingMPC:
             solution is not None and not relaxed,
             relaxed,
             without_pedestrians,
+            cut,
         )
         if solution is not None:
             self._planned = plan.states
         return plan
+
+    def _cut_step(self, problem: _Problem, prep: float, time_s: float) -> tuple[_Cut, bool] | None:
+        """The step's QPs with its touchdown 1, 2, … samples sooner (``early_touchdown``).
+
+        Every balance and footstep constraint is kept, the first free step freed of the
+        step lock and the retarget box (it has to move to catch the CoM), the pedestrian
+        rows left out when the last resort gives them up. Like the fallback's, these QPs
+        are not the step's own.
+
+        Returns:
+            The first cut with a solution and whether it left the pedestrians out; ``None``
+            when none has one.
+        """
+        st = self.settings
+        assert st.early_touchdown is not None
+        alone = st.last_resort == "no_pedestrians" and bool(problem.pedestrians.shape[0])
+        base = problem._replace(first_step=None)
+        if alone:
+            base = base._replace(pedestrians=problem.pedestrians[:0])
+        for phase in range(problem.phase + 1, st.samples_per_step - st.early_touchdown + 1):
+            trial = base._replace(phase=phase)
+            newton = self._newton_loop(trial, prep, time_s, the_steps=False)
+            if newton.solution is not None:
+                return _Cut(phase, newton), alone
+        return None
 
     def _off_the_plan(self, state: np.ndarray) -> bool:
         """Whether a step without a plan takes the soft-balance plan instead of the last.
@@ -556,6 +597,7 @@ class WalkingMPC:
         feasible: bool,
         relaxed: bool = False,
         without_pedestrians: bool = False,
+        cut: int = 0,
     ) -> Plan:
         st = self.settings
         traj = self.builder.trajectory(state, iterate)
@@ -597,6 +639,7 @@ class WalkingMPC:
             feasible=feasible,
             relaxed=relaxed,
             without_pedestrians=without_pedestrians,
+            cut=cut,
         )
 
 

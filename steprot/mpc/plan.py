@@ -128,6 +128,9 @@ class Plan:
             :class:`~steprot.mpc.settings.MPCSettings`.
         without_pedestrians: The plan is that last resort's: it keeps no distance from the
             crowd (``relaxed`` is True too).
+        cut: Samples the current step was cut by (``early_touchdown``): the plan was made at
+            a ``phase`` this much later than the step's clock, every balance and footstep
+            constraint kept; 0: at the step's own time.
     """
 
     time: float
@@ -141,6 +144,7 @@ class Plan:
     feasible: bool
     relaxed: bool = False
     without_pedestrians: bool = False
+    cut: int = 0
 
     @property
     def executable(self) -> bool:

@@ -249,6 +249,17 @@ class MPCSettings:
             to catch the CoM, instead of the last plan executed open loop
             (:attr:`Plan.relaxed`). ``0``: whenever no plan is found. ``None`` (the
             paper's): always the last plan.
+        early_touchdown: When no QP of a step has a solution (the fallback and the last
+            resort included), the current step is cut: its QPs are solved again as if its
+            touchdown came 1, 2, … samples sooner, while at least this many samples are
+            left, every balance and footstep constraint kept (the first free step then free
+            of ``step_lock`` and ``step_retarget``; without the pedestrian rows when
+            ``last_resort`` gives them up), and the first with a solution is the plan
+            (:attr:`Plan.cut`; the robot then lands the swing foot sooner: the loop takes
+            the plan's phase). Tried before ``soft_balance``. A CoM pushed off its plan is
+            caught by a quicker step where no footstep within reach catches it at the
+            step's own time (step-timing adaptation). ``None`` (the paper's): fixed step
+            timing.
         diagnose: Diagnose every infeasible QP (:func:`steprot.mpc.diagnosis.diagnose`, the
             least relaxation only: ≈ 0.7 ms, against ≈ 0.1 ms for a solve); the families it
             relaxes are the iterate report's ``causes``.
@@ -277,6 +288,7 @@ class MPCSettings:
     fallback_distance: float = setting(0.8, unit="m", low=0.0, strict=True)
     last_resort: LastResort = "last_plan"
     soft_balance: float | None = setting(None, unit="m", low=0.0)
+    early_touchdown: int | None = setting(None, low=1)
     diagnose: bool = True
     step_lock: int = setting(0, low=0)
     step_retarget: float | None = setting(None, unit="m", low=0.0, strict=True)
@@ -297,6 +309,13 @@ class MPCSettings:
                 f"in 0..{self.samples_per_step - 1} (samples before a touchdown)",
                 field="step_lock",
                 value=self.step_lock,
+            )
+        if self.early_touchdown is not None and not self.early_touchdown < self.samples_per_step:
+            raise ConfigError(
+                f"MPCSettings.early_touchdown = {self.early_touchdown!r} is invalid: it must be "
+                f"an integer in 1..{self.samples_per_step - 1} (samples left in a cut step)",
+                field="early_touchdown",
+                value=self.early_touchdown,
             )
         # The horizon must reach every free step: the J-th step starts at the latest
         # (J - 1) * samples_per_step + 1 samples ahead (right after a step switch).

@@ -27,7 +27,7 @@ from steprot.plants.wholebody.checks import site_pose
 from steprot.plants.wholebody.compensation import FootMove
 from steprot.plants.wholebody.settings import WalkSettings
 from steprot.plants.wholebody.state import WalkState
-from steprot.plants.wholebody.swing import Swing, SwingTrajectory, pose_matrix, swing_to
+from steprot.plants.wholebody.swing import Retimed, Swing, SwingTrajectory, pose_matrix, swing_to
 
 _SLIP_LIMIT = math.radians(5.0)  # [rad] largest stance-sole yaw slip compensated
 _SHIFT_LIMIT = 0.05  # [m] largest stance-sole planar shift compensated
@@ -84,26 +84,35 @@ class Feet:
         self.swing_time = mpc_settings.step_duration - settings.tracking.double_support
 
     def swing(
-        self, state: WalkState, nxt: Footstep | None, phase: int
+        self, state: WalkState, nxt: Footstep | None, phase: int, cut: int = 0
     ) -> tuple[Side, Swing] | None:
         """The swing to the plan's next footstep this period.
 
         Made from the landed pose at the step's start; when the plan moves the footstep
         later, the swing so far is retargeted from the time it is at, so the foot's target
-        never jumps (:class:`~steprot.plants.wholebody.swing.Retargeted`).
+        never jumps (:class:`~steprot.plants.wholebody.swing.Retargeted`). When the plan
+        cut the step short by ``cut`` samples (its phase is that much ahead of the step's
+        clock), the rest of the swing is played in the time left
+        (:class:`~steprot.plants.wholebody.swing.Retimed`).
         """
         if nxt is None:
             state.current_swing = None
             return None
+        tau = self.mpc_settings.sampling_time
         end = np.array([*nxt.position, nxt.yaw])
-        now = phase * self.mpc_settings.sampling_time - 0.5 * self.settings.tracking.double_support
+        now = phase * tau - 0.5 * self.settings.tracking.double_support
         current = state.current_swing
         if current is None or current[0] is not nxt.side or now <= 0.0:
-            state.current_swing = swing_to(
+            current = swing_to(
                 nxt, state.landed, self.swing_time, self.settings, self.world.robot.sole
             )
-        elif np.abs(current[1].end - end).max() > 1e-12:
-            state.current_swing = (nxt.side, current[1].retarget(end, now))
+        swing = current[1]
+        was = max(now - cut * tau, 0.0)  # the swing's time before the cut
+        if cut and was < now < self.swing_time:
+            swing = Retimed(swing, was, now)
+        if np.abs(swing.end - end).max() > 1e-12:
+            swing = swing.retarget(end, now)
+        state.current_swing = current if swing is current[1] else (nxt.side, swing)
         return state.current_swing
 
     def plan_moves(

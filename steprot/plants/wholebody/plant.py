@@ -227,7 +227,8 @@ class WholeBodyPlant:
         state = self._walking()
         state.stop_started = False
         x_start, jerk, nxt = self._begin_period(state, command)
-        swing = self.feet.swing(state, nxt, command.phase)
+        cut = command.plan.cut if command.fresh and command.plan is not None else 0
+        swing = self.feet.swing(state, nxt, command.phase, cut)
         self.feet.plan_moves(state, command, swing, start)
         ik_ms: list[float] = []
         event = self._track(state, x_start, jerk, swing, command.phase, start, ik_ms)

@@ -154,6 +154,8 @@ class WalkSummary:
         relaxed_plans: MPC steps that executed a relaxed plan.
         plans_without_pedestrians: Those of them that kept no distance from the crowd.
         max_relaxation_m: How far from feasible the worst infeasible MPC step was [m].
+        early_touchdowns: MPC steps that cut the current step short
+            (:attr:`~steprot.mpc.settings.MPCSettings.early_touchdown`).
         outcome: ``completed``, ``fell`` or ``ik_failed``.
         passed: No fall, crossing or IK failure; landed steps within tolerance; gotos
             reached.
@@ -214,6 +216,7 @@ class WalkSummary:
     relaxed_plans: int
     plans_without_pedestrians: int
     max_relaxation_m: float
+    early_touchdowns: int
     stumble_steps: int
     max_capture_point_error_m: float
     stops: int
@@ -293,6 +296,7 @@ class WalkSummary:
             relaxed_plans=loop.relaxed_plans,
             plans_without_pedestrians=loop.plans_without_pedestrians,
             max_relaxation_m=loop.max_relaxation,
+            early_touchdowns=loop.early_touchdowns,
             stumble_steps=counts.stumble_steps,
             max_capture_point_error_m=counts.max_capture_point_error_m,
             stops=counts.stops,

@@ -239,11 +239,14 @@ class Retargeted:
         t0: Time of the change, since lift-off [s].
     """
 
-    def __init__(self, base: SwingTrajectory | Retargeted, change: np.ndarray, t0: float):
+    duration: float
+    planar_duration: float
+
+    def __init__(self, base: SwingTrajectory | Retargeted | Retimed, change: np.ndarray, t0: float):
         self.base = base
         self.change = (float(change[0]), float(change[1]), float(change[2]))
-        self.duration: float = float(base.duration)
-        self.planar_duration: float = float(base.planar_duration)
+        self.duration = float(base.duration)
+        self.planar_duration = float(base.planar_duration)
         self.t0 = min(max(t0, 0.0), self.planar_duration)
         self.end: np.ndarray = np.asarray(base.end, dtype=float) + np.asarray(change, dtype=float)
 
@@ -269,6 +272,68 @@ class Retargeted:
 
     def retarget(self, end: npt.ArrayLike, t0: float) -> Retargeted:
         """Sent to another touch-down pose again, from ``t0`` on."""
+        return Retargeted(self, np.asarray(end, dtype=float) - self.end, t0)
+
+
+class Retimed:
+    """A swing whose touch-down came sooner in mid-swing: the rest of it, played faster.
+
+    The MPC cut the step short (:attr:`~steprot.mpc.plan.Plan.cut`): the swing's clock
+    jumped from ``t_from`` to ``t_to`` while the foot was where the swing had it at
+    ``t_from``. From ``t_to`` on, the rest of the swing (``t_from`` to touch-down, its
+    height included) is played in the time left, so the foot's target does not jump:
+    ``pose(t) = base(t_from + (t − t_to) (T − t_from) / (T − t_to))``. Before ``t_to`` (the
+    path so far, which the swing feed-forward samples) it is the base shifted by
+    ``t_to − t_from``. A retarget (:meth:`retarget`) blends to its new end over at least
+    half the time left, whatever the base's ``hold``.
+
+    Args:
+        base: The swing so far.
+        t_from: The swing's time when the step was cut, since lift-off [s].
+        t_to: Its time after the cut (``> t_from``, ``< duration``) [s].
+    """
+
+    duration: float
+    planar_duration: float
+
+    def __init__(self, base: SwingTrajectory | Retargeted | Retimed, t_from: float, t_to: float):
+        duration = float(base.duration)
+        if not 0.0 <= t_from < t_to < duration:
+            raise ValueError(
+                f"Retimed: need 0 <= t_from < t_to < duration, got {t_from}, {t_to}, {duration}"
+            )
+        self.base, self.t_from, self.t_to = base, float(t_from), float(t_to)
+        self.duration = duration
+        self.rate = (duration - t_from) / (duration - t_to)
+        rest = max(float(base.planar_duration) - t_from, 0.0) / self.rate
+        self.planar_duration = t_to + max(rest, 0.5 * (duration - t_to))
+        self.end: np.ndarray = np.asarray(base.end, dtype=float)
+
+    def _base_time(self, t: float) -> float:
+        if t < self.t_to:
+            return t - (self.t_to - self.t_from)
+        return self.t_from + (t - self.t_to) * self.rate
+
+    def pose_at(self, t: float) -> tuple[float, float, float, float]:
+        """``(x, y, z, yaw)`` at time ``t`` since lift-off [s]."""
+        return self.base.pose_at(self._base_time(t))
+
+    def planar_path(self, t: np.ndarray) -> np.ndarray:
+        """(K, 2) planar sole position at the times ``t`` (K,) since lift-off [m]."""
+        t = np.asarray(t, dtype=float)
+        warped = np.where(
+            t < self.t_to,
+            t - (self.t_to - self.t_from),
+            self.t_from + (t - self.t_to) * self.rate,
+        )
+        return self.base.planar_path(warped)
+
+    def T_world_swing(self, t: float) -> np.ndarray:
+        """Swing-foot frame at time ``t`` [s], shape (4, 4)."""
+        return pose_matrix(*self.pose_at(t))
+
+    def retarget(self, end: npt.ArrayLike, t0: float) -> Retargeted:
+        """Sent to another touch-down pose, from ``t0`` on (:class:`Retargeted`)."""
         return Retargeted(self, np.asarray(end, dtype=float) - self.end, t0)
 
 
@@ -347,8 +412,8 @@ def outward_bow(
     return sign * hi
 
 
-Swing = SwingTrajectory | Retargeted
-"""A swing the walker can follow: planned from lift-off, or retargeted since."""
+Swing = SwingTrajectory | Retargeted | Retimed
+"""A swing the walker can follow: planned from lift-off, retargeted or cut short since."""
 
 
 def swing_to(
