@@ -287,6 +287,21 @@ def test_an_early_outward_push_of_0_4_is_caught_by_a_step_cut_short(
     assert walk["outcome"] == "fell", walk
 
 
+def test_a_standing_talos_pushed_off_its_feet_steps_and_stays_up(
+    walk_runner: WalkRunner,
+) -> None:
+    """Standing, pushed forward by 0.6 m/s: with ``step_out`` the robot, asked to stand,
+    takes the MPC's step once its capture point is 3 cm beyond its feet, and stands again;
+    holding both feet down it falls (docs/disturbances.md)."""
+    (task,) = [t for t in tasks_for(0.5) if t.phase == "standing" and t.direction == "forward"]
+    walk = _walk(walk_runner, task, 0.6)
+    assert walk["passed"] and walk["steps_after"] >= 1, walk
+    stop = dataclasses.replace(task.walk.walk.stop, step_out=None)
+    held = dataclasses.replace(task.walk, walk=dataclasses.replace(task.walk.walk, stop=stop))
+    walk = _walk(walk_runner, dataclasses.replace(task, walk=held), 0.6)
+    assert walk["outcome"] == "fell", walk
+
+
 def _with_mpc(task: PushTask, **changes: Any) -> PushTask:
     """A push cell whose walk's MPC settings are changed."""
     mpc = dataclasses.replace(task.walk.mpc, **changes)

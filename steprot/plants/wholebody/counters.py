@@ -19,6 +19,7 @@ class WalkCounters(Observer):
     def _reset(self, sampling_time: float) -> None:
         self.sampling_time = sampling_time
         self.stops = 0
+        self.steps_out = 0
         self.standing_time = 0.0
         self.stumbles = 0
         self.max_capture_error = 0.0
@@ -34,6 +35,7 @@ class WalkCounters(Observer):
         if not isinstance(advance, WholeBodyAdvance):
             return
         self.stops += int(advance.stop_started)
+        self.steps_out += int(advance.stepped_out)
         self.stumbles += int(advance.stumbled)
         self.max_capture_error = max(self.max_capture_error, advance.capture_error)
         if advance.holding and advance.event is None:
@@ -45,6 +47,7 @@ class WalkCounters(Observer):
         return WalkCounts(
             stops=self.stops,
             standing_s=round(self.standing_time, 9),
+            steps_out=self.steps_out,
             stumble_steps=self.stumbles,
             max_capture_point_error_m=self.max_capture_error,
             ik_solve_ms=float(np.mean(self.ik_ms)) if self.ik_ms else float("nan"),

@@ -63,7 +63,12 @@ from steprot.plants.wholebody.profile import sensor_noise
 from steprot.plants.wholebody.result import WholeBodyExtras
 from steprot.plants.wholebody.settings import WalkSettings, ik_steps_per_period
 from steprot.plants.wholebody.settling import settle
-from steprot.plants.wholebody.stand import com_reference, stop_on_both_feet
+from steprot.plants.wholebody.stand import (
+    clip_to_polygon,
+    com_reference,
+    stop_on_both_feet,
+    support_polygon,
+)
 from steprot.plants.wholebody.state import WalkState
 from steprot.plants.wholebody.stepping import Disturbance, Stepping
 from steprot.plants.wholebody.swing import Swing, pose_matrix
@@ -107,6 +112,8 @@ class WholeBodyAdvance(Advance):
 
     Attributes:
         stop_started: A stop on both feet started (the executed plan had no step left).
+        stepped_out: Asked to stand and pushed off its feet, the robot started a step
+            (:attr:`~steprot.plants.wholebody.settings.StopSettings.step_out`).
         capture_error: ‖ξ_measured − ξ_plan‖ the period's MPC step started from [m].
         stumbled: That error was beyond ``state_feedback_limit``: its excess was fed to
             the MPC in full.
@@ -114,6 +121,7 @@ class WholeBodyAdvance(Advance):
     """
 
     stop_started: bool = False
+    stepped_out: bool = False
     capture_error: float = 0.0
     stumbled: bool = False
     ik_ms: tuple[float, ...] = ()
@@ -247,6 +255,7 @@ class WholeBodyPlant:
             holding=holding,
             event=event,
             stop_started=state.stop_started,
+            stepped_out=state.stepped_out,
             capture_error=state.capture_error,
             stumbled=state.stumbled,
             ik_ms=tuple(ik_ms),
@@ -275,8 +284,12 @@ class WholeBodyPlant:
             state.stopping, state.stand = False, None
         x_start = state.x_mpc if command.state is None else command.state
         nxt = command.next_step
+        thrown = command.stop and command.fresh and nxt is not None and self._thrown(state)
+        if thrown:  # asked to stand but pushed off the feet: the plan's step, then stand again
+            state.stopping, state.stand = False, None
+        state.stepped_out = thrown
         # Asked to stand, a foot in the air lands first: the stop starts at a step's start.
-        asked = command.stop and (command.phase == 0 or nxt is None)
+        asked = command.stop and not thrown and (command.phase == 0 or nxt is None)
         state.stopping = state.stopping or nxt is None or asked
         nxt = None if state.stopping else nxt
         if state.stopping and state.stand is None:
@@ -351,6 +364,27 @@ class WholeBodyPlant:
             if state.monitor.fell:
                 return None
         return None
+
+    def _thrown(self, state: WalkState) -> bool:
+        """Whether the sensed capture point is out of the feet (``step_out``).
+
+        More than :attr:`~steprot.plants.wholebody.settings.StopSettings.step_out` outside
+        the polygon of both soles (shrunk by the stop's ``margin``): the ankles cannot bring
+        the CoM back over them.
+        """
+        limit = self.settings.stop.step_out
+        if limit is None:
+            return False
+        sole = self.world.robot.sole
+        polygon = support_polygon(
+            list(state.landed.values()),
+            length=sole.length,
+            width=sole.width,
+            margin=self.settings.stop.margin,
+        )
+        x = state.x_sensed
+        xi = x[:, 0] + x[:, 1] / self.mpc_settings.robot.omega
+        return float(np.linalg.norm(clip_to_polygon(xi, polygon) - xi)) > limit
 
     def _sensed(self) -> SensedCom:
         estimator = make_estimator(

@@ -29,6 +29,8 @@ class WalkCounts:
     Attributes:
         stops: Times the robot stopped on both feet.
         standing_s: Time spent standing in those stops [s].
+        steps_out: Steps taken out of a stand, pushed off the feet
+            (:attr:`~steprot.plants.wholebody.settings.StopSettings.step_out`).
         stumble_steps: MPC steps that started beyond ``state_feedback_limit``.
         max_capture_point_error_m: The largest capture-point error an MPC step started
             from [m].
@@ -37,6 +39,7 @@ class WalkCounts:
 
     stops: int = 0
     standing_s: float = 0.0
+    steps_out: int = 0
     stumble_steps: int = 0
     max_capture_point_error_m: float = 0.0
     ik_solve_ms: float = float("nan")
@@ -220,6 +223,7 @@ class WalkSummary:
     stumble_steps: int
     max_capture_point_error_m: float
     stops: int
+    steps_out: int
     standing_s: float
     outcome: str
     passed: bool
@@ -300,6 +304,7 @@ class WalkSummary:
             stumble_steps=counts.stumble_steps,
             max_capture_point_error_m=counts.max_capture_point_error_m,
             stops=counts.stops,
+            steps_out=counts.steps_out,
             standing_s=counts.standing_s,
             outcome=result.outcome.value,
             passed=passed,

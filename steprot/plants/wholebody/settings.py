@@ -131,6 +131,11 @@ class StopSettings:
         dcm_hold: The stop's DCM gain is held for ``capture_time`` plus this share of
             ``stand_time`` (dimensionless, 0 to 1) ...
         dcm_fade: ... then decreases linearly to 0 in this time [s].
+        step_out: A robot asked to stand (a ``stand`` segment, or stopped) whose capture
+            point (the state the MPC starts from) is more than this outside the polygon of
+            both soles (shrunk by ``margin``) [m] takes the step of the MPC's fresh plan,
+            then stands again: pushed off its feet, it steps instead of holding both feet
+            down. ``None``: a stand never steps.
     """
 
     capture_time: float = setting(1.0, unit="s", low=0.0)
@@ -140,6 +145,7 @@ class StopSettings:
     dcm_gain: float = setting(0.5, low=0.0, high=5.0)
     dcm_hold: float = setting(1.0, low=0.0, high=1.0)
     dcm_fade: float = setting(1.0, unit="s", low=0.0, strict=True)
+    step_out: float | None = setting(0.03, unit="m", low=0.0)
 
     def __post_init__(self) -> None:
         check(self)

@@ -28,11 +28,15 @@ class WalkState:
         p_cop: (2,) the executed plan's CoP now [m].
         x_nominal: (2, 3) the executed plan's state now, ``None`` before the first period.
         x_mpc: (2, 3) the state the MPC was given last.
+        x_sensed: (2, 3) the sensed pendulum state it was made from (before the partial
+            state feedback).
         q_target: The servo targets of the last IK solution, actuator order.
         blend: Landing error (measured minus planned pose) still to blend into a target.
         stopping: The executed plan has no step left: standing on both feet.
         stand: The stop's CoM trajectory, while stopping.
         t_stand: Time into the stop [s].
+        stepped_out: This period, asked to stand, the robot started a step, pushed off its
+            feet (:attr:`~steprot.plants.wholebody.settings.StopSettings.step_out`).
         current_swing: The swing foot's side and trajectory this step, or ``None``.
         moves: Each foot's recent swings, for the swing feed-forward.
         current_move: The current swing as the feed-forward sees it.
@@ -50,11 +54,13 @@ class WalkState:
     p_cop: np.ndarray
     x_nominal: np.ndarray | None = None
     x_mpc: np.ndarray = field(default_factory=lambda: np.zeros((2, 3)))
+    x_sensed: np.ndarray = field(default_factory=lambda: np.zeros((2, 3)))
     q_target: np.ndarray = field(default_factory=lambda: np.zeros(0))
     blend: dict[Side, np.ndarray] = field(default_factory=dict)
     stopping: bool = False
     stand: StopTrajectory | None = None
     t_stand: float = 0.0
+    stepped_out: bool = False
     current_swing: tuple[Side, Swing] | None = None
     moves: dict[Side, list[FootMove]] = field(default_factory=dict)
     current_move: tuple[Side, FootMove] | None = None

@@ -124,6 +124,7 @@ class Tracking:
         x[:, :2] -= state.offset_now.T  # the pendulum's state: without the swing feed-forward
         x[:, 2] = (r.gravity / r.com_height) * (x[:, 0] - state.p_cop)
         state.capture_error, state.stumbled = 0.0, False
+        state.x_sensed = x.copy()
         if state.x_nominal is not None:
             tr = self.settings.tracking
             fed = partial_state(
