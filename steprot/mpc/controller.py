@@ -238,14 +238,15 @@ class WalkingMPC:
                 solution, plan_intervals = walk_on.solution, walk_on.intervals
                 relaxed = without_pedestrians = True
         cut = 0
-        if solution is None and self.settings.early_touchdown is not None:
+        st = self.settings
+        if solution is None and st.early_touchdown is not None and self._pushed(problem.state):
             sooner = self._cut_step(problem, prep, time_s)
             if sooner is not None:
                 quick, dropped = sooner
                 cut, phase = quick.phase - phase, quick.phase
                 solution, plan_intervals = quick.newton.solution, quick.newton.intervals
                 relaxed = without_pedestrians = dropped
-        if solution is None and self._off_the_plan(problem.state):
+        if solution is None and st.soft_balance is not None and self._pushed(problem.state):
             solution = self._soft_balance_solution()
             relaxed = solution is not None
         if solution is not None:
@@ -298,16 +299,18 @@ class WalkingMPC:
                 return _Cut(phase, newton), alone
         return None
 
-    def _off_the_plan(self, state: np.ndarray) -> bool:
-        """Whether a step without a plan takes the soft-balance plan instead of the last.
+    def _pushed(self, state: np.ndarray) -> bool:
+        """Whether a step without a plan was pushed off the last plan.
 
         When the capture point of ``state`` is more than
         :attr:`~steprot.mpc.settings.MPCSettings.soft_balance` from the one the last plan
-        predicted for now (the robot was pushed off it), or there is no last plan.
+        predicted for now, or there is no last plan; without ``soft_balance``, always. Then
+        ``early_touchdown`` cuts the step and ``soft_balance`` plans with soft balance rows;
+        a step the crowd leaves without a plan, on its plan, keeps the paper's rule.
         """
         threshold = self.settings.soft_balance
         if threshold is None:
-            return False
+            return True
         if self._planned is None or self._previous is None:
             return True
         samples = self._previous[2] + 1  # since the last plan started

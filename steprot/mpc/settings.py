@@ -256,7 +256,9 @@ class MPCSettings:
             of ``step_lock`` and ``step_retarget``; without the pedestrian rows when
             ``last_resort`` gives them up), and the first with a solution is the plan
             (:attr:`Plan.cut`; the robot then lands the swing foot sooner: the loop takes
-            the plan's phase). Tried before ``soft_balance``. A CoM pushed off its plan is
+            the plan's phase). Only for a robot pushed off its last plan (the capture point
+            more than ``soft_balance`` from the plan's, when that is set); tried before
+            ``soft_balance``. A CoM pushed off its plan is
             caught by a quicker step where no footstep within reach catches it at the
             step's own time (step-timing adaptation). ``None`` (the paper's): fixed step
             timing.
