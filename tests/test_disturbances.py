@@ -253,8 +253,7 @@ def test_the_reduced_plant_walks_out_of_a_push_with_a_step_cut_short() -> None:
 def test_a_push_of_0_3_at_45_percent_of_a_single_support_is_walked_out_of(
     walk_runner: WalkRunner,
 ) -> None:
-    cells = [t for t in tasks_for(0.5) if t.phase == "45%" and t.direction in ("inward", "outward")]
-    for task in cells:
+    for task in (_cell("45%", "inward"), _cell("45%", "outward")):
         walk = _walk(walk_runner, task, 0.3)
         assert walk["passed"], (task.direction, walk)
 
@@ -266,8 +265,7 @@ def test_an_early_outward_push_is_caught_by_the_soft_balance_plan(
     ``soft_balance`` the steps that have no plan step out to catch the CoM; with the last
     plan executed instead the sway grows from step to step and Talos falls
     (docs/disturbances.md)."""
-    (task,) = [t for t in tasks_for(0.5) if t.phase == "20%" and t.direction == "outward"]
-    fixed = _with_mpc(task, early_touchdown=None)
+    fixed = _with_mpc(_cell("20%", "outward"), early_touchdown=None)
     walk = _walk(walk_runner, fixed, 0.25)
     assert walk["passed"], walk
     walk = _walk(walk_runner, _with_mpc(fixed, soft_balance=None), 0.25)
@@ -278,9 +276,9 @@ def test_an_early_outward_push_of_0_4_is_caught_by_a_step_cut_short(
     walk_runner: WalkRunner,
 ) -> None:
     """Outward at 20 % of a single support, 0.4 m/s: with ``early_touchdown`` the swing foot
-    lands sooner, where it catches the CoM, and Talos walks on; at the step's own time it
-    falls, ``soft_balance`` or not (docs/disturbances.md)."""
-    (task,) = [t for t in tasks_for(0.5) if t.phase == "20%" and t.direction == "outward"]
+    lands sooner, where it catches the CoM, and Talos walks on; at the step's own time, the
+    soft-balance plan still there, it falls (docs/disturbances.md)."""
+    task = _cell("20%", "outward")
     walk = _walk(walk_runner, task, 0.4)
     assert walk["passed"], walk
     walk = _walk(walk_runner, _with_mpc(task, early_touchdown=None), 0.4)
@@ -293,13 +291,19 @@ def test_a_standing_talos_pushed_off_its_feet_steps_and_stays_up(
     """Standing, pushed forward by 0.6 m/s: with ``step_out`` the robot, asked to stand,
     takes the MPC's step once its capture point is 3 cm beyond its feet, and stands again;
     holding both feet down it falls (docs/disturbances.md)."""
-    (task,) = [t for t in tasks_for(0.5) if t.phase == "standing" and t.direction == "forward"]
+    task = _cell("standing", "forward")
     walk = _walk(walk_runner, task, 0.6)
     assert walk["passed"] and walk["steps_after"] >= 1, walk
     stop = dataclasses.replace(task.walk.walk.stop, step_out=None)
     held = dataclasses.replace(task.walk, walk=dataclasses.replace(task.walk.walk, stop=stop))
     walk = _walk(walk_runner, dataclasses.replace(task, walk=held), 0.6)
     assert walk["outcome"] == "fell", walk
+
+
+def _cell(phase: str, direction: str) -> PushTask:
+    """The 0.5 m/s push table's cell of that phase and direction."""
+    (task,) = [t for t in tasks_for(0.5) if t.phase == phase and t.direction == direction]
+    return task
 
 
 def _with_mpc(task: PushTask, **changes: Any) -> PushTask:

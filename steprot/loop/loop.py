@@ -65,6 +65,7 @@ class _Tally:
         self.iteration_times.extend(it.build_time + it.solve_time for it in plan.iterates)
         self.plan_violations.append(plan.max_violation if plan.feasible else math.nan)
         self.relaxed += plan.relaxed
+        self.cuts += bool(plan.cut)
         self.without_pedestrians += plan.without_pedestrians
         self.max_relaxation = max(self.max_relaxation, total_relaxation(plan.relaxation))
         for it in plan.iterates:
@@ -194,7 +195,6 @@ class _Run:
         tally.count(plan)
         if plan.cut:  # the MPC cut the step short: the swing foot lands sooner
             self.phase = plan.phase
-            tally.cuts += 1
         self.execution.update(plan)
         command = self.execution.command(self.phase, stop=asked.stand)
         advance = self.plant.advance(command, t, t1)

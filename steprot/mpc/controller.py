@@ -73,6 +73,7 @@ class _Cut(NamedTuple):
 
     phase: int
     newton: _Newton
+    without_pedestrians: bool  # the last resort's rows: the crowd left out
 
 
 class WalkingMPC:
@@ -239,14 +240,14 @@ class WalkingMPC:
                 relaxed = without_pedestrians = True
         cut = 0
         st = self.settings
-        if solution is None and st.early_touchdown is not None and self._pushed(problem.state):
-            sooner = self._cut_step(problem, prep, time_s)
-            if sooner is not None:
-                quick, dropped = sooner
+        pushed = solution is None and self._pushed(problem.state)
+        if pushed and st.early_touchdown is not None:
+            quick = self._cut_step(problem, prep, time_s)
+            if quick is not None:
                 cut, phase = quick.phase - phase, quick.phase
                 solution, plan_intervals = quick.newton.solution, quick.newton.intervals
-                relaxed = without_pedestrians = dropped
-        if solution is None and st.soft_balance is not None and self._pushed(problem.state):
+                relaxed = without_pedestrians = quick.without_pedestrians
+        if solution is None and pushed and st.soft_balance is not None:
             solution = self._soft_balance_solution()
             relaxed = solution is not None
         if solution is not None:
@@ -274,7 +275,7 @@ class WalkingMPC:
             self._planned = plan.states
         return plan
 
-    def _cut_step(self, problem: _Problem, prep: float, time_s: float) -> tuple[_Cut, bool] | None:
+    def _cut_step(self, problem: _Problem, prep: float, time_s: float) -> _Cut | None:
         """The step's QPs with its touchdown 1, 2, … samples sooner (``early_touchdown``).
 
         Every balance and footstep constraint is kept, the first free step freed of the
@@ -283,8 +284,7 @@ class WalkingMPC:
         are not the step's own.
 
         Returns:
-            The first cut with a solution and whether it left the pedestrians out; ``None``
-            when none has one.
+            The first cut with a solution, ``None`` when none has one.
         """
         st = self.settings
         assert st.early_touchdown is not None
@@ -296,7 +296,7 @@ class WalkingMPC:
             trial = base._replace(phase=phase)
             newton = self._newton_loop(trial, prep, time_s, the_steps=False)
             if newton.solution is not None:
-                return _Cut(phase, newton), alone
+                return _Cut(phase, newton, alone)
         return None
 
     def _pushed(self, state: np.ndarray) -> bool:

@@ -258,10 +258,9 @@ class MPCSettings:
             (:attr:`Plan.cut`; the robot then lands the swing foot sooner: the loop takes
             the plan's phase). Only for a robot pushed off its last plan (the capture point
             more than ``soft_balance`` from the plan's, when that is set); tried before
-            ``soft_balance``. A CoM pushed off its plan is
-            caught by a quicker step where no footstep within reach catches it at the
-            step's own time (step-timing adaptation). ``None`` (the paper's): fixed step
-            timing.
+            ``soft_balance``. A CoM pushed off its plan is caught by a quicker step where
+            no footstep within reach catches it at the step's own time (step-timing
+            adaptation). ``None`` (the paper's): fixed step timing.
         diagnose: Diagnose every infeasible QP (:func:`steprot.mpc.diagnosis.diagnose`, the
             least relaxation only: ≈ 0.7 ms, against ≈ 0.1 ms for a solve); the families it
             relaxes are the iterate report's ``causes``.
