@@ -38,6 +38,7 @@ from steprot.errors import ConfigError, FrameNotFound, SolverError, SteprotError
 from steprot.geometry.constraints import Side
 from steprot.plants.mujoco.robot import RobotModel
 from steprot.plants.mujoco.robot import actuated_joint_names as _actuated
+from steprot.plants.wholebody.counter_yaw import CounterYaw, CounterYawSettings
 from steprot.plants.wholebody.swing import pose_matrix
 
 logger = logging.getLogger(__name__)
@@ -332,6 +333,29 @@ class WholeBodyIK:
         self.set_free_joint_qpos(free_joint_qpos)
         self.set_joint_positions(joint_positions)
 
+    def counter_yaw(self, settings: CounterYawSettings) -> CounterYaw | None:
+        """A walk's waist counter-rotation on this IK, ``None`` when off.
+
+        Off when ``settings.gain`` is 0 or when the IK moves the waist itself (not in
+        :attr:`IKSettings.fixed_joints`, ``upper_body = "free"``).
+
+        Raises:
+            ConfigError: The joint is not one of the Placo robot's.
+        """
+        if settings.gain <= 0.0:
+            return None
+        names = self.robot.joint_names()
+        if settings.joint not in names:
+            raise ConfigError(
+                f"counter_yaw.joint {settings.joint!r} is not a joint of the Placo robot; "
+                f"valid names: {sorted(names)}",
+                field="counter_yaw.joint",
+                value=settings.joint,
+            )
+        if settings.joint not in self.settings.fixed_joints:
+            return None
+        return CounterYaw(settings, self.robot.get_joint_v_offset(settings.joint))
+
     def set_posture(self, joint_positions: Mapping[str, float] | npt.ArrayLike) -> None:
         """Set the posture-regularisation target, by name or in actuator order [rad]."""
         if isinstance(joint_positions, Mapping):
@@ -384,6 +408,7 @@ class WholeBodyIK:
         p_world_com: npt.ArrayLike,
         yaw_trunk: float,
         dt: float,
+        counter_yaw: CounterYaw | None = None,
     ) -> np.ndarray:
         """One IK step towards the targets, from the current state.
 
@@ -395,6 +420,8 @@ class WholeBodyIK:
             yaw_trunk: Trunk yaw target [rad]; the trunk is kept upright. Use
                 :func:`steprot.plants.wholebody.swing.mean_yaw` of the feet yaws.
             dt: Time step of this IK step [s] (scales the velocity limits).
+            counter_yaw: Turns the (locked) waist against the step's yaw momentum
+                (:mod:`~steprot.plants.wholebody.counter_yaw`); ``None``: off.
 
         Returns:
             Joint positions in MuJoCo actuator order [rad], (n_actuators,).
@@ -416,10 +443,14 @@ class WholeBodyIK:
         self._trunk_task.R_world_frame = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
         self.solver.dt = dt
         start = time.perf_counter()
+        row = None if counter_yaw is None else counter_yaw.yaw_row(self.robot.centroidal_map())
         try:
-            self.solver.solve(True)
+            dq = self.solver.solve(True)
         except RuntimeError as e:
             raise SolverError(f"Placo IK step failed: {e}") from e
+        if counter_yaw is not None and row is not None:
+            name = counter_yaw.settings.joint
+            self.robot.set_joint(name, counter_yaw.angle(row, dq, dt, self.robot.get_joint(name)))
         self.robot.update_kinematics()
         self.last_solve_time = time.perf_counter() - start
         return self.joint_positions()

@@ -59,7 +59,7 @@ from steprot.plants.wholebody.estimator import SensedCom, Sensing, make_estimato
 from steprot.plants.wholebody.feedback import DcmFeedback
 from steprot.plants.wholebody.feet import Feet
 from steprot.plants.wholebody.ik import WholeBodyIK
-from steprot.plants.wholebody.profile import sensor_noise
+from steprot.plants.wholebody.profile import counter_yaw_settings, sensor_noise
 from steprot.plants.wholebody.result import WholeBodyExtras
 from steprot.plants.wholebody.settings import WalkSettings, ik_steps_per_period
 from steprot.plants.wholebody.settling import settle
@@ -187,7 +187,12 @@ class WholeBodyPlant:
         )
         self.feet = Feet(world, mpc_settings, settings, self.sites)
         self.stepping = Stepping(
-            world, ik, dt=self.dt, physics_per_ik=tr.physics_per_ik, disturbance=disturbance
+            world,
+            ik,
+            dt=self.dt,
+            physics_per_ik=tr.physics_per_ik,
+            disturbance=disturbance,
+            counter_yaw=ik.counter_yaw(counter_yaw_settings(robot.name)),
         )
         self.state: WalkState | None = None
 

@@ -21,6 +21,7 @@ from steprot.loop.disturbances import Push
 from steprot.plants.mujoco.robot import floating_base
 from steprot.plants.mujoco.world import World
 from steprot.plants.wholebody.checks import Monitor
+from steprot.plants.wholebody.counter_yaw import CounterYaw
 from steprot.plants.wholebody.ik import WholeBodyIK
 from steprot.plants.wholebody.swing import mean_yaw
 
@@ -105,6 +106,8 @@ class Stepping:
         dt: The IK period [s].
         physics_per_ik: Physics steps per IK step.
         disturbance: Called before every physics step, or ``None``.
+        counter_yaw: The walk's waist counter-rotation, or ``None``
+            (:mod:`~steprot.plants.wholebody.counter_yaw`).
     """
 
     def __init__(
@@ -115,9 +118,11 @@ class Stepping:
         dt: float,
         physics_per_ik: int,
         disturbance: Disturbance | None = None,
+        counter_yaw: CounterYaw | None = None,
     ):
         self.world, self.ik, self.dt = world, ik, dt
         self.physics_per_ik, self.disturbance = physics_per_ik, disturbance
+        self.counter_yaw = counter_yaw
 
     def solve(self, T_feet: dict[Side, np.ndarray], p_world_com: np.ndarray) -> np.ndarray:
         """One IK step: the servo targets, retried without velocity limits if need be.
@@ -146,7 +151,9 @@ class Stepping:
         yaw_trunk = mean_yaw(
             math.atan2(T_left[1, 0], T_left[0, 0]), math.atan2(T_right[1, 0], T_right[0, 0])
         )
-        return self.ik.solve(T_left, T_right, p_world_com, yaw_trunk, self.dt)
+        return self.ik.solve(
+            T_left, T_right, p_world_com, yaw_trunk, self.dt, counter_yaw=self.counter_yaw
+        )
 
     def step_physics(self, q_target: np.ndarray, time_s: float, monitor: Monitor) -> None:
         """The physics steps of one IK step ending at ``time_s`` [s], towards ``q_target``."""
