@@ -19,7 +19,7 @@ from steprot.plants.mujoco.world import World
 from steprot.plants.wholebody.checks import Monitor
 from steprot.plants.wholebody.ik import IKSettings, WholeBodyIK
 from steprot.plants.wholebody.plant import Frame
-from steprot.plants.wholebody.profile import walk_mpc
+from steprot.plants.wholebody.profile import counter_yaw_settings, walk_mpc
 from steprot.plants.wholebody.result import WalkSummary
 from steprot.plants.wholebody.session import WalkCase, WalkRunner, case_from_scenario
 from steprot.plants.wholebody.settings import (
@@ -82,9 +82,12 @@ def test_short_crowd_walk(walk_runner: WalkRunner) -> None:
 
 def test_the_walk_moves_only_the_legs(walk_runner: WalkRunner) -> None:
     """``upper_body = "locked"`` (the default): torso, head and arm servo targets stay at the
-    stand keyframe through settling and walking; ``"free"`` lets the IK move them."""
+    stand keyframe through settling and walking, but for the waist's counter-rotation
+    (``[counter_yaw]``, within its limit); ``"free"`` lets the IK move them."""
     model = walk_runner.world(case(1.6, 0.3)).model
-    upper = [TALOS_JOINTS.index(n) for n in TALOS_UPPER_BODY]
+    waist = counter_yaw_settings("talos")
+    upper = [TALOS_JOINTS.index(n) for n in TALOS_UPPER_BODY if n != waist.joint]
+    turns = TALOS_JOINTS.index(waist.joint)
     legs = [TALOS_JOINTS.index(n) for n in TALOS.leg_joints]
     stand = model.key(TALOS.names.stand_keyframe).ctrl
     spans = {}
@@ -103,6 +106,9 @@ def test_the_walk_moves_only_the_legs(walk_runner: WalkRunner) -> None:
         c = np.array(ctrl)
         spans[mode] = float(np.abs(c[:, upper] - stand[upper]).max())
         assert np.ptp(c[:, legs], axis=0).max() > 0.05, mode  # the legs do walk
+        if mode == "locked":
+            turned = float(np.abs(c[:, turns] - stand[turns]).max())
+            assert 0.01 < turned <= waist.limit + 1e-9
     assert spans["locked"] == 0.0
     assert spans["free"] > 1e-3
 

@@ -76,8 +76,10 @@ class TrackingSettings:
         swing_compensation: ``κ`` [s²]: the contact CoP shift per swing-foot acceleration
             that a CoM offset cancels (:mod:`steprot.plants.wholebody.compensation`); 0 disables it.
         upper_body: ``"locked"``: the IK moves only the legs, the torso, head and arms hold
-            the stand pose (:func:`steprot.plants.wholebody.ik.upper_body_joints`); ``"free"``: the
-            IK may move them too, held only by its posture regularisation.
+            the stand pose (:func:`steprot.plants.wholebody.ik.upper_body_joints`), the waist
+            turned only by the robot's counter-rotation
+            (:mod:`steprot.plants.wholebody.counter_yaw`); ``"free"``: the IK may move them
+            too, held only by its posture regularisation.
     """
 
     ik_rate: float = setting(100.0, unit="Hz", low=0.0, high=PHYSICS_RATE, strict=True)
