@@ -16,7 +16,7 @@ pelvis) against the part of the step's momentum that is not the robot turning sl
 - the waist's angle ``q ← q (1 − dt/T) − gain (L − L_slow) / A_waist``, ``A_waist`` the
   momentum of a unit turn of the waist (the upper body's yaw inertia about the CoM, ≈ 1.9
   kg·m² on Talos), ``T`` = :attr:`CounterYawSettings.return_time` bringing it back to the
-  stand pose, clipped to ``±limit``.
+  joint's zero (Talos stands with its waist at 5·10⁻⁵ rad), clipped to ``±limit``.
 
 The IK then holds that angle (the joint is locked in its QP; its CoM task sees the turned
 chest). The settings are a robot's ``wholebody.toml`` ``[counter_yaw]`` table
@@ -47,8 +47,8 @@ class CounterYawSettings:
         joint: The waist yaw joint (Placo name); required when ``gain`` > 0.
         highpass: Time constant of the low-pass taken out of the momentum: slower motion, a
             turn, is left to the sole [s].
-        return_time: Time constant of the waist's return to the stand pose [s].
-        limit: Largest waist angle from the stand pose [rad].
+        return_time: Time constant of the waist's return to the joint's zero [s].
+        limit: Largest waist angle, either way from the joint's zero [rad].
     """
 
     gain: float = setting(0.0, low=0.0, high=3.0)
