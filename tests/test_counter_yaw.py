@@ -23,6 +23,7 @@ from steprot.scenario import load_scenario
 
 _DT = 0.01
 _SETTINGS = CounterYawSettings(gain=1.0, joint="waist")
+_OFF = CounterYawSettings()
 
 
 def _row(waist_inertia: float = 2.0) -> np.ndarray:
@@ -129,6 +130,3 @@ def test_in_a_walk_the_waist_takes_up_the_legs_yaw_momentum(
         assert (waist > 2.0) if on else (waist < 0.5)
     # The robot's yaw momentum swings less step by step (1.32 against 1.59 kg·m²/s).
     assert spread[True] < 0.9 * spread[False]
-
-
-_OFF = CounterYawSettings()

@@ -97,7 +97,7 @@ class CounterYaw:
             current: The waist angle before the step [rad].
         """
         s, j = self.settings, self.index
-        total = float(row @ dq) - row[j] * dq[j]
+        total = float(row @ dq)  # the waist is locked in the IK's QP: dq[j] = 0
         self.slow += dt / (s.highpass + dt) * (total - self.slow)
         q = current * (1.0 - dt / s.return_time) - s.gain * (total - self.slow) / row[j]
         return max(-s.limit, min(s.limit, q))

@@ -443,12 +443,13 @@ class WholeBodyIK:
         self._trunk_task.R_world_frame = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
         self.solver.dt = dt
         start = time.perf_counter()
-        row = None if counter_yaw is None else counter_yaw.yaw_row(self.robot.centroidal_map())
+        if counter_yaw is not None:  # the momentum map where the step starts
+            row = counter_yaw.yaw_row(self.robot.centroidal_map())
         try:
             dq = self.solver.solve(True)
         except RuntimeError as e:
             raise SolverError(f"Placo IK step failed: {e}") from e
-        if counter_yaw is not None and row is not None:
+        if counter_yaw is not None:
             name = counter_yaw.settings.joint
             self.robot.set_joint(name, counter_yaw.angle(row, dq, dt, self.robot.get_joint(name)))
         self.robot.update_kinematics()
