@@ -74,8 +74,9 @@ def test_a_stepped_crowd_walking_its_preferred_velocity_is_the_papers_crowd() ->
 def test_an_orca_pedestrian_avoids_a_visible_robot_and_walks_through_an_invisible_one() -> None:
     seen = _walk_past_a_standing_robot(_head_on(visible=True))
     unseen = _walk_past_a_standing_robot(_head_on(visible=False))
-    # Visible: it steps aside to pass at the sum of the radii (0.3 + 0.3 m), then walks on.
-    assert np.hypot(seen[:, 0], seen[:, 1]).min() == pytest.approx(0.6, abs=0.01)
+    # Visible: it steps aside to pass at the sum of the radii (0.3 + 0.3 m) and CrowdNav's
+    # 1 cm added to each, then walks on.
+    assert np.hypot(seen[:, 0], seen[:, 1]).min() == pytest.approx(0.62, abs=0.005)
     assert np.abs(seen[:, 1]).max() > 0.5 and seen[-1, 0] < -2.5
     # Invisible: straight through, on its line.
     assert np.abs(unseen[:, 1] - 0.05).max() < 1e-6
@@ -97,7 +98,7 @@ def test_orca_walks_towards_goals_and_stops_there() -> None:
     np.testing.assert_allclose(end, [[3.0, 0.1], [-3.0, -0.1]], atol=0.05)
     _, positions, _ = crowd.track()
     gap = np.linalg.norm(positions[:, 0] - positions[:, 1], axis=1)
-    assert gap.min() > 0.6 - 1e-3  # they passed each other without overlapping
+    assert gap.min() > 0.62 - 1e-3  # they passed each other 2 cm apart, not touching
     assert path.shape == (150, 2)
 
 

@@ -8,7 +8,7 @@ their half of avoiding it, as reciprocity assumes, whatever the robot does. An i
 robot is not in the simulation.
 
 The defaults are CrowdNav's ORCA pedestrians (neighbour distance 10 m, 10 neighbours, time
-horizon 5 s, radius 0.3 m, no safety space); the maximum speed is each pedestrian's
+horizon 5 s, radius 0.3 m, 0.01 m added to every radius); the maximum speed is each pedestrian's
 preferred speed times ``max_speed_ratio``.
 """
 

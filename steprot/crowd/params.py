@@ -25,7 +25,9 @@ class OrcaParams:
         time_horizon: Velocities are collision-free for this long against other agents [s].
         radius: A pedestrian's radius as ORCA sees it [m] (its body, ``[crowd] radius``,
             when 0).
-        safety_space: Added to every radius (pedestrians keep this much apart) [m].
+        safety_space: Added to every radius ORCA is given, the robot's too [m]: CrowdNav's
+            ORCA policy adds 0.01 m to each (its own ``safety_space`` 0 on top), so that
+            agents avoiding each other stop 2 cm apart instead of exactly touching.
         max_speed_ratio: A pedestrian's top speed over its preferred speed.
     """
 
@@ -33,7 +35,7 @@ class OrcaParams:
     max_neighbors: int = setting(10, low=1)
     time_horizon: float = setting(5.0, unit="s", low=0.0, strict=True)
     radius: float = setting(0.0, unit="m", low=0.0)
-    safety_space: float = setting(0.0, unit="m", low=0.0)
+    safety_space: float = setting(0.01, unit="m", low=0.0)
     max_speed_ratio: float = setting(1.0, low=1.0)
 
     def __post_init__(self) -> None:
