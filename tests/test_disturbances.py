@@ -14,7 +14,16 @@ import numpy as np
 import pytest
 from robot_fixtures import TALOS
 
-from steprot.campaign.pushes import PushTask, _walk, tasks_for
+from steprot.campaign.pushes import (
+    MAP_ANGLES,
+    MAP_SHARES,
+    PUSH_STEP,
+    PushTask,
+    _walk,
+    map_points,
+    measure_point,
+    tasks_for,
+)
 from steprot.cli import main
 from steprot.errors import ConfigError
 from steprot.loop import Observer, Outcome, Stand, Walk
@@ -299,6 +308,42 @@ def test_a_standing_talos_pushed_off_its_feet_steps_and_stays_up(
     held = dataclasses.replace(task.walk, walk=dataclasses.replace(task.walk.walk, stop=stop))
     walk = _walk(walk_runner, dataclasses.replace(task, walk=held), 0.6)
     assert walk["outcome"] == "fell", walk
+
+
+def test_the_push_map_covers_the_step_in_the_tables_frame() -> None:
+    """Every tenth of the pushed step in eight directions, named as the table names them."""
+    points = map_points(0.4)
+    assert len(points) == len(MAP_SHARES) * len(MAP_ANGLES) == 88
+    walk = points[0].task.walk
+    period = walk.mpc.step_duration
+    by = {(p.share, p.angle_deg): p for p in points}
+    assert by[(0.0, 0)].task.at_s == pytest.approx(PUSH_STEP * period)
+    assert by[(1.0, 0)].task.at_s == pytest.approx((PUSH_STEP + 1) * period)
+    # The plan's double supports at the step's ends, its single support between.
+    assert [by[(s, 0)].support for s in MAP_SHARES] == ["double"] + ["single"] * 9 + ["double"]
+    # 90°: the table's outward push, 270°: its inward one, 0°: forward.
+    table = {t.direction: t.unit for t in tasks_for(0.5) if t.phase == "45%"}
+    for angle, name in ((0, "forward"), (90, "outward"), (180, "backward"), (270, "inward")):
+        np.testing.assert_allclose(by[(0.5, angle)].task.unit, table[name], atol=1e-12)
+    with pytest.raises(ConfigError, match=r"--map 0.0 is invalid"):
+        map_points(0.0)
+
+
+def test_a_point_of_the_map_is_one_walk_judged_as_a_cell() -> None:
+    """A 0.3 m/s forward push mid-step is walked out of; 1.5 m/s outward is not."""
+    points = {(p.share, p.angle_deg): p for p in map_points(0.3)}
+    entry = measure_point(points[(0.5, 0)])
+    assert entry["passed"] and entry["steps_after"] >= 6, entry
+    assert (entry["share"], entry["angle_deg"], entry["support"]) == (0.5, 0, "single")
+    strong = dataclasses.replace(points[(0.5, 90)], dv=1.5)
+    entry = measure_point(strong)
+    assert not entry["passed"], entry
+
+
+def test_the_map_refuses_a_plot(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["pushes", "--map", "0.3", "--plot", "map.png"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--plot draws the table" in err[0], err
 
 
 def _cell(phase: str, direction: str) -> PushTask:

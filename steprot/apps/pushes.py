@@ -4,7 +4,9 @@ Per cell (inward, outward, forward, backward at 20, 45 and 70 % of a single supp
 standing to the left, right, front and back; :mod:`steprot.campaign.pushes`) the largest
 ``Δv`` after which Talos walks 6 more steps (standing: stays up 5 s) with no fall and no
 crossing. Prints one line per cell (``--json``: one object ``{speed, cells}``), draws the
-polar table (``--plot FILE``), runs the cells in parallel (``--workers``).
+polar table (``--plot FILE``), runs the cells in parallel (``--workers``). ``--map DV``
+instead pushes by ``DV`` at every tenth of a step in eight directions, one walk each, and
+prints which passed (``--json``: ``{speed, robot, dv, map}``).
 """
 
 from __future__ import annotations
@@ -37,6 +39,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--plot", type=output_file, metavar="FILE", help="draw the polar table (PNG)"
     )
+    parser.add_argument(
+        "--map",
+        type=number(low=0.0, high=1.5, strict=True, unit="m/s"),
+        metavar="DV",
+        help="instead of the table, push by DV [m/s] at every tenth of a step in eight "
+        "directions and show which walks pass",
+    )
     add_parallel_arguments(parser, what="the cells")
 
 
@@ -46,8 +55,10 @@ def run(args: argparse.Namespace) -> int:
 
     from steprot.campaign.pushes import measure_all, tasks_for
 
-    tasks = tasks_for(args.speed, robot=args.robot)
     workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
+    if args.map is not None:
+        return _run_map(args, workers)
+    tasks = tasks_for(args.speed, robot=args.robot)
     with tqdm(total=len(tasks), unit="cell", disable=args.quiet, dynamic_ncols=True) as bar:
         cells = measure_all(
             tasks, workers=workers, scheduler=args.scheduler, on_result=lambda _: bar.update()
@@ -63,6 +74,48 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(describe(data))
     return 0
+
+
+def _run_map(args: argparse.Namespace, workers: int) -> int:
+    """``steprot pushes --map DV``."""
+    from tqdm import tqdm
+
+    from steprot.campaign.pushes import map_points, measure_map
+    from steprot.errors import ConfigError
+
+    if args.plot:
+        raise ConfigError("--plot draws the table; it is not drawn with --map", field="plot")
+    points = map_points(args.map, args.speed, robot=args.robot)
+    with tqdm(total=len(points), unit="walk", disable=args.quiet, dynamic_ncols=True) as bar:
+        entries = measure_map(
+            points, workers=workers, scheduler=args.scheduler, on_result=lambda _: bar.update()
+        )
+    data = {
+        "speed": args.speed,
+        "robot": args.robot or DEFAULT_ROBOT,
+        "dv": args.map,
+        "map": entries,
+    }
+    print(json.dumps(data) if args.json else describe_map(data))
+    return 0
+
+
+def describe_map(data: dict[str, Any]) -> str:
+    """The map as a grid: a row per share of the step, a column per direction."""
+    angles = sorted({e["angle_deg"] for e in data["map"]})
+    shares = sorted({e["share"] for e in data["map"]})
+    passed = {(e["share"], e["angle_deg"]): e["passed"] for e in data["map"]}
+    support = {e["share"]: e["support"] for e in data["map"]}
+    lines = [
+        f"pushes of {data['dv']:g} m/s, walking {data['speed']:g} m/s: "
+        "'.' walked out of, 'X' fell or crossed",
+        "directions [deg] from ahead, 90 outward (the swing foot's side), 270 inward:",
+        "step share  support  " + " ".join(f"{a:>4}" for a in angles),
+    ]
+    for s in shares:
+        marks = " ".join(f"{'.' if passed[(s, a)] else 'X':>4}" for a in angles)
+        lines.append(f"{s:>10.0%}  {support[s]:>7}  {marks}")
+    return "\n".join(lines)
 
 
 def describe(data: dict[str, Any]) -> str:

@@ -13,6 +13,11 @@ crossing. *Standing* cells push a robot that stands on both feet (a script's ``s
 may step if its controller does) at :data:`STAND_PUSH` s to its left, right, front or back;
 they pass when it stays up :data:`STAND_AFTER` s.
 
+The *map* (:func:`map_points`, ``steprot pushes --map DV``) asks where one push size fails:
+the same walk pushed by ``DV`` at every tenth of the pushed step's period (its double
+supports included) in :data:`MAP_ANGLES` directions, one walk per point, judged as a walking
+cell.
+
 A cell's ``max_dv`` is the largest ``Δv`` on the grid ``0, 0.05, …, 1.5 m/s`` that passes,
 found by bisection (which assumes that a push that fails is not followed by a larger one
 that passes; the walks tried are listed). Every cell is a pure function of its task, so the
@@ -46,6 +51,12 @@ STEPS_AFTER = 6
 """Steps a walking robot must land after the push."""
 STAND_PUSH, STAND_AFTER = 3.0, 5.0  # [s] a standing robot is pushed at 3 s, stays up 5 s
 DV_STEP, DV_MAX = 0.05, 1.5  # [m/s] the grid of Δv bisected
+MAP_SHARES: tuple[float, ...] = tuple(round(0.1 * k, 1) for k in range(11))
+"""Shares of the pushed step's period at which the map pushes (0: the step's start, the
+touchdown ending the step before; its single support spans ``d/2T`` to ``1 − d/2T``)."""
+MAP_ANGLES: tuple[int, ...] = tuple(range(0, 360, 45))
+"""The map's push directions [deg] from the walking direction, turning towards the swing
+foot's side: 0 forward, 90 outward, 180 backward, 270 inward."""
 
 
 @dataclass(frozen=True)
@@ -194,4 +205,87 @@ def measure_all(
 
     return run_in_order(
         measure_cell, tasks, workers=workers, scheduler=scheduler, on_result=on_result
+    )
+
+
+@dataclass(frozen=True)
+class MapPoint:
+    """One point of the map: a push of ``dv`` at ``share`` of the step, ``angle_deg`` from ahead.
+
+    Attributes:
+        share: Share of the pushed step's period (one of :data:`MAP_SHARES`).
+        angle_deg: Direction (one of :data:`MAP_ANGLES`).
+        support: ``"single"`` or ``"double"``: the plan's support when the push starts.
+        dv: The push [m/s].
+        task: The walk and push (its ``phase`` and ``direction`` naming the point).
+    """
+
+    share: float
+    angle_deg: int
+    support: str
+    dv: float
+    task: PushTask
+
+
+def map_points(dv: float, speed: float = 0.5, *, robot: str | None = None) -> list[MapPoint]:
+    """The map's points: a push of ``dv`` [m/s] at each share of the step in each direction.
+
+    Raises:
+        ConfigError: ``dv`` outside ``(0, DV_MAX]`` or a bad speed.
+    """
+    if not (math.isfinite(dv) and 0.0 < dv <= DV_MAX):
+        raise ConfigError(
+            f"--map {dv!r} is invalid: expected a push in (0, {DV_MAX:g}] m/s", field="map"
+        )
+    walk = tasks_for(speed, robot=robot)[0].walk
+    period = walk.mpc.step_duration
+    start, end = single_support(walk, PUSH_STEP)
+    step_start = PUSH_STEP * period
+    outward = 1.0 if PUSH_STEP % 2 == 0 else -1.0  # the stance foot of an even step: right
+    points = []
+    for share in MAP_SHARES:
+        at = round(step_start + share * period, 6)
+        support = "single" if start - 1e-9 <= at <= end + 1e-9 else "double"
+        for angle in MAP_ANGLES:
+            a = math.radians(angle)
+            unit = (round(math.cos(a), 12), round(outward * math.sin(a), 12))
+            task = PushTask(
+                speed, f"{angle}°", f"{round(100 * share)}% of the step", at, unit, walk
+            )
+            points.append(MapPoint(share, angle, support, dv, task))
+    return points
+
+
+def measure_point(point: MapPoint) -> dict[str, Any]:
+    """One walk of the map; its JSON entry."""
+    runner = getattr(_runners, "runner", None)
+    if runner is None:
+        runner = _runners.runner = WalkRunner()
+    walk = _walk(runner, point.task, point.dv)
+    return {
+        "share": point.share,
+        "angle_deg": point.angle_deg,
+        "support": point.support,
+        "at_s": point.task.at_s,
+        "push_direction": list(point.task.unit),
+        **walk,
+    }
+
+
+def measure_map(
+    points: Sequence[MapPoint],
+    *,
+    workers: int = 1,
+    scheduler: Any = None,
+    on_result: Callable[[dict[str, Any]], None] | None = None,
+) -> list[dict[str, Any]]:
+    """Walk every point of the map (on the campaign's executors); entries in the points' order.
+
+    Raises:
+        ConfigError: Dask missing or unreachable.
+    """
+    from steprot.campaign.executors import run_in_order
+
+    return run_in_order(
+        measure_point, points, workers=workers, scheduler=scheduler, on_result=on_result
     )
