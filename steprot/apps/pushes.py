@@ -80,14 +80,14 @@ def _run_map(args: argparse.Namespace, workers: int) -> int:
     """``steprot pushes --map DV``."""
     from tqdm import tqdm
 
-    from steprot.campaign.pushes import map_points, measure_map
+    from steprot.campaign.pushes import map_points, measure_all
     from steprot.errors import ConfigError
 
     if args.plot:
         raise ConfigError("--plot draws the table; it is not drawn with --map", field="plot")
     points = map_points(args.map, args.speed, robot=args.robot)
     with tqdm(total=len(points), unit="walk", disable=args.quiet, dynamic_ncols=True) as bar:
-        entries = measure_map(
+        entries = measure_all(
             points, workers=workers, scheduler=args.scheduler, on_result=lambda _: bar.update()
         )
     data = {

@@ -162,11 +162,17 @@ def _walk(runner: WalkRunner, task: PushTask, dv: float) -> dict[str, Any]:
 _runners = threading.local()
 
 
-def measure_cell(task: PushTask) -> dict[str, Any]:
-    """Bisect a cell's largest passing ``Δv`` (module docstring); its JSON entry."""
+def _runner() -> WalkRunner:
+    """This thread's whole-body runner."""
     runner = getattr(_runners, "runner", None)
     if runner is None:
         runner = _runners.runner = WalkRunner()
+    return runner
+
+
+def measure_cell(task: PushTask) -> dict[str, Any]:
+    """Bisect a cell's largest passing ``Δv`` (module docstring); its JSON entry."""
+    runner = _runner()
     levels = int(round(DV_MAX / DV_STEP))
     lo, hi = 0, levels + 1  # Δv = lo * DV_STEP passes (assumed for 0, checked below); hi fails
     walks: list[dict[str, Any]] = []
@@ -190,22 +196,25 @@ def measure_cell(task: PushTask) -> dict[str, Any]:
 
 
 def measure_all(
-    tasks: Sequence[PushTask],
+    tasks: Sequence[PushTask | MapPoint],
     *,
     workers: int = 1,
     scheduler: Any = None,
     on_result: Callable[[dict[str, Any]], None] | None = None,
 ) -> list[dict[str, Any]]:
-    """Measure every cell (on the campaign's executors); the entries in the tasks' order.
+    """Measure every cell or map point (on the campaign's executors), in the tasks' order.
 
     Raises:
         ConfigError: Dask missing or unreachable.
     """
     from steprot.campaign.executors import run_in_order
 
-    return run_in_order(
-        measure_cell, tasks, workers=workers, scheduler=scheduler, on_result=on_result
-    )
+    return run_in_order(_measure, tasks, workers=workers, scheduler=scheduler, on_result=on_result)
+
+
+def _measure(task: PushTask | MapPoint) -> dict[str, Any]:
+    """A cell's or a map point's JSON entry."""
+    return measure_point(task) if isinstance(task, MapPoint) else measure_cell(task)
 
 
 @dataclass(frozen=True)
@@ -258,10 +267,7 @@ def map_points(dv: float, speed: float = 0.5, *, robot: str | None = None) -> li
 
 def measure_point(point: MapPoint) -> dict[str, Any]:
     """One walk of the map; its JSON entry."""
-    runner = getattr(_runners, "runner", None)
-    if runner is None:
-        runner = _runners.runner = WalkRunner()
-    walk = _walk(runner, point.task, point.dv)
+    walk = _walk(_runner(), point.task, point.dv)
     return {
         "share": point.share,
         "angle_deg": point.angle_deg,
@@ -270,22 +276,3 @@ def measure_point(point: MapPoint) -> dict[str, Any]:
         "push_direction": list(point.task.unit),
         **walk,
     }
-
-
-def measure_map(
-    points: Sequence[MapPoint],
-    *,
-    workers: int = 1,
-    scheduler: Any = None,
-    on_result: Callable[[dict[str, Any]], None] | None = None,
-) -> list[dict[str, Any]]:
-    """Walk every point of the map (on the campaign's executors); entries in the points' order.
-
-    Raises:
-        ConfigError: Dask missing or unreachable.
-    """
-    from steprot.campaign.executors import run_in_order
-
-    return run_in_order(
-        measure_point, points, workers=workers, scheduler=scheduler, on_result=on_result
-    )
