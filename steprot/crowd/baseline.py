@@ -66,12 +66,12 @@ def point_robot(
     sim = pyrvo.RVOSimulator()
     sim.set_agent_defaults(
         orca.neighbor_dist, orca.max_neighbors, orca.time_horizon, orca.time_horizon,
-        (orca.radius or crowd.radius) + orca.safety_space, 1.0,
+        orca.pedestrian_radius(crowd.radius), 1.0,
     )  # fmt: skip
     for p in crowd.initial:
         sim.add_agent((float(p[0]), float(p[1])))
     me = sim.add_agent((0.0, 0.0))
-    sim.set_agent_radius(me, radius + orca.safety_space)
+    sim.set_agent_radius(me, orca.robot_radius(radius))
     sim.set_agent_max_speed(me, speed)
     sim.set_time_step(period)
     position, velocity = np.zeros(2), np.zeros(2)

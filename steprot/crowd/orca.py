@@ -32,7 +32,7 @@ class OrcaMotion:
 
     def __init__(self, params: OrcaParams, body_radius: float, speeds: np.ndarray):
         self.params = params
-        self.radius = (params.radius or body_radius) + params.safety_space
+        self.radius = params.pedestrian_radius(body_radius)
         self.max_speeds = np.maximum(np.asarray(speeds, dtype=float), 1e-3) * (
             params.max_speed_ratio
         )
@@ -82,7 +82,7 @@ class OrcaMotion:
             sim.set_agent_position(r, (float(robot.position[0]), float(robot.position[1])))
             sim.set_agent_velocity(r, v)
             sim.set_agent_pref_velocity(r, v)
-            sim.set_agent_radius(r, float(robot.radius) + self.params.safety_space)
+            sim.set_agent_radius(r, self.params.robot_radius(float(robot.radius)))
             sim.set_agent_max_speed(r, max(float(np.hypot(*v)), 1e-3))
         elif self._robot is not None:  # out of the way: never met
             sim.set_agent_position(self._robot, (1e6, 1e6))

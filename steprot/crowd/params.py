@@ -41,6 +41,17 @@ class OrcaParams:
     def __post_init__(self) -> None:
         check(self)
 
+    def pedestrian_radius(self, body_radius: float) -> float:
+        """The radius ORCA gives a pedestrian of ``body_radius`` [m].
+
+        ``radius`` (the body's when 0) plus ``safety_space``.
+        """
+        return (self.radius or body_radius) + self.safety_space
+
+    def robot_radius(self, body_radius: float) -> float:
+        """The radius ORCA gives the robot's disc of ``body_radius`` [m]."""
+        return body_radius + self.safety_space
+
 
 LAYOUTS = ("ahead", "circle_crossing", "crossing_flows", "head_on_flow")
 """Where the pedestrians start and where they go (:mod:`steprot.crowd.layouts`)."""
