@@ -53,50 +53,34 @@ def run(args: argparse.Namespace) -> int:
     """Run ``steprot pushes``; returns the exit status."""
     from tqdm import tqdm
 
-    from steprot.campaign.pushes import measure_all, tasks_for
+    from steprot.campaign.pushes import map_points, measure_all, tasks_for
+    from steprot.errors import ConfigError
 
+    mapping = args.map is not None
+    if mapping and args.plot:
+        raise ConfigError("--plot draws the table; it is not drawn with --map", field="plot")
+    tasks = (
+        map_points(args.map, args.speed, robot=args.robot)
+        if mapping
+        else tasks_for(args.speed, robot=args.robot)
+    )
     workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
-    if args.map is not None:
-        return _run_map(args, workers)
-    tasks = tasks_for(args.speed, robot=args.robot)
-    with tqdm(total=len(tasks), unit="cell", disable=args.quiet, dynamic_ncols=True) as bar:
-        cells = measure_all(
+    unit = "walk" if mapping else "cell"
+    with tqdm(total=len(tasks), unit=unit, disable=args.quiet, dynamic_ncols=True) as bar:
+        entries = measure_all(
             tasks, workers=workers, scheduler=args.scheduler, on_result=lambda _: bar.update()
         )
-    robot = args.robot or DEFAULT_ROBOT
-    data: dict[str, Any] = {"speed": args.speed, "robot": robot, "cells": cells}
+    data: dict[str, Any] = {"speed": args.speed, "robot": args.robot or DEFAULT_ROBOT}
+    if mapping:
+        data.update(dv=args.map, map=entries)
+        print(json.dumps(data) if args.json else describe_map(data))
+        return 0
+    data["cells"] = entries
     if args.plot:
         from steprot.campaign.figures import pushes_figure
 
         Path(args.plot).write_bytes(pushes_figure(data))
-    if args.json:
-        print(json.dumps(data))
-    else:
-        print(describe(data))
-    return 0
-
-
-def _run_map(args: argparse.Namespace, workers: int) -> int:
-    """``steprot pushes --map DV``."""
-    from tqdm import tqdm
-
-    from steprot.campaign.pushes import map_points, measure_all
-    from steprot.errors import ConfigError
-
-    if args.plot:
-        raise ConfigError("--plot draws the table; it is not drawn with --map", field="plot")
-    points = map_points(args.map, args.speed, robot=args.robot)
-    with tqdm(total=len(points), unit="walk", disable=args.quiet, dynamic_ncols=True) as bar:
-        entries = measure_all(
-            points, workers=workers, scheduler=args.scheduler, on_result=lambda _: bar.update()
-        )
-    data = {
-        "speed": args.speed,
-        "robot": args.robot or DEFAULT_ROBOT,
-        "dv": args.map,
-        "map": entries,
-    }
-    print(json.dumps(data) if args.json else describe_map(data))
+    print(json.dumps(data) if args.json else describe(data))
     return 0
 
 

@@ -89,10 +89,21 @@ def single_support(walk: WalkCase, step: int) -> tuple[float, float]:
     return step * period + half, (step + 1) * period - half
 
 
-def tasks_for(speed: float = 0.5, *, robot: str | None = None) -> list[PushTask]:
-    """The cells: 4 directions × 3 phases walking at ``speed``, and 4 standing directions.
+OUTWARD_Y = 1.0 if PUSH_STEP % 2 == 0 else -1.0
+"""The swing foot's side (+y: left) during step :data:`PUSH_STEP`, the stance foot's the other:
+even steps stand on the right foot."""
 
-    ``robot`` walks them (default: :data:`~steprot.resources.DEFAULT_ROBOT`).
+
+def _base_case(robot: str | None) -> WalkCase:
+    """Scenario A's walk without a crowd, navigator, disturbance or script."""
+    base = case_from_scenario(load_scenario("scenario_a"), crowd_id=None, robot=robot)
+    return dataclasses.replace(base, navigation={}, disturbances=Disturbances(), script=())
+
+
+def _pushed_walk(base: WalkCase, speed: float) -> WalkCase:
+    """The straight walk at ``speed`` that is pushed in step :data:`PUSH_STEP`.
+
+    It lasts until :data:`STEPS_AFTER` steps have landed after that step.
 
     Raises:
         ConfigError: A speed that is negative or not finite.
@@ -101,19 +112,27 @@ def tasks_for(speed: float = 0.5, *, robot: str | None = None) -> list[PushTask]
         raise ConfigError(
             f"--speed {speed!r} is invalid: expected a number >= 0 [m/s]", field="speed"
         )
-    base = case_from_scenario(load_scenario("scenario_a"), crowd_id=None, robot=robot)
-    base = dataclasses.replace(base, navigation={}, disturbances=Disturbances(), script=())
+    last_step = (PUSH_STEP + 1 + STEPS_AFTER) * base.mpc.step_duration
+    return dataclasses.replace(base, speed=speed, turn=0.0, duration=last_step + 0.2)
+
+
+def tasks_for(speed: float = 0.5, *, robot: str | None = None) -> list[PushTask]:
+    """The cells: 4 directions × 3 phases walking at ``speed``, and 4 standing directions.
+
+    ``robot`` walks them (default: :data:`~steprot.resources.DEFAULT_ROBOT`).
+
+    Raises:
+        ConfigError: A speed that is negative or not finite.
+    """
+    base = _base_case(robot)
+    walk = _pushed_walk(base, speed)
     start, end = single_support(base, PUSH_STEP)
-    # Step PUSH_STEP stands on the right foot (even): inward is to the right, -y.
-    stance_side = -1.0 if PUSH_STEP % 2 == 0 else 1.0
     walking = {
-        "inward": (0.0, stance_side),
-        "outward": (0.0, -stance_side),
+        "inward": (0.0, -OUTWARD_Y),
+        "outward": (0.0, OUTWARD_Y),
         "forward": (1.0, 0.0),
         "backward": (-1.0, 0.0),
     }
-    last_step = (PUSH_STEP + 1 + STEPS_AFTER) * base.mpc.step_duration
-    walk = dataclasses.replace(base, speed=speed, turn=0.0, duration=last_step + 0.2)
     tasks = []
     for share in PHASES:
         at = round(start + share * (end - start), 6)
@@ -246,18 +265,17 @@ def map_points(dv: float, speed: float = 0.5, *, robot: str | None = None) -> li
         raise ConfigError(
             f"--map {dv!r} is invalid: expected a push in (0, {DV_MAX:g}] m/s", field="map"
         )
-    walk = tasks_for(speed, robot=robot)[0].walk
+    walk = _pushed_walk(_base_case(robot), speed)
     period = walk.mpc.step_duration
     start, end = single_support(walk, PUSH_STEP)
     step_start = PUSH_STEP * period
-    outward = 1.0 if PUSH_STEP % 2 == 0 else -1.0  # the stance foot of an even step: right
     points = []
     for share in MAP_SHARES:
         at = round(step_start + share * period, 6)
         support = "single" if start - 1e-9 <= at <= end + 1e-9 else "double"
         for angle in MAP_ANGLES:
             a = math.radians(angle)
-            unit = (round(math.cos(a), 12), round(outward * math.sin(a), 12))
+            unit = (round(math.cos(a), 12), round(OUTWARD_Y * math.sin(a), 12))
             task = PushTask(
                 speed, f"{angle}°", f"{round(100 * share)}% of the step", at, unit, walk
             )
