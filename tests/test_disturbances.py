@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import json
 import math
 from collections.abc import Callable
 from pathlib import Path
@@ -264,7 +265,7 @@ def test_a_push_of_0_3_at_45_percent_of_a_single_support_is_walked_out_of(
     walk_runner: WalkRunner,
 ) -> None:
     for task in (_cell("45%", "inward"), _cell("45%", "outward")):
-        walk = _walk(walk_runner, task, 0.3)
+        walk = _walk(task, 0.3, walk_runner)
         assert walk["passed"], (task.direction, walk)
 
 
@@ -276,9 +277,9 @@ def test_an_early_outward_push_is_caught_by_the_soft_balance_plan(
     plan executed instead the sway grows from step to step and Talos falls
     (docs/disturbances.md)."""
     fixed = _with_mpc(_cell("20%", "outward"), early_touchdown=None)
-    walk = _walk(walk_runner, fixed, 0.25)
+    walk = _walk(fixed, 0.25, walk_runner)
     assert walk["passed"], walk
-    walk = _walk(walk_runner, _with_mpc(fixed, soft_balance=None), 0.25)
+    walk = _walk(_with_mpc(fixed, soft_balance=None), 0.25, walk_runner)
     assert walk["outcome"] == "fell", walk
 
 
@@ -289,9 +290,9 @@ def test_an_early_outward_push_of_0_4_is_caught_by_a_step_cut_short(
     lands sooner, where it catches the CoM, and Talos walks on; at the step's own time, the
     soft-balance plan still there, it falls (docs/disturbances.md)."""
     task = _cell("20%", "outward")
-    walk = _walk(walk_runner, task, 0.4)
+    walk = _walk(task, 0.4, walk_runner)
     assert walk["passed"], walk
-    walk = _walk(walk_runner, _with_mpc(task, early_touchdown=None), 0.4)
+    walk = _walk(_with_mpc(task, early_touchdown=None), 0.4, walk_runner)
     assert walk["outcome"] == "fell", walk
 
 
@@ -302,11 +303,11 @@ def test_a_standing_talos_pushed_off_its_feet_steps_and_stays_up(
     takes the MPC's step once its capture point is 3 cm beyond its feet, and stands again;
     holding both feet down it falls (docs/disturbances.md)."""
     task = _cell("standing", "forward")
-    walk = _walk(walk_runner, task, 0.6)
+    walk = _walk(task, 0.6, walk_runner)
     assert walk["passed"] and walk["steps_after"] >= 1, walk
     stop = dataclasses.replace(task.walk.walk.stop, step_out=None)
     held = dataclasses.replace(task.walk, walk=dataclasses.replace(task.walk.walk, stop=stop))
-    walk = _walk(walk_runner, dataclasses.replace(task, walk=held), 0.6)
+    walk = _walk(dataclasses.replace(task, walk=held), 0.6, walk_runner)
     assert walk["outcome"] == "fell", walk
 
 
@@ -344,6 +345,41 @@ def test_the_map_refuses_a_plot(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["pushes", "--map", "0.3", "--plot", "map.png"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--plot draws the table" in err[0], err
+
+
+def test_the_reduced_table_pushes_the_walks_mpc_alone_on_its_real_sole() -> None:
+    """``--model reduced``: the walking cells only, on the whole-body walk's own MPC. Outward
+    at 20 % a 0.4 m/s push is walked out of with a step cut short; inward, where the swing
+    foot cannot step across the stance foot, the MPC has no plan and the CoP it then needs
+    leaves the real sole (checked against the real 0.221 x 0.134 m sole, not the effective
+    0.18 x 0.10 m one the MPC plans on)."""
+    tasks = tasks_for(0.5, model="reduced")
+    assert {t.phase for t in tasks} == {"20%", "45%", "70%"} and len(tasks) == 12
+    assert tasks[0].walk.walking_mpc == tasks_for(0.5)[0].walk.walking_mpc
+    cells = {(t.phase, t.direction): t for t in tasks}
+    outward = _walk(cells[("20%", "outward")], 0.4)
+    assert outward["passed"] and outward["steps_after"] >= 6, outward
+    inward = _walk(cells[("20%", "inward")], 0.4)
+    assert not inward["passed"] and inward["outcome"] == "failure", inward
+    from steprot.campaign.pushes import _reduced_run
+
+    task = cells[("20%", "inward")]
+    push = Push(task.at_s, (0.0, -0.4), 0.1)
+    result = _reduced_run(task.walk, (push,))
+    assert result.event is not None and "CoP in the support foot" in result.event
+    # The plant checked the real sole, the MPC planned on the effective one.
+    assert task.walk.walking_mpc.robot.foot_width == pytest.approx(0.10)
+    with pytest.raises(ConfigError, match=r"--model 'body' is unknown"):
+        tasks_for(0.5, model="body")
+
+
+def test_the_reduced_table_command_says_its_model(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["pushes", "--model", "reduced", "--map", "1.5", "--json", "--quiet"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["model"] == "reduced" and len(data["map"]) == 88
+    # 1.5 m/s outward at mid-step is beyond any step the MPC can take.
+    by = {(e["share"], e["angle_deg"]): e for e in data["map"]}
+    assert not by[(0.5, 90)]["passed"]
 
 
 def _cell(phase: str, direction: str) -> PushTask:

@@ -309,7 +309,12 @@ def pushes_page(outputs: Sequence[dict[str, Any]]) -> str:
         "that single support; standing cells push a robot standing on both feet at 3 s. "
         "*max Δv*: the largest velocity change of the whole robot (bisected on a 0.05 m/s "
         "grid up to 1.5 m/s) after which it lands 6 more steps (standing: stays up 5 s) with "
-        "no fall and no foot crossing ([disturbances.md](../disturbances.md)).",
+        "no fall and no foot crossing ([disturbances.md](../disturbances.md)). "
+        "*The MPC alone* (`steprot pushes --model reduced --speed V [--robot NAME] --json > "
+        "pushes_[NAME_]reduced_V.json`): the same walk's MPC on the reduced model, the push a "
+        "jump of the CoM velocity; a walk passes when it lands 6 more steps with every executed "
+        "CoP in the robot's real sole, the CoM in its box and no leg crossing (walking cells "
+        "only).",
     ]
     for out in outputs:
         cells = out["cells"]
@@ -345,15 +350,16 @@ def pushes_page(outputs: Sequence[dict[str, Any]]) -> str:
 
 
 def _push_heading(out: dict[str, Any]) -> str:
-    """A push table's heading: the walking speed, and the robot unless it is Talos.
+    """A push table's heading: the walking speed, the robot unless it is Talos, the model.
 
-    Older outputs name no robot: they are Talos's.
+    Older outputs name no robot (they are Talos's) and no model (the whole body's).
     """
     robot = out.get("robot", DEFAULT_ROBOT)
     walking = f"walking {out['speed']:g} m/s"
-    return (
+    heading = (
         f"## Walking {out['speed']:g} m/s" if robot == DEFAULT_ROBOT else f"## {robot}, {walking}"
     )
+    return heading + (", the MPC alone (reduced model)" if out.get("model") == "reduced" else "")
 
 
 _VARIANTS = {

@@ -3,10 +3,12 @@
 Per cell (inward, outward, forward, backward at 20, 45 and 70 % of a single support, and
 standing to the left, right, front and back; :mod:`steprot.campaign.pushes`) the largest
 ``Δv`` after which Talos walks 6 more steps (standing: stays up 5 s) with no fall and no
-crossing. Prints one line per cell (``--json``: one object ``{speed, cells}``), draws the
-polar table (``--plot FILE``), runs the cells in parallel (``--workers``). ``--map DV``
-instead pushes by ``DV`` at every tenth of a step in eight directions, one walk each, and
-prints which passed (``--json``: ``{speed, robot, dv, map}``).
+crossing. Prints one line per cell (``--json``: one object ``{speed, robot, model,
+cells}``), draws the polar table (``--plot FILE``), runs the cells in parallel
+(``--workers``). ``--map DV`` instead pushes by ``DV`` at every tenth of a step in eight
+directions, one walk each, and prints which passed (``--json``: ``{speed, robot, model, dv,
+map}``). ``--model reduced`` pushes the robot's walk MPC alone on the reduced model instead
+(walking cells only), so that the MPC's own recovery can be told from the whole body's.
 """
 
 from __future__ import annotations
@@ -35,6 +37,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="walking speed of the walking cells [m/s] (default: 0.5)",
     )
     robot_argument(parser, default="talos")
+    parser.add_argument(
+        "--model",
+        choices=("wholebody", "reduced"),
+        default="wholebody",
+        help="what is pushed: the whole body in MuJoCo, or the robot's walk MPC alone on the "
+        "reduced model (a CoM velocity jump; walking cells only) (default: wholebody)",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument(
         "--plot", type=output_file, metavar="FILE", help="draw the polar table (PNG)"
@@ -60,9 +69,9 @@ def run(args: argparse.Namespace) -> int:
     if mapping and args.plot:
         raise ConfigError("--plot draws the table; it is not drawn with --map", field="plot")
     tasks = (
-        map_points(args.map, args.speed, robot=args.robot)
+        map_points(args.map, args.speed, robot=args.robot, model=args.model)
         if mapping
-        else tasks_for(args.speed, robot=args.robot)
+        else tasks_for(args.speed, robot=args.robot, model=args.model)
     )
     workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
     unit = "walk" if mapping else "cell"
@@ -70,7 +79,11 @@ def run(args: argparse.Namespace) -> int:
         entries = measure_all(
             tasks, workers=workers, scheduler=args.scheduler, on_result=lambda _: bar.update()
         )
-    data: dict[str, Any] = {"speed": args.speed, "robot": args.robot or DEFAULT_ROBOT}
+    data: dict[str, Any] = {
+        "speed": args.speed,
+        "robot": args.robot or DEFAULT_ROBOT,
+        "model": args.model,
+    }
     if mapping:
         data.update(dv=args.map, map=entries)
         print(json.dumps(data) if args.json else describe_map(data))
@@ -91,8 +104,9 @@ def describe_map(data: dict[str, Any]) -> str:
     passed = {(e["share"], e["angle_deg"]): e["passed"] for e in data["map"]}
     support = {e["share"]: e["support"] for e in data["map"]}
     lines = [
-        f"pushes of {data['dv']:g} m/s, walking {data['speed']:g} m/s: "
-        "'.' walked out of, 'X' fell or crossed",
+        f"pushes of {data['dv']:g} m/s, walking {data['speed']:g} m/s"
+        + (", the MPC alone (reduced model)" if data.get("model") == "reduced" else "")
+        + ": '.' walked out of, 'X' fell or crossed",
         "directions [deg] from ahead, 90 outward (the swing foot's side), 270 inward:",
         "step share  support  " + " ".join(f"{a:>4}" for a in angles),
     ]
@@ -104,7 +118,8 @@ def describe_map(data: dict[str, Any]) -> str:
 
 def describe(data: dict[str, Any]) -> str:
     """The table in words: one line per cell."""
-    lines = [f"push recovery, walking {data['speed']:g} m/s (largest Δv walked out of):"]
+    model = ", the MPC alone (reduced model)" if data.get("model") == "reduced" else ""
+    lines = [f"push recovery, walking {data['speed']:g} m/s{model} (largest Δv walked out of):"]
     for c in data["cells"]:
         value = "none (fails unpushed)" if c["max_dv"] is None else f"{c['max_dv']:.2f} m/s"
         if c["capped"]:

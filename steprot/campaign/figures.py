@@ -264,7 +264,7 @@ def pushes_figure(data: dict[str, Any], *, dpi: int = 110) -> bytes:
     support, and the standing cells.
 
     Args:
-        data: The ``{speed, cells}`` object.
+        data: The ``{speed, cells}`` object (``model`` ``"reduced"``: said in the title).
         dpi: Resolution of the PNG.
     """
     angles = {
@@ -292,6 +292,7 @@ def pushes_figure(data: dict[str, Any], *, dpi: int = 110) -> bytes:
     ax.set_xticks(np.radians([0, 90, 180, 270]))
     ax.set_xticklabels(["forward", "outward\n(left)", "backward", "inward\n(right)"])
     ax.set_ylim(0.0, 1.5)
-    ax.set_title(f"largest Δv walked out of [m/s], walking {data['speed']:g} m/s")
+    model = "\nthe MPC alone (reduced model)" if data.get("model") == "reduced" else ""
+    ax.set_title(f"largest Δv walked out of [m/s], walking {data['speed']:g} m/s{model}")
     ax.legend(loc="lower left", bbox_to_anchor=(-0.12, -0.12), fontsize=8)
     return _png(fig, dpi)

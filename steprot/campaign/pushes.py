@@ -13,6 +13,16 @@ crossing. *Standing* cells push a robot that stands on both feet (a script's ``s
 may step if its controller does) at :data:`STAND_PUSH` s to its left, right, front or back;
 they pass when it stays up :data:`STAND_AFTER` s.
 
+The *reduced* table and map (``model = "reduced"``, ``steprot pushes --model reduced``) push
+the MPC alone: the same walk's MPC settings on the reduced model
+(:class:`~steprot.plants.reduced.ReducedPlant`), the push a jump of the CoM velocity by ``Δv``
+at its start. A walk passes when it lands :data:`STEPS_AFTER` more steps with every executed
+sample's CoP in the robot's real sole (the MPC plans on a smaller, effective one), its CoM in
+the kinematic box and no leg crossing (no ``failure`` event of the reduced plant). Where
+the whole body's cell is below the reduced one, the body loses what the plan has. The reduced
+model has no standing cells: resting on one foot over its capture point, it never steps out
+of a stand.
+
 The *map* (:func:`map_points`, ``steprot pushes --map DV``) asks where one push size fails:
 the same walk pushed by ``DV`` at every tenth of the pushed step's period (its double
 supports included) in :data:`MAP_ANGLES` directions, one walk per point, judged as a walking
@@ -34,10 +44,15 @@ from dataclasses import dataclass
 from typing import Any
 
 from steprot.errors import ConfigError
-from steprot.loop import Outcome, Stand
+from steprot.loop import Case, Outcome, RunResult, Stand, run
 from steprot.loop.disturbances import Disturbances, Push
+from steprot.plants.reduced import ReducedPlant
 from steprot.plants.wholebody.session import WalkCase, WalkRunner, case_from_scenario
 from steprot.scenario import load_scenario
+from steprot.scenario.loader import load_robot_profile
+
+MODELS: tuple[str, ...] = ("wholebody", "reduced")
+"""What is pushed: the whole body in MuJoCo, or the MPC alone on the reduced model."""
 
 WALKING_DIRECTIONS: tuple[str, ...] = ("inward", "outward", "forward", "backward")
 STANDING_DIRECTIONS: tuple[str, ...] = ("left", "right", "forward", "backward")
@@ -70,6 +85,7 @@ class PushTask:
         at_s: When the push starts [s].
         unit: (x, y) direction of the push in the world frame.
         walk: The walk (its pushes replaced by each tried one).
+        model: ``"wholebody"`` or ``"reduced"`` (:data:`MODELS`).
     """
 
     speed: float
@@ -78,6 +94,7 @@ class PushTask:
     at_s: float
     unit: tuple[float, float]
     walk: WalkCase
+    model: str = "wholebody"
 
 
 def single_support(walk: WalkCase, step: int) -> tuple[float, float]:
@@ -116,14 +133,31 @@ def _pushed_walk(base: WalkCase, speed: float) -> WalkCase:
     return dataclasses.replace(base, speed=speed, turn=0.0, duration=last_step + 0.2)
 
 
-def tasks_for(speed: float = 0.5, *, robot: str | None = None) -> list[PushTask]:
-    """The cells: 4 directions × 3 phases walking at ``speed``, and 4 standing directions.
-
-    ``robot`` walks them (default: :data:`~steprot.resources.DEFAULT_ROBOT`).
+def _model(model: str) -> str:
+    """``model`` checked against :data:`MODELS`.
 
     Raises:
-        ConfigError: A speed that is negative or not finite.
+        ConfigError: An unknown model.
     """
+    if model not in MODELS:
+        raise ConfigError(
+            f"--model {model!r} is unknown; valid: {', '.join(MODELS)}", field="model", value=model
+        )
+    return model
+
+
+def tasks_for(
+    speed: float = 0.5, *, robot: str | None = None, model: str = "wholebody"
+) -> list[PushTask]:
+    """The cells: 4 directions × 3 phases walking at ``speed``, and 4 standing directions.
+
+    ``robot`` walks them (default: :data:`~steprot.resources.DEFAULT_ROBOT`); on the reduced
+    ``model`` its walk's MPC does, and there are no standing cells (module docstring).
+
+    Raises:
+        ConfigError: A speed that is negative or not finite, an unknown model.
+    """
+    _model(model)
     base = _base_case(robot)
     walk = _pushed_walk(base, speed)
     start, end = single_support(base, PUSH_STEP)
@@ -137,7 +171,11 @@ def tasks_for(speed: float = 0.5, *, robot: str | None = None) -> list[PushTask]
     for share in PHASES:
         at = round(start + share * (end - start), 6)
         for name in WALKING_DIRECTIONS:
-            tasks.append(PushTask(speed, name, f"{round(100 * share)}%", at, walking[name], walk))
+            tasks.append(
+                PushTask(speed, name, f"{round(100 * share)}%", at, walking[name], walk, model)
+            )
+    if model == "reduced":
+        return tasks
     standing = {
         "left": (0.0, 1.0),
         "right": (0.0, -1.0),
@@ -154,14 +192,24 @@ def tasks_for(speed: float = 0.5, *, robot: str | None = None) -> list[PushTask]
     return tasks
 
 
-def _walk(runner: WalkRunner, task: PushTask, dv: float) -> dict[str, Any]:
-    """One walk of a cell pushed by ``dv`` [m/s]: whether it passed, and why not."""
+def _walk(task: PushTask, dv: float, runner: WalkRunner | None = None) -> dict[str, Any]:
+    """One walk of a cell pushed by ``dv`` [m/s]: whether it passed, and why not.
+
+    A whole-body walk runs on ``runner`` (default: this thread's).
+    """
     push = Push(task.at_s, (dv * task.unit[0], dv * task.unit[1]), PUSH_DURATION)
     pushes = (push,) if dv > 0.0 else ()
-    result = runner.run(dataclasses.replace(task.walk, disturbances=Disturbances(pushes)))
+    result: RunResult[Any]
+    if task.model == "reduced":
+        result = _reduced_run(task.walk, pushes)
+        fell = result.outcome is not Outcome.COMPLETED
+        crossings = 0  # a leg crossing is a violation of (2): a failure, counted in ``fell``
+    else:
+        walker = _runner() if runner is None else runner
+        result = walker.run(dataclasses.replace(task.walk, disturbances=Disturbances(pushes)))
+        fell = result.extras.fell or result.outcome is not Outcome.COMPLETED
+        crossings = int(result.extras.foot_crossings)
     after = sum(landing.time > task.at_s for landing in result.landings)
-    fell = result.extras.fell or result.outcome is not Outcome.COMPLETED
-    crossings = int(result.extras.foot_crossings)
     lasted = result.end_time >= task.walk.duration - 1e-6
     if task.phase == "standing":
         passed = lasted and not fell and crossings == 0
@@ -174,7 +222,27 @@ def _walk(runner: WalkRunner, task: PushTask, dv: float) -> dict[str, Any]:
         "steps_after": int(after),
         "foot_crossings": crossings,
         "walked_s": round(result.end_time, 3),
+        "event": result.event,
     }
+
+
+def _reduced_run(walk: WalkCase, pushes: tuple[Push, ...]) -> RunResult[Any]:
+    """The walk's MPC on the reduced model, pushed; it ends at the first failure.
+
+    The MPC plans on the walk's effective sole; the plant checks the executed CoP against
+    the robot's real sole (its ``profile.toml``): a CoP the real sole cannot hold tips the
+    robot, one between the two soles does not.
+    """
+    settings = walk.walking_mpc
+    profile = load_robot_profile(walk.robot)
+    sole = dataclasses.replace(
+        settings.robot,
+        foot_length=float(profile["foot_length"]),
+        foot_width=float(profile["foot_width"]),
+    )
+    real = dataclasses.replace(settings, robot=sole)
+    case = Case(settings, walk.duration, walk.reference(), stop_on_event=True)
+    return run(case, ReducedPlant(real, pushes=pushes))
 
 
 # One whole-body runner (compiled world, Placo robot) per worker thread, as for the crowds.
@@ -191,16 +259,15 @@ def _runner() -> WalkRunner:
 
 def measure_cell(task: PushTask) -> dict[str, Any]:
     """Bisect a cell's largest passing ``Δv`` (module docstring); its JSON entry."""
-    runner = _runner()
     levels = int(round(DV_MAX / DV_STEP))
     lo, hi = 0, levels + 1  # Δv = lo * DV_STEP passes (assumed for 0, checked below); hi fails
     walks: list[dict[str, Any]] = []
     while hi - lo > 1:
         mid = (lo + hi) // 2
-        walks.append(_walk(runner, task, mid * DV_STEP))
+        walks.append(_walk(task, mid * DV_STEP))
         lo, hi = (mid, hi) if walks[-1]["passed"] else (lo, mid)
     if lo == 0:  # every push tried failed: does the walk pass without one?
-        walks.append(_walk(runner, task, 0.0))
+        walks.append(_walk(task, 0.0))
     unpushed_fails = lo == 0 and not walks[-1]["passed"]
     return {
         "speed": task.speed,
@@ -255,12 +322,15 @@ class MapPoint:
     task: PushTask
 
 
-def map_points(dv: float, speed: float = 0.5, *, robot: str | None = None) -> list[MapPoint]:
+def map_points(
+    dv: float, speed: float = 0.5, *, robot: str | None = None, model: str = "wholebody"
+) -> list[MapPoint]:
     """The map's points: a push of ``dv`` [m/s] at each share of the step in each direction.
 
     Raises:
-        ConfigError: ``dv`` outside ``(0, DV_MAX]`` or a bad speed.
+        ConfigError: ``dv`` outside ``(0, DV_MAX]``, a bad speed or an unknown model.
     """
+    _model(model)
     if not (math.isfinite(dv) and 0.0 < dv <= DV_MAX):
         raise ConfigError(
             f"--map {dv!r} is invalid: expected a push in (0, {DV_MAX:g}] m/s", field="map"
@@ -277,7 +347,7 @@ def map_points(dv: float, speed: float = 0.5, *, robot: str | None = None) -> li
             a = math.radians(angle)
             unit = (round(math.cos(a), 12), round(OUTWARD_Y * math.sin(a), 12))
             task = PushTask(
-                speed, f"{angle}°", f"{round(100 * share)}% of the step", at, unit, walk
+                speed, f"{angle}°", f"{round(100 * share)}% of the step", at, unit, walk, model
             )
             points.append(MapPoint(share, angle, support, dv, task))
     return points
@@ -285,7 +355,7 @@ def map_points(dv: float, speed: float = 0.5, *, robot: str | None = None) -> li
 
 def measure_point(point: MapPoint) -> dict[str, Any]:
     """One walk of the map; its JSON entry."""
-    walk = _walk(_runner(), point.task, point.dv)
+    walk = _walk(point.task, point.dv)
     return {
         "share": point.share,
         "angle_deg": point.angle_deg,
