@@ -242,6 +242,24 @@ def test_the_reduced_plant_takes_a_push_as_a_velocity_jump() -> None:
     assert b[11, 1, 1] - a[11, 1, 1] == pytest.approx(0.2, abs=1e-9)
 
 
+def test_the_reduced_plant_takes_a_push_as_a_force_over_its_duration() -> None:
+    """``push_forces``: a 0.1 s push of 0.2 m/s from 1.05 s is a constant 2 m/s² on the CoM
+    over 1.05–1.15 s. At 1.1 s (the jerk of that period planned at 1.0 s, before the push)
+    it has added half its Δv and ``a t²/2`` of position; a jump would have added all of it."""
+    from steprot.loop import Case, run
+
+    settings = MPCSettings()
+    calm = run(Case(settings, 2.0, (0.3, 0.0)), ReducedPlant(settings))
+    push = Push(1.05, (0.0, 0.2), 0.1)
+    plant = ReducedPlant(settings, pushes=(push,), push_forces=True)
+    pushed = run(Case(settings, 2.0, (0.3, 0.0)), plant)
+    a, b = calm.extras.states, pushed.extras.states
+    np.testing.assert_array_equal(a[:11], b[:11])  # identical up to t = 1.0 s
+    assert b[11, 1, 1] - a[11, 1, 1] == pytest.approx(0.1, abs=1e-9)
+    assert b[11, 1, 0] - a[11, 1, 0] == pytest.approx(0.5 * 2.0 * 0.05**2, abs=1e-9)
+    assert b[11, 1, 2] == pytest.approx(a[11, 1, 2], abs=1e-12)  # the plan's acceleration
+
+
 def test_the_reduced_plant_walks_out_of_a_push_with_a_step_cut_short() -> None:
     """Pushed forward by 0.5 m/s at 1.05 s (the second step, 0.8–1.6 s): at the step's own
     time the MPC has no plan and the CoP leaves the foot; with ``early_touchdown`` the loop
@@ -348,27 +366,36 @@ def test_the_map_refuses_a_plot(capsys: pytest.CaptureFixture[str]) -> None:
 
 
 def test_the_reduced_table_pushes_the_walks_mpc_alone_on_its_real_sole() -> None:
-    """``--model reduced``: the walking cells only, on the whole-body walk's own MPC. Outward
-    at 20 % a 0.4 m/s push is walked out of with a step cut short; inward, where the swing
-    foot cannot step across the stance foot, the MPC has no plan and the CoP it then needs
-    leaves the real sole (checked against the real 0.221 x 0.134 m sole, not the effective
-    0.18 x 0.10 m one the MPC plans on)."""
+    """``--model reduced``: the walking cells only, on the whole-body walk's own MPC, the push
+    a force over its 0.1 s. Outward at 20 % 0.3 m/s is walked out of, and 0.4 m/s is too as
+    a velocity jump the next MPC step sees whole, but not as a force (the plan made during
+    the push carries the CoP over the sole's edge); inward, where the swing foot cannot step
+    across the stance foot, the MPC has no plan and the CoP it then needs leaves the real
+    0.221 x 0.134 m sole (the MPC plans on the effective 0.18 x 0.10 m one)."""
+    from steprot.campaign.pushes import _reduced_run
+    from steprot.loop import Case, run
+
     tasks = tasks_for(0.5, model="reduced")
     assert {t.phase for t in tasks} == {"20%", "45%", "70%"} and len(tasks) == 12
     assert tasks[0].walk.walking_mpc == tasks_for(0.5)[0].walk.walking_mpc
     cells = {(t.phase, t.direction): t for t in tasks}
-    outward = _walk(cells[("20%", "outward")], 0.4)
+    task = cells[("20%", "outward")]
+    outward = _walk(task, 0.3)
     assert outward["passed"] and outward["steps_after"] >= 6, outward
-    inward = _walk(cells[("20%", "inward")], 0.4)
-    assert not inward["passed"] and inward["outcome"] == "failure", inward
-    from steprot.campaign.pushes import _reduced_run
-
+    assert not _walk(task, 0.4)["passed"]
+    push = Push(task.at_s, (0.0, 0.4), 0.1)
+    settings = task.walk.walking_mpc
+    jump = run(
+        Case(settings, task.walk.duration, task.walk.reference(), stop_on_event=True),
+        ReducedPlant(settings, pushes=(push,)),
+    )
+    assert jump.outcome is Outcome.COMPLETED, jump.event
     task = cells[("20%", "inward")]
-    push = Push(task.at_s, (0.0, -0.4), 0.1)
-    result = _reduced_run(task.walk, (push,))
-    assert result.event is not None and "CoP in the support foot" in result.event
-    # The plant checked the real sole, the MPC planned on the effective one.
-    assert task.walk.walking_mpc.robot.foot_width == pytest.approx(0.10)
+    inward = _walk(task, 0.4)
+    assert not inward["passed"] and inward["outcome"] == "failure", inward
+    result = _reduced_run(task.walk, (Push(task.at_s, (0.0, -0.4), 0.1),))
+    assert "CoP in the support foot" in result.event
+    assert settings.robot.foot_width == pytest.approx(0.10)
     with pytest.raises(ConfigError, match=r"--model 'body' is unknown"):
         tasks_for(0.5, model="body")
 

@@ -42,7 +42,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         choices=("wholebody", "reduced"),
         default="wholebody",
         help="what is pushed: the whole body in MuJoCo, or the robot's walk MPC alone on the "
-        "reduced model (a CoM velocity jump; walking cells only) (default: wholebody)",
+        "reduced model (a force on the CoM over the push; walking cells only) (default: "
+        "wholebody)",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument(

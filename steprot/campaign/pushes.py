@@ -15,8 +15,9 @@ they pass when it stays up :data:`STAND_AFTER` s.
 
 The *reduced* table and map (``model = "reduced"``, ``steprot pushes --model reduced``) push
 the MPC alone: the same walk's MPC settings on the reduced model
-(:class:`~steprot.plants.reduced.ReducedPlant`), the push a jump of the CoM velocity by ``Δv``
-at its start. A walk passes when it lands :data:`STEPS_AFTER` more steps with every executed
+(:class:`~steprot.plants.reduced.ReducedPlant`), the push a constant force on the CoM over its
+duration (``push_forces``: the CoM's velocity changes by ``Δv`` over the 0.1 s, as the whole
+body's is pushed). A walk passes when it lands :data:`STEPS_AFTER` more steps with every executed
 sample's CoP in the robot's real sole (the MPC plans on a smaller, effective one), its CoM in
 the kinematic box and no leg crossing (no ``failure`` event of the reduced plant). Where
 the whole body's cell is below the reduced one, the body loses what the plan has. The reduced
@@ -231,7 +232,9 @@ def _reduced_run(walk: WalkCase, pushes: tuple[Push, ...]) -> RunResult[Any]:
 
     The MPC plans on the walk's effective sole; the plant checks the executed CoP against
     the robot's real sole (its ``profile.toml``): a CoP the real sole cannot hold tips the
-    robot, one between the two soles does not.
+    robot, one between the two soles does not. A push acts as the whole body feels it, a
+    constant force over its duration (``push_forces``), so that the MPC step during it sees
+    part of it.
     """
     settings = walk.walking_mpc
     profile = load_robot_profile(walk.robot)
@@ -242,7 +245,7 @@ def _reduced_run(walk: WalkCase, pushes: tuple[Push, ...]) -> RunResult[Any]:
     )
     real = dataclasses.replace(settings, robot=sole)
     case = Case(settings, walk.duration, walk.reference(), stop_on_event=True)
-    return run(case, ReducedPlant(real, pushes=pushes))
+    return run(case, ReducedPlant(real, pushes=pushes, push_forces=True))
 
 
 # One whole-body runner (compiled world, Placo robot) per worker thread, as for the crowds.

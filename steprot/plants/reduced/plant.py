@@ -26,11 +26,16 @@ the real rotated foot -- instead of (6) and (10).
 
 Pushes (``pushes=``, :class:`~steprot.loop.disturbances.Push`) are jumps of the CoM velocity
 by ``Δv`` at their start time, the duration neglected (the MPC's own robustness, apart from
-the whole body's); a robot resting over its capture point then rests over the new one.
+the whole body's); a robot resting over its capture point then rests over the new one. With
+``push_forces=True`` a push is instead what the whole body feels: a constant external
+acceleration ``Δv / duration_s`` of the CoM over ``[at_s, at_s + duration_s)``, integrated
+exactly (the ground's reaction, and so the CoP, is the plan's; the push only adds to the
+CoM's velocity and position), so that an MPC step during the push sees part of it.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 
@@ -60,6 +65,9 @@ closer than ``D`` minus this to a pedestrian is a collision (solver round-off is
 
 __all__ = ["VIOLATION_TOLERANCE", "ReducedPlant", "simulate"]
 
+_REST_PIECE = 0.005
+"""[s] longest step of a robot resting over its capture point while a push acts on it."""
+
 
 class ReducedPlant:
     """The CoM triple integrator (per axis), the executed plan integrated exactly.
@@ -76,6 +84,8 @@ class ReducedPlant:
         crowd: Pedestrians whose positions are recorded beside the samples (the MPC sees
             the crowd through the loop, not through the plant), or ``None``.
         pushes: CoM velocity jumps (module docstring); none by default.
+        push_forces: Each push a constant force over its duration instead of a jump
+            (module docstring).
     """
 
     def __init__(
@@ -87,9 +97,11 @@ class ReducedPlant:
         violation_tolerance: float = VIOLATION_TOLERANCE,
         crowd: Pedestrians | None = None,
         pushes: Sequence[Push] = (),
+        push_forces: bool = False,
     ):
         self.settings, self.crowd = settings, crowd
         self.pushes = tuple(sorted(pushes, key=lambda p: p.at_s))
+        self.push_forces = push_forces
         self.initial_com = np.asarray(initial_com, dtype=float)
         self.initial_support = initial_support
         self.violation_tolerance = violation_tolerance
@@ -123,7 +135,7 @@ class ReducedPlant:
     def advance(self, command: Command, start: float, end: float) -> Advance:
         """Integrate the command's jerk over τ (or rest), land at a boundary, check (6)/(10)/(2)."""
         st = self.settings
-        r, tau = st.robot, st.sampling_time
+        r = st.robot
         if command.fresh and not command.stop:
             self.resting = False
         if command.stop and not self.resting and command.plan is not None:
@@ -138,19 +150,10 @@ class ReducedPlant:
             self.capture = capture_point(self.x, r.com_height, r.gravity)
             self.resting = True
         moving = self.resting or not command.exhausted
-        left = tau  # of the period, exactly τ without a push (the paper's runs unchanged)
-        for push in self.pushes:
-            if start - 1e-9 <= push.at_s < end - 1e-9:
-                elapsed = max(0.0, push.at_s - start) - (tau - left)
-                if moving:
-                    self._move(command, elapsed)
-                left -= elapsed
-                self.x = self.x.copy()  # the state observed at the period's start stays
-                self.x[:, 1] += np.asarray(push.dv)
-                if self.resting:
-                    self.capture = capture_point(self.x, r.com_height, r.gravity)
-        if moving:
-            self._move(command, left)
+        if self.push_forces:
+            self._pushed_move(command, start, end, moving)
+        else:
+            self._jumps(command, start, end, moving)
         t1 = end
         landed = None
         nxt = command.next_step
@@ -168,6 +171,59 @@ class ReducedPlant:
         fallback = command.plan is None or command.offset > 0
         self._record.add(end, self, offset=command.offset, fallback=fallback)
         return Advance(landed=landed, event=event)
+
+    def _jumps(self, command: Command, start: float, end: float, moving: bool) -> None:
+        """The period ``[start, end]``, each push starting in it a jump of the velocity."""
+        r, tau = self.settings.robot, self.settings.sampling_time
+        left = tau  # of the period, exactly τ without a push (the paper's runs unchanged)
+        for push in self.pushes:
+            if start - 1e-9 <= push.at_s < end - 1e-9:
+                elapsed = max(0.0, push.at_s - start) - (tau - left)
+                if moving:
+                    self._move(command, elapsed)
+                left -= elapsed
+                self.x = self.x.copy()  # the state observed at the period's start stays
+                self.x[:, 1] += np.asarray(push.dv)
+                if self.resting:
+                    self.capture = capture_point(self.x, r.com_height, r.gravity)
+        if moving:
+            self._move(command, left)
+
+    def _pushed_move(self, command: Command, start: float, end: float, moving: bool) -> None:
+        """The period ``[start, end]``, each push a constant acceleration over its duration.
+
+        Piecewise between the pushes' starts and ends: the command's jerk integrated over a
+        piece, plus ``a s²/2`` and ``a s`` of the pushes acting over it (exact: the two
+        superpose). Resting over its capture point (which a push moves), in pieces of at
+        most :data:`_REST_PIECE`.
+        """
+        r, tau = self.settings.robot, self.settings.sampling_time
+        inside = {
+            t - start
+            for push in self.pushes
+            for t in (push.at_s, push.at_s + push.duration_s)
+            if start + 1e-9 < t < end - 1e-9
+        }
+        # Offsets into the period, the last exactly τ (as without a push).
+        cuts = [0.0, *sorted(inside), tau]
+        for t0, t1 in itertools.pairwise(cuts):
+            mid = start + 0.5 * (t0 + t1)
+            accel = np.zeros(2)
+            for push in self.pushes:
+                if push.at_s <= mid < push.at_s + push.duration_s:
+                    accel += np.asarray(push.dv) / push.duration_s
+            pushed = bool(np.any(accel))
+            n = max(1, math.ceil((t1 - t0) / _REST_PIECE)) if pushed and self.resting else 1
+            piece = (t1 - t0) / n
+            for _ in range(n):
+                if moving:
+                    self._move(command, piece)
+                if pushed:
+                    self.x = self.x.copy()  # the state observed at the period's start stays
+                    self.x[:, 0] += 0.5 * accel * piece * piece
+                    self.x[:, 1] += accel * piece
+                    if self.resting:
+                        self.capture = capture_point(self.x, r.com_height, r.gravity)
 
     def _move(self, command: Command, tau: float) -> None:
         """``tau`` [s] of the command's jerk, or of resting over the capture point."""
