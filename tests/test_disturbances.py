@@ -260,6 +260,98 @@ def test_the_reduced_plant_takes_a_push_as_a_force_over_its_duration() -> None:
     assert b[11, 1, 2] == pytest.approx(a[11, 1, 2], abs=1e-12)  # the plan's acceleration
 
 
+class _Given(Observer):
+    """The states the MPC was given and the jerks executed, period by period."""
+
+    def __init__(self) -> None:
+        self.states: list[np.ndarray] = []
+        self.jerks: list[np.ndarray] = []
+
+    def on_tick(self, tick: Any) -> None:
+        self.states.append(np.array(tick.state))
+        self.jerks.append(np.array(tick.command.jerk))
+
+
+@pytest.mark.parametrize("delay_ms", [50.0, 100.0, 150.0])
+def test_the_reduced_plants_mpc_is_told_the_state_as_old_as_the_delay(delay_ms: float) -> None:
+    """``ComSensing(delay_ms=d)``: the state given at t is the true state at t − d, exactly
+    (the true states at the periods' ends, integrated on by the jerk executed after them)."""
+    from steprot.loop import Case, run
+    from steprot.mpc.model import integrate
+    from steprot.plants.reduced import ComSensing
+
+    settings = MPCSettings()
+    given = _Given()
+    plant = ReducedPlant(settings, sensing=ComSensing(delay_ms=delay_ms))
+    result = run(Case(settings, 3.0, (0.3, 0.0)), plant, observers=[given])
+    true = result.extras.states  # at 0, 0.1, 0.2, ... s
+    tau, d = settings.sampling_time, 1e-3 * delay_ms
+    periods = int(round(d // tau))
+    rest = d - periods * tau
+    checked = 0
+    for k in range(len(given.states)):
+        j = k - periods - (1 if rest > 1e-9 else 0)  # the period the delayed instant is in
+        if j < 0:
+            np.testing.assert_allclose(given.states[k], true[0], atol=1e-12)
+            continue
+        expected = integrate(true[j], given.jerks[j], tau - rest) if rest > 1e-9 else true[j]
+        np.testing.assert_allclose(given.states[k], expected, atol=1e-12)
+        checked += 1
+    assert checked > 20
+
+
+def test_the_reduced_plants_noise_follows_its_stream_and_size() -> None:
+    """``ComSensing`` noise: drawn from ``noise_stream`` (a rerun draws the same), of the
+    set standard deviations on the position and the velocity, the acceleration exact."""
+    from steprot.loop import Case, run
+    from steprot.plants.reduced import ComSensing
+
+    settings = MPCSettings()
+    sensing = ComSensing(com_noise_m=0.005, com_velocity_noise_mps=0.02)
+
+    def walk(stream: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+        given = _Given()
+        plant = ReducedPlant(settings, sensing=sensing, noise_stream=stream)
+        result = run(Case(settings, 10.0, (0.3, 0.0)), plant, observers=[given])
+        n = len(given.states)
+        return np.array(given.states), result.extras.states[:n]
+
+    a, true = walk((7, 3))
+    b, _ = walk((7, 3))
+    c, _ = walk((7, 4))
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, c)
+    error = a - true
+    assert np.std(error[:, :, 0]) == pytest.approx(0.005, rel=0.2)
+    assert np.std(error[:, :, 1]) == pytest.approx(0.02, rel=0.2)
+    np.testing.assert_allclose(error[:, :, 2], 0.0, atol=1e-12)
+
+
+def test_a_reduced_campaign_takes_the_scenarios_pushes_and_sensing() -> None:
+    """``steprot experiment`` runs: ``[disturbances]`` pushes and ``[sensing]`` noise and
+    delay reach the reduced plant; a bad sensing value is refused, naming its key."""
+    from steprot.campaign.execute import reduced_sensing, simulate_run
+    from steprot.campaign.records import RunKey
+
+    base = load_scenario("scenario_a")
+    key = RunKey("safe", 30.0, 1, 0)
+    calm = simulate_run(base, key)
+    pushed = dataclasses.replace(
+        base, extras={**base.extras, "disturbances": {"pushes": [{"at_s": 5.0, "dv": [0, 0.3]}]}}
+    )
+    run_pushed = simulate_run(pushed, key)
+    k = int(round(5.0 / base.mpc.sampling_time))
+    np.testing.assert_array_equal(calm.extras.states[: k + 1], run_pushed.extras.states[: k + 1])
+    assert not np.array_equal(calm.extras.states[k + 1], run_pushed.extras.states[k + 1])
+    sensed = dataclasses.replace(base, extras={**base.extras, "sensing": {"delay_ms": 10}})
+    assert not np.array_equal(simulate_run(sensed, key).extras.states, calm.extras.states)
+    assert reduced_sensing({"estimator": "kinematic"}) is None  # the whole body's key only
+    with pytest.raises(ConfigError, match=r"sensing\.delay_ms"):
+        reduced_sensing({"delay_ms": -1})
+    with pytest.raises(ConfigError, match=r"sensing\.com_noise_m"):
+        reduced_sensing({"com_noise_m": "x"})
+
+
 def test_the_reduced_plant_walks_out_of_a_push_with_a_step_cut_short() -> None:
     """Pushed forward by 0.5 m/s at 1.05 s (the second step, 0.8–1.6 s): at the step's own
     time the MPC has no plan and the CoP leaves the foot; with ``early_touchdown`` the loop

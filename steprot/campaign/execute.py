@@ -19,9 +19,11 @@ import numpy as np
 from steprot.campaign.records import RunKey, RunRecord, format_causes
 from steprot.campaign.trajectory import Trajectory, trajectory_of
 from steprot.crowd import crowd_for, crowd_model
+from steprot.errors import ConfigError
+from steprot.loop.disturbances import disturbances_from_table, push_stream
 from steprot.mpc.controller import WalkingMPC
 from steprot.mpc.settings import MPCSettings
-from steprot.plants.reduced import ReducedRun, simulate
+from steprot.plants.reduced import ComSensing, ReducedRun, simulate
 from steprot.scenario import Scenario
 
 
@@ -85,6 +87,7 @@ def simulate_run(scenario: Scenario, key: RunKey) -> ReducedRun:
         period=settings.sampling_time,
         robot_radius=settings.robot.body_radius,
     )
+    disturbances = disturbances_from_table(scenario.extras.get("disturbances"))
     return simulate(
         controller_for(settings),
         duration=scenario.duration,
@@ -92,7 +95,44 @@ def simulate_run(scenario: Scenario, key: RunKey) -> ReducedRun:
         crowd=crowd,
         violation_tolerance=scenario.violation_tolerance,
         navigator=scenario.navigator(key.navigation, settings),
+        pushes=disturbances.schedule(scenario.duration, push_stream(scenario.seed, key.crowd_id)),
+        sensing=reduced_sensing(scenario.extras.get("sensing")),
+        noise_stream=(scenario.seed, key.crowd_id),
     )
+
+
+REDUCED_SENSING = ("com_noise_m", "com_velocity_noise_mps", "delay_ms")
+"""The ``[sensing]`` keys the reduced model takes; the others are the whole body's."""
+
+
+def reduced_sensing(table: Any) -> ComSensing | None:
+    """What a reduced run's MPC is told, from a scenario's ``[sensing]`` (``None``: the truth).
+
+    Only :data:`REDUCED_SENSING` apply (the estimator's keys describe the whole body's
+    sensors); each must be a number >= 0.
+
+    Raises:
+        ConfigError: A value that is not a number >= 0, naming ``sensing.<key>``.
+    """
+    if not table:
+        return None
+    values: dict[str, float] = {}
+    for name in REDUCED_SENSING:
+        value = table.get(name, 0.0)
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ConfigError(
+                f"sensing.{name} = {value!r} is invalid: expected a number >= 0",
+                field=f"sensing.{name}",
+                value=value,
+            )
+        values[name] = float(value)
+    try:
+        sensing = ComSensing(**values)
+    except ConfigError as e:
+        raise ConfigError(
+            f"sensing.{e.field}: {e}", field=f"sensing.{e.field}", value=e.value
+        ) from e
+    return None if sensing.exact else sensing
 
 
 def _social_columns(run: ReducedRun) -> dict[str, Any]:

@@ -47,6 +47,7 @@ from typing import Any
 from steprot.errors import ConfigError
 from steprot.loop import Case, Outcome, RunResult, Stand, run
 from steprot.loop.disturbances import Disturbances, Push
+from steprot.mpc.settings import MPCSettings
 from steprot.plants.reduced import ReducedPlant
 from steprot.plants.wholebody.session import WalkCase, WalkRunner, case_from_scenario
 from steprot.scenario import load_scenario
@@ -237,15 +238,23 @@ def _reduced_run(walk: WalkCase, pushes: tuple[Push, ...]) -> RunResult[Any]:
     part of it.
     """
     settings = walk.walking_mpc
-    profile = load_robot_profile(walk.robot)
+    case = Case(settings, walk.duration, walk.reference(), stop_on_event=True)
+    plant = ReducedPlant(on_real_sole(settings, walk.robot), pushes=pushes, push_forces=True)
+    return run(case, plant)
+
+
+def on_real_sole(settings: MPCSettings, robot: str) -> MPCSettings:
+    """``settings`` with the robot's real sole (its ``profile.toml``) for the MPC's effective one.
+
+    What a reduced plant checks the executed CoP against when it stands for the whole body.
+    """
+    profile = load_robot_profile(robot)
     sole = dataclasses.replace(
         settings.robot,
         foot_length=float(profile["foot_length"]),
         foot_width=float(profile["foot_width"]),
     )
-    real = dataclasses.replace(settings, robot=sole)
-    case = Case(settings, walk.duration, walk.reference(), stop_on_event=True)
-    return run(case, ReducedPlant(real, pushes=pushes, push_forces=True))
+    return dataclasses.replace(settings, robot=sole)
 
 
 # One whole-body runner (compiled world, Placo robot) per worker thread, as for the crowds.

@@ -31,18 +31,27 @@ the whole body's); a robot resting over its capture point then rests over the ne
 acceleration ``Δv / duration_s`` of the CoM over ``[at_s, at_s + duration_s)``, integrated
 exactly (the ground's reaction, and so the CoP, is the plan's; the push only adds to the
 CoM's velocity and position), so that an MPC step during the push sees part of it.
+
+What the MPC is told (``sensing=``, :class:`ComSensing`) may be worse than the truth, as
+the whole body's ``[sensing]`` makes it: the state ``delay_ms`` old (exactly: the period
+is integrated in pieces at that age), its CoM position and velocity with Gaussian noise
+drawn afresh at each MPC step from a seeded stream; the acceleration is the executed plan's
+own, which the controller commanded. The plant still executes and checks the true state.
 """
 
 from __future__ import annotations
 
 import itertools
 import math
+from collections import deque
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 
 from steprot.crowd import Pedestrians, SteppedCrowd
+from steprot.errors import ConfigError
 from steprot.geometry.constraints import (
     Side,
     com_box_margin,
@@ -63,10 +72,43 @@ VIOLATION_TOLERANCE = 1e-6
 """Default tolerance [m]: a true constraint violated by more than this is a failure, a CoM
 closer than ``D`` minus this to a pedestrian is a collision (solver round-off is ~1e-12)."""
 
-__all__ = ["VIOLATION_TOLERANCE", "ReducedPlant", "simulate"]
+__all__ = ["VIOLATION_TOLERANCE", "ComSensing", "ReducedPlant", "simulate"]
+
+_NOISE_TAG = 5301
+"""Appended to ``noise_stream``: the sensing noise's own stream, not the crowd's."""
 
 _REST_PIECE = 0.005
 """[s] longest step of a robot resting over its capture point while a push acts on it."""
+
+
+@dataclass(frozen=True)
+class ComSensing:
+    """What the reduced model's MPC is told of its state (module docstring).
+
+    Attributes:
+        com_noise_m: Standard deviation of the noise on each CoM coordinate [m].
+        com_velocity_noise_mps: Standard deviation of the noise on each CoM velocity [m/s].
+        delay_ms: Age of the state the MPC is given [ms].
+    """
+
+    com_noise_m: float = 0.0
+    com_velocity_noise_mps: float = 0.0
+    delay_ms: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("com_noise_m", "com_velocity_noise_mps", "delay_ms"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ConfigError(
+                    f"ComSensing.{name} = {value!r} is invalid: it must be a number >= 0",
+                    field=name,
+                    value=value,
+                )
+
+    @property
+    def exact(self) -> bool:
+        """Whether the MPC is told the true state now."""
+        return not (self.com_noise_m or self.com_velocity_noise_mps or self.delay_ms)
 
 
 class ReducedPlant:
@@ -86,6 +128,9 @@ class ReducedPlant:
         pushes: CoM velocity jumps (module docstring); none by default.
         push_forces: Each push a constant force over its duration instead of a jump
             (module docstring).
+        sensing: What the MPC is told (:class:`ComSensing`); ``None``: the true state.
+        noise_stream: Entropy of the sensing noise's stream (e.g. the crowd's seed and
+            index), so that a rerun draws the same noise.
     """
 
     def __init__(
@@ -98,10 +143,14 @@ class ReducedPlant:
         crowd: Pedestrians | None = None,
         pushes: Sequence[Push] = (),
         push_forces: bool = False,
+        sensing: ComSensing | None = None,
+        noise_stream: Sequence[int] = (0,),
     ):
         self.settings, self.crowd = settings, crowd
         self.pushes = tuple(sorted(pushes, key=lambda p: p.at_s))
         self.push_forces = push_forces
+        self.sensing = None if sensing is None or sensing.exact else sensing
+        self.noise_stream = tuple(int(k) for k in noise_stream)
         self.initial_com = np.asarray(initial_com, dtype=float)
         self.initial_support = initial_support
         self.violation_tolerance = violation_tolerance
@@ -122,11 +171,26 @@ class ReducedPlant:
         self.max_violation = 0.0
         self._record = _Record()
         self._record.add(0.0, self, offset=0, fallback=False)
+        self._sensed: deque[np.ndarray] = deque()
+        self._rng = np.random.default_rng([*self.noise_stream, _NOISE_TAG])
+        if self.sensing is not None:
+            tau = self.settings.sampling_time
+            delay = 1e-3 * self.sensing.delay_ms
+            periods = int(math.floor(delay / tau + 1e-9))  # whole periods of the delay
+            self._age = delay - periods * tau  # and the rest, within a period
+            # Before the walk's start the robot stood at rest as it starts.
+            self._sensed = deque([self.x.copy()] * (periods + 1), maxlen=periods + 1)
         return support
 
     def observe(self) -> np.ndarray:
-        """The true (2, 3) state."""
-        return self.x
+        """The (2, 3) state the MPC is told: the true one, or as ``sensing`` makes it."""
+        if self.sensing is None:
+            return self.x
+        x = self._sensed[0].copy()
+        noise = self._rng.standard_normal((2, 2))
+        x[:, 0] += self.sensing.com_noise_m * noise[:, 0]
+        x[:, 1] += self.sensing.com_velocity_noise_mps * noise[:, 1]
+        return x
 
     def com(self) -> np.ndarray:
         """(2,) the CoM [m]."""
@@ -150,10 +214,7 @@ class ReducedPlant:
             self.capture = capture_point(self.x, r.com_height, r.gravity)
             self.resting = True
         moving = self.resting or not command.exhausted
-        if self.push_forces:
-            self._pushed_move(command, start, end, moving)
-        else:
-            self._jumps(command, start, end, moving)
+        self._integrate(command, start, moving)
         t1 = end
         landed = None
         nxt = command.next_step
@@ -172,46 +233,49 @@ class ReducedPlant:
         self._record.add(end, self, offset=command.offset, fallback=fallback)
         return Advance(landed=landed, event=event)
 
-    def _jumps(self, command: Command, start: float, end: float, moving: bool) -> None:
-        """The period ``[start, end]``, each push starting in it a jump of the velocity."""
-        r, tau = self.settings.robot, self.settings.sampling_time
-        left = tau  # of the period, exactly τ without a push (the paper's runs unchanged)
-        for push in self.pushes:
-            if start - 1e-9 <= push.at_s < end - 1e-9:
-                elapsed = max(0.0, push.at_s - start) - (tau - left)
-                if moving:
-                    self._move(command, elapsed)
-                left -= elapsed
-                self.x = self.x.copy()  # the state observed at the period's start stays
-                self.x[:, 1] += np.asarray(push.dv)
-                if self.resting:
-                    self.capture = capture_point(self.x, r.com_height, r.gravity)
-        if moving:
-            self._move(command, left)
+    def _integrate(self, command: Command, start: float, moving: bool) -> None:
+        """The period from ``start``: the command's jerk (or the rest) and the pushes.
 
-    def _pushed_move(self, command: Command, start: float, end: float, moving: bool) -> None:
-        """The period ``[start, end]``, each push a constant acceleration over its duration.
-
-        Piecewise between the pushes' starts and ends: the command's jerk integrated over a
-        piece, plus ``a s²/2`` and ``a s`` of the pushes acting over it (exact: the two
-        superpose). Resting over its capture point (which a push moves), in pieces of at
-        most :data:`_REST_PIECE`.
+        In pieces between the pushes' jumps (``push_forces`` off) or their forces' starts
+        and ends, and the instant the sensed state is as old as ``sensing`` says: the jerk
+        integrated exactly over a piece, a force adding ``a s²/2`` and ``a s`` (the two
+        superpose); resting over its capture point (which a push moves), in pieces of at
+        most :data:`_REST_PIECE` while a force acts. Without a push or sensing, one piece of
+        exactly τ (the paper's runs unchanged).
         """
         r, tau = self.settings.robot, self.settings.sampling_time
-        inside = {
-            t - start
-            for push in self.pushes
-            for t in (push.at_s, push.at_s + push.duration_s)
-            if start + 1e-9 < t < end - 1e-9
-        }
-        # Offsets into the period, the last exactly τ (as without a push).
-        cuts = [0.0, *sorted(inside), tau]
+        jumps: list[tuple[float, Push]] = []
+        inside: set[float] = set()
+        for push in self.pushes:
+            offset = push.at_s - start
+            if not self.push_forces:
+                if -1e-9 <= offset < tau - 1e-9:
+                    jumps.append((max(0.0, offset), push))
+                    if offset > 1e-9:
+                        inside.add(offset)
+                continue
+            for t in (offset, offset + push.duration_s):
+                if 1e-9 < t < tau - 1e-9:
+                    inside.add(t)
+        snapshot = None
+        if self.sensing is not None:
+            snapshot = tau - self._age if self._age > 1e-9 else tau
+            if snapshot < tau - 1e-9:
+                inside.add(snapshot)
+        cuts = [0.0, *sorted(inside), tau]  # offsets into the period, the last exactly τ
         for t0, t1 in itertools.pairwise(cuts):
-            mid = start + 0.5 * (t0 + t1)
+            for at, push in jumps:
+                if abs(at - t0) <= 1e-9:
+                    self.x = self.x.copy()  # the state observed at the period's start stays
+                    self.x[:, 1] += np.asarray(push.dv)
+                    if self.resting:
+                        self.capture = capture_point(self.x, r.com_height, r.gravity)
             accel = np.zeros(2)
-            for push in self.pushes:
-                if push.at_s <= mid < push.at_s + push.duration_s:
-                    accel += np.asarray(push.dv) / push.duration_s
+            if self.push_forces:
+                mid = start + 0.5 * (t0 + t1)
+                for push in self.pushes:
+                    if push.at_s <= mid < push.at_s + push.duration_s:
+                        accel += np.asarray(push.dv) / push.duration_s
             pushed = bool(np.any(accel))
             n = max(1, math.ceil((t1 - t0) / _REST_PIECE)) if pushed and self.resting else 1
             piece = (t1 - t0) / n
@@ -219,11 +283,13 @@ class ReducedPlant:
                 if moving:
                     self._move(command, piece)
                 if pushed:
-                    self.x = self.x.copy()  # the state observed at the period's start stays
+                    self.x = self.x.copy()
                     self.x[:, 0] += 0.5 * accel * piece * piece
                     self.x[:, 1] += accel * piece
                     if self.resting:
                         self.capture = capture_point(self.x, r.com_height, r.gravity)
+            if snapshot is not None and abs(t1 - snapshot) <= 1e-9:
+                self._sensed.append(self.x.copy())
 
     def _move(self, command: Command, tau: float) -> None:
         """``tau`` [s] of the command's jerk, or of resting over the capture point."""
@@ -304,6 +370,9 @@ def simulate(
     stop_on_event: bool = True,
     violation_tolerance: float = VIOLATION_TOLERANCE,
     navigator: Navigator | None = None,
+    pushes: Sequence[Push] = (),
+    sensing: ComSensing | None = None,
+    noise_stream: Sequence[int] = (0,),
 ) -> ReducedRun:
     """Run the MPC in closed loop on the reduced model.
 
@@ -322,6 +391,9 @@ def simulate(
             pedestrian's safety distance, tolerated as round-off [m].
         navigator: Chooses the reference given to the MPC from the crowd
             (:mod:`steprot.navigation`); ``None`` gives it the reference itself.
+        pushes: CoM velocity jumps (:class:`ReducedPlant`).
+        sensing: What the MPC is told (:class:`ComSensing`); ``None``: the true state.
+        noise_stream: Entropy of the sensing noise's stream.
 
     Returns:
         The :class:`ReducedRun`.
@@ -332,6 +404,9 @@ def simulate(
         initial_support=initial_support,
         violation_tolerance=violation_tolerance,
         crowd=crowd,
+        pushes=pushes,
+        sensing=sensing,
+        noise_stream=noise_stream,
     )
     case = Case(
         mpc.settings,
