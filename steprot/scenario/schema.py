@@ -26,7 +26,8 @@ PASSTHROUGH_TABLES: tuple[str, ...] = (
 )
 """Tables kept raw in :attr:`Scenario.extras`; register a new one by adding its name
 (``script`` is an array of tables, ``[[script]]``; ``disturbances``, ``model_error`` and
-``sensing`` are read by the whole-body walk, docs/disturbances.md)."""
+``sensing`` are read by the whole-body walk, docs/disturbances.md, and the pushes of
+``disturbances`` and the noise and delay of ``sensing`` by the reduced runs too)."""
 
 SCALARS: tuple[str, ...] = (
     "name",
