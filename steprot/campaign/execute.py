@@ -18,8 +18,8 @@ import numpy as np
 
 from steprot.campaign.records import RunKey, RunRecord, format_causes
 from steprot.campaign.trajectory import Trajectory, trajectory_of
+from steprot.config import load
 from steprot.crowd import crowd_for, crowd_model
-from steprot.errors import ConfigError
 from steprot.loop.disturbances import disturbances_from_table, push_stream
 from steprot.mpc.controller import WalkingMPC
 from steprot.mpc.settings import MPCSettings
@@ -109,29 +109,15 @@ def reduced_sensing(table: Any) -> ComSensing | None:
     """What a reduced run's MPC is told, from a scenario's ``[sensing]`` (``None``: the truth).
 
     Only :data:`REDUCED_SENSING` apply (the estimator's keys describe the whole body's
-    sensors); each must be a number >= 0.
+    sensors).
 
     Raises:
         ConfigError: A value that is not a number >= 0, naming ``sensing.<key>``.
     """
     if not table:
         return None
-    values: dict[str, float] = {}
-    for name in REDUCED_SENSING:
-        value = table.get(name, 0.0)
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ConfigError(
-                f"sensing.{name} = {value!r} is invalid: expected a number >= 0",
-                field=f"sensing.{name}",
-                value=value,
-            )
-        values[name] = float(value)
-    try:
-        sensing = ComSensing(**values)
-    except ConfigError as e:
-        raise ConfigError(
-            f"sensing.{e.field}: {e}", field=f"sensing.{e.field}", value=e.value
-        ) from e
+    mine = {k: v for k, v in table.items() if k in REDUCED_SENSING}
+    sensing = load(ComSensing, mine, key="sensing")
     return None if sensing.exact else sensing
 
 

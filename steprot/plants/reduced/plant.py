@@ -50,8 +50,8 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from steprot.config import check, setting
 from steprot.crowd import Pedestrians, SteppedCrowd
-from steprot.errors import ConfigError
 from steprot.geometry.constraints import (
     Side,
     com_box_margin,
@@ -91,19 +91,12 @@ class ComSensing:
         delay_ms: Age of the state the MPC is given [ms].
     """
 
-    com_noise_m: float = 0.0
-    com_velocity_noise_mps: float = 0.0
-    delay_ms: float = 0.0
+    com_noise_m: float = setting(0.0, unit="m", low=0.0)
+    com_velocity_noise_mps: float = setting(0.0, unit="m/s", low=0.0)
+    delay_ms: float = setting(0.0, unit="ms", low=0.0)
 
     def __post_init__(self) -> None:
-        for name in ("com_noise_m", "com_velocity_noise_mps", "delay_ms"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0.0):
-                raise ConfigError(
-                    f"ComSensing.{name} = {value!r} is invalid: it must be a number >= 0",
-                    field=name,
-                    value=value,
-                )
+        check(self)
 
     @property
     def exact(self) -> bool:
