@@ -312,9 +312,9 @@ def pushes_page(outputs: Sequence[dict[str, Any]]) -> str:
         "no fall and no foot crossing ([disturbances.md](../disturbances.md)). "
         "*The MPC alone* (`steprot pushes --model reduced --speed V [--robot NAME] --json > "
         "pushes_[NAME_]reduced_V.json`): the same walk's MPC on the reduced model, the push a "
-        "jump of the CoM velocity; a walk passes when it lands 6 more steps with every executed "
-        "CoP in the robot's real sole, the CoM in its box and no leg crossing (walking cells "
-        "only).",
+        "force on the CoM over its 0.1 s; a walk passes when it lands 6 more steps with every "
+        "executed CoP in the robot's real sole, the CoM in its box and no leg crossing (walking "
+        "cells only).",
     ]
     for out in outputs:
         cells = out["cells"]
