@@ -20,6 +20,7 @@ import sys
 
 from steprot.campaign.pushes import on_real_sole
 from steprot.loop import Case, Outcome, run
+from steprot.mpc.controller import WalkingMPC
 from steprot.plants.reduced import ComSensing, ReducedPlant
 from steprot.plants.wholebody.session import case_from_scenario
 from steprot.scenario import load_scenario
@@ -46,6 +47,7 @@ def main(argv: list[str] | None = None) -> int:
     scenario = load_scenario("scenario_a")
     settings = case_from_scenario(scenario, crowd_id=None, robot=args.robot).walking_mpc
     checked = on_real_sole(settings, args.robot) if args.sole == "real" else settings
+    mpc = WalkingMPC(settings)  # one controller, reset by each run
     print(
         f"{args.robot}'s walk MPC, reduced model, {args.speed:g} m/s for {args.duration:g} s, "
         f"CoP checked against the {args.sole} sole"
@@ -58,7 +60,7 @@ def main(argv: list[str] | None = None) -> int:
         for stream in range(args.streams):
             plant = ReducedPlant(checked, sensing=sensing, noise_stream=(stream,))
             case = Case(settings, args.duration, (args.speed, 0.0), stop_on_event=True)
-            result = run(case, plant)
+            result = run(case, plant, mpc=mpc)
             if result.outcome is Outcome.COMPLETED:
                 passed += 1
             elif not first:

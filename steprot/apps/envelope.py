@@ -125,14 +125,10 @@ def _robot_path(args: argparse.Namespace) -> Path:
 
 
 def _check(args: argparse.Namespace) -> None:
-    from steprot.campaign.envelope import GAITS, MODELS
+    from steprot.campaign.envelope import GAITS
+    from steprot.campaign.execute import check_model
 
-    if args.model not in MODELS:
-        raise ConfigError(
-            f"--model {args.model!r} is unknown; valid: {', '.join(MODELS)}",
-            field="model",
-            value=args.model,
-        )
+    check_model(args.model)
     if args.gait not in GAITS:
         raise ConfigError(
             f"--gait {args.gait!r} is unknown; valid: {', '.join(GAITS)}",

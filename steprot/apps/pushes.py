@@ -39,7 +39,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     robot_argument(parser, default="talos")
     parser.add_argument(
         "--model",
-        choices=("wholebody", "reduced"),
         default="wholebody",
         help="what is pushed: the whole body in MuJoCo, or the robot's walk MPC alone on the "
         "reduced model (a force on the CoM over the push; walking cells only) (default: "

@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from steprot.campaign.execute import check_model
 from steprot.errors import ConfigError
 from steprot.geometry.rotation import wrap_angle
 from steprot.loop import Case, Constant, Envelope, Outcome, Reference, RunResult, Script, Walk, run
@@ -45,7 +46,6 @@ from steprot.plants.wholebody.session import WalkCase, WalkRunner, case_from_sce
 from steprot.resources import robot_names
 from steprot.scenario import load_robot_profile, load_scenario
 
-MODELS: tuple[str, ...] = ("wholebody", "reduced")
 GAITS: tuple[str, ...] = ("script", "navigated")
 
 DURATION = 12.0
@@ -128,10 +128,7 @@ def tasks_for(
     Raises:
         ConfigError: An unknown model or gait, or a profile the model cannot walk.
     """
-    if model not in MODELS:
-        raise ConfigError(
-            f"--model {model!r} is unknown; valid: {', '.join(MODELS)}", field="model", value=model
-        )
+    check_model(model)
     if gait not in GAITS:
         raise ConfigError(
             f"--gait {gait!r} is unknown; valid: {', '.join(GAITS)}", field="gait", value=gait

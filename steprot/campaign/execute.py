@@ -20,6 +20,7 @@ from steprot.campaign.records import RunKey, RunRecord, format_causes
 from steprot.campaign.trajectory import Trajectory, trajectory_of
 from steprot.config import load
 from steprot.crowd import crowd_for, crowd_model
+from steprot.errors import ConfigError
 from steprot.loop.disturbances import disturbances_from_table, push_stream
 from steprot.mpc.controller import WalkingMPC
 from steprot.mpc.settings import MPCSettings
@@ -59,6 +60,24 @@ class RunOutput:
 # settings in each worker thread. Thread-local because an in-process Dask cluster runs
 # several workers as threads of one process, and a controller holds its warm start.
 _controllers = threading.local()
+
+
+MODELS: tuple[str, ...] = ("wholebody", "reduced")
+"""What walks a campaign's cells (``--model``): the whole body in MuJoCo, or the MPC alone on
+the reduced model."""
+
+
+def check_model(model: str) -> str:
+    """``model`` if it is one of :data:`MODELS`.
+
+    Raises:
+        ConfigError: An unknown model, the valid ones listed.
+    """
+    if model not in MODELS:
+        raise ConfigError(
+            f"--model {model!r} is unknown; valid: {', '.join(MODELS)}", field="model", value=model
+        )
+    return model
 
 
 def controller_for(settings: MPCSettings) -> WalkingMPC:

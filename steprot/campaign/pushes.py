@@ -44,17 +44,14 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from steprot.campaign.execute import check_model, controller_for
 from steprot.errors import ConfigError
 from steprot.loop import Case, Outcome, RunResult, Stand, run
 from steprot.loop.disturbances import Disturbances, Push
 from steprot.mpc.settings import MPCSettings
 from steprot.plants.reduced import ReducedPlant
 from steprot.plants.wholebody.session import WalkCase, WalkRunner, case_from_scenario
-from steprot.scenario import load_scenario
-from steprot.scenario.loader import load_robot_profile
-
-MODELS: tuple[str, ...] = ("wholebody", "reduced")
-"""What is pushed: the whole body in MuJoCo, or the MPC alone on the reduced model."""
+from steprot.scenario import load_robot_profile, load_scenario
 
 WALKING_DIRECTIONS: tuple[str, ...] = ("inward", "outward", "forward", "backward")
 STANDING_DIRECTIONS: tuple[str, ...] = ("left", "right", "forward", "backward")
@@ -87,7 +84,8 @@ class PushTask:
         at_s: When the push starts [s].
         unit: (x, y) direction of the push in the world frame.
         walk: The walk (its pushes replaced by each tried one).
-        model: ``"wholebody"`` or ``"reduced"`` (:data:`MODELS`).
+        model: ``"wholebody"`` or ``"reduced"`` (:data:`~steprot.campaign.execute.MODELS`:
+            the whole body in MuJoCo, or the MPC alone on the reduced model).
     """
 
     speed: float
@@ -135,19 +133,6 @@ def _pushed_walk(base: WalkCase, speed: float) -> WalkCase:
     return dataclasses.replace(base, speed=speed, turn=0.0, duration=last_step + 0.2)
 
 
-def _model(model: str) -> str:
-    """``model`` checked against :data:`MODELS`.
-
-    Raises:
-        ConfigError: An unknown model.
-    """
-    if model not in MODELS:
-        raise ConfigError(
-            f"--model {model!r} is unknown; valid: {', '.join(MODELS)}", field="model", value=model
-        )
-    return model
-
-
 def tasks_for(
     speed: float = 0.5, *, robot: str | None = None, model: str = "wholebody"
 ) -> list[PushTask]:
@@ -159,7 +144,7 @@ def tasks_for(
     Raises:
         ConfigError: A speed that is negative or not finite, an unknown model.
     """
-    _model(model)
+    check_model(model)
     base = _base_case(robot)
     walk = _pushed_walk(base, speed)
     start, end = single_support(base, PUSH_STEP)
@@ -235,12 +220,12 @@ def _reduced_run(walk: WalkCase, pushes: tuple[Push, ...]) -> RunResult[Any]:
     the robot's real sole (its ``profile.toml``): a CoP the real sole cannot hold tips the
     robot, one between the two soles does not. A push acts as the whole body feels it, a
     constant force over its duration (``push_forces``), so that the MPC step during it sees
-    part of it.
+    part of it. The MPC is this thread's for the settings (its QP set-up kept between walks).
     """
     settings = walk.walking_mpc
     case = Case(settings, walk.duration, walk.reference(), stop_on_event=True)
     plant = ReducedPlant(on_real_sole(settings, walk.robot), pushes=pushes, push_forces=True)
-    return run(case, plant)
+    return run(case, plant, mpc=controller_for(settings))
 
 
 def on_real_sole(settings: MPCSettings, robot: str) -> MPCSettings:
@@ -342,7 +327,7 @@ def map_points(
     Raises:
         ConfigError: ``dv`` outside ``(0, DV_MAX]``, a bad speed or an unknown model.
     """
-    _model(model)
+    check_model(model)
     if not (math.isfinite(dv) and 0.0 < dv <= DV_MAX):
         raise ConfigError(
             f"--map {dv!r} is invalid: expected a push in (0, {DV_MAX:g}] m/s", field="map"
