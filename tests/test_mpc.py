@@ -16,7 +16,7 @@ from steprot.geometry.constraints import (
 from steprot.loop import Outcome
 from steprot.mpc.controller import WalkingMPC
 from steprot.mpc.layout import Iterate, Support
-from steprot.mpc.plan import Footstep, QPStatus, Violations
+from steprot.mpc.plan import Footstep, Plan, QPStatus, Violations
 from steprot.mpc.settings import MPCSettings
 from steprot.mpc.solvers import solve
 from steprot.plants.reduced import simulate
@@ -575,6 +575,42 @@ def test_reduced_distance_fallback_plans_from_now_with_a_smaller_d():
         MPCSettings(fallback="reduced_distance", fallback_distance=1.2)
     with pytest.raises(ConfigError, match="fallback_distance"):
         MPCSettings(fallback_distance=0.0)
+
+
+def test_reduced_distance_fallback_steps_down_to_the_most_room_with_a_plan():
+    """A pedestrian head-on 1.8 m ahead: D = 1 m and 0.8 m have no plan, 0.3 m has. With a
+    ``fallback_step`` the fallback tries D - 0.05, D - 0.1, ... down to 0.3 m and executes the
+    first distance with a plan: the plan of that distance alone, which keeps more room from
+    the pedestrian's predicted path than the plan at the floor."""
+    state, support, crowd = _head_on(1.8)
+    ladder = MPCSettings(fallback="reduced_distance", fallback_distance=0.3, fallback_step=0.05)
+    distances = ladder.fallback_distances()
+    np.testing.assert_allclose(distances, np.arange(0.95, 0.29, -0.05))
+    plan = WalkingMPC(ladder).step(state, support, 0, (0.5, 0.0), **crowd)
+    assert not plan.feasible and plan.relaxed and plan.executable
+    assert plan.iterates[-1].status is QPStatus.INFEASIBLE  # the step's own QP, D = 1 m
+    alone = {
+        d: WalkingMPC(MPCSettings(fallback="reduced_distance", fallback_distance=d)).step(
+            state, support, 0, (0.5, 0.0), **crowd
+        )
+        for d in distances
+    }
+    largest = next(d for d in distances if alone[d].executable)
+    assert 0.3 < largest < 0.8  # between the floor and the old single distance
+    np.testing.assert_allclose(plan.jerk, alone[largest].jerk, atol=1e-9)
+    t = ladder.sampling_time * np.arange(1, ladder.horizon + 1)
+    path = np.array([1.8, 0.1]) + np.outer(t, [-0.5, 0.0])
+
+    def room(p: Plan) -> float:
+        return float(np.linalg.norm(p.com[1:] - path, axis=1).min())
+
+    assert room(plan) >= largest - TOL
+    assert room(plan) > room(alone[0.3]) + 0.05
+    # Without a step, or with one too long to fit between D and the floor: the floor alone.
+    assert MPCSettings(fallback_distance=0.3).fallback_distances() == (0.3,)
+    assert MPCSettings(fallback_distance=0.3, fallback_step=0.8).fallback_distances() == (0.3,)
+    with pytest.raises(ConfigError, match="fallback_step"):
+        MPCSettings(fallback_step=0.0)
 
 
 def test_last_resort_walks_on_balanced_without_the_pedestrians():

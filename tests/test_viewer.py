@@ -676,14 +676,15 @@ def test_live_controls_rebuild_the_walk(walk_runner: WalkRunner) -> None:
 def test_infeasibility_causes_reach_the_log_and_the_scene(
     walk_runner: WalkRunner, tmp_path: Path
 ) -> None:
-    """A pedestrian standing 0.6 m ahead: every QP is infeasible, the log says why, a replay
-    frame carries it, and the scene shows it above the robot (and hides it when feasible)."""
+    """A pedestrian standing 0.35 m ahead, inside even the fallback's lowest distance (0.5 m):
+    every QP is infeasible, the log says why, a replay frame carries it, and the scene shows
+    it above the robot (and hides it when feasible)."""
     from steprot.crowd import Crowd
     from steprot.viewer.scene import WalkScene
     from steprot.viewer.server import start_server, stop_server
 
     blocked = dataclasses.replace(
-        crowd_case(0.8), crowd=Crowd(np.array([[0.6, 0.05]]), np.zeros((1, 2)))
+        crowd_case(0.8), crowd=Crowd(np.array([[0.35, 0.05]]), np.zeros((1, 2)))
     )
     log = WalkLog()
     result = walk_runner.run(blocked, observers=[log])
@@ -695,12 +696,16 @@ def test_infeasibility_causes_reach_the_log_and_the_scene(
     arrays = np.load(tmp_path / "blocked.npz")
     assert (arrays["mpc_relaxation"] > 0.0).all() and frame.infeasible_by > 0.0
     assert result.loop.max_relaxation == pytest.approx(arrays["mpc_relaxation"].max())
-    # What the steps executed instead: the last resort's plan where one exists, so the
-    # frames of those MPC steps say so.
-    assert result.loop.plans_without_pedestrians == result.loop.relaxed_plans > 0
-    alone = np.flatnonzero(arrays["mpc_without_pedestrians"])
-    first = int(np.searchsorted(rec.times, arrays["mpc_t"][alone[0]]))  # a frame of that step
-    assert rec.frame(first).fallback == "plan without pedestrians"
+    # What the steps executed instead: a relaxed plan (the fallback's lower distance or the
+    # last resort's plan without pedestrians) wherever one exists, and each frame says which.
+    assert result.loop.relaxed_plans >= result.loop.plans_without_pedestrians > 0
+    alone = arrays["mpc_without_pedestrians"]
+    for k in range(len(arrays["mpc_t"])):
+        step = int(np.searchsorted(rec.times, arrays["mpc_t"][k]))  # a frame of that step
+        if alone[k]:
+            assert rec.frame(step).fallback == "plan without pedestrians"
+        elif arrays["mpc_relaxed"][k]:
+            assert rec.frame(step).fallback == "relaxed plan"
     server = start_server(ViewerSettings(port=0, environment_map=False, shadows=False))
     try:
         scene = WalkScene(server, rec.geometry, full_robot=False)

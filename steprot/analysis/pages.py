@@ -126,7 +126,8 @@ def walks_page(batches: Sequence[WalkBatch]) -> str:
             "## When no QP was feasible",
             "",
             "Summed over the walks: stops on both feet (the last feasible plan ran out), MPC "
-            "steps that executed a fallback's relaxed plan (D = 0.8 m) and, of them, the last "
+            "steps that executed a fallback's relaxed plan (D lowered, down to 0.5 m) and, of "
+            "them, the last "
             "resort's plan without pedestrians, MPC steps that started from a stumble (the "
             "measured capture point more than `state_feedback_limit` off the plan's), "
             "pedestrians that came within D, and each constraint family's infeasible QPs (a QP "
@@ -424,9 +425,11 @@ def social_page(batches: Sequence[SocialBatch], alone: dict[str, float]) -> str:
         "time alone; *gap*: the median walk's smallest body-to-body distance; *pred. p95*: "
         "the 95th percentile of the controller's 1 s constant-velocity prediction error "
         "([crowds.md](../crowds.md)). The scene's stored seed is listed first; the others "
-        "were drawn for this table and never used to choose anything (the circle crossing's "
-        "7501–7503 after the footstep reference was kept out of gotos, which 7301–7303 "
-        "had shown falling).",
+        "were drawn for this table (the circle crossing's 7501–7503 after the footstep "
+        "reference was kept out of gotos, which 7301–7303 had shown falling). The fallback's "
+        "distance ladder was chosen watching the circle crossing's 7501 and 7503 (pedestrians "
+        "who see Talos) and 7301 and 7303 (who do not); 7701–7703 were drawn after it was "
+        "frozen.",
     ]
     header = (
         "| | walks | success | contact | timeouts | falls | time to goal [s] | × alone "

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import logging
 import math
 import time
@@ -91,15 +90,10 @@ class WalkingMPC:
         self.builder = QPBuilder(self.settings)
         self.layout = self.builder.layout
         st = self.settings
-        # The reduced_distance fallback's QPs: the same problem with D = fallback_distance
-        # (its settings' own fallback is never used; last_plan keeps them valid, since
-        # reduced_distance requires fallback_distance < safety_distance).
-        self._fallback_builder = (
-            QPBuilder(
-                dataclasses.replace(st, safety_distance=st.fallback_distance, fallback="last_plan")
-            )
-            if st.fallback == "reduced_distance"
-            else None
+        # The reduced_distance fallback's distances, largest first (its QPs are the step's
+        # own with the pedestrian half-planes at each distance in turn).
+        self._fallback_distances = (
+            st.fallback_distances() if st.fallback == "reduced_distance" else ()
         )
         self._sample_times = st.sampling_time * np.arange(1, st.horizon + 1)
         self._no_guess = np.zeros((st.horizon, 2))  # no pedestrian in view: nothing to linearise
@@ -217,14 +211,18 @@ class WalkingMPC:
         if solution is None and self.settings.fallback == "soft_pedestrians":
             solution = self._soft_solution()
             relaxed = solution is not None
-        elif solution is None and self._fallback_builder is not None:
-            # The same iterations with D = fallback_distance. Their QPs are not the step's:
-            # its reports (the infeasibility count, the diagnosis) stay those of the true D.
-            closer = self._newton_loop(
-                problem, prep, time_s, builder=self._fallback_builder, the_steps=False
-            )
-            if closer.solution is not None:
-                solution, plan_intervals, relaxed = closer.solution, closer.intervals, True
+        elif solution is None and self._fallback_distances:
+            # The same iterations at each lower distance in turn, down to
+            # fallback_distance: the first with a plan keeps the most room the state allows.
+            # Their QPs are not the step's: its reports (the infeasibility count, the
+            # diagnosis) stay those of the true D.
+            for distance in self._fallback_distances:
+                closer = self._newton_loop(
+                    problem, prep, time_s, distance=distance, the_steps=False
+                )
+                if closer.solution is not None:
+                    solution, plan_intervals, relaxed = closer.solution, closer.intervals, True
+                    break
         without_pedestrians = False
         if (
             solution is None
@@ -411,13 +409,13 @@ class WalkingMPC:
         prep: float,
         time_s: float,
         *,
-        builder: QPBuilder | None = None,
+        distance: float | None = None,
         the_steps: bool = True,
     ) -> _Newton:
         """The step's I Newton iterations; an infeasible or failed QP ends them.
 
-        ``builder`` (default: the MPC's own) builds the QPs; ``the_steps`` says whether
-        they are the step's own, see :meth:`_newton_iteration`.
+        ``distance`` (default: ``safety_distance``) is what the pedestrian half-planes keep;
+        ``the_steps`` says whether the QPs are the step's own, see :meth:`_newton_iteration`.
         """
         iterate, intervals = problem.iterate, problem.intervals
         reports: list[IterateReport] = []
@@ -425,7 +423,7 @@ class WalkingMPC:
         solved = intervals
         for i in range(self.settings.iterations):
             report, intervals, found = self._newton_iteration(
-                problem, iterate, solution, i, prep, builder=builder, the_steps=the_steps
+                problem, iterate, solution, i, prep, distance=distance, the_steps=the_steps
             )
             reports.append(report)
             if found is None:
@@ -443,12 +441,13 @@ class WalkingMPC:
         i: int,
         prep: float,
         *,
-        builder: QPBuilder | None = None,
+        distance: float | None = None,
         the_steps: bool = True,
     ) -> tuple[IterateReport, np.ndarray, Iterate | None]:
         """Build and solve the QP of iteration ``i`` around ``iterate``.
 
-        ``builder`` (default: the MPC's own) builds the QP. Only the step's own QPs
+        ``distance`` (default: ``safety_distance``) is what its pedestrian half-planes keep
+        (the fallback's lower distances). Only the step's own QPs
         (``the_steps``) are kept as the last QP and diagnosed: a fallback's or the last
         resort's are not, so the step's reports (the infeasibility count, the diagnosis)
         stay those of the true D.
@@ -458,7 +457,6 @@ class WalkingMPC:
             QP had none).
         """
         st = self.settings
-        builder = self.builder if builder is None else builder
         t0 = time.perf_counter()
         # (19): the intervals follow the previous Newton iterate.
         intervals = self._intervals(problem.support.yaw, iterate.yaws) if i else problem.intervals
@@ -469,7 +467,7 @@ class WalkingMPC:
             guess = self.builder.com(x0, iterate)
         else:  # first call: extrapolate the CoM at the reference velocity (docs/design.md)
             guess = x0[:, 0] + self._sample_times[:, None] * problem.reference
-        qp = builder.build(
+        qp = self.builder.build(
             problem.phase,
             x0,
             problem.support,
@@ -481,6 +479,7 @@ class WalkingMPC:
             problem.heading,
             first_step=problem.first_step,
             footsteps=problem.held,
+            distance=distance,
         )
         if the_steps:
             self._last_qp = qp

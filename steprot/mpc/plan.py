@@ -122,7 +122,8 @@ class Plan:
             ``footsteps`` are the warm start and must not be executed, unless ``relaxed``.
         relaxed: No QP was feasible, and the plan is a fallback's (every balance constraint
             kept): the last QP with its pedestrian half-planes soft (``"soft_pedestrians"``)
-            or the step's QPs with the smaller safety distance ``fallback_distance``
+            or the step's QPs with a smaller safety distance, the largest of
+            :meth:`~steprot.mpc.settings.MPCSettings.fallback_distances` with a plan
             (``"reduced_distance"``), or, when that had none either, the step's QPs without
             the pedestrian half-planes (``last_resort = "no_pedestrians"``); see
             :class:`~steprot.mpc.settings.MPCSettings`.

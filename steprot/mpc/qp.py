@@ -223,6 +223,7 @@ class QPBuilder:
         *,
         first_step: tuple[npt.ArrayLike, npt.ArrayLike] | None = None,
         footsteps: float | None = None,
+        distance: float | None = None,
     ) -> QP:
         """Build the QP of one Newton iteration.
 
@@ -249,6 +250,8 @@ class QPBuilder:
                 lock and the retarget limit of :class:`MPCSettings`; ``None`` leaves it free.
             footsteps: The step's heading [rad], under which the footstep reference of the
                 objective counts (:attr:`MPCSettings.footstep_weight`); ``None``: it does not.
+            distance: The distance the pedestrian half-planes keep [m]; ``None``: the
+                settings' ``safety_distance`` (the fallback's QPs lower it).
 
         Returns:
             The :class:`QP`.
@@ -265,7 +268,14 @@ class QPBuilder:
         )
         template = self.templates[(phase, support.side)]
         A, lower, upper = self._constraint_rows(
-            template, state, support, intervals, iterate, pedestrians, guess
+            template,
+            state,
+            support,
+            intervals,
+            iterate,
+            pedestrians,
+            guess,
+            st.safety_distance if distance is None else distance,
         )
         lb, ub, n_bounds = self._bounds(intervals, first_step)
         n_ped = pedestrians.shape[0] * st.horizon
@@ -296,8 +306,9 @@ class QPBuilder:
         iterate: Iterate,
         pedestrians: np.ndarray,
         guess: np.ndarray,
+        distance: float,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``A, lower, upper``: the template's footstep rows, then the pedestrian rows."""
+        """``A, lower, upper``: the template's rows, then the pedestrian rows at ``distance``."""
         st, lay = self.settings, self.layout
         n_foot = template.n_rows
         total = n_foot + pedestrians.shape[0] * st.horizon
@@ -318,7 +329,7 @@ class QPBuilder:
                 state,
                 pedestrians,
                 guess,
-                st.safety_distance,
+                distance,
             )
         return A, lower, upper
 

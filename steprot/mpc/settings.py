@@ -230,7 +230,12 @@ class MPCSettings:
             lowered to ``fallback_distance``, every other constraint unchanged: a plan from
             the current state that lets pedestrians come closer; :attr:`Plan.relaxed`).
         fallback_distance: The safety distance of the ``"reduced_distance"`` fallback [m],
-            below ``safety_distance``.
+            below ``safety_distance``: the lowest it tries (:meth:`fallback_distances`).
+        fallback_step: The ``"reduced_distance"`` fallback tries the distances
+            ``safety_distance − k · fallback_step`` (k = 1, 2, …) down to
+            ``fallback_distance`` in turn, and the first with a plan is the plan: the most
+            room from the pedestrians the state allows, rather than ``fallback_distance``
+            whenever ``D`` cannot be kept [m]. ``None``: ``fallback_distance`` alone.
         last_resort: What a step gives the robot when the fallback has no plan either:
             ``"last_plan"`` (the paper's: keep executing the last feasible plan) or
             ``"no_pedestrians"`` (the step's QPs solved again without the pedestrian
@@ -287,6 +292,7 @@ class MPCSettings:
     screening: float | None = setting(None, unit="m", low=0.0, strict=True)
     fallback: Fallback = "last_plan"
     fallback_distance: float = setting(0.8, unit="m", low=0.0, strict=True)
+    fallback_step: float | None = setting(None, unit="m", low=0.0, strict=True)
     last_resort: LastResort = "last_plan"
     soft_balance: float | None = setting(None, unit="m", low=0.0)
     early_touchdown: int | None = setting(None, low=1)
@@ -377,6 +383,20 @@ class MPCSettings:
                 field="cop_tightening",
                 value=self.cop_tightening,
             )
+
+    def fallback_distances(self) -> tuple[float, ...]:
+        """The distances the ``"reduced_distance"`` fallback tries, largest first [m].
+
+        ``safety_distance − k · fallback_step`` for k = 1, 2, … while above
+        ``fallback_distance``, then ``fallback_distance`` itself; ``fallback_distance``
+        alone without a ``fallback_step``.
+        """
+        low, step = self.fallback_distance, self.fallback_step
+        if step is None:
+            return (low,)
+        n = int(math.floor((self.safety_distance - low) / step + 1e-9))
+        rungs = [round(self.safety_distance - k * step, 9) for k in range(1, n + 1)]
+        return (*(d for d in rungs if d > low + 1e-9), low)
 
     @property
     def cop_insets(self) -> np.ndarray:

@@ -30,6 +30,7 @@ A scenario holds every parameter of a crowd experiment (paper §V, Tables I–II
     fallback = "last_plan"        # or "soft_pedestrians": balance-first relaxed plan, or
                                   # "reduced_distance": the QP again with D = fallback_distance
     fallback_distance = 0.8       # [m] D of the reduced_distance fallback (< safety_distance)
+    fallback_step = false         # or [m]: try D - step, D - 2 step, ... down to fallback_distance
     last_resort = "last_plan"     # when the fallback has no plan either; or "no_pedestrians":
                                   # the QP again without the pedestrian half-planes
     step_lock = 0                 # samples before touchdown the swing target is frozen
