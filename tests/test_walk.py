@@ -364,15 +364,16 @@ def test_walk_log_carries_its_settings(walk_runner: WalkRunner, tmp_path) -> Non
 
 
 def test_the_last_resort_walks_on_and_the_log_says_when(walk_runner: WalkRunner, tmp_path) -> None:  # type: ignore[no-untyped-def]
-    """A pedestrian walking at Talos at 1.5 m/s, 0.5 m off its line, leaves MPC steps where not
-    even D = 0.8 m can be kept: Talos executes the plan without the pedestrians there and walks
-    on. The walk log marks those steps, and its marks add up to the walk's counts."""
+    """A pedestrian walking at Talos at 1.5 m/s, 0.2 m off its line, leaves MPC steps where not
+    even the fallback's lowest distance (0.5 m) can be kept: Talos executes the plan without the
+    pedestrians there and walks on. The walk log marks those steps, and its marks add up to the
+    walk's counts."""
     from steprot.crowd.model import Crowd
     from steprot.plants.wholebody.log import WalkLog
 
     base = case_from_scenario(load_scenario("scenario_a"), crowd_id=0)
     assert base.crowd is not None
-    oncoming = Crowd(np.array([[4.0, 0.5]]), np.array([[-1.5, 0.0]]), radius=base.crowd.radius)
+    oncoming = Crowd(np.array([[4.0, 0.2]]), np.array([[-1.5, 0.0]]), radius=base.crowd.radius)
     walk = dataclasses.replace(base, crowd=oncoming, duration=8.0)
     assert walk.mpc.last_resort == "no_pedestrians"
     log = WalkLog()
