@@ -8,6 +8,7 @@ Trajectories are returned to the caller, which alone writes files.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import threading
 import time
@@ -120,8 +121,9 @@ def simulate_run(scenario: Scenario, key: RunKey) -> ReducedRun:
     )
 
 
-REDUCED_SENSING = ("com_noise_m", "com_velocity_noise_mps", "delay_ms")
-"""The ``[sensing]`` keys the reduced model takes; the others are the whole body's."""
+REDUCED_SENSING = tuple(f.name for f in dataclasses.fields(ComSensing))
+"""The ``[sensing]`` keys the reduced model takes (:class:`ComSensing`'s fields); the others
+are the whole body's."""
 
 
 def reduced_sensing(table: Any) -> ComSensing | None:
