@@ -216,13 +216,9 @@ class WalkingMPC:
             # fallback_distance: the first with a plan keeps the most room the state allows.
             # Their QPs are not the step's: its reports (the infeasibility count, the
             # diagnosis) stay those of the true D.
-            for distance in self._fallback_distances:
-                closer = self._newton_loop(
-                    problem, prep, time_s, distance=distance, the_steps=False
-                )
-                if closer.solution is not None:
-                    solution, plan_intervals, relaxed = closer.solution, closer.intervals, True
-                    break
+            closer = self._largest_distance_plan(problem, prep, time_s)
+            if closer is not None:
+                solution, plan_intervals, relaxed = closer.solution, closer.intervals, True
         without_pedestrians = False
         if (
             solution is None
@@ -272,6 +268,28 @@ class WalkingMPC:
         if solution is not None:
             self._planned = plan.states
         return plan
+
+    def _largest_distance_plan(
+        self, problem: _Problem, prep: float, time_s: float
+    ) -> _Newton | None:
+        """The step's iterations at the largest of the fallback's distances with a plan.
+
+        Whether the first QP has a solution depends on the distance only through its
+        pedestrian rows' bounds, which a smaller distance loosens: the distances with a plan
+        are the tail of the descending list, found by bisection (at most 4 of 10 tried).
+        """
+        distances = self._fallback_distances
+        lo, hi, best = 0, len(distances), None
+        while lo < hi:
+            mid = (lo + hi) // 2
+            newton = self._newton_loop(
+                problem, prep, time_s, distance=distances[mid], the_steps=False
+            )
+            if newton.solution is not None:
+                best, hi = newton, mid
+            else:
+                lo = mid + 1
+        return best
 
     def _cut_step(self, problem: _Problem, prep: float, time_s: float) -> _Cut | None:
         """The step's QPs with its touchdown 1, 2, … samples sooner (``early_touchdown``).
