@@ -231,9 +231,9 @@ class MPCSettings:
             the current state that lets pedestrians come closer; :attr:`Plan.relaxed`).
         fallback_distance: The safety distance of the ``"reduced_distance"`` fallback [m],
             below ``safety_distance``: the lowest it tries (:meth:`fallback_distances`).
-        fallback_step: The ``"reduced_distance"`` fallback tries the distances
-            ``safety_distance − k · fallback_step`` (k = 1, 2, …) down to
-            ``fallback_distance`` in turn, and the first with a plan is the plan: the most
+        fallback_step: The ``"reduced_distance"`` fallback plans at the largest of the
+            distances ``safety_distance − k · fallback_step`` (k = 1, 2, …) down to
+            ``fallback_distance`` that has a plan (found by bisection): the most
             room from the pedestrians the state allows, rather than ``fallback_distance``
             whenever ``D`` cannot be kept [m]. ``None``: ``fallback_distance`` alone.
         last_resort: What a step gives the robot when the fallback has no plan either:
