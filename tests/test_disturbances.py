@@ -350,6 +350,10 @@ def test_a_reduced_campaign_takes_the_scenarios_pushes_and_sensing() -> None:
         reduced_sensing({"delay_ms": -1})
     with pytest.raises(ConfigError, match=r"sensing\.com_noise_m"):
         reduced_sensing({"com_noise_m": "x"})
+    with pytest.raises(ConfigError, match=r"sensing.*com_nois_m.*com_noise_m"):
+        reduced_sensing({"com_nois_m": 0.01})  # misspelt: refused, the valid keys listed
+    with pytest.raises(ConfigError, match=r"sensing\.estimator"):
+        reduced_sensing({"estimator": "kalman"})
 
 
 def test_the_reduced_plant_walks_out_of_a_push_with_a_step_cut_short() -> None:

@@ -130,13 +130,19 @@ def reduced_sensing(table: Any) -> ComSensing | None:
     """What a reduced run's MPC is told, from a scenario's ``[sensing]`` (``None``: the truth).
 
     Only :data:`REDUCED_SENSING` apply (the estimator's keys describe the whole body's
-    sensors).
+    sensors); a table with other keys is checked as the whole body's walk checks it, so that
+    a misspelt key is refused here too.
 
     Raises:
-        ConfigError: A value that is not a number >= 0, naming ``sensing.<key>``.
+        ConfigError: An unknown key (the valid ones listed) or a bad value, naming
+            ``sensing.<key>``.
     """
     if not table:
         return None
+    if any(k not in REDUCED_SENSING for k in table):
+        from steprot.plants.wholebody.estimator import Sensing  # the whole body's keys
+
+        load(Sensing, table, key="sensing")
     mine = {k: v for k, v in table.items() if k in REDUCED_SENSING}
     sensing = load(ComSensing, mine, key="sensing")
     return None if sensing.exact else sensing
