@@ -10,9 +10,11 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import re
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 
 def number(
@@ -117,7 +119,17 @@ def output_folder(text: str) -> Path:
 
 
 class OneLineParser(argparse.ArgumentParser):
-    """An argument parser whose errors are one line (no usage block), exit status 2."""
+    """An argument parser whose errors are one line (no usage block), exit status 2.
+
+    A value that starts with a minus sign and a digit is a value, not an option, whatever
+    follows: ``--noise -0.1,0.02`` and ``--push -1:0:0.3`` reach their flag's check (argparse
+    alone takes only plain negative numbers so, and reports the others as a missing value).
+    No option of steprot's looks like a negative number, so none is shadowed.
+    """
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = re.compile(r"^-\.?\d")
 
     def error(self, message: str) -> None:  # type: ignore[override]
         """Print ``prog: error: message`` and exit 2."""

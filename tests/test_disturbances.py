@@ -541,6 +541,7 @@ BAD = [
     (["--push", "1:2"], "argument --push: '1:2' is invalid: expected AT:DVX:DVY[:DURATION]"),
     (["--push", "a:0:0"], "argument --push: 'a:0:0' is invalid"),
     (["--push", "1:0:0.3:-0.1"], "the DURATION > 0 s"),
+    (["--push", "-1:0:0.3"], "the time AT must be >= 0 s"),
     (["--random-pushes", "-0.3"], "argument --random-pushes: -0.3 is invalid"),
     (["--friction", "0"], "argument --friction: 0 is invalid: expected a number > 0"),
     (["--friction", "-1"], "argument --friction: -1 is invalid"),

@@ -167,6 +167,8 @@ BAD_FLAGS = [
     (["--estimator", "oracle"], "--estimator: sensing.estimator = 'oracle' is not one of"),
     (["--noise", "0.1"], "argument --noise: '0.1' is not SIGMA_P,SIGMA_V"),
     (["--noise=-0.1,0.02"], "argument --noise: '-0.1,0.02' is not SIGMA_P,SIGMA_V"),
+    (["--noise", "-0.1,0.02"], "argument --noise: '-0.1,0.02' is not SIGMA_P,SIGMA_V"),
+    (["--delay", "-5"], "argument --delay: -5 is invalid"),
     (["--noise", "a,b"], "argument --noise: 'a,b' is not SIGMA_P,SIGMA_V"),
     (["--delay=-5"], "argument --delay: -5 is invalid"),
 ]
