@@ -3,7 +3,7 @@
 Example::
 
     python scripts/bench_rtf.py [--ik-rate HZ] [--upper-body free] [--pyramidal] --repeat 5
-    python scripts/bench_rtf.py --profile
+    python scripts/bench_rtf.py --profile   # and the walk's cost in units of its mj_step calls
     python scripts/bench_rtf.py --robot talos g1 --repeat 5   # one row per robot, interleaved
 
 Real-time factor = simulated time (settle + walk) / ``time.process_time()`` of the walk.
@@ -66,7 +66,11 @@ def main(argv: list[str] | None = None) -> int:
         prof.enable()
         runner.run(next(iter(cases.values())))
         prof.disable()
-        pstats.Stats(prof).sort_stats("tottime").print_stats(25)
+        stats = pstats.Stats(prof)
+        stats.sort_stats("tottime").print_stats(25)
+        # the built-in's entry: ("~", 0, "<built-in method mujoco._functions.mj_step>")
+        physics = sum(v[2] for k, v in stats.stats.items() if k[2].endswith(".mj_step>"))  # type: ignore[attr-defined]
+        print(f"walk CPU time per mj_step CPU time: {stats.total_tt / physics:.2f}")  # type: ignore[attr-defined]
         return 0
     rtf: dict[str, list[float]] = {name: [] for name in cases}
     for _ in range(a.repeat):
