@@ -165,6 +165,24 @@ def test_crossed_feet_are_reported(talos_world: World, stand_state) -> None:  # 
     assert monitor.min_gap < 0.0
 
 
+def test_tightest_joint_leaves_out_joints_resting_at_a_limit(talos_world: World) -> None:
+    """Talos's grippers stand closed against their stop: the tightest joint is the one the walk
+    drives nearest a limit, here the left knee bent to 2° of its limit, not a gripper at 0°."""
+    model, data = talos_world.model, talos_world.data
+    monitor = Monitor(model, None, TALOS)
+    rest = {n for n, r in zip(monitor.joint_names, monitor.rests_at_limit, strict=True) if r}
+    assert rest == {"gripper_left_joint", "gripper_right_joint"}
+    knee = model.joint("leg_left_4_joint")
+    data.qpos[knee.qposadr[0]] = knee.range[1] - math.radians(2.0)
+    mujoco.mj_forward(model, data)
+    monitor.after_ik(data)
+    joint, margin = monitor.tightest_joint()
+    assert joint == "leg_left_4_joint"
+    assert math.degrees(margin) == pytest.approx(2.0, abs=1e-6)
+    grippers = [monitor.joint_names.index(n) for n in rest]
+    assert np.all(monitor.min_joint_margin[grippers] < math.radians(0.1))  # still measured
+
+
 def test_ik_rate_must_fill_the_mpc_period(walk_runner: WalkRunner) -> None:
     # 125 Hz divides the 500 Hz physics but gives 12.5 IK steps in a 0.1 s period: rounded,
     # every period would be 0.096 s and the robot would drift behind its plan.

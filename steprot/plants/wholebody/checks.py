@@ -33,6 +33,11 @@ from steprot.plants.mujoco.robot import (
 from steprot.plants.mujoco.world import FLOOR_GEOM
 from steprot.plants.wholebody.settings import CheckThresholds
 
+# A joint whose stand pose lies this close to a position limit rests against its stop on purpose
+# (Talos's grippers, closed at 0 rad, the top of their range): its margin says nothing about how
+# hard the walk drives the robot, so ``Monitor.tightest_joint`` leaves it out.
+AT_LIMIT_RAD = math.radians(0.5)
+
 
 def site_pose(data: mujoco.MjData, site_id: int) -> np.ndarray:
     """Planar pose (x, y, yaw) of a site [m, m, rad], shape (3,)."""
@@ -85,6 +90,8 @@ class Monitor:
         self.sole = robot.sole
         jids = [model.joint(n).id for n in names]
         self.q_lo, self.q_hi = model.jnt_range[jids, 0], model.jnt_range[jids, 1]
+        stand = model.key_qpos[robot.stand_keyframe(model)][self.qpos_idx]
+        self.rests_at_limit = np.minimum(stand - self.q_lo, self.q_hi - stand) < AT_LIMIT_RAD
         self.f_max = np.abs(model.actuator_forcerange[:, 1])
         self._f_saturated = (1.0 - saturation_margin) * self.f_max
         self.crossing_gap = crossing_gap
@@ -182,9 +189,16 @@ class Monitor:
         return self.crossing.count
 
     def tightest_joint(self) -> tuple[str, float]:
-        """Joint closest to a limit over the walk and its margin [rad]."""
-        i = int(np.argmin(self.min_joint_margin))
-        return self.joint_names[i], float(self.min_joint_margin[i])
+        """Joint closest to a limit over the walk and its margin [rad].
+
+        Joints whose stand pose rests at a limit (``rests_at_limit``, within ``AT_LIMIT_RAD``)
+        are left out, unless every joint does.
+        """
+        margins = self.min_joint_margin
+        if not self.rests_at_limit.all():
+            margins = np.where(self.rests_at_limit, np.inf, margins)
+        i = int(np.argmin(margins))
+        return self.joint_names[i], float(margins[i])
 
     def leg_margins(self) -> dict[str, float]:
         """Smallest position-limit margin of every leg joint over the walk [rad]."""
