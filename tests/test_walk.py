@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -19,7 +20,7 @@ from steprot.plants.mujoco.world import World
 from steprot.plants.wholebody.checks import Monitor
 from steprot.plants.wholebody.ik import IKSettings, WholeBodyIK
 from steprot.plants.wholebody.plant import Frame
-from steprot.plants.wholebody.profile import counter_yaw_settings, walk_mpc
+from steprot.plants.wholebody.profile import counter_yaw_settings, tracking_settings, walk_mpc
 from steprot.plants.wholebody.result import WalkSummary
 from steprot.plants.wholebody.session import WalkCase, WalkRunner, case_from_scenario
 from steprot.plants.wholebody.settings import (
@@ -303,6 +304,21 @@ def test_walk_table_maps_onto_the_settings() -> None:
     ):
         walk_settings({"tracking": {"upper_body": 1}})
     assert walk_settings({"tracking": {"upper_body": "free"}}).tracking.upper_body == "free"
+
+
+def test_a_robots_tracking_table_is_what_a_scenario_overrides(tmp_path: Path) -> None:
+    path = tmp_path / "wholebody.toml"
+    path.write_text("[tracking]\nstate_feedback_limit = inf\ndcm_gain = 0.3\n")
+    robot = tracking_settings(path=path)
+    assert math.isinf(robot.state_feedback_limit) and robot.dcm_gain == 0.3
+    assert robot.lift_height == TrackingSettings().lift_height
+    walk = walk_settings({"tracking": {"dcm_gain": 0.5}}, tracking=robot)
+    assert walk.tracking.dcm_gain == 0.5 and math.isinf(walk.tracking.state_feedback_limit)
+    assert walk_settings({}, tracking=robot).tracking == robot
+    assert tracking_settings("talos") == TrackingSettings()
+    path.write_text("[tracking]\ndcm = 1.0\n")
+    with pytest.raises(ConfigError, match=r"wholebody\.toml.*tracking\.dcm"):
+        tracking_settings(path=path)
 
 
 def test_walk_case_is_reproducible(walk_runner: WalkRunner) -> None:

@@ -7,8 +7,10 @@ of it ``robots/<robot>/wholebody.toml`` gives what only the whole-body walk uses
 effective sole (``[robot]``; the reduced model keeps the real one), MPCSettings fields such
 as the step lock (``[mpc]``, which a robot profile cannot hold), what a scripted walk
 changes on top (``[script]``, e.g. its step duration), the robot's walking speed
-(``[reference]``), the sensors' noise (``[sensors]``) and the waist's counter-rotation
-(``[counter_yaw]``, :mod:`steprot.plants.wholebody.counter_yaw`). ``robots/<robot>/envelope.toml``
+(``[reference]``), the sensors' noise (``[sensors]``), the waist's counter-rotation
+(``[counter_yaw]``, :mod:`steprot.plants.wholebody.counter_yaw`) and the tracking settings
+that differ from the defaults for this robot (``[tracking]``, under a scenario's
+``[walk.tracking]``). ``robots/<robot>/envelope.toml``
 and ``envelope_navigated.toml`` are what its two gaits were measured to walk
 (``steprot envelope --write``), and the limits of its references. The whole-body
 settings themselves come from a scenario's ``[walk]`` table
@@ -30,6 +32,7 @@ from steprot.loop import Envelope, ReferenceLimits
 from steprot.loop.envelope_file import load_envelope, load_navigated
 from steprot.mpc.settings import MPCSettings, RobotParams
 from steprot.plants.wholebody.counter_yaw import CounterYawSettings
+from steprot.plants.wholebody.settings import TrackingSettings
 from steprot.resources import DEFAULT_ROBOT, robot_dir
 from steprot.scenario import load_robot_profile, robot_values
 
@@ -42,7 +45,7 @@ NAVIGATED_NAME = "envelope_navigated.toml"
 """What its navigated gait walks straight ahead (``steprot envelope --gait navigated
 --write``)."""
 _REFERENCE_KEYS = ("speed",)
-_TABLES = ("robot", "mpc", "script", "reference", "sensors", "counter_yaw")
+_TABLES = ("robot", "mpc", "script", "reference", "sensors", "counter_yaw", "tracking")
 _MPC_SKIP = ("robot", "weights")
 """:class:`MPCSettings` fields that ``wholebody.toml``'s ``[mpc]`` and a scenario's
 ``[walk.mpc]`` do not hold (the objective weights stay the scenario's)."""
@@ -166,6 +169,23 @@ def counter_yaw_settings(
     """
     path = wholebody_file(robot) if path is None else path
     return _table(CounterYawSettings, "counter_yaw", path)
+
+
+def tracking_settings(robot: str = DEFAULT_ROBOT, path: Path | None = None) -> TrackingSettings:
+    """The robot's tracking settings: its ``wholebody.toml`` ``[tracking]`` over the defaults.
+
+    A scenario's ``[walk.tracking]`` replaces them key by key
+    (:func:`steprot.plants.wholebody.settings.walk_settings`).
+
+    Args:
+        robot: The robot folder.
+        path: Another whole-body file to read instead.
+
+    Raises:
+        ConfigError: An unknown key or a bad value, naming the file.
+    """
+    path = wholebody_file(robot) if path is None else path
+    return _table(TrackingSettings, "tracking", path)
 
 
 def _table(cls: type[T], key: str, path: Path) -> T:

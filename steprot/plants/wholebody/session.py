@@ -51,6 +51,7 @@ from steprot.plants.wholebody.profile import (
     navigated_limits,
     reference_speed,
     script_mpc,
+    tracking_settings,
     walk_mpc,
     with_walk_mpc,
 )
@@ -252,7 +253,7 @@ def case_from_scenario(
     model_error = model_error_from_table(scenario.extras.get("model_error"), robot=name)
     return WalkCase(
         mpc=mpc,
-        walk=walk_settings(scenario.walk),
+        walk=walk_settings(scenario.walk, tracking=tracking_settings(name)),
         duration=scenario.duration,
         speed=speed,
         crowd=crowd,

@@ -209,7 +209,9 @@ class WalkSettings:
     checks: CheckThresholds = field(default_factory=CheckThresholds)
 
 
-def walk_settings(table: Mapping[str, Any] | None = None) -> WalkSettings:
+def walk_settings(
+    table: Mapping[str, Any] | None = None, *, tracking: TrackingSettings | None = None
+) -> WalkSettings:
     """Whole-body settings from a scenario's ``[walk]`` table.
 
     The table holds the sub-tables ``tracking``, ``stop`` and ``checks``, each with the
@@ -219,6 +221,9 @@ def walk_settings(table: Mapping[str, Any] | None = None) -> WalkSettings:
 
     Args:
         table: Raw ``[walk]`` table (``Scenario.walk``); ``None`` or empty for defaults.
+        tracking: The robot's tracking settings (its ``wholebody.toml`` ``[tracking]``,
+            :func:`steprot.plants.wholebody.profile.tracking_settings`), which the table's
+            ``[walk.tracking]`` keys replace; ``None``: the class's defaults.
 
     Returns:
         The validated settings.
@@ -237,4 +242,5 @@ def walk_settings(table: Mapping[str, Any] | None = None) -> WalkSettings:
             field=f"walk.{unknown[0]}",
         )
     data.pop("mpc", None)
-    return load(WalkSettings, data, key="walk")
+    base = None if tracking is None else WalkSettings(tracking=tracking)
+    return load(WalkSettings, data, key="walk", base=base)
