@@ -518,8 +518,8 @@ def robots_page(robots: Sequence[RobotResults]) -> str:
         "--seed S --json > walk_S.json` (scenario A: its crowds and D, the robot's own speed "
         "and profile, the sampling navigator, 20 s), `steprot walk SCENE --robot NAME --json > "
         "SCENE.json` for the scripted scenes, `steprot executability --robot NAME --json > "
-        "executability.json`. No setting of these robots was chosen on these crowd seeds "
-        "([docs/robots.md](../robots.md) says how each was chosen).",
+        "executability.json`. [docs/robots.md](../robots.md) says how each setting was "
+        "chosen and on which of these crowd seeds; the others were drawn after it.",
     ]
     for r in robots:
         lines += [
