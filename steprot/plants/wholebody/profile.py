@@ -152,7 +152,7 @@ def sensor_noise(robot: str = DEFAULT_ROBOT, path: Path | None = None) -> Sensor
     Raises:
         ConfigError: An unknown key or a bad value, naming the file.
     """
-    return _table(SensorNoise, "sensors", wholebody_file(robot) if path is None else path)
+    return _table(SensorNoise, "sensors", robot, path)
 
 
 def counter_yaw_settings(
@@ -167,8 +167,7 @@ def counter_yaw_settings(
     Raises:
         ConfigError: An unknown key or a bad value, naming the file.
     """
-    path = wholebody_file(robot) if path is None else path
-    return _table(CounterYawSettings, "counter_yaw", path)
+    return _table(CounterYawSettings, "counter_yaw", robot, path)
 
 
 def tracking_settings(robot: str = DEFAULT_ROBOT, path: Path | None = None) -> TrackingSettings:
@@ -184,12 +183,15 @@ def tracking_settings(robot: str = DEFAULT_ROBOT, path: Path | None = None) -> T
     Raises:
         ConfigError: An unknown key or a bad value, naming the file.
     """
+    return _table(TrackingSettings, "tracking", robot, path)
+
+
+def _table(cls: type[T], key: str, robot: str, path: Path | None) -> T:
+    """The ``[key]`` table of the robot's whole-body file (or ``path``) as ``cls``.
+
+    Its errors name the file.
+    """
     path = wholebody_file(robot) if path is None else path
-    return _table(TrackingSettings, "tracking", path)
-
-
-def _table(cls: type[T], key: str, path: Path) -> T:
-    """The ``[key]`` table of a whole-body file as ``cls``, its errors naming the file."""
     try:
         return load(cls, _tables(path)[key], key=key)
     except ConfigError as e:
