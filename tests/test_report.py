@@ -239,3 +239,33 @@ def test_the_crowds_page_pools_each_variant_and_names_bad_files(tmp_path: Path) 
     (tmp_path / "social-oops.json").write_text("{}")
     with pytest.raises(InputError, match="name it social-SCENE-VARIANT-S.json"):
         load_social(tmp_path)
+
+
+def test_the_robots_page_sets_the_mpc_alone_beside_the_whole_body(tmp_path: Path) -> None:
+    from steprot.analysis import InputError
+    from steprot.analysis.pages import robots_page
+    from steprot.analysis.sources import load_robots
+
+    def summary(navigation: str, collision_rate: float) -> dict[str, object]:
+        return {
+            "navigation": navigation,
+            "n": 4,
+            "collision_rate": collision_rate,
+            "infeasible_iteration_rate": 0.1 if navigation == "sampling" else 0.3,
+        }
+
+    folder = tmp_path / "robots" / "x"
+    folder.mkdir(parents=True)
+    shutil.copy(DATA / "walk_7.json", folder / "walk_7.json")  # 25 whole-body walks
+    (folder / "reduced_7.json").write_text(
+        json.dumps({"summary": [summary("none", 0.75), summary("sampling", 0.25)]})
+    )
+    body = json.loads((DATA / "walk_7.json").read_text())["runs"]
+    free = sum(r["pedestrian_collisions"] == 0 for r in body)
+    page = robots_page(load_robots(tmp_path))
+    row = _table_rows(page.split("the MPC alone (reduced model)")[1])["seed 7"]
+    assert row[0].startswith("3/4 = 75 %") and row[1].startswith("1/4 = 25 %")
+    assert row[2] == "0.100" and row[3].startswith(f"{free}/25 = ")
+    (folder / "reduced_7.json").write_text(json.dumps({"summary": [summary("none", 0.75)]}))
+    with pytest.raises(InputError, match="reduced_7.json: no navigated rows"):
+        load_robots(tmp_path)

@@ -6,6 +6,8 @@ robot is tested by adding its folder.
 
 from __future__ import annotations
 
+import argparse
+import dataclasses
 import math
 
 import numpy as np
@@ -98,6 +100,19 @@ def test_the_walking_robot_comes_from_the_option_then_the_scenario() -> None:
     assert g1.mpc.safety_distance == scenario.mpc.safety_distance  # the same D
     square = load_scenario("square_walk")  # [robot] profile = "talos"
     assert case_from_scenario(square, crowd_id=None).robot == "talos"
+
+
+def test_the_reduced_campaign_walks_at_the_robots_own_speed_as_the_whole_body_does() -> None:
+    from steprot.campaign.cli import at_robot_speed
+    from steprot.scenario.flags import with_robot
+
+    scenario = load_scenario("scenario_a")  # 0.5 m/s straight ahead, Table I
+    assert at_robot_speed(scenario) is scenario
+    talos = at_robot_speed(with_robot(argparse.Namespace(robot="talos"), scenario))
+    assert talos.reference_velocity == scenario.reference_velocity  # no [reference] speed
+    turned = dataclasses.replace(scenario, reference_velocity=(0.3, 0.4), robot_profile="g1")
+    g1 = at_robot_speed(turned)
+    np.testing.assert_allclose(g1.reference_velocity, np.array([0.6, 0.8]) * reference_speed("g1"))
 
 
 def test_g1_is_a_different_robot_in_every_layer() -> None:

@@ -532,12 +532,70 @@ def robots_page(robots: Sequence[RobotResults]) -> str:
             pooled_row(f"all, {sum(len(b.runs) for b in r.walks)} walks", _all(r.walks)),
             *[pooled_row(f"seed {b.seed}", b.runs) for b in r.walks],
         ]
+        if r.reduced:
+            lines += ["", *_reduced_rows(r)]
         if r.scripts:
             lines += ["", "### Scripted walks", "", *_script_rows(r.scripts)]
         if r.executability:
             lines += ["", "### Executability", "", *_executability_rows(r.executability)]
     lines.append("")
     return "\n".join(lines)
+
+
+def _free(count: int, n: int) -> str:
+    low, high = binomial_interval(count, n)
+    return f"{count}/{n} = {100 * count / n:.0f} % ({100 * low:.0f}–{100 * high:.0f})"
+
+
+def _reduced_rows(r: RobotResults) -> list[str]:
+    """The MPC alone on the crowds of the robot's walk batches, beside its whole body."""
+    walks = {b.seed: b.runs for b in r.walks}
+    rows = []
+    counts = {"nav": [0, 0], "paper": [0, 0], "body": [0, 0]}  # free walks, walks
+    infeasible = 0.0  # navigated runs' infeasible share times their count
+    for seed, summary in sorted(r.reduced.items()):
+        by = {row["navigation"]: row for row in summary}  # both there (_load_reduced)
+        cells = {}
+        for key, row in (("nav", by["sampling"]), ("paper", by["none"])):
+            n = int(row["n"])
+            cells[key] = (round(n * (1.0 - float(row["collision_rate"]))), n)
+        body = walks.get(seed, [])
+        cells["body"] = (sum(int(w["pedestrian_collisions"]) == 0 for w in body), len(body))
+        for key, (free, n) in cells.items():
+            counts[key][0] += free
+            counts[key][1] += n
+        share = float(by["sampling"]["infeasible_iteration_rate"])
+        infeasible += share * cells["nav"][1]
+        rows.append(f"| seed {seed} | " + _reduced_cells(cells, share) + " |")
+    pooled = {key: (c[0], c[1]) for key, c in counts.items()}
+    return [
+        "### Scenario A's crowds, the MPC alone (reduced model)",
+        "",
+        f"Input: `steprot experiment scenario_a --robot {r.name} --navigation sampling --seed S "
+        "--json > reduced_S.json`: the same crowds and D, the robot's profile and its own "
+        "speed, the reduced loop (the CoM follows the MPC's triple integrator exactly, a run "
+        "ends at its first pedestrian within D). Walks with no pedestrian within D, with "
+        "their exact 95 % intervals: the MPC alone with the sampling navigator, with the "
+        "paper's constant reference, and the whole body's walks of the same crowds "
+        "(`walk_S.json`, the table above); the share of the navigated runs' QPs that were "
+        "infeasible, pooled over their MPC steps.",
+        "",
+        "| crowds | MPC alone, navigator | MPC alone, constant reference "
+        "| infeasible QPs (MPC alone, navigator) | whole body |",
+        "| --- | --- | --- | --- | --- |",
+        f"| all, {len(r.reduced)} seeds | "
+        + _reduced_cells(pooled, infeasible / max(1, counts["nav"][1]))
+        + " |",
+        *rows,
+    ]
+
+
+def _reduced_cells(cells: dict[str, tuple[int, int]], infeasible: float) -> str:
+    def free(key: str) -> str:
+        count, n = cells[key]
+        return _free(count, n) if n else "–"
+
+    return " | ".join([free("nav"), free("paper"), f"{infeasible:.3f}", free("body")])
 
 
 def _all(batches: Sequence[WalkBatch]) -> list[dict[str, Any]]:

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import csv
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -270,12 +270,47 @@ class RobotResults:
         walks: Its ``walk_S.json`` crowd batches (scenario A), by seed.
         scripts: Each scripted scene's ``steprot walk SCENE --robot NAME --json`` run.
         executability: The rows of ``steprot executability --robot NAME --json``.
+        reduced: Its ``reduced_S.json`` campaigns on scenario A's crowds (``steprot
+            experiment scenario_a --robot NAME --navigation sampling --seed S --json``): the
+            summary rows by seed, the MPC alone on the crowds its whole body walks.
     """
 
     name: str
     walks: list[WalkBatch]
     scripts: dict[str, dict[str, Any]]
     executability: list[dict[str, Any]]
+    reduced: dict[int, list[dict[str, Any]]] = field(default_factory=dict)
+
+
+REDUCED_KEYS = ("navigation", "n", "collision_rate", "infeasible_iteration_rate")
+"""What the robots page reads from each summary row of a ``reduced_S.json``."""
+
+
+def _load_reduced(folder: Path) -> dict[int, list[dict[str, Any]]]:
+    out = {}
+    for path in sorted(folder.glob("reduced_*.json")):
+        match = re.fullmatch(r"reduced_(\d+)\.json", path.name)
+        if match is None:
+            raise InputError(f"{path}: name it reduced_S.json, S the campaign seed", path=path)
+        value = read_json(path)
+        rows = value.get("summary") if isinstance(value, dict) else None
+        if not isinstance(rows, list) or not rows:
+            raise InputError(
+                f"{path}: no 'summary'; save it with `steprot experiment scenario_a --robot "
+                "NAME --navigation sampling --seed S --json`",
+                path=path,
+            )
+        for row in rows:
+            missing = [k for k in REDUCED_KEYS if k not in row]
+            if missing:
+                raise InputError(f"{path}: a summary row lacks {missing}", path=path)
+        if not {"none", "sampling"} <= {row["navigation"] for row in rows}:
+            raise InputError(
+                f"{path}: no navigated rows; run the campaign with --navigation sampling",
+                path=path,
+            )
+        out[int(match.group(1))] = rows
+    return out
 
 
 def load_robots(data: Path) -> list[RobotResults]:
@@ -307,5 +342,7 @@ def load_robots(data: Path) -> list[RobotResults]:
                     f"{path}: expected the rows of `steprot executability --json`", path=path
                 )
             rows = value
-        results.append(RobotResults(folder.name, load_walks(folder), scripts, rows))
+        results.append(
+            RobotResults(folder.name, load_walks(folder), scripts, rows, _load_reduced(folder))
+        )
     return results
