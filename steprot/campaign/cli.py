@@ -102,7 +102,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--json", action="store_true", help='print {"runs", "wall_s", "summary": [...]} on stdout'
     )
     crowd_model_arguments(parser)
-    robot_argument(parser, default="the scenario's [robot] profile")
+    robot_argument(
+        parser,
+        default="the scenario's [robot] profile; a robot with its own speed ([reference] speed "
+        "of its wholebody.toml, G1) walks at it",
+    )
 
 
 def at_robot_speed(scenario: Scenario) -> Scenario:
