@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import logging
 import math
-import re
 from pathlib import Path
 
 import numpy as np
@@ -455,19 +454,3 @@ def test_the_command_checks_the_navigated_file_too(capsys) -> None:
     assert out.strip().endswith("envelope_navigated.toml: up to date")
     assert main(["envelope", "--cells", str(NAVIGATED)]) == 2  # a navigated output, not script
     assert "gait navigated: asked wholebody, talos, script" in capsys.readouterr().err
-
-
-def test_a_navigated_walk_is_cut_to_the_robots_own_speed_when_its_gait_tracks_more(
-    tmp_path: Path,
-) -> None:
-    from steprot.plants.wholebody.profile import navigated_file, navigated_limits, reference_speed
-
-    own = reference_speed("g1")
-    assert own is not None
-    text = navigated_file("g1").read_text()
-    for tracked, expected in ((own + 0.1, own), (own - 0.05, own - 0.05)):
-        path = tmp_path / f"navigated_{tracked:.2f}.toml"
-        path.write_text(re.sub(r"tracked_mps = [0-9.]+", f"tracked_mps = {tracked:.3f}", text))
-        limits = navigated_limits(walk_mpc(robot="g1"), path, robot="g1")
-        assert (limits.forward, limits.backward, limits.lateral) == pytest.approx((expected,) * 3)
-        assert ("[reference] speed" in limits.source) == (expected == own)

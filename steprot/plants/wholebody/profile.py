@@ -320,11 +320,8 @@ def navigated_limits(
 
     A walk that is not scripted (a navigator's, a constant or turning reference) faces its
     motion, so its limit is one speed whichever way it goes: the fastest its gait tracks
-    straight ahead (``tracked_mps`` of ``envelope_navigated.toml``), or the robot's own
-    walking speed (``[reference] speed`` of its ``wholebody.toml``) when that is less, so
-    that a navigator asking for more than the robot's speed to get out of a crowd's way
-    gets the robot's speed, as it does on a robot whose gait tracks no more. The
-    reference's direction turns at most as fast as the feet can, ``Δθ/2`` per step.
+    straight ahead (``tracked_mps`` of ``envelope_navigated.toml``). The reference's
+    direction turns at most as fast as the feet can, ``Δθ/2`` per step.
 
     Args:
         settings: The walk's MPC settings (Δθ, step duration).
@@ -335,11 +332,8 @@ def navigated_limits(
         ConfigError: The file is missing or malformed (the message names it).
     """
     path, source = _measured_file(robot, NAVIGATED_NAME, path)
-    speed = load_navigated(path, source=source).tracked
-    own = reference_speed(robot)
-    if own is not None and own < speed:
-        speed, source = own, f"{wholebody_file(robot)} [reference] speed"
-    return ReferenceLimits.circle(speed, turn_rate=_turn_rate(settings), source=source)
+    speeds = load_navigated(path, source=source)
+    return ReferenceLimits.circle(speeds.tracked, turn_rate=_turn_rate(settings), source=source)
 
 
 def reference_speed(robot: str = DEFAULT_ROBOT, path: Path | None = None) -> float | None:
