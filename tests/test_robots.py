@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import math
 
 import numpy as np
@@ -103,7 +104,7 @@ def test_the_walking_robot_comes_from_the_option_then_the_scenario() -> None:
 
 
 def test_the_reduced_campaign_walks_at_the_robots_own_speed_as_the_whole_body_does() -> None:
-    from steprot.campaign.cli import at_robot_speed
+    from steprot.campaign import at_robot_speed
     from steprot.scenario.flags import with_robot
 
     scenario = load_scenario("scenario_a")  # 0.5 m/s straight ahead, Table I
@@ -208,3 +209,16 @@ def test_a_bad_robot_toml_is_an_error_naming_the_file_and_key(
         assert str(folder / "robot.toml") in str(e.value)
     finally:
         robot_module.load_robot.cache_clear()
+
+
+def test_the_campaign_api_walks_the_robots_own_speed_as_the_command_does(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    from steprot.campaign import at_robot_speed, run_campaign
+    from steprot.scenario.flags import with_robot
+
+    g1 = with_robot(argparse.Namespace(robot="g1"), load_scenario("scenario_a"))
+    g1 = dataclasses.replace(g1, crowd_count=1, duration=0.5)
+    assert at_robot_speed(at_robot_speed(g1)) == at_robot_speed(g1)  # once is enough
+    run_campaign(g1, tmp_path / "api", workers=1)
+    stored = json.loads((tmp_path / "api" / "manifest.json").read_text())
+    speed = float(np.hypot(*stored["config"]["reference_velocity"]))
+    assert speed == pytest.approx(reference_speed("g1"))

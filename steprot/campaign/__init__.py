@@ -2,7 +2,7 @@
 
 from steprot.campaign.execute import RunOutput, RunTask, execute_run, simulate_run
 from steprot.campaign.records import RunKey, RunRecord
-from steprot.campaign.runner import CampaignResult, campaign_keys, run_campaign
+from steprot.campaign.runner import CampaignResult, at_robot_speed, campaign_keys, run_campaign
 from steprot.campaign.store import CampaignMismatch, CampaignStore, atomic_write
 from steprot.campaign.summary import GroupSummary, summarise, wilson_interval
 from steprot.campaign.trajectory import Trajectory
@@ -17,6 +17,7 @@ __all__ = [
     "RunRecord",
     "RunTask",
     "Trajectory",
+    "at_robot_speed",
     "atomic_write",
     "campaign_keys",
     "execute_run",

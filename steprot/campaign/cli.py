@@ -19,18 +19,14 @@ import sys
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from steprot.campaign.execute import simulate_run
 from steprot.campaign.figures import fig4
 from steprot.campaign.records import RunKey
-from steprot.campaign.runner import CampaignResult, run_campaign
+from steprot.campaign.runner import CampaignResult, at_robot_speed, run_campaign
 from steprot.campaign.store import CampaignStore
 from steprot.errors import ConfigError
 from steprot.navigation import NAVIGATORS, NavigatorName
 from steprot.options import add_parallel_arguments, integer, output_folder, unwritable
-from steprot.plants.wholebody.profile import reference_speed
-from steprot.resources import robot_names
 from steprot.scenario import Scenario, available_scenarios, load_scenario
 from steprot.scenario.flags import (
     crowd_model_arguments,
@@ -107,32 +103,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default="the scenario's [robot] profile; a robot with its own speed ([reference] speed "
         "of its wholebody.toml, G1) walks at it",
     )
-
-
-def at_robot_speed(scenario: Scenario) -> Scenario:
-    """``scenario`` walked at its robot's own speed, as the whole-body walk does.
-
-    When ``[robot] profile`` (or ``--robot``) names a robot folder whose ``wholebody.toml``
-    sets ``[reference] speed`` (G1: 0.25 m/s), that speed replaces the scenario's, in the
-    scenario's direction: the reduced model then plans the walk the whole body would be
-    asked. Talos and Table I have none and keep the scenario's.
-    """
-    if scenario.robot_profile not in robot_names():
-        return scenario
-    speed = reference_speed(scenario.robot_profile)
-    velocity = np.asarray(scenario.reference_velocity, dtype=float)
-    norm = float(np.linalg.norm(velocity))
-    if speed is None or norm == 0.0 or speed == norm:
-        return scenario
-    scaled = velocity * (speed / norm)
-    log.warning(
-        "%s walks at its own speed, %.2f m/s (its wholebody.toml [reference] speed), "
-        "instead of the scenario's %.2f m/s",
-        scenario.robot_profile,
-        speed,
-        norm,
-    )
-    return dataclasses.replace(scenario, reference_velocity=(float(scaled[0]), float(scaled[1])))
 
 
 def _scenario(args: argparse.Namespace) -> Scenario:

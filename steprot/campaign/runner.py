@@ -8,8 +8,10 @@ writes the tables and Fig. 5 once every run is in. Tables are sorted canonically
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
+import math
 import os
 import time
 from collections.abc import Callable
@@ -32,6 +34,8 @@ from steprot.campaign.records import (
 from steprot.campaign.store import CampaignStore, csv_text
 from steprot.campaign.summary import SUMMARY_COLUMNS, GroupSummary, json_summary, summarise
 from steprot.errors import ConfigError
+from steprot.plants.wholebody.profile import reference_speed
+from steprot.resources import robot_names
 from steprot.scenario import Scenario
 
 log = logging.getLogger(__name__)
@@ -79,6 +83,33 @@ def campaign_keys(scenario: Scenario) -> list[RunKey]:
     )
 
 
+def at_robot_speed(scenario: Scenario) -> Scenario:
+    """``scenario`` walked at its robot's own speed, as the whole-body walk does.
+
+    When ``[robot] profile`` (or ``--robot``) names a robot folder whose ``wholebody.toml``
+    sets ``[reference] speed`` (G1: 0.25 m/s), that speed replaces the scenario's, in the
+    scenario's direction: the reduced model then plans the walk the whole body would be
+    asked. Talos and Table I have none and keep the scenario's. A scenario already at that
+    speed is returned as it is.
+    """
+    if scenario.robot_profile not in robot_names():
+        return scenario
+    speed = reference_speed(scenario.robot_profile)
+    vx, vy = scenario.reference_velocity
+    norm = math.hypot(vx, vy)
+    if speed is None or norm == 0.0 or math.isclose(speed, norm):
+        return scenario
+    log.warning(
+        "%s walks at its own speed, %.2f m/s (its wholebody.toml [reference] speed), "
+        "instead of the scenario's %.2f m/s",
+        scenario.robot_profile,
+        speed,
+        norm,
+    )
+    scale = speed / norm
+    return dataclasses.replace(scenario, reference_velocity=(vx * scale, vy * scale))
+
+
 def run_campaign(
     scenario: Scenario,
     out_dir: Path,
@@ -92,7 +123,8 @@ def run_campaign(
     """Execute (or resume) a scenario's campaign and write its results.
 
     Args:
-        scenario: The resolved scenario (grid, crowds, seed).
+        scenario: The resolved scenario (grid, crowds, seed); a robot with its own speed
+            walks at it (:func:`at_robot_speed`).
         out_dir: Output directory (see :mod:`steprot.campaign.store`).
         workers: Local processes (default: every core); with a Dask ``"local"`` scheduler,
             the LocalCluster's workers.
@@ -109,6 +141,7 @@ def run_campaign(
         CampaignMismatch: ``out_dir`` holds a campaign with another configuration.
         ConfigError: Bad worker count or unreachable scheduler.
     """
+    scenario = at_robot_speed(scenario)
     t0 = time.perf_counter()
     n_workers = (os.cpu_count() or 1) if workers is None else workers
     if n_workers < 1:
