@@ -378,9 +378,7 @@ def _social_row(label: str, runs: Sequence[dict[str, Any]], alone: float | None)
     n = len(runs)
 
     def share(name: str) -> str:
-        count = sum(bool(x[name]) for x in runs)
-        low, high = binomial_interval(count, n)
-        return f"{100 * count / n:.0f} % ({100 * low:.0f}–{100 * high:.0f})"
+        return _share(sum(bool(x[name]) for x in runs), n)
 
     def median_of(key: str, fmt: str) -> str:
         values = [float(x[key]) for x in runs if x.get(key) is not None]
@@ -542,32 +540,26 @@ def robots_page(robots: Sequence[RobotResults]) -> str:
     return "\n".join(lines)
 
 
-def _free(count: int, n: int) -> str:
+def _share(count: int, n: int) -> str:
+    """``count / n`` as a percentage with its exact 95 % interval: ``67 % (9–99)``."""
     low, high = binomial_interval(count, n)
-    return f"{count}/{n} = {100 * count / n:.0f} % ({100 * low:.0f}–{100 * high:.0f})"
+    return f"{100 * count / n:.0f} % ({100 * low:.0f}–{100 * high:.0f})"
 
 
 def _reduced_rows(r: RobotResults) -> list[str]:
     """The MPC alone on the crowds of the robot's walk batches, beside its whole body."""
     walks = {b.seed: b.runs for b in r.walks}
-    rows = []
-    counts = {"nav": [0, 0], "paper": [0, 0], "body": [0, 0]}  # free walks, walks
-    infeasible = 0.0  # navigated runs' infeasible share times their count
+    keys = ("nav", "paper", "body")
+    rows, pooled, infeasible = [], dict.fromkeys(keys, (0, 0)), 0.0
     for seed, summary in sorted(r.reduced.items()):
         by = {row["navigation"]: row for row in summary}  # both there (_load_reduced)
-        cells = {}
-        for key, row in (("nav", by["sampling"]), ("paper", by["none"])):
-            n = int(row["n"])
-            cells[key] = (round(n * (1.0 - float(row["collision_rate"]))), n)
+        cells = {key: _kept(by[nav]) for key, nav in (("nav", "sampling"), ("paper", "none"))}
         body = walks.get(seed, [])
         cells["body"] = (sum(int(w["pedestrian_collisions"]) == 0 for w in body), len(body))
-        for key, (free, n) in cells.items():
-            counts[key][0] += free
-            counts[key][1] += n
+        pooled = {k: (pooled[k][0] + cells[k][0], pooled[k][1] + cells[k][1]) for k in keys}
         share = float(by["sampling"]["infeasible_iteration_rate"])
         infeasible += share * cells["nav"][1]
-        rows.append(f"| seed {seed} | " + _reduced_cells(cells, share) + " |")
-    pooled = {key: (c[0], c[1]) for key, c in counts.items()}
+        rows.append(f"| seed {seed} | {_reduced_cells(cells, share)} |")
     return [
         "### Scenario A's crowds, the MPC alone (reduced model)",
         "",
@@ -584,18 +576,23 @@ def _reduced_rows(r: RobotResults) -> list[str]:
         "| infeasible QPs (MPC alone, navigator) | whole body |",
         "| --- | --- | --- | --- | --- |",
         f"| all, {len(r.reduced)} seeds | "
-        + _reduced_cells(pooled, infeasible / max(1, counts["nav"][1]))
-        + " |",
+        f"{_reduced_cells(pooled, infeasible / max(1, pooled['nav'][1]))} |",
         *rows,
     ]
 
 
-def _reduced_cells(cells: dict[str, tuple[int, int]], infeasible: float) -> str:
-    def free(key: str) -> str:
-        count, n = cells[key]
-        return _free(count, n) if n else "–"
+def _kept(row: dict[str, Any]) -> tuple[int, int]:
+    """A campaign summary row's runs with no pedestrian within D, and its runs."""
+    n = int(row["n"])
+    return round(n * (1.0 - float(row["collision_rate"]))), n
 
-    return " | ".join([free("nav"), free("paper"), f"{infeasible:.3f}", free("body")])
+
+def _reduced_cells(cells: dict[str, tuple[int, int]], infeasible: float) -> str:
+    def kept(key: str) -> str:
+        count, n = cells[key]
+        return f"{count}/{n} = {_share(count, n)}" if n else "–"
+
+    return " | ".join([kept("nav"), kept("paper"), f"{infeasible:.3f}", kept("body")])
 
 
 def _all(batches: Sequence[WalkBatch]) -> list[dict[str, Any]]:
