@@ -209,6 +209,17 @@ def test_settings_follow_the_mpc():
     assert isinstance(nav, SamplingNavigator) and nav.settings.safety_distance == 1.2
 
 
+def test_a_robots_own_navigator_settings_replace_the_matched_ones_and_a_scenario_replaces_them():
+    robot = RobotParams(navigation=(("forward_speed", 0.25), ("horizon", 7.0)))
+    mpc = MPCSettings(robot=robot)
+    s = SamplingSettings.for_mpc(mpc)
+    assert s.forward_speed == 0.25 and s.horizon == 7.0
+    assert s.sensing_radius == SamplingSettings().sensing_radius  # not set: the default
+    nav = navigator_from_table({"name": "sampling", "horizon": 4.0}, mpc=mpc)
+    assert isinstance(nav, SamplingNavigator)
+    assert nav.settings.horizon == 4.0 and nav.settings.forward_speed == 0.25
+
+
 @pytest.mark.parametrize(
     ("kwargs", "pattern"),
     [

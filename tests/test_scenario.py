@@ -156,3 +156,20 @@ def test_resolved_config_records_every_mpc_and_robot_setting():
     assert "step_retarget" not in scenario_from_mapping({}).to_dict()["mpc"]  # None: omitted
     assert d["robot"]["step_width"] == 0.3 and d["robot"]["profile"] == "talos"
     assert scenario_from_mapping(d) == s
+
+
+def test_a_robot_table_may_hold_the_robots_navigator_settings():
+    s = scenario_from_mapping(
+        {"robot": {"profile": "talos", "navigation": {"horizon": 7.0, "speed_shares": [0, 1]}}}
+    )
+    assert s.mpc.robot.navigation == (("horizon", 7.0), ("speed_shares", (0.0, 1.0)))
+    navigator = s.navigator("sampling", s.mpc)
+    assert navigator is not None and navigator.settings.horizon == 7.0  # type: ignore[attr-defined]
+    d = s.to_dict()
+    assert d["robot"]["navigation"] == {"horizon": 7.0, "speed_shares": [0.0, 1.0]}
+    assert scenario_from_mapping(d) == s
+    assert "navigation" not in scenario_from_mapping({}).to_dict()["robot"]
+    with pytest.raises(ConfigError, match=r"robot\.navigation\.horizn"):
+        scenario_from_mapping({"robot": {"navigation": {"horizn": 7.0}}})
+    with pytest.raises(ConfigError, match=r"robot\.navigation\.horizon"):
+        scenario_from_mapping({"robot": {"navigation": {"horizon": -1.0}}})

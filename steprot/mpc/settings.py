@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal, get_args
+from typing import Any, Literal, get_args
 
 import numpy as np
 
@@ -59,6 +59,11 @@ class RobotParams:
             above [m]: what pedestrians see of it and what a body contact is measured
             against (not used by the MPC, which keeps ``D`` from the CoM). 0.3 m for the
             paper's robot (CrowdNav's robot radius).
+        navigation: The robot's own settings of the sampling navigator, ``(name, value)``
+            pairs sorted by name, on top of those matched to its MPC
+            (:meth:`steprot.navigation.SamplingSettings.for_mpc`); a scenario's
+            ``[navigation]`` keys replace them. Not used by the MPC. A profile's
+            ``[robot.navigation]`` table (docs/robots.md).
     """
 
     name: str = "paper"
@@ -75,6 +80,7 @@ class RobotParams:
     capture_margin: float = setting(0.0, unit="m", low=0.0)
     step_region: StepRegion | None = setting(None, parse=step_region_from_table)
     body_radius: float = setting(0.3, unit="m", low=0.0, strict=True)
+    navigation: tuple[tuple[str, Any], ...] = ()
 
     def __post_init__(self) -> None:
         check(self)

@@ -106,7 +106,8 @@ class SamplingSettings:
         The speeds are capped by the step box or the step region: a foot lands at most that
         far behind or ahead of the previous one per step, and a sideways walk gains at most
         the lateral reach minus the feet separation every other step. The turn
-        rate is the measured default unless ``Δθ/2`` per step is less.
+        rate is the measured default unless ``Δθ/2`` per step is less. The robot's own
+        settings (:attr:`~steprot.mpc.settings.RobotParams.navigation`) replace these.
 
         Args:
             mpc: The MPC the navigator feeds.
@@ -139,6 +140,7 @@ class SamplingSettings:
         if width is not None:  # sideways, every other step widens the stance
             lateral = (width - r.separation) / (2.0 * step)
             values["lateral_speed"] = max(1e-3, min(cls.lateral_speed, lateral))
+        values.update(r.navigation)
         values.update(overrides)
         return cls(**values)
 

@@ -173,9 +173,13 @@ class Scenario:
             **{
                 f.name: getattr(r, f.name)
                 for f in dataclasses.fields(r)
-                if getattr(r, f.name) is not None and f.name != "step_region"
+                if getattr(r, f.name) is not None and f.name not in ("step_region", "navigation")
             },
         }
+        if r.navigation:  # a table, as a profile's [robot.navigation] gives it
+            robot["navigation"] = {
+                k: list(v) if isinstance(v, tuple) else v for k, v in r.navigation
+            }
         if r.step_region is not None:  # inline, so that the dict alone gives the scenario back
             region = r.step_region.for_stance(Side.RIGHT)
             robot["step_region"] = {

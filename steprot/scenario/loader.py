@@ -3,15 +3,17 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from steprot.config import build, file_keys, load, parse_value, read_toml, unknown_key
+from steprot.config import build, file_key, file_keys, load, parse_value, read_toml, unknown_key
 from steprot.crowd import CrowdSpec
 from steprot.errors import ConfigError
 from steprot.geometry.region import load_step_region
 from steprot.mpc.settings import MPCSettings, RobotParams
+from steprot.navigation import SamplingSettings
 from steprot.resources import robots_dir, scenes_dir
 from steprot.scenario.config import Grid, Scenario
 from steprot.scenario.schema import MPC_SKIP, PASSTHROUGH_TABLES, SCALARS, scenario_schema
@@ -67,7 +69,8 @@ def load_robot_profile(name: str) -> dict[str, Any]:
 def robot_values(table: Mapping[str, Any], *, folder: Path, key: str = "robot") -> dict[str, Any]:
     """The :class:`RobotParams` fields of a ``[robot]`` table, converted and checked.
 
-    A ``step_region`` given as a file name is read from ``folder`` (absolute names too).
+    A ``step_region`` given as a file name is read from ``folder`` (absolute names too). A
+    ``navigation`` sub-table holds settings of the sampling navigator (:func:`navigation_pairs`).
 
     Raises:
         ConfigError: An unknown key (the valid ones are listed) or a bad value, naming
@@ -80,7 +83,27 @@ def robot_values(table: Mapping[str, Any], *, folder: Path, key: str = "robot") 
             raise unknown_key(key, k, valid, v)
     if isinstance(values.get("step_region"), str):
         values["step_region"] = load_step_region(folder / values["step_region"])
-    return {k: parse_value(RobotParams, k, v, key=f"{key}.{k}") for k, v in values.items()}
+    navigation = values.pop("navigation", None)
+    parsed = {k: parse_value(RobotParams, k, v, key=f"{key}.{k}") for k, v in values.items()}
+    if navigation is not None:
+        parsed["navigation"] = navigation_pairs(navigation, key=f"{key}.navigation")
+    return parsed
+
+
+def navigation_pairs(table: Any, *, key: str = "robot.navigation") -> tuple[tuple[str, Any], ...]:
+    """A robot's ``[robot.navigation]`` table as :attr:`RobotParams.navigation` pairs.
+
+    The keys are those of a scenario's ``[navigation]`` table but ``name`` (the navigator is
+    the one the walk asks for); the values are checked as
+    :class:`~steprot.navigation.SamplingSettings` checks them.
+
+    Raises:
+        ConfigError: Not a table, an unknown key (the valid ones are listed) or a bad
+            value, naming ``key.<field>``.
+    """
+    settings = load(SamplingSettings, table, key=key)
+    chosen = [f.name for f in dataclasses.fields(SamplingSettings) if file_key(f) in table]
+    return tuple((name, getattr(settings, name)) for name in sorted(chosen))
 
 
 def resolve_scenario_path(scenario: str | Path) -> Path:
