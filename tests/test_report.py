@@ -269,3 +269,29 @@ def test_the_robots_page_sets_the_mpc_alone_beside_the_whole_body(tmp_path: Path
     (folder / "reduced_7.json").write_text(json.dumps({"summary": [summary("none", 0.75)]}))
     with pytest.raises(InputError, match="reduced_7.json: no navigated rows"):
         load_robots(tmp_path)
+
+
+def test_the_robots_page_pools_the_seed_groups_its_folder_names(tmp_path: Path) -> None:
+    from steprot.analysis import InputError
+    from steprot.analysis.pages import robots_page
+    from steprot.analysis.pool import pooled_row, rates
+    from steprot.analysis.sources import load_robots
+
+    folder = tmp_path / "robots" / "x"
+    folder.mkdir(parents=True)
+    for seed in (1, 7, 2018):
+        shutil.copy(DATA / f"walk_{seed}.json", folder / f"walk_{seed}.json")
+    groups = folder / "seed_groups.toml"
+    groups.write_text('[[group]]\nlabel = "seeds 1 and 7, fresh"\nseeds = [7, 1]\n')
+    page = robots_page(load_robots(tmp_path))
+    runs = [r for s in (1, 7) for r in json.loads((DATA / f"walk_{s}.json").read_text())["runs"]]
+    assert pooled_row("seeds 1 and 7, fresh, 50 walks", runs) in page.split("\n")
+    falls = rates(runs)["falls"]
+    line = next(s for s in page.split("\n") if s.startswith("*seeds 1 and 7, fresh*: "))
+    assert f"falls {falls['count']}/50 = {100 * falls['share']:.1f} %" in line
+    groups.write_text('[[group]]\nlabel = "late"\nseeds = [7, 9999]\n')
+    with pytest.raises(InputError, match="seed 9999, which has no walk_9999.json"):
+        load_robots(tmp_path)
+    groups.write_text('[[group]]\nlabel = "late"\nseed = [7]\n')
+    with pytest.raises(InputError, match="exactly a label"):
+        load_robots(tmp_path)

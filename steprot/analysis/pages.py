@@ -19,7 +19,13 @@ import statistics
 from collections.abc import Sequence
 from typing import Any
 
-from steprot.analysis.pool import binomial_interval, crowd_summary, fallback_counts, pooled_row
+from steprot.analysis.pool import (
+    binomial_interval,
+    crowd_summary,
+    fallback_counts,
+    intervals,
+    pooled_row,
+)
 from steprot.analysis.sources import RobotResults, SocialBatch, WalkBatch
 from steprot.resources import DEFAULT_ROBOT
 
@@ -517,9 +523,13 @@ def robots_page(robots: Sequence[RobotResults]) -> str:
         "and profile, the sampling navigator, 20 s), `steprot walk SCENE --robot NAME --json > "
         "SCENE.json` for the scripted scenes, `steprot executability --robot NAME --json > "
         "executability.json`. [docs/robots.md](../robots.md) says how each setting was "
-        "chosen and on which of these crowd seeds; the others were drawn after it.",
+        "chosen and on which of these crowd seeds; the others were drawn after it. The rows "
+        "after *all* pool the groups of seeds the folder's `seed_groups.toml` names, each "
+        "rate of a group with its exact 95 % interval below the table.",
     ]
     for r in robots:
+        by_seed = {b.seed: b.runs for b in r.walks}
+        grouped = [(label, [w for s in seeds for w in by_seed[s]]) for label, seeds in r.groups]
         lines += [
             "",
             f"## {r.name}",
@@ -528,8 +538,11 @@ def robots_page(robots: Sequence[RobotResults]) -> str:
             "",
             WALK_HEADER,
             pooled_row(f"all, {sum(len(b.runs) for b in r.walks)} walks", _all(r.walks)),
+            *[pooled_row(f"{label}, {len(runs)} walks", runs) for label, runs in grouped],
             *[pooled_row(f"seed {b.seed}", b.runs) for b in r.walks],
         ]
+        if grouped:
+            lines += ["", *[f"*{label}*: {intervals(runs)}." for label, runs in grouped]]
         if r.reduced:
             lines += ["", *_reduced_rows(r)]
         if r.scripts:
@@ -550,16 +563,36 @@ def _reduced_rows(r: RobotResults) -> list[str]:
     """The MPC alone on the crowds of the robot's walk batches, beside its whole body."""
     walks = {b.seed: b.runs for b in r.walks}
     keys = ("nav", "paper", "body")
-    rows, pooled, infeasible = [], dict.fromkeys(keys, (0, 0)), 0.0
+    cells_by_seed, infeasible_by_seed = {}, {}
     for seed, summary in sorted(r.reduced.items()):
         by = {row["navigation"]: row for row in summary}  # both there (_load_reduced)
         cells = {key: _kept(by[nav]) for key, nav in (("nav", "sampling"), ("paper", "none"))}
         body = walks.get(seed, [])
         cells["body"] = (sum(int(w["pedestrian_collisions"]) == 0 for w in body), len(body))
-        pooled = {k: (pooled[k][0] + cells[k][0], pooled[k][1] + cells[k][1]) for k in keys}
-        share = float(by["sampling"]["infeasible_iteration_rate"])
-        infeasible += share * cells["nav"][1]
-        rows.append(f"| seed {seed} | {_reduced_cells(cells, share)} |")
+        cells_by_seed[seed] = cells
+        infeasible_by_seed[seed] = float(by["sampling"]["infeasible_iteration_rate"])
+
+    def pooled(label: str, seeds: Sequence[int]) -> str:
+        """The seeds' counts summed, their infeasible shares pooled over the MPC steps."""
+        total = {
+            k: (
+                sum(cells_by_seed[s][k][0] for s in seeds),
+                sum(cells_by_seed[s][k][1] for s in seeds),
+            )
+            for k in keys
+        }
+        steps = sum(infeasible_by_seed[s] * cells_by_seed[s]["nav"][1] for s in seeds)
+        return f"| {label} | {_reduced_cells(total, steps / max(1, total['nav'][1]))} |"
+
+    groups = []
+    for label, seeds in r.groups:
+        present = [s for s in seeds if s in cells_by_seed]
+        if present:
+            groups.append(pooled(f"{label}, {len(present)} seeds", present))
+    rows = [
+        f"| seed {s} | {_reduced_cells(c, infeasible_by_seed[s])} |"
+        for s, c in cells_by_seed.items()
+    ]
     return [
         "### Scenario A's crowds, the MPC alone (reduced model)",
         "",
@@ -575,8 +608,8 @@ def _reduced_rows(r: RobotResults) -> list[str]:
         "| crowds | MPC alone, navigator | MPC alone, constant reference "
         "| infeasible QPs (MPC alone, navigator) | whole body |",
         "| --- | --- | --- | --- | --- |",
-        f"| all, {len(r.reduced)} seeds | "
-        f"{_reduced_cells(pooled, infeasible / max(1, pooled['nav'][1]))} |",
+        pooled(f"all, {len(cells_by_seed)} seeds", list(cells_by_seed)),
+        *groups,
         *rows,
     ]
 

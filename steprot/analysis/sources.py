@@ -20,6 +20,8 @@ from pathlib import Path
 from typing import Any
 
 from steprot.analysis.inputs import InputError, read_batch, read_json
+from steprot.config import read_toml
+from steprot.errors import ConfigError
 
 CAMPAIGN_COLUMNS = (
     "method",
@@ -273,6 +275,8 @@ class RobotResults:
         reduced: Its ``reduced_S.json`` campaigns on scenario A's crowds (``steprot
             experiment scenario_a --robot NAME --navigation sampling --seed S --json``): the
             summary rows by seed, the MPC alone on the crowds its whole body walks.
+        groups: Crowd seeds pooled apart, ``(label, seeds)``, from the folder's
+            ``seed_groups.toml`` (e.g. the seeds drawn after the settings were frozen).
     """
 
     name: str
@@ -280,6 +284,49 @@ class RobotResults:
     scripts: dict[str, dict[str, Any]]
     executability: list[dict[str, Any]]
     reduced: dict[int, list[dict[str, Any]]] = field(default_factory=dict)
+    groups: list[tuple[str, list[int]]] = field(default_factory=list)
+
+
+SEED_GROUPS = "seed_groups.toml"
+"""A robot folder's optional file of seed groups: ``[[group]]`` tables of ``label`` and
+``seeds`` (each with a ``walk_S.json``)."""
+
+
+def _load_groups(folder: Path, seeds: set[int]) -> list[tuple[str, list[int]]]:
+    path = folder / SEED_GROUPS
+    if not path.is_file():
+        return []
+    try:
+        data = read_toml(path)
+    except ConfigError as e:
+        raise InputError(str(e), path=path) from e
+    tables = data.get("group", [])
+    if set(data) - {"group"} or not isinstance(tables, list):
+        raise InputError(f"{path}: only [[group]] tables belong here", path=path)
+    groups = []
+    for i, group in enumerate(tables):
+        label, members = group.get("label"), group.get("seeds")
+        if set(group) != {"label", "seeds"} or not isinstance(label, str) or not label:
+            raise InputError(
+                f"{path}: group {i + 1} must hold exactly a label (text) and seeds", path=path
+            )
+        if (
+            not isinstance(members, list)
+            or not members
+            or not all(isinstance(m, int) and not isinstance(m, bool) for m in members)
+        ):
+            raise InputError(
+                f"{path}: group {label!r}: seeds must be a list of integers", path=path
+            )
+        missing = sorted(set(members) - seeds)
+        if missing:
+            raise InputError(
+                f"{path}: group {label!r} names seed {missing[0]}, which has no "
+                f"walk_{missing[0]}.json here",
+                path=path,
+            )
+        groups.append((label, sorted(members)))
+    return groups
 
 
 REDUCED_KEYS = ("navigation", "n", "collision_rate", "infeasible_iteration_rate")
@@ -342,7 +389,9 @@ def load_robots(data: Path) -> list[RobotResults]:
                     f"{path}: expected the rows of `steprot executability --json`", path=path
                 )
             rows = value
+        walks = load_walks(folder)
+        groups = _load_groups(folder, {b.seed for b in walks})
         results.append(
-            RobotResults(folder.name, load_walks(folder), scripts, rows, _load_reduced(folder))
+            RobotResults(folder.name, walks, scripts, rows, _load_reduced(folder), groups)
         )
     return results
