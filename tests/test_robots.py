@@ -211,6 +211,28 @@ def test_a_bad_robot_toml_is_an_error_naming_the_file_and_key(
         robot_module.load_robot.cache_clear()
 
 
+def test_a_robots_navigator_settings_reach_its_whole_body_walk_and_its_mpc_alone() -> None:
+    """G1's profile.toml [robot.navigation] sets the navigator of both its walks; Talos, with
+    none, keeps the settings matched to its MPC."""
+    from steprot.navigation import SamplingSettings, navigator_from_table
+    from steprot.scenario import load_robot_profile
+    from steprot.scenario.flags import with_robot
+
+    own = dict(load_robot_profile("g1")["navigation"])
+    assert own and "navigation" not in load_robot_profile("talos")
+    scenario = load_scenario("scenario_a")
+    whole = case_from_scenario(scenario, robot="g1")
+    walk_nav = navigator_from_table(whole.navigation, mpc=whole.mpc)
+    reduced = with_robot(argparse.Namespace(robot="g1"), scenario)
+    alone_nav = reduced.navigator("sampling", reduced.mpc)
+    for nav in (walk_nav, alone_nav):
+        settings = nav.settings  # type: ignore[union-attr]
+        assert {k: getattr(settings, k) for k in own} == own
+    talos = case_from_scenario(scenario, robot="talos")
+    talos_nav = navigator_from_table(talos.navigation, mpc=talos.mpc)
+    assert talos_nav.settings == SamplingSettings.for_mpc(talos.mpc)  # type: ignore[attr-defined]
+
+
 def test_the_campaign_api_walks_the_robots_own_speed_as_the_command_does(tmp_path) -> None:  # type: ignore[no-untyped-def]
     from steprot.campaign import at_robot_speed, run_campaign
     from steprot.scenario.flags import with_robot
