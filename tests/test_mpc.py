@@ -313,6 +313,37 @@ def test_pedestrian_rows_are_the_half_planes_tangent_at_the_guess():
                 np.testing.assert_allclose(margin, clearance, atol=1e-9)
 
 
+def test_the_pedestrian_margin_widens_every_distance_the_half_planes_keep():
+    """With ``pedestrian_margin`` m the pedestrian rows are those of D + m, at the settings'
+    D and at a fallback's lower distance alike; every other row is unchanged."""
+    from steprot.mpc.layout import Iterate, Support
+    from steprot.mpc.pedestrians import pedestrians_in_view
+
+    rng = np.random.default_rng(7)
+    plain = WalkingMPC(MPCSettings())
+    margin = WalkingMPC(MPCSettings(pedestrian_margin=0.05))
+    wider = WalkingMPC(MPCSettings(safety_distance=1.05))
+    st = plain.settings
+    times = st.sampling_time * np.arange(1, st.horizon + 1)
+    for _ in range(5):
+        state, support, phase, peds, vels = _random_instance(rng, plain)
+        sup = Support(support.position, support.yaw, int(support.side))
+        predicted = pedestrians_in_view(state[:, 0], peds, vels, times, st.fov_radius)
+        it = Iterate(rng.normal(0, 2, (st.horizon, 2)), rng.normal(0, 0.3, (2, 2)), np.zeros(2))
+        guess = plain.builder.com(state, it)
+        intervals = np.array([[-0.2, 0.2], [-0.2, 0.2]])
+        args = (phase, state, sup, (0.5, 0.0), intervals, it, predicted, guess, (0.5, 0.0))
+        a, b, c = (m.builder.build(*args) for m in (margin, wider, plain))
+        rows = a.rows["pedestrians"]
+        np.testing.assert_allclose(a.upper, b.upper, atol=1e-12)
+        np.testing.assert_allclose(a.A, b.A, atol=1e-12)
+        assert np.all(a.upper[rows] < c.upper[rows])  # each half-plane 5 cm further out
+        others = np.setdiff1d(np.arange(len(c.upper)), np.arange(len(c.upper))[rows])
+        np.testing.assert_array_equal(a.upper[others], c.upper[others])
+        low = margin.builder.build(*args, distance=0.8)
+        np.testing.assert_allclose(low.upper, plain.builder.build(*args, distance=0.85).upper)
+
+
 def _turning_step(settings: MPCSettings, *, phases: int, turn: float, speed: float) -> list:
     """Plans of one step's phases 0..phases-1 while the reference turns by ``turn`` [rad] a
     sample (closed loop on the reduced model, right foot down)."""

@@ -250,8 +250,9 @@ class QPBuilder:
                 lock and the retarget limit of :class:`MPCSettings`; ``None`` leaves it free.
             footsteps: The step's heading [rad], under which the footstep reference of the
                 objective counts (:attr:`MPCSettings.footstep_weight`); ``None``: it does not.
-            distance: The distance the pedestrian half-planes keep [m]; ``None``: the
-                settings' ``safety_distance`` (the fallback's QPs lower it).
+            distance: The distance the pedestrian half-planes keep [m], plus the settings'
+                ``pedestrian_margin``; ``None``: the settings' ``safety_distance`` (the
+                fallback's QPs lower it).
 
         Returns:
             The :class:`QP`.
@@ -275,7 +276,7 @@ class QPBuilder:
             iterate,
             pedestrians,
             guess,
-            st.safety_distance if distance is None else distance,
+            (st.safety_distance if distance is None else distance) + st.pedestrian_margin,
         )
         lb, ub, n_bounds = self._bounds(intervals, first_step)
         n_ped = pedestrians.shape[0] * st.horizon

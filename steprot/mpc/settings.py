@@ -227,6 +227,11 @@ class MPCSettings:
             reference. ``None``: no limit.
         footstep_backward: Likewise backward [m/s].
         footstep_lateral: Likewise to either side [m/s].
+        pedestrian_margin: Added to the distance the pedestrian half-planes keep (``D``,
+            and each distance of the fallback) [m]: room for the error between the planned
+            CoM and a real robot's, whose CoM is still counted against ``D`` itself. 0 (the
+            paper): the plans keep ``D`` exactly, and a whole body that tracks them within a
+            few millimetres crosses it whenever the half-planes bind.
         fallback: What a step whose QPs are all infeasible gives the robot: ``"last_plan"``
             (the paper: nothing new; the robot keeps executing its last feasible plan, which
             stops it) or ``"soft_pedestrians"`` (the last QP solved again with its pedestrian
@@ -313,6 +318,7 @@ class MPCSettings:
     footstep_forward: float | None = setting(None, unit="m/s", low=0.0)
     footstep_backward: float | None = setting(None, unit="m/s", low=0.0)
     footstep_lateral: float | None = setting(None, unit="m/s", low=0.0)
+    pedestrian_margin: float = setting(0.0, unit="m", low=0.0)
 
     def __post_init__(self) -> None:
         check(self)
