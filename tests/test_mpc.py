@@ -338,7 +338,8 @@ def test_the_pedestrian_margin_widens_every_distance_the_half_planes_keep():
         np.testing.assert_allclose(a.upper, b.upper, atol=1e-12)
         np.testing.assert_allclose(a.A, b.A, atol=1e-12)
         assert np.all(a.upper[rows] < c.upper[rows])  # each half-plane 5 cm further out
-        others = np.setdiff1d(np.arange(len(c.upper)), np.arange(len(c.upper))[rows])
+        others = np.ones(len(c.upper), dtype=bool)
+        others[rows] = False
         np.testing.assert_array_equal(a.upper[others], c.upper[others])
         low = margin.builder.build(*args, distance=0.8)
         np.testing.assert_allclose(low.upper, plain.builder.build(*args, distance=0.85).upper)

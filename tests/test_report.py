@@ -295,3 +295,6 @@ def test_the_robots_page_pools_the_seed_groups_its_folder_names(tmp_path: Path) 
     groups.write_text('[[group]]\nlabel = "late"\nseed = [7]\n')
     with pytest.raises(InputError, match="exactly a label"):
         load_robots(tmp_path)
+    groups.write_text("group = [7, 1]\n")
+    with pytest.raises(InputError, match="group 1 must hold exactly a label"):
+        load_robots(tmp_path)

@@ -544,7 +544,7 @@ def robots_page(robots: Sequence[RobotResults]) -> str:
         if grouped:
             lines += ["", *[f"*{label}*: {intervals(runs)}." for label, runs in grouped]]
         if r.reduced:
-            lines += ["", *_reduced_rows(r)]
+            lines += ["", *_reduced_rows(r, by_seed)]
         if r.scripts:
             lines += ["", "### Scripted walks", "", *_script_rows(r.scripts)]
         if r.executability:
@@ -559,9 +559,8 @@ def _share(count: int, n: int) -> str:
     return f"{100 * count / n:.0f} % ({100 * low:.0f}–{100 * high:.0f})"
 
 
-def _reduced_rows(r: RobotResults) -> list[str]:
-    """The MPC alone on the crowds of the robot's walk batches, beside its whole body."""
-    walks = {b.seed: b.runs for b in r.walks}
+def _reduced_rows(r: RobotResults, walks: dict[int, list[dict[str, Any]]]) -> list[str]:
+    """The MPC alone on the robot's crowds, beside its whole body (``walks``, by seed)."""
     keys = ("nav", "paper", "body")
     cells_by_seed, infeasible_by_seed = {}, {}
     for seed, summary in sorted(r.reduced.items()):

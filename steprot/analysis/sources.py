@@ -305,8 +305,12 @@ def _load_groups(folder: Path, seeds: set[int]) -> list[tuple[str, list[int]]]:
         raise InputError(f"{path}: only [[group]] tables belong here", path=path)
     groups = []
     for i, group in enumerate(tables):
-        label, members = group.get("label"), group.get("seeds")
-        if set(group) != {"label", "seeds"} or not isinstance(label, str) or not label:
+        if not isinstance(group, dict) or set(group) != {"label", "seeds"}:
+            raise InputError(
+                f"{path}: group {i + 1} must hold exactly a label (text) and seeds", path=path
+            )
+        label, members = group["label"], group["seeds"]
+        if not isinstance(label, str) or not label:
             raise InputError(
                 f"{path}: group {i + 1} must hold exactly a label (text) and seeds", path=path
             )
