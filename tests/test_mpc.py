@@ -313,6 +313,42 @@ def test_pedestrian_rows_are_the_half_planes_tangent_at_the_guess():
                 np.testing.assert_allclose(margin, clearance, atol=1e-9)
 
 
+def test_the_pedestrian_buffer_keeps_its_room_when_a_plan_can_and_gives_it_up_before_d():
+    """With ``pedestrian_buffer`` b a step plans as if D were D + b when that has a plan, and
+    otherwise as without the buffer: the same plan, the same reports, feasible exactly when
+    the plain step is."""
+    rng = np.random.default_rng(11)
+    buffer = 0.3
+    plain = WalkingMPC(MPCSettings())
+    roomy = WalkingMPC(MPCSettings(pedestrian_buffer=buffer))
+    wide = WalkingMPC(MPCSettings(safety_distance=plain.settings.safety_distance + buffer))
+    kept = given_up = 0
+    for _ in range(30):
+        state, support, phase, peds, vels = _random_instance(rng, plain)
+        peds = peds - np.array([0.6, 0.0])  # nearer: D + b binds in some of them
+        plans = []
+        for mpc in (plain, roomy, wide):
+            mpc.reset()
+            plans.append(
+                mpc.step(
+                    state,
+                    support,
+                    phase,
+                    (0.5, 0.0),
+                    pedestrian_positions=peds,
+                    pedestrian_velocities=vels,
+                )
+            )
+        p, r, w = plans
+        assert r.feasible == p.feasible
+        same_as = w if w.feasible else p
+        np.testing.assert_allclose(r.jerk, same_as.jerk, atol=1e-9)
+        assert [i.status for i in r.iterates] == [i.status for i in same_as.iterates]
+        kept += w.feasible
+        given_up += p.feasible and not w.feasible
+    assert kept and given_up
+
+
 def test_the_pedestrian_margin_widens_every_distance_the_half_planes_keep():
     """With ``pedestrian_margin`` m the pedestrian rows are those of D + m, at the settings'
     D and at a fallback's lower distance alike; every other row is unchanged."""

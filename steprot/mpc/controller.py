@@ -205,7 +205,7 @@ class WalkingMPC:
             heading,
             side_steps,
         )
-        newton = self._newton_loop(problem, prep, time_s)
+        newton = self._buffered(problem, prep, time_s) or self._newton_loop(problem, prep, time_s)
         solution, plan_intervals = newton.solution, newton.intervals
         relaxed = False
         if solution is None and self.settings.fallback == "soft_pedestrians":
@@ -268,6 +268,25 @@ class WalkingMPC:
         if solution is not None:
             self._planned = plan.states
         return plan
+
+    def _buffered(self, problem: _Problem, prep: float, time_s: float) -> _Newton | None:
+        """The step's iterations at ``D + pedestrian_buffer``, when they have a plan.
+
+        ``None`` without a buffer, without pedestrians in view, or when that plan is not to
+        be had: the step is then solved at ``D``, whose QPs are its own (so these are not
+        diagnosed, and an infeasible one is not counted).
+        """
+        st = self.settings
+        if not st.pedestrian_buffer or not problem.pedestrians.shape[0]:
+            return None
+        roomy = self._newton_loop(
+            problem,
+            prep,
+            time_s,
+            distance=st.safety_distance + st.pedestrian_buffer,
+            the_steps=False,
+        )
+        return roomy if roomy.solution is not None else None
 
     def _largest_distance_plan(
         self, problem: _Problem, prep: float, time_s: float

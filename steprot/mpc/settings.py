@@ -232,6 +232,12 @@ class MPCSettings:
             CoM and a real robot's, whose CoM is still counted against ``D`` itself. 0 (the
             paper): the plans keep ``D`` exactly, and a whole body that tracks them within a
             few millimetres crosses it whenever the half-planes bind.
+        pedestrian_buffer: Room beyond ``D`` the plans keep when the state allows it [m]:
+            the step's QPs are first solved with the pedestrian half-planes at
+            ``D + pedestrian_buffer``; when those have no plan, at ``D`` as without it, and
+            those QPs are the step's (the infeasibility count and the diagnosis stay those
+            of ``D``). Unlike ``pedestrian_margin`` it never makes a step infeasible that
+            ``D`` leaves feasible: the room is given up before ``D`` is. 0: none.
         fallback: What a step whose QPs are all infeasible gives the robot: ``"last_plan"``
             (the paper: nothing new; the robot keeps executing its last feasible plan, which
             stops it) or ``"soft_pedestrians"`` (the last QP solved again with its pedestrian
@@ -319,6 +325,7 @@ class MPCSettings:
     footstep_backward: float | None = setting(None, unit="m/s", low=0.0)
     footstep_lateral: float | None = setting(None, unit="m/s", low=0.0)
     pedestrian_margin: float = setting(0.0, unit="m", low=0.0)
+    pedestrian_buffer: float = setting(0.0, unit="m", low=0.0)
 
     def __post_init__(self) -> None:
         check(self)
