@@ -349,6 +349,52 @@ def test_the_pedestrian_buffer_keeps_its_room_when_a_plan_can_and_gives_it_up_be
     assert kept and given_up
 
 
+def test_a_soft_pedestrian_buffer_keeps_d_hard_and_gives_up_only_what_its_weight_lets_go():
+    """With ``pedestrian_buffer_weight`` a step has a plan exactly when the plain step has one;
+    its plan keeps D, and keeps at least as much of the buffer as the plain plan does, more
+    as the weight grows."""
+    from steprot.mpc.pedestrians import pedestrians_in_view
+
+    rng = np.random.default_rng(11)
+    buffer = 0.3
+    plain = WalkingMPC(MPCSettings())
+    light, heavy = (
+        WalkingMPC(MPCSettings(pedestrian_buffer=buffer, pedestrian_buffer_weight=w))
+        for w in (10.0, 1e4)
+    )
+    st = plain.settings
+    times = st.sampling_time * np.arange(1, st.horizon + 1)
+    gained = 0
+    for _ in range(30):
+        state, support, phase, peds, vels = _random_instance(rng, plain)
+        peds = peds - np.array([0.6, 0.0])
+        predicted = pedestrians_in_view(state[:, 0], peds, vels, times, st.fov_radius)
+        clearance = []
+        for mpc in (plain, light, heavy):
+            mpc.reset()
+            plan = mpc.step(
+                state,
+                support,
+                phase,
+                (0.5, 0.0),
+                pedestrian_positions=peds,
+                pedestrian_velocities=vels,
+            )
+            clearance.append(plan)
+        p, lo, hi = clearance
+        assert lo.feasible == hi.feasible == p.feasible
+        if not p.feasible or not predicted.shape[0]:
+            continue
+        gaps = [
+            np.linalg.norm(plan.com[1:][None] - predicted, axis=2).min() for plan in (p, lo, hi)
+        ]
+        assert min(gaps) >= st.safety_distance - 1e-6  # D is kept hard by all three
+        assert gaps[2] >= gaps[0] - 1e-6  # the heavy buffer never gives up more than none
+        assert gaps[2] >= gaps[1] - 1e-6
+        gained += gaps[2] > gaps[0] + 0.01
+    assert gained
+
+
 def test_the_pedestrian_margin_widens_every_distance_the_half_planes_keep():
     """With ``pedestrian_margin`` m the pedestrian rows are those of D + m, at the settings'
     D and at a fallback's lower distance alike; every other row is unchanged."""

@@ -20,7 +20,13 @@ from steprot.mpc.model import cop as cop_of
 from steprot.mpc.pedestrians import pedestrians_in_view
 from steprot.mpc.plan import Footstep, IterateReport, Plan, QPStatus, Violations
 from steprot.mpc.qp import QP, QPBuilder
-from steprot.mpc.relaxation import BALANCE, soften, soften_pedestrians, without
+from steprot.mpc.relaxation import (
+    BALANCE,
+    buffer_pedestrians,
+    soften,
+    soften_pedestrians,
+    without,
+)
 from steprot.mpc.schedule import step_start_sample
 from steprot.mpc.settings import MPCSettings
 from steprot.mpc.solvers import QPResult, solve
@@ -272,6 +278,9 @@ class WalkingMPC:
     def _buffered(self, problem: _Problem, prep: float, time_s: float) -> _Newton | None:
         """The step's iterations at ``D + pedestrian_buffer``, when they have a plan.
 
+        With a ``pedestrian_buffer_weight`` the buffer's half-planes are soft and those at
+        ``D`` hard, in one QP: it has a plan exactly when ``D`` has one.
+
         ``None`` without a buffer, without pedestrians in view, or when that plan is not to
         be had: the step is then solved at ``D``, whose QPs are its own (so these are not
         diagnosed, and an infeasible one is not counted).
@@ -279,13 +288,18 @@ class WalkingMPC:
         st = self.settings
         if not st.pedestrian_buffer or not problem.pedestrians.shape[0]:
             return None
-        roomy = self._newton_loop(
-            problem,
-            prep,
-            time_s,
-            distance=st.safety_distance + st.pedestrian_buffer,
-            the_steps=False,
-        )
+        if st.pedestrian_buffer_weight is None:
+            roomy = self._newton_loop(
+                problem,
+                prep,
+                time_s,
+                distance=st.safety_distance + st.pedestrian_buffer,
+                the_steps=False,
+            )
+        else:
+            roomy = self._newton_loop(
+                problem, prep, time_s, the_steps=False, buffer=st.pedestrian_buffer
+            )
         return roomy if roomy.solution is not None else None
 
     def _largest_distance_plan(
@@ -448,11 +462,13 @@ class WalkingMPC:
         *,
         distance: float | None = None,
         the_steps: bool = True,
+        buffer: float = 0.0,
     ) -> _Newton:
         """The step's I Newton iterations; an infeasible or failed QP ends them.
 
         ``distance`` (default: ``safety_distance``) is what the pedestrian half-planes keep;
-        ``the_steps`` says whether the QPs are the step's own, see :meth:`_newton_iteration`.
+        ``the_steps`` says whether the QPs are the step's own, see :meth:`_newton_iteration`;
+        ``buffer`` adds soft half-planes that much beyond it (``pedestrian_buffer_weight``).
         """
         iterate, intervals = problem.iterate, problem.intervals
         reports: list[IterateReport] = []
@@ -460,7 +476,14 @@ class WalkingMPC:
         solved = intervals
         for i in range(self.settings.iterations):
             report, intervals, found = self._newton_iteration(
-                problem, iterate, solution, i, prep, distance=distance, the_steps=the_steps
+                problem,
+                iterate,
+                solution,
+                i,
+                prep,
+                distance=distance,
+                the_steps=the_steps,
+                buffer=buffer,
             )
             reports.append(report)
             if found is None:
@@ -480,6 +503,7 @@ class WalkingMPC:
         *,
         distance: float | None = None,
         the_steps: bool = True,
+        buffer: float = 0.0,
     ) -> tuple[IterateReport, np.ndarray, Iterate | None]:
         """Build and solve the QP of iteration ``i`` around ``iterate``.
 
@@ -487,7 +511,9 @@ class WalkingMPC:
         (the fallback's lower distances). Only the step's own QPs
         (``the_steps``) are kept as the last QP and diagnosed: a fallback's or the last
         resort's are not, so the step's reports (the infeasibility count, the diagnosis)
-        stay those of the true D.
+        stay those of the true D. A ``buffer`` [m] adds a soft copy of the pedestrian
+        half-planes that much further out (:func:`~steprot.mpc.relaxation.buffer_pedestrians`,
+        at ``pedestrian_buffer_weight``).
 
         Returns:
             Its report, the rotation intervals it used and its solution (``None`` when the
@@ -520,8 +546,12 @@ class WalkingMPC:
         )
         if the_steps:
             self._last_qp = qp
+        slacks = 0
+        if buffer and st.pedestrian_buffer_weight is not None:
+            w = st.pedestrian_buffer_weight
+            qp, slacks = buffer_pedestrians(qp, st.horizon, buffer, weight=w, quadratic=w)
         t1 = time.perf_counter()
-        warm_z = iterate.vector() if st.screening is not None else None
+        warm_z = iterate.vector() if st.screening is not None and not slacks else None
         result = solve(qp, st.solver, warm_start=warm_z, screening=st.screening)
         build_time = t1 - t0 + prep / st.iterations
         for observer in self.qp_observers:
@@ -538,7 +568,7 @@ class WalkingMPC:
                 diagnosis_time,
             )
             return report, intervals, None
-        found = Iterate.from_vector(result.x, self.layout)
+        found = Iterate.from_vector(result.x[: self.layout.size], self.layout)
         violations = self.violations(x0, problem.support, found, problem.phase)
         report = IterateReport(
             QPStatus.OPTIMAL, build_time, result.solve_time, qp.n_constraints, violations

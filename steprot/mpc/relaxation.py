@@ -21,6 +21,7 @@ from steprot.mpc.qp import QP, BoundSource
 __all__ = [
     "BALANCE",
     "YAW_LEVER",
+    "buffer_pedestrians",
     "elastic_qp",
     "families_of",
     "relax",
@@ -264,6 +265,47 @@ def soften_pedestrians(
     A[:, :n] = qp.A
     A[rows, n + np.arange(len(rows)) // horizon] = -1.0
     return _penalised(qp, A, qp.lower, qp.upper, k, weight, quadratic), k
+
+
+def buffer_pedestrians(
+    qp: QP, horizon: int, buffer: float, *, weight: float, quadratic: float
+) -> tuple[QP, int]:
+    """The QP with a soft copy of its pedestrian half-planes (13), ``buffer`` further out.
+
+    Every row of the QP stays as it is, the pedestrian rows at ``D`` hard; each of them gets
+    a copy ``A_r z - s_k <= upper_r - buffer``, one slack ``s_k >= 0`` per pedestrian in view
+    over its ``horizon`` rows: how much of the buffer the plan gives up against that
+    pedestrian [m], never more than all of it, as ``D`` stays hard. The objective is the
+    QP's plus ``weight Σ s_k + quadratic ½ Σ s_k²``. The copies are the ``"buffer"`` rows.
+
+    Args:
+        qp: A walking QP (its ``"pedestrians"`` rows one-sided, ``horizon`` per pedestrian).
+        horizon: The MPC's samples ``N``.
+        buffer: How far beyond ``D`` the copies keep [m].
+        weight: Cost of a metre of buffer given up [1/m].
+        quadratic: Cost of its square [1/m²] (> 0: qpmad needs a positive definite Hessian).
+
+    Returns:
+        The QP (its last ``K`` variables the slacks) and ``K``; ``qp`` itself and 0 without
+        pedestrians.
+    """
+    rows = qp.rows.get("pedestrians", np.zeros(0, int))
+    k = len(rows) // horizon
+    if k == 0:
+        return qp, 0
+    n, m, r = qp.n_variables, qp.A.shape[0], len(rows)
+    A = np.zeros((m + r, n + k), order="F")
+    A[:m, :n] = qp.A
+    A[m:, :n] = qp.A[rows]
+    A[m + np.arange(r), n + np.arange(r) // horizon] = -1.0
+    lower = np.concatenate([qp.lower, np.full(r, -np.inf)])
+    upper = np.concatenate([qp.upper, qp.upper[rows] - buffer])
+    soft = _penalised(qp, A, lower, upper, k, weight, quadratic)
+    return replace(
+        soft,
+        rows={**qp.rows, "buffer": m + np.arange(r)},
+        n_constraints=qp.n_constraints + r + k,
+    ), k
 
 
 def soften(

@@ -238,6 +238,11 @@ class MPCSettings:
             those QPs are the step's (the infeasibility count and the diagnosis stay those
             of ``D``). Unlike ``pedestrian_margin`` it never makes a step infeasible that
             ``D`` leaves feasible: the room is given up before ``D`` is. 0: none.
+        pedestrian_buffer_weight: ``None``: the buffer is all or nothing, as above. A weight
+            [1/m]: one QP, its half-planes at ``D`` hard and a copy of them at
+            ``D + pedestrian_buffer`` soft, each metre of the buffer given up costing this
+            (and its square as much): the plan keeps what room its other costs let it keep,
+            rather than an optimum pressed against its other constraints to keep all of it.
         fallback: What a step whose QPs are all infeasible gives the robot: ``"last_plan"``
             (the paper: nothing new; the robot keeps executing its last feasible plan, which
             stops it) or ``"soft_pedestrians"`` (the last QP solved again with its pedestrian
@@ -326,6 +331,7 @@ class MPCSettings:
     footstep_lateral: float | None = setting(None, unit="m/s", low=0.0)
     pedestrian_margin: float = setting(0.0, unit="m", low=0.0)
     pedestrian_buffer: float = setting(0.0, unit="m", low=0.0)
+    pedestrian_buffer_weight: float | None = setting(None, unit="1/m", low=0.0, strict=True)
 
     def __post_init__(self) -> None:
         check(self)
