@@ -313,6 +313,24 @@ def test_pedestrian_rows_are_the_half_planes_tangent_at_the_guess():
                 np.testing.assert_allclose(margin, clearance, atol=1e-9)
 
 
+def _fresh_steps(mpcs, state, support, phase, peds, vels):
+    """One step of each MPC from a reset, on the same state and crowd, at 0.5 m/s ahead."""
+    plans = []
+    for mpc in mpcs:
+        mpc.reset()
+        plans.append(
+            mpc.step(
+                state,
+                support,
+                phase,
+                (0.5, 0.0),
+                pedestrian_positions=peds,
+                pedestrian_velocities=vels,
+            )
+        )
+    return plans
+
+
 def test_the_pedestrian_buffer_keeps_its_room_when_a_plan_can_and_gives_it_up_before_d():
     """With ``pedestrian_buffer`` b a step plans as if D were D + b when that has a plan, and
     otherwise as without the buffer: the same plan, the same reports, feasible exactly when
@@ -326,20 +344,7 @@ def test_the_pedestrian_buffer_keeps_its_room_when_a_plan_can_and_gives_it_up_be
     for _ in range(30):
         state, support, phase, peds, vels = _random_instance(rng, plain)
         peds = peds - np.array([0.6, 0.0])  # nearer: D + b binds in some of them
-        plans = []
-        for mpc in (plain, roomy, wide):
-            mpc.reset()
-            plans.append(
-                mpc.step(
-                    state,
-                    support,
-                    phase,
-                    (0.5, 0.0),
-                    pedestrian_positions=peds,
-                    pedestrian_velocities=vels,
-                )
-            )
-        p, r, w = plans
+        p, r, w = _fresh_steps((plain, roomy, wide), state, support, phase, peds, vels)
         assert r.feasible == p.feasible
         same_as = w if w.feasible else p
         np.testing.assert_allclose(r.jerk, same_as.jerk, atol=1e-9)
@@ -369,19 +374,7 @@ def test_a_soft_pedestrian_buffer_keeps_d_hard_and_gives_up_only_what_its_weight
         state, support, phase, peds, vels = _random_instance(rng, plain)
         peds = peds - np.array([0.6, 0.0])
         predicted = pedestrians_in_view(state[:, 0], peds, vels, times, st.fov_radius)
-        clearance = []
-        for mpc in (plain, light, heavy):
-            mpc.reset()
-            plan = mpc.step(
-                state,
-                support,
-                phase,
-                (0.5, 0.0),
-                pedestrian_positions=peds,
-                pedestrian_velocities=vels,
-            )
-            clearance.append(plan)
-        p, lo, hi = clearance
+        p, lo, hi = _fresh_steps((plain, light, heavy), state, support, phase, peds, vels)
         assert lo.feasible == hi.feasible == p.feasible
         if not p.feasible or not predicted.shape[0]:
             continue

@@ -305,15 +305,16 @@ def _load_groups(folder: Path, seeds: set[int]) -> list[tuple[str, list[int]]]:
         raise InputError(f"{path}: only [[group]] tables belong here", path=path)
     groups = []
     for i, group in enumerate(tables):
-        if not isinstance(group, dict) or set(group) != {"label", "seeds"}:
+        if (
+            not isinstance(group, dict)
+            or set(group) != {"label", "seeds"}
+            or not isinstance(group["label"], str)
+            or not group["label"]
+        ):
             raise InputError(
                 f"{path}: group {i + 1} must hold exactly a label (text) and seeds", path=path
             )
         label, members = group["label"], group["seeds"]
-        if not isinstance(label, str) or not label:
-            raise InputError(
-                f"{path}: group {i + 1} must hold exactly a label (text) and seeds", path=path
-            )
         if (
             not isinstance(members, list)
             or not members

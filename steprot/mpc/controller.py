@@ -288,18 +288,15 @@ class WalkingMPC:
         st = self.settings
         if not st.pedestrian_buffer or not problem.pedestrians.shape[0]:
             return None
-        if st.pedestrian_buffer_weight is None:
-            roomy = self._newton_loop(
-                problem,
-                prep,
-                time_s,
-                distance=st.safety_distance + st.pedestrian_buffer,
-                the_steps=False,
-            )
-        else:
-            roomy = self._newton_loop(
-                problem, prep, time_s, the_steps=False, buffer=st.pedestrian_buffer
-            )
+        soft = st.pedestrian_buffer_weight is not None
+        roomy = self._newton_loop(
+            problem,
+            prep,
+            time_s,
+            distance=None if soft else st.safety_distance + st.pedestrian_buffer,
+            the_steps=False,
+            soft_buffer=soft,
+        )
         return roomy if roomy.solution is not None else None
 
     def _largest_distance_plan(
@@ -462,13 +459,13 @@ class WalkingMPC:
         *,
         distance: float | None = None,
         the_steps: bool = True,
-        buffer: float = 0.0,
+        soft_buffer: bool = False,
     ) -> _Newton:
         """The step's I Newton iterations; an infeasible or failed QP ends them.
 
         ``distance`` (default: ``safety_distance``) is what the pedestrian half-planes keep;
         ``the_steps`` says whether the QPs are the step's own, see :meth:`_newton_iteration`;
-        ``buffer`` adds soft half-planes that much beyond it (``pedestrian_buffer_weight``).
+        ``soft_buffer`` adds the soft half-planes of ``pedestrian_buffer_weight``.
         """
         iterate, intervals = problem.iterate, problem.intervals
         reports: list[IterateReport] = []
@@ -483,7 +480,7 @@ class WalkingMPC:
                 prep,
                 distance=distance,
                 the_steps=the_steps,
-                buffer=buffer,
+                soft_buffer=soft_buffer,
             )
             reports.append(report)
             if found is None:
@@ -503,7 +500,7 @@ class WalkingMPC:
         *,
         distance: float | None = None,
         the_steps: bool = True,
-        buffer: float = 0.0,
+        soft_buffer: bool = False,
     ) -> tuple[IterateReport, np.ndarray, Iterate | None]:
         """Build and solve the QP of iteration ``i`` around ``iterate``.
 
@@ -511,9 +508,9 @@ class WalkingMPC:
         (the fallback's lower distances). Only the step's own QPs
         (``the_steps``) are kept as the last QP and diagnosed: a fallback's or the last
         resort's are not, so the step's reports (the infeasibility count, the diagnosis)
-        stay those of the true D. A ``buffer`` [m] adds a soft copy of the pedestrian
-        half-planes that much further out (:func:`~steprot.mpc.relaxation.buffer_pedestrians`,
-        at ``pedestrian_buffer_weight``).
+        stay those of the true D. ``soft_buffer`` adds a soft copy of the pedestrian
+        half-planes ``pedestrian_buffer`` further out, at ``pedestrian_buffer_weight``
+        (:func:`~steprot.mpc.relaxation.buffer_pedestrians`).
 
         Returns:
             Its report, the rotation intervals it used and its solution (``None`` when the
@@ -547,9 +544,11 @@ class WalkingMPC:
         if the_steps:
             self._last_qp = qp
         slacks = 0
-        if buffer and st.pedestrian_buffer_weight is not None:
+        if soft_buffer:
             w = st.pedestrian_buffer_weight
-            qp, slacks = buffer_pedestrians(qp, st.horizon, buffer, weight=w, quadratic=w)
+            assert w is not None  # soft_buffer is asked for only with a weight
+            b = st.pedestrian_buffer
+            qp, slacks = buffer_pedestrians(qp, st.horizon, b, weight=w, quadratic=w)
         t1 = time.perf_counter()
         warm_z = iterate.vector() if st.screening is not None and not slacks else None
         result = solve(qp, st.solver, warm_start=warm_z, screening=st.screening)
