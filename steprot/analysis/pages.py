@@ -433,7 +433,8 @@ def social_page(batches: Sequence[SocialBatch], alone: dict[str, float]) -> str:
         "reference was kept out of gotos, which 7301–7303 had shown falling). The fallback's "
         "distance ladder was chosen watching the circle crossing's 7501 and 7503 (pedestrians "
         "who see Talos) and 7301 and 7303 (who do not); 7701–7703 were drawn after it was "
-        "frozen.",
+        "frozen, and 8501–8506 later still, for a navigator variant's test whose defaults' "
+        "walks these are.",
     ]
     header = (
         "| | walks | success | contact | timeouts | falls | time to goal [s] | × alone "
