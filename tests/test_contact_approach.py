@@ -2,23 +2,15 @@
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
 from types import ModuleType
 
 import numpy as np
 import pytest
-
-ROOT = Path(__file__).resolve().parents[1]
+from script_modules import load_script
 
 
 def _script() -> ModuleType:
-    path = ROOT / "scripts/contact_approach.py"
-    spec = importlib.util.spec_from_file_location("contact_approach", path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("contact_approach")
 
 
 def test_a_pedestrian_that_stops_as_the_com_steps_towards_it() -> None:

@@ -6,7 +6,6 @@ itself across MuJoCo, Pinocchio and Placo, stands on its servos, and matches its
 
 from __future__ import annotations
 
-import importlib.util
 import shutil
 import sys
 import xml.etree.ElementTree as ET
@@ -19,6 +18,7 @@ import numpy as np
 import pinocchio as pin
 import placo
 import pytest
+from script_modules import load_script
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -32,12 +32,7 @@ G1_DIR = ROOT / "robots" / "g1"
 @pytest.fixture(scope="module")
 def builder() -> ModuleType:
     """scripts/build_robot.py as a module (its dataclasses look themselves up by name)."""
-    spec = importlib.util.spec_from_file_location("build_robot", ROOT / "scripts/build_robot.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["build_robot"] = module
-    spec.loader.exec_module(module)
-    return module
+    return load_script("build_robot")
 
 
 @pytest.fixture(scope="module")

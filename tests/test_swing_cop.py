@@ -2,21 +2,15 @@
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
+from types import ModuleType
 
 import numpy as np
 import pytest
+from script_modules import load_script
 
-ROOT = Path(__file__).resolve().parents[1]
 
-
-def _script():  # type: ignore[no-untyped-def]
-    spec = importlib.util.spec_from_file_location("swing_cop", ROOT / "scripts/swing_cop.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+def _script() -> ModuleType:
+    return load_script("swing_cop")
 
 
 def test_the_fit_recovers_the_cop_shift_of_a_synthetic_single_support() -> None:
